@@ -1,0 +1,26 @@
+"""The course's environments, registered with gymnasium on ``import course_lib``.
+
+Entry points are strings, so a robot's module (and its physics engine) is only
+imported when that robot is made with ``gym.make``.
+"""
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+_ENVS = {
+    # id: (entry point, max_episode_steps or None when the env truncates itself)
+    "course_lib/GridWorld-v0": ("course_lib.envs.gridworld:GridWorldEnv", 100),
+    "course_lib/Underwater-v0": ("course_lib.envs.underwater:UnderwaterEnv", None),
+    "course_lib/UnderwaterContinuous-v0": ("course_lib.envs.underwater:UnderwaterContinuousEnv", None),
+    "course_lib/MobileNav-v0": ("course_lib.envs.mobile_nav:MobileNavEnv", None),
+    "course_lib/Stewart-v0": ("course_lib.envs.stewart:StewartEnv", None),
+    "course_lib/Humanoid-v0": ("course_lib.envs.humanoid:HumanoidEnv", None),
+    "course_lib/HumanoidStand-v0": ("course_lib.envs.humanoid:HumanoidStandEnv", None),
+    "course_lib/HumanoidWalk-v0": ("course_lib.envs.humanoid:HumanoidWalkEnv", None),
+}
+
+for _id, (_entry, _max_steps) in _ENVS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, max_episode_steps=_max_steps)
+
+ENV_IDS = tuple(_ENVS)
