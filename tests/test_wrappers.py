@@ -1,0 +1,113 @@
+"""The robustness and action-space wrappers, on small gymnasium tasks."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction,
+                                      DomainRandomization, ObservationNoise, RandomPushes)
+
+
+def pendulum():
+    return gym.make("Pendulum-v1").unwrapped
+
+
+def test_discretize_grid_and_axes():
+    env = DiscretizeAction(gym.make("MountainCarContinuous-v0").unwrapped, bins=5)
+    assert env.action_space.n == 5
+    assert np.allclose(env.menu[:, 0], [-1, -0.5, 0, 0.5, 1])
+    box = gym.spaces.Box(-1, 1, (6,))
+
+    class Six(gym.Env):
+        observation_space = gym.spaces.Box(-1, 1, (2,))
+        action_space = box
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            return np.zeros(2, np.float32), {}
+
+        def step(self, a):
+            self.last = a
+            return np.zeros(2, np.float32), 0.0, False, False, {}
+
+    grid = DiscretizeAction(Six(), bins=3)
+    assert grid.action_space.n == 3 ** 6
+    axes = DiscretizeAction(Six(), bins=3, mode="axes")
+    assert axes.action_space.n == 1 + 6 * 2
+    axes.reset(seed=0)
+    axes.step(0)
+    assert np.allclose(axes.unwrapped.last, 0)  # action 0 is the centre
+    with pytest.raises(ValueError, match="max_actions"):
+        DiscretizeAction(Six(), bins=5, max_actions=1000)
+    with pytest.raises(ValueError, match="integer"):
+        grid.step(3 ** 6)
+    with pytest.raises(ValueError, match="Box"):
+        DiscretizeAction(gym.make("CartPole-v1"))
+    check_env(DiscretizeAction(Six(), bins=3, mode="axes"), skip_render_check=True)
+
+
+def test_low_pass_filters_a_step():
+    env = ActionLowPass(pendulum(), alpha=0.5)
+    env.reset(seed=0)
+    sent = [env.action(np.array([1.0 if t else 0.0]))[0] for t in range(4)]
+    assert np.allclose(sent, [0.0, 0.5, 0.75, 0.875])
+    with pytest.raises(ValueError, match="alpha"):
+        ActionLowPass(pendulum(), alpha=1.0)
+
+
+def test_rate_penalty_charges_changes_only():
+    base, env = pendulum(), ActionRatePenalty(pendulum(), weight=0.5)
+    base.reset(seed=0)
+    env.reset(seed=0)
+    _, r0, *_ = base.step(np.array([1.0]))
+    _, r1, *_, info = env.step(np.array([1.0]))
+    assert r1 == pytest.approx(r0) and info["action_rate"] == 0
+    _, r_base, *_ = base.step(np.array([-1.0]))
+    _, r_pen, *_, info = env.step(np.array([-1.0]))
+    assert info["action_rate"] == pytest.approx(2.0)
+    assert r_pen == pytest.approx(r_base - 0.5 * 4.0)
+
+
+def test_delay_shifts_commands():
+    env = ActionDelay(pendulum(), delay=2)
+    _, info = env.reset(seed=0)
+    assert info["action_delay"] == 2
+    seen = []
+    original = env.env.step
+    env.env.step = lambda a: (seen.append(float(np.asarray(a).ravel()[0])), original(a))[1]
+    for value in (1.0, 2.0, 0.5, -1.0):
+        env.step(np.array([value], np.float32))
+    assert seen == [0.0, 0.0, 1.0, 2.0]
+    random_delay = ActionDelay(pendulum(), delay=(1, 3))
+    delays = {random_delay.reset(seed=s)[1]["action_delay"] for s in range(30)}
+    assert delays == {1, 2, 3}
+
+
+def test_noise_is_seeded():
+    def first_obs(seed):
+        env = ObservationNoise(pendulum(), std=0.1)
+        env.reset(seed=seed)
+        return env.step(np.zeros(1, np.float32))[0]
+
+    assert np.allclose(first_obs(1), first_obs(1)) and not np.allclose(first_obs(1), first_obs(2))
+
+
+def test_domain_randomization_and_pushes_on_mujoco():
+    env = DomainRandomization(gym.make("InvertedPendulum-v5").unwrapped, mass_range=0.2)
+    nominal = env._nominal[0].copy()
+    _, info = env.reset(seed=0)
+    scale = info["randomization"]["mass_scale"]
+    assert np.all((scale >= 0.8) & (scale <= 1.2)) and not np.allclose(scale, 1)
+    assert np.allclose(env.unwrapped.model.body_mass, nominal * scale)
+    _, info2 = env.reset(seed=0)
+    assert np.allclose(info2["randomization"]["mass_scale"], scale)  # same seed, same physics
+    with pytest.raises(ValueError, match="MuJoCo"):
+        DomainRandomization(pendulum())
+
+    pushed = RandomPushes(gym.make("InvertedPendulum-v5").unwrapped, body="pole", force=5.0, interval=2)
+    pushed.reset(seed=0)
+    for _ in range(20):
+        *_, info = pushed.step(np.zeros(1))
+    assert info["pushes"] >= 1
+    with pytest.raises(ValueError, match="no body named"):
+        RandomPushes(gym.make("InvertedPendulum-v5").unwrapped, body="torso")
