@@ -1,0 +1,104 @@
+"""IK + PD: the classical baseline for the Stewart platform (source 001, sections 1 and 5).
+
+Each control step:
+
+1. **Inverse kinematics** (closed form): from the target pose in the observation,
+   the six leg lengths the platform needs, ``L*_i = |p* + R* p_i - b_i|``. The current
+   leg lengths come the same way from the current pose, and their rates from the
+   platform's twist, ``dL_i/dt = u_i . (v + w x R p_i)``.
+2. **PD on each leg**: ``F_i = Kp (L*_i - L_i) + Kd (dL*_i/dt - dL_i/dt) + F_grav,i``,
+   where ``dL*/dt`` is the change of ``L*`` since the previous step and ``F_grav`` holds
+   the payload up: the static leg forces that balance the platform's weight at the
+   target pose (``J^T F = weight``), plus each rod's own weight along its axis.
+3. The action is ``F / F_max``, clipped to ``[-1, 1]``.
+
+The controller reads the pose, velocities and target from the observation; from the
+env it was built with it takes only what a designer knows from the drawings: the
+geometry (attachment points), the masses, ``F_max`` and the observation scaling.
+What it does not model: leg inertia and friction, the platform's dynamics while it
+accelerates, and the compliance of the joints, which is where the tracking error
+comes from, and what a learned policy may compensate for.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from course_lib.envs.stewart import leg_vectors, rotation_matrix
+
+
+@dataclass
+class IKPDConfig:
+    kp: float = 6000.0  # N/m per leg
+    kd: float = 150.0  # N s/m per leg
+    gravity_compensation: bool = True  # add the static leg forces that hold the payload up
+    target_velocity: bool = True  # differentiate the target leg lengths (feed-forward in the D term)
+
+    def validate(self) -> None:
+        if not (np.isfinite(self.kp) and self.kp >= 0 and np.isfinite(self.kd) and self.kd >= 0):
+            raise ValueError(f"IK+PD gains must be finite and non-negative, got kp={self.kp}, kd={self.kd}")
+
+
+class IKPDController:
+    """``act(obs) -> action`` for ``course_lib/Stewart-v0``; call ``reset()`` at each new episode."""
+
+    def __init__(self, env, config: IKPDConfig | None = None, **overrides):
+        self.config = config or IKPDConfig(**overrides)
+        self.config.validate()
+        self.env = env.unwrapped
+        cfg = self.env.config
+        self.base, self.top = self.env.base_points, self.env.platform_points
+        self.home = self.env.home
+        self.f_max = cfg.f_max
+        self.dt = cfg.dt
+        model = self.env.model
+        platform = model.body("platform").id
+        # Mass carried through the platform (platform + payload) and its centre, platform frame.
+        self.mass = float(model.body_subtreemass[platform])
+        self.com = self._platform_com(model, platform)
+        self.rod_mass = np.array([model.body_mass[model.body(f"rod{i}").id] for i in range(6)])
+        self.g = -float(model.opt.gravity[2])
+        self._prev_target = None
+
+    @staticmethod
+    def _platform_com(model, platform) -> np.ndarray:
+        """Centre of mass of the platform and everything fixed to it, in the platform frame."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        com_world = data.subtree_com[platform]
+        R = data.xmat[platform].reshape(3, 3)
+        return R.T @ (com_world - data.xpos[platform])
+
+    def reset(self) -> None:
+        self._prev_target = None
+
+    def gravity_forces(self, position, rpy, dirs, arms) -> np.ndarray:
+        """Leg forces (N) that hold the platform still at this pose against gravity."""
+        # Column i: the wrench (force; torque about the centre) of a unit push along leg i.
+        A = np.vstack([dirs.T, np.cross(arms, dirs).T])
+        r_com = rotation_matrix(rpy) @ self.com
+        weight = np.array([0.0, 0.0, self.mass * self.g])
+        wrench = np.concatenate([weight, np.cross(r_com, weight)])
+        forces = np.linalg.solve(A, wrench)
+        return forces + self.rod_mass * self.g * dirs[:, 2]  # each rod's own weight along its axis
+
+    def act(self, obs) -> np.ndarray:
+        x = self.env.unscale_obs(obs)
+        home = self.home
+        # 1. inverse kinematics, current and target
+        _, L, dirs, arms = leg_vectors(home + x["position"], x["rpy"], self.base, self.top)
+        _, L_star, dirs_t, arms_t = leg_vectors(home + x["target_position"], x["target_rpy"], self.base, self.top)
+        L_dot = np.einsum("ij,ij->i", dirs, x["velocity"] + np.cross(x["angular_velocity"], arms))
+        L_star_dot = np.zeros(6)
+        if self.config.target_velocity and self._prev_target is not None:
+            L_star_dot = (L_star - self._prev_target) / self.dt
+        self._prev_target = L_star
+        # 2. PD on each leg, plus the static forces that carry the payload
+        force = self.config.kp * (L_star - L) + self.config.kd * (L_star_dot - L_dot)
+        if self.config.gravity_compensation:
+            force += self.gravity_forces(x["target_position"], x["target_rpy"], dirs_t, arms_t)
+        # 3. normalised command
+        return np.clip(force / self.f_max, -1.0, 1.0).astype(np.float32)
