@@ -282,6 +282,15 @@ class MobileNavEnv(gym.Env):
                     map_seed=self.map_seed)
         return obs, info
 
+    def place_robot(self, x: float, y: float, yaw: float) -> np.ndarray:
+        """Put the robot at a pose (for experiments with the sensors) and return the new observation."""
+        if self.space is None:
+            raise RuntimeError("call reset() before place_robot()")
+        self.body.position, self.body.angle = (float(x), float(y)), float(yaw)
+        self.body.velocity, self.body.angular_velocity = (0.0, 0.0), 0.0
+        self.space.reindex_shapes_for_body(self.body)
+        return self._observe()
+
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):

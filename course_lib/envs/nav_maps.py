@@ -50,6 +50,7 @@ class MapConfig:
     wall_length: tuple[float, float] = (0.15, 0.35)  # ours (m)
     wall_width: float = 0.03  # ours (m)
     clearance: float = 0.15  # ours: free radius around start and goal (m)
+    require_blocked: bool = True  # ours: some obstacle must touch the straight start-goal corridor
     robot_radius: float = 0.037  # e-puck body radius (74 mm diameter), e-puck datasheet
     passage_margin: float = 0.01  # ours: a path must keep this much air beside the body (m)
     grid_resolution: float = 0.01  # ours: cell size of the solvability check (m)
@@ -216,7 +217,7 @@ def generate_map(seed: int, config: MapConfig = MapConfig()) -> NavMap:
         circles, boxes = _draw(rng, config)
         if not all(_clear_of(p, circles, boxes, config.clearance) for p in (config.start, config.goal)):
             continue
-        if not _blocks_straight_line(circles, boxes, config):
+        if config.require_blocked and not _blocks_straight_line(circles, boxes, config):
             continue
         free = ~occupancy(circles, boxes, config, inflate=inflate)
         length = shortest_path_length(free, _cell(config.start, config), _cell(config.goal, config),
