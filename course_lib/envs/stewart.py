@@ -68,6 +68,7 @@ class StewartConfig:
     leg_damping: float = 50.0  # N s/m, viscous friction in each prismatic actuator
     ball_damping: float = 0.02  # N m s/rad, friction in the ball joints
     gravity: float = 9.81
+    closure_timeconst: float = 0.004  # s, stiffness of the loop-closure constraints (MuJoCo solref; >= 2 timesteps)
     # --- simulation -------------------------------------------------------------------------
     timestep: float = 0.002  # s, physics step
     frame_skip: int = 5  # physics steps per control step: dt = 0.01 s, 100 Hz (source, section 5.1)
@@ -97,7 +98,7 @@ class StewartConfig:
 
     def validate(self) -> None:
         positive = ("base_radius", "platform_radius", "home_height", "leg_stroke", "platform_mass",
-                    "rod_mass", "housing_mass", "f_max", "timestep", "workspace_radius", "max_angle",
+                    "rod_mass", "housing_mass", "f_max", "timestep", "closure_timeconst", "workspace_radius", "max_angle",
                     "obs_pos_scale", "obs_vel_scale", "obs_angle_scale", "obs_angvel_scale",
                     "obs_err_pos_scale", "obs_err_angle_scale", "bonus_tol")
         for name in positive:
@@ -230,7 +231,8 @@ def build_mjcf(cfg: StewartConfig) -> str:
         <site name="tip{i}" pos="0 0 {L0:.6g}" size="0.012"/>
       </body>
     </body>""")
-        eqs.append(f'    <connect name="close{i}" site1="tip{i}" site2="attach{i}"/>')
+        eqs.append(f'    <connect name="close{i}" site1="tip{i}" site2="attach{i}" '
+                   f'solref="{cfg.closure_timeconst:.6g} 1" solimp="0.95 0.99 0.001"/>')
         motors.append(f'    <motor name="leg{i}" joint="slide{i}" gear="{cfg.f_max}" ctrlrange="-1 1" ctrllimited="true"/>')
     sites = "\n".join(f'      <site name="attach{i}" pos="{_f(top[i])}" size="0.012" rgba="0.9 0.7 0.1 1"/>'
                       for i in range(6))
