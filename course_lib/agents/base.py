@@ -1,0 +1,425 @@
+"""The plumbing every agent shares, so that each algorithm module holds only the algorithm.
+
+``Agent`` owns:
+
+- the environments: an env id, instance or factory becomes a ``gymnasium.vector.SyncVectorEnv``
+  of ``config.num_envs`` copies (same-step autoreset: the true final observation of an
+  episode is kept, so a time-limit cut can be bootstrapped);
+- seeding: one ``numpy`` and one ``torch`` generator per agent, seeded from ``config.seed``,
+  and the networks initialised under that seed, so the same seed gives the same log;
+- episode bookkeeping (return, length, success from ``info``) into a ``TrainingLog``;
+- the outer training loop ``learn``: a ``tqdm.auto`` progress bar with the recent return, the
+  user's callback, periodic atomic checkpoints, resuming, and the NaN guard;
+- ``save`` / ``load`` / ``act`` / ``policy``.
+
+An algorithm subclass provides ``build`` (networks and optimisers), ``iteration`` (collect
+some experience and learn from it), ``make_actor`` (the acting network, for
+``load_policy``) and, for off-policy agents, ``explore`` and ``update``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections import defaultdict
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from course_lib.agents.buffers import ReplayBuffer
+from course_lib.agents.checkpoint import (FORMAT, check_compatible, now, read_checkpoint, space_to_dict,
+                                          versions, write_checkpoint)
+from course_lib.agents.logs import TrainingLog
+from course_lib.agents.normalizers import RunningMeanStd
+from course_lib.agents.policy import ActionMap, Policy
+
+
+class TrainingDiverged(FloatingPointError):
+    """A loss or a parameter became NaN or infinite; the message names the step and the quantity."""
+
+
+# ----------------------------------------------------------------------------- configs
+@dataclasses.dataclass
+class AgentConfig:
+    """Settings every agent has. Algorithm configs extend it."""
+
+    seed: int = 0  # seeds the networks, the exploration noise and the environments
+    num_envs: int = 1  # environment copies stepped together (gymnasium.vector.SyncVectorEnv)
+    normalize_obs: bool = False  # running mean/std normaliser (source 001_b84bf64f9b2f86f0.txt, 7.2)
+    obs_clip: float = 10.0  # normalised observations are clipped to +-obs_clip (as in sb3 VecNormalize)
+    torch_threads: int | None = None  # torch.set_num_threads during learn; None leaves it as it is
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first invalid field and what to change."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not np.isfinite(value):
+                self._fail(f.name, "must be a finite number")
+        self._require("num_envs", self.num_envs >= 1, "must be at least 1")
+        self._require("obs_clip", self.obs_clip > 0, "must be positive")
+        self._require("torch_threads", self.torch_threads is None or self.torch_threads >= 1, "must be None or >= 1")
+
+    def _require(self, name: str, ok: bool, what: str) -> None:
+        if not ok:
+            self._fail(name, what)
+
+    def _fail(self, name, what):
+        raise ValueError(f"{type(self).__name__}.{name} = {getattr(self, name)!r} is invalid: it {what}")
+
+    def _positive(self, *names: str) -> None:
+        for n in names:
+            self._require(n, getattr(self, n) > 0, "must be positive")
+
+    def _probability(self, *names: str) -> None:
+        for n in names:
+            self._require(n, 0.0 <= getattr(self, n) <= 1.0, "must lie in [0, 1]")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict):
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"{cls.__name__} has no fields {sorted(unknown)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+# ----------------------------------------------------------------------------- envs
+def make_vector_env(env, num_envs: int) -> tuple[gym.vector.VectorEnv, str]:
+    """An env id, instance or zero-argument factory -> (SyncVectorEnv, env id)."""
+    if isinstance(env, str):
+        fns, env_id = [lambda: gym.make(env)] * num_envs, env
+    elif isinstance(env, gym.Env):
+        env_id = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
+        if num_envs > 1 and env.spec is None:
+            raise ValueError("num_envs > 1 needs an env id or factory to make copies; this env instance has no spec")
+        fns = [lambda: env] + [lambda: gym.make(env.spec)] * (num_envs - 1)
+    elif callable(env):
+        fns, env_id = [env] * num_envs, None
+    else:
+        raise ValueError(f"env must be a gymnasium env id, an env instance or a factory, got {type(env).__name__}")
+    envs = gym.vector.SyncVectorEnv(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    if env_id is None:
+        spec = envs.envs[0].spec
+        env_id = spec.id if spec is not None else type(envs.envs[0].unwrapped).__name__
+    return envs, env_id
+
+
+def _success(infos: dict, i: int):
+    for key in ("is_success", "success"):
+        if key in infos and infos.get("_" + key, np.ones(i + 1, bool))[i]:
+            return bool(infos[key][i])
+    return None
+
+
+# ----------------------------------------------------------------------------- the agent
+class Agent:
+    Config = AgentConfig
+    algo = "agent"
+    action_spaces: tuple[type, ...] = (gym.spaces.Discrete, gym.spaces.Box)
+    wrong_action_space = ""  # what to do instead, for the error message
+
+    def __init__(self, env, config: AgentConfig | None = None):
+        config = self.Config() if config is None else config
+        if not isinstance(config, self.Config):
+            raise ValueError(f"{type(self).__name__} needs a {self.Config.__name__}, got {type(config).__name__}")
+        config.validate()
+        self.config = config
+        self.envs, self.env_id = make_vector_env(env, config.num_envs)
+        self.num_envs = config.num_envs
+        self.observation_space = self.envs.single_observation_space
+        self.action_space = self.envs.single_action_space
+        self._check_spaces()
+        self.obs_dim = self.observation_space.shape[0]
+        self.discrete = isinstance(self.action_space, gym.spaces.Discrete)
+        self.n_actions = int(self.action_space.n) if self.discrete else None
+        self.act_dim = None if self.discrete else self.action_space.shape[0]
+        self.action_shape, self.action_dtype = ((), np.int64) if self.discrete else ((self.act_dim,), np.float32)
+        self.action_map = ActionMap(self.action_space)
+
+        self.rng = np.random.default_rng(config.seed)
+        self.generator = torch.Generator().manual_seed(config.seed)
+        self.obs_rms = RunningMeanStd(self.observation_space.shape, config.obs_clip) if config.normalize_obs else None
+        self.step, self.total_steps = 0, 0
+        self.log = TrainingLog()
+        self._losses: dict[str, list] = defaultdict(list)
+        self._ep_return = np.zeros(self.num_envs)
+        self._ep_length = np.zeros(self.num_envs, int)
+        self._last_checkpoint: tuple[str, int] | None = None
+        self.networks: dict[str, torch.nn.Module] = {}
+        self.optimizers: dict[str, torch.optim.Optimizer] = {}
+        with torch.random.fork_rng():  # seed the initial weights without touching the caller's RNG
+            torch.manual_seed(config.seed)
+            self.build()
+        self.raw_obs = self._check_obs(self.envs.reset(seed=config.seed)[0])
+        if self.obs_rms is not None:
+            self.obs_rms.update(self.raw_obs)
+
+    def _check_spaces(self) -> None:
+        name = type(self).__name__
+        obs = self.observation_space
+        if not isinstance(obs, gym.spaces.Box) or len(obs.shape) != 1:
+            raise ValueError(f"{name} needs a flat Box observation space, but {self.env_id!r} has {obs}; "
+                             "wrap it with gymnasium.wrappers.FlattenObservation")
+        act = self.action_space
+        if not isinstance(act, self.action_spaces) or (isinstance(act, gym.spaces.Box) and len(act.shape) != 1):
+            kinds = " or ".join(f"flat {k.__name__}" for k in self.action_spaces)
+            raise ValueError(f"{name} needs a {kinds} action space, but {self.env_id!r} has {act}. "
+                             f"{self.wrong_action_space}")
+
+    # --- to be provided by each algorithm
+    def build(self) -> None:
+        raise NotImplementedError
+
+    def iteration(self, max_steps: int) -> None:
+        raise NotImplementedError
+
+    @classmethod
+    def make_actor(cls, config, observation_space, action_space) -> torch.nn.Module:
+        raise NotImplementedError
+
+    @property
+    def actor(self) -> torch.nn.Module:
+        return self.networks["actor"]
+
+    def extra_state(self, include_buffer: bool) -> dict:
+        return {}
+
+    def load_extra_state(self, state: dict) -> None:
+        pass
+
+    # --- helpers for the algorithms
+    def normalize(self, raw_obs: np.ndarray) -> np.ndarray:
+        return raw_obs if self.obs_rms is None else self.obs_rms.normalize(raw_obs)
+
+    def obs_tensor(self, raw_obs: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(self.normalize(raw_obs))
+
+    def record(self, name: str, value: torch.Tensor) -> None:
+        """Note a loss (a 0-d tensor); its mean over the iteration goes into the log."""
+        self._losses[name].append(value.detach())
+
+    def _check_obs(self, obs) -> np.ndarray:
+        obs = np.asarray(obs, np.float32)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError(f"env {self.env_id!r} returned a NaN or infinite observation at step {self.step}")
+        return obs
+
+    def env_step(self, actions: np.ndarray):
+        """Step every env with *normalised* actions. Returns (next raw obs, rewards, terminated,
+        truncated, final raw obs) where the final obs is the true next state of an episode
+        that just ended (the next obs is already the first of the new episode)."""
+        obs, rewards, terminated, truncated, infos = self.envs.step(self.action_map(actions))
+        obs, rewards = self._check_obs(obs), rewards.astype(np.float32)
+        if not np.all(np.isfinite(rewards)):
+            raise ValueError(f"env {self.env_id!r} returned a NaN or infinite reward at step {self.step}")
+        self.step += self.num_envs
+        self._ep_return += rewards
+        self._ep_length += 1
+        final = obs
+        done = terminated | truncated
+        if done.any():
+            final = obs.copy()
+            final_info = infos.get("final_info", {})
+            for i in np.flatnonzero(done):
+                final[i] = infos["final_obs"][i]
+                self.log.add_episode(self.step, self._ep_return[i], self._ep_length[i], _success(final_info, i))
+                self._ep_return[i], self._ep_length[i] = 0.0, 0
+        if self.obs_rms is not None:
+            self.obs_rms.update(obs)
+        self.raw_obs = obs
+        return obs, rewards, terminated, truncated, final
+
+    # --- the training loop
+    def learn(self, total_steps: int, callback=None, checkpoint=None, checkpoint_every: int | None = None,
+              resume: bool = False, progress: bool = True) -> TrainingLog:
+        """Train until the agent has taken ``total_steps`` environment steps in all (a resumed
+        agent continues from its step count). Returns the training log.
+
+        - ``callback(agent)`` runs after every iteration; returning ``False`` stops training;
+        - ``checkpoint``: a path; the agent saves there every ``checkpoint_every`` steps
+          (atomically, with the replay memory) and at the end;
+        - ``resume=True``: first load ``checkpoint`` if it exists (same env and config),
+          continuing its step count, optimiser state, normaliser and log.
+        """
+        if not isinstance(total_steps, (int, np.integer)) or total_steps < 0:
+            raise ValueError(f"total_steps must be a non-negative integer, got {total_steps!r}")
+        if checkpoint_every is not None and (checkpoint is None or checkpoint_every <= 0):
+            raise ValueError("checkpoint_every needs a checkpoint path and a positive number of steps")
+        if resume and checkpoint is not None and os.path.exists(checkpoint):
+            self.load_state(checkpoint)
+        if self.config.torch_threads is not None:
+            torch.set_num_threads(self.config.torch_threads)
+        self.total_steps = int(total_steps)
+        last_save = self.step
+        bar = tqdm(total=self.total_steps, initial=min(self.step, self.total_steps), unit="step",
+                   desc=type(self).__name__, disable=not progress, dynamic_ncols=True)
+        try:
+            while self.step < self.total_steps:
+                before = self.step
+                self.iteration(self.total_steps - self.step)
+                self._end_iteration()
+                if checkpoint_every and self.step - last_save >= checkpoint_every:
+                    self.save(checkpoint, include_buffer=True)
+                    last_save = self.step
+                bar.update(min(self.step, self.total_steps) - min(before, self.total_steps))
+                bar.set_postfix(recent_return=f"{self.log.recent_return():.1f}", refresh=False)
+                if callback is not None and callback(self) is False:
+                    break
+        finally:
+            bar.close()
+        if checkpoint is not None:
+            self.save(checkpoint, include_buffer=True)
+        return self.log
+
+    def _end_iteration(self) -> None:
+        """Log the iteration's mean losses, after checking them and every parameter (NaN guard)."""
+        means = {k: torch.stack(v).float().mean().item() for k, v in self._losses.items()}
+        self._losses.clear()
+        where = (f"; the last good checkpoint is {self._last_checkpoint[0]!r} (step {self._last_checkpoint[1]})"
+                 if self._last_checkpoint else "; no checkpoint was written yet")
+        for name, value in means.items():
+            if not np.isfinite(value):
+                raise TrainingDiverged(f"{type(self).__name__}: loss {name!r} became {value} at step {self.step}{where}")
+        for net_name, net in self.networks.items():
+            for p_name, p in net.named_parameters():
+                if not torch.isfinite(p).all():
+                    raise TrainingDiverged(f"{type(self).__name__}: parameter {net_name}.{p_name} became NaN "
+                                           f"or infinite at step {self.step}{where}")
+        self.log.add_losses(self.step, means)
+
+    # --- acting, saving, loading
+    def policy(self) -> Policy:
+        """The current acting network as a ``Policy`` (shares the live weights)."""
+        meta = {"algo": self.algo, "env_id": self.env_id, "step": self.step}
+        return Policy(self.actor, self.observation_space, self.action_space, self.obs_rms, meta, self.config.seed)
+
+    def act(self, obs, deterministic: bool = False):
+        """An environment action for one observation (or a batch), as the env gives it."""
+        return self.policy().act(obs, deterministic)
+
+    def save(self, path, include_buffer: bool = False) -> None:
+        """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
+        data = {
+            "format": FORMAT, "algo": self.algo, "env_id": self.env_id,
+            "observation_space": space_to_dict(self.observation_space),
+            "action_space": space_to_dict(self.action_space),
+            "config": self.config.to_dict(), "step": self.step, "versions": versions(), "saved_at": now(),
+            "actor": self.actor.state_dict(),
+            "obs_rms": None if self.obs_rms is None else self.obs_rms.state_dict(),
+            "log": self.log.to_dict(),
+            "state": {
+                "networks": {k: m.state_dict() for k, m in self.networks.items()},
+                "optimizers": {k: o.state_dict() for k, o in self.optimizers.items()},
+                "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
+                "extra": self.extra_state(include_buffer),
+            },
+        }
+        write_checkpoint(data, path)
+        self._last_checkpoint = (os.fspath(path), self.step)
+
+    def load_state(self, path) -> None:
+        """Restore a checkpoint of this algorithm, env and config into this agent."""
+        data = read_checkpoint(path)
+        if data["algo"] != self.algo:
+            raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent, not {self.algo}")
+        check_compatible(data, self.observation_space, self.action_space, self.env_id, path)
+        mine = self.config.to_dict()
+        diff = sorted(k for k in set(mine) | set(data["config"]) if mine.get(k) != data["config"].get(k))
+        if diff:
+            raise ValueError(f"checkpoint {path!r} was trained with a different config (fields {diff}); "
+                             f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
+        state = data["state"]
+        for k, m in self.networks.items():
+            m.load_state_dict(state["networks"][k])
+        for k, o in self.optimizers.items():
+            o.load_state_dict(state["optimizers"][k])
+        self.rng.bit_generator.state = state["rng"]["numpy"]
+        self.generator.set_state(state["rng"]["torch"])
+        if self.obs_rms is not None:
+            self.obs_rms.load_state_dict(data["obs_rms"])
+        self.load_extra_state(state["extra"])
+        self.log = TrainingLog.from_dict(data["log"])
+        self.step = int(data["step"])
+        self._last_checkpoint = (os.fspath(path), self.step)
+
+    @classmethod
+    def load(cls, path, env=None):
+        """An agent rebuilt from a checkpoint, with its config, on ``env`` (default: its env id)."""
+        data = read_checkpoint(path)
+        if data["algo"] != cls.algo:
+            raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent; load it with {data['algo']}.load")
+        agent = cls(data["env_id"] if env is None else env, cls.Config.from_dict(data["config"]))
+        agent.load_state(path)
+        return agent
+
+    def close(self) -> None:
+        self.envs.close()
+
+
+# ----------------------------------------------------------------------------- off-policy loop
+@dataclasses.dataclass
+class OffPolicyConfig(AgentConfig):
+    """Settings of the replay loop shared by DQN, SAC and TD3."""
+
+    buffer_size: int = 1_000_000  # transitions kept in the replay memory
+    batch_size: int = 256  # transitions per gradient step
+    learning_starts: int = 100  # steps of pure exploration before the first update
+    train_freq: int = 1  # update every train_freq (vector) env steps ...
+    gradient_steps: int = 1  # ... with this many gradient steps
+    gamma: float = 0.99  # discount factor
+
+    def validate(self) -> None:
+        super().validate()
+        self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps")
+        self._require("learning_starts", self.learning_starts >= 0, "must be >= 0")
+        self._require("gamma", 0.0 <= self.gamma <= 1.0, "must lie in [0, 1]")
+
+
+class OffPolicyAgent(Agent):
+    """Act, store the transition, and every ``train_freq`` steps take ``gradient_steps`` updates."""
+
+    Config = OffPolicyConfig
+    chunk_steps = 1000  # env steps per iteration (progress bar, callback, NaN guard, checkpoints)
+
+    def build_replay(self) -> None:
+        c = self.config
+        self.replay = ReplayBuffer(c.buffer_size, self.observation_space.shape, self.action_shape, self.action_dtype)
+
+    def explore(self, raw_obs: np.ndarray) -> np.ndarray:
+        """Normalised actions to take while training."""
+        raise NotImplementedError
+
+    def update(self) -> None:
+        """One gradient step on a replay batch."""
+        raise NotImplementedError
+
+    def after_step(self) -> None:
+        """Per-step bookkeeping (e.g. a hard target-network copy)."""
+
+    def sample(self):
+        """A replay batch (obs, actions, rewards, next_obs, terminated) as tensors."""
+        norm = None if self.obs_rms is None else self.obs_rms.normalize
+        return self.replay.sample(self.config.batch_size, self.rng, norm)
+
+    def iteration(self, max_steps: int) -> None:
+        c = self.config
+        for _ in range(max(1, min(max_steps, self.chunk_steps) // self.num_envs)):
+            obs = self.raw_obs
+            actions = self.explore(obs)
+            _, rewards, terminated, _, final_obs = self.env_step(actions)
+            self.replay.add(obs, actions, rewards, final_obs, terminated)
+            self.after_step()
+            if self.step >= c.learning_starts and (self.step // self.num_envs) % c.train_freq == 0:
+                for _ in range(c.gradient_steps):
+                    self.update()
+
+    def extra_state(self, include_buffer: bool) -> dict:
+        return {"replay": self.replay.state_dict()} if include_buffer else {}
+
+    def load_extra_state(self, state: dict) -> None:
+        if "replay" in state:
+            self.replay.load_state_dict(state["replay"])

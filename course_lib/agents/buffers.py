@@ -1,0 +1,169 @@
+"""Where experience waits to be learned from.
+
+- ``compute_gae`` and ``RolloutBuffer``: one on-policy rollout and its advantages (PPO).
+- ``ReplayBuffer``: a ring of past transitions sampled uniformly (DQN, SAC, TD3).
+- ``SILBuffer``: a ring of past (state, action, discounted return) of finished episodes
+  (self-imitation, source ``002_384f3e69d036e1ed.txt`` section 3.3).
+
+Arrays are preallocated numpy arrays of shape (time, env, ...); batches come out as
+torch tensors that share their memory where they can.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+
+def compute_gae(rewards, values, next_values, terminated, ends, gamma: float, lam: float):
+    """Generalised advantage estimation over a rollout of shape (T, n_envs).
+
+    ``next_values[t]`` is V of the state reached after step t (the true final state when an
+    episode ended there). A terminated step has no future (its bootstrap is masked out); a
+    truncated one (time limit) keeps it. Either way the advantage chain stops at ``ends``:
+
+        delta_t = r_t + gamma * (1 - terminated_t) * V(s_{t+1}) - V(s_t)
+        A_t     = delta_t + gamma * lam * (1 - end_t) * A_{t+1}
+
+    Returns (advantages, returns = advantages + values).
+    """
+    advantages = np.zeros_like(rewards)
+    deltas = rewards + gamma * (1.0 - terminated) * next_values - values
+    carry = gamma * lam * (1.0 - ends)
+    last = np.zeros_like(rewards[0])
+    for t in reversed(range(len(rewards))):
+        last = deltas[t] + carry[t] * last
+        advantages[t] = last
+    return advantages, advantages + values
+
+
+class RolloutBuffer:
+    """One rollout of ``n_steps`` steps in each of ``n_envs`` environments."""
+
+    def __init__(self, n_steps: int, n_envs: int, obs_shape, action_shape, action_dtype):
+        shape = (n_steps, n_envs)
+        self.obs = np.zeros(shape + tuple(obs_shape), np.float32)
+        self.actions = np.zeros(shape + tuple(action_shape), action_dtype)
+        self.rewards = np.zeros(shape, np.float32)
+        self.terminated = np.zeros(shape, np.float32)
+        self.ends = np.zeros(shape, np.float32)  # terminated or truncated
+        # Final observations of episodes cut by a time limit: their value is bootstrapped.
+        self.truncated_obs: list[tuple[int, int, np.ndarray]] = []
+        self.n_steps, self.n_envs = n_steps, n_envs
+
+    def add(self, t, obs, actions, rewards, terminated, truncated, final_obs):
+        self.obs[t], self.actions[t], self.rewards[t] = obs, actions, rewards
+        self.terminated[t], self.ends[t] = terminated, terminated | truncated
+        for i in np.flatnonzero(truncated & ~terminated):
+            self.truncated_obs.append((t, i, final_obs[i]))
+
+    def next_values(self, values: np.ndarray, last_values: np.ndarray, value_fn) -> np.ndarray:
+        """V(s_{t+1}) for every step: the next row of ``values``, the value of the last
+        observation for the final row, and ``value_fn`` of the true final state where a time
+        limit cut an episode (terminated episodes are masked out in ``compute_gae``)."""
+        nxt = np.concatenate([values[1:], last_values[None]], 0)
+        if self.truncated_obs:
+            t, i, final = zip(*self.truncated_obs)
+            nxt[list(t), list(i)] = value_fn(np.stack(final))
+        self.truncated_obs = []
+        return nxt
+
+    def flat(self, *arrays):
+        """(T, n_envs, ...) numpy arrays -> (T * n_envs, ...) torch tensors."""
+        return [torch.from_numpy(np.ascontiguousarray(a).reshape(-1, *a.shape[2:])) for a in arrays]
+
+
+class ReplayBuffer:
+    """A ring of the last ``capacity`` transitions (s, a, r, s', terminated)."""
+
+    def __init__(self, capacity: int, obs_shape, action_shape, action_dtype):
+        self.obs = np.zeros((capacity, *obs_shape), np.float32)
+        self.next_obs = np.zeros((capacity, *obs_shape), np.float32)
+        self.actions = np.zeros((capacity, *action_shape), action_dtype)
+        self.rewards = np.zeros(capacity, np.float32)
+        self.terminated = np.zeros(capacity, np.float32)
+        self.capacity, self.pos, self.size = capacity, 0, 0
+
+    def add(self, obs, actions, rewards, next_obs, terminated) -> None:
+        """Add one transition per environment (arrays with a leading env axis)."""
+        for i in range(len(rewards)):
+            p = self.pos
+            self.obs[p], self.actions[p], self.rewards[p] = obs[i], actions[i], rewards[i]
+            self.next_obs[p], self.terminated[p] = next_obs[i], terminated[i]
+            self.pos = (p + 1) % self.capacity
+            self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, batch_size: int, rng: np.random.Generator, normalize=None):
+        """A uniform batch as torch tensors; ``normalize`` maps raw observations if given
+        (observations are stored raw, so the current normaliser statistics apply)."""
+        idx = rng.integers(0, self.size, batch_size)
+        obs, next_obs = self.obs[idx], self.next_obs[idx]
+        if normalize is not None:
+            obs, next_obs = normalize(obs), normalize(next_obs)
+        return (torch.from_numpy(obs), torch.from_numpy(self.actions[idx]), torch.from_numpy(self.rewards[idx]),
+                torch.from_numpy(next_obs), torch.from_numpy(self.terminated[idx]))
+
+    def state_dict(self) -> dict:
+        n = self.size
+        return {"pos": self.pos, "size": n, **{k: torch.from_numpy(getattr(self, k)[:n].copy())
+                                               for k in ("obs", "next_obs", "actions", "rewards", "terminated")}}
+
+    def load_state_dict(self, state: dict) -> None:
+        n = state["size"]
+        for k in ("obs", "next_obs", "actions", "rewards", "terminated"):
+            getattr(self, k)[:n] = state[k].numpy()
+        self.pos, self.size = state["pos"], n
+
+
+class SILBuffer:
+    """Self-imitation memory: (s, a, R) of finished episodes, R the discounted return from s.
+
+    Rollouts arrive as (T, n_envs) arrays; each environment's unfinished episode waits in
+    ``pending`` until its end arrives in a later rollout, then its returns
+    R_t = r_t + gamma * R_{t+1} are computed backwards and written to the ring.
+    """
+
+    def __init__(self, capacity: int, gamma: float, obs_shape, action_shape, action_dtype):
+        self.obs = np.zeros((capacity, *obs_shape), np.float32)
+        self.actions = np.zeros((capacity, *action_shape), action_dtype)
+        self.returns = np.zeros(capacity, np.float32)
+        self.capacity, self.gamma, self.pos, self.size = capacity, gamma, 0, 0
+        self.pending: dict[int, list] = {}
+
+    def add_rollout(self, obs, actions, rewards, ends) -> None:
+        for i in range(obs.shape[1]):
+            start = 0
+            for t in list(np.flatnonzero(ends[:, i])) + [None]:
+                stop = len(rewards) if t is None else t + 1
+                piece = (obs[start:stop, i], actions[start:stop, i], rewards[start:stop, i])
+                self.pending.setdefault(i, []).append(piece)
+                if t is not None:
+                    self._store(*(np.concatenate(parts) for parts in zip(*self.pending.pop(i))))
+                start = stop
+
+    def _store(self, obs, actions, rewards) -> None:
+        returns = np.zeros(len(rewards), np.float32)
+        running = 0.0
+        for t in reversed(range(len(rewards))):
+            running = rewards[t] + self.gamma * running
+            returns[t] = running
+        idx = (self.pos + np.arange(len(rewards))) % self.capacity
+        self.obs[idx], self.actions[idx], self.returns[idx] = obs, actions, returns
+        self.pos = int((self.pos + len(rewards)) % self.capacity)
+        self.size = min(self.size + len(rewards), self.capacity)
+
+    def sample(self, batch_size: int, rng: np.random.Generator):
+        idx = rng.integers(0, self.size, batch_size)
+        return (torch.from_numpy(self.obs[idx]), torch.from_numpy(self.actions[idx]),
+                torch.from_numpy(self.returns[idx]))
+
+    def state_dict(self) -> dict:
+        n = self.size
+        return {"pos": self.pos, "size": n, "obs": torch.from_numpy(self.obs[:n].copy()),
+                "actions": torch.from_numpy(self.actions[:n].copy()),
+                "returns": torch.from_numpy(self.returns[:n].copy())}
+
+    def load_state_dict(self, state: dict) -> None:
+        n = state["size"]
+        self.obs[:n], self.actions[:n] = state["obs"].numpy(), state["actions"].numpy()
+        self.returns[:n] = state["returns"].numpy()
+        self.pos, self.size = state["pos"], n

@@ -1,0 +1,97 @@
+"""Checkpoint files: what an agent writes with ``save`` and what ``load_policy`` reads.
+
+A checkpoint is a ``torch.save`` of plain data (numbers, strings, lists, dicts, tensors),
+so it loads with ``torch.load(weights_only=True)`` and no pickled code runs. It holds:
+
+- ``format``, ``algo``, ``env_id``, ``observation_space``, ``action_space`` (as dicts),
+  ``config`` (the agent's config as a dict), ``step``, ``versions``, ``saved_at``;
+- ``actor``: the acting network's weights, all ``load_policy`` needs with ``obs_rms``;
+- ``state``: every network's and optimiser's state, the random generators, the training
+  log, and optionally the replay memory, all that ``learn`` needs to resume.
+
+Writes are atomic: the file is written beside the target and renamed over it, so a kill
+during a save leaves the previous checkpoint whole.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import platform
+import tempfile
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+FORMAT = "course_lib.agents/1"
+
+
+def space_to_dict(space: gym.Space) -> dict:
+    if isinstance(space, gym.spaces.Discrete):
+        return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
+    if isinstance(space, gym.spaces.Box):
+        return {"type": "Box", "shape": list(space.shape), "dtype": str(space.dtype),
+                "low": space.low.astype(float).ravel().tolist(), "high": space.high.astype(float).ravel().tolist()}
+    raise ValueError(f"cannot store a {type(space).__name__} space in a checkpoint; only Box and Discrete")
+
+
+def space_from_dict(d: dict) -> gym.Space:
+    if d["type"] == "Discrete":
+        return gym.spaces.Discrete(d["n"], start=d["start"])
+    shape = tuple(d["shape"])
+    return gym.spaces.Box(np.reshape(d["low"], shape), np.reshape(d["high"], shape), shape, np.dtype(d["dtype"]))
+
+
+def versions() -> dict:
+    import course_lib
+
+    return {"course_lib": course_lib.__version__, "torch": str(torch.__version__), "gymnasium": str(gym.__version__),
+            "numpy": str(np.__version__), "python": platform.python_version()}
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def write_checkpoint(data: dict, path) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(data, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)  # atomic on POSIX and Windows
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def read_checkpoint(path) -> dict:
+    """Read and sanity-check a checkpoint; a missing, corrupt or foreign file is a ValueError."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"no checkpoint at {path!r}")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # truncated zip, random bytes, pickled code, ...
+        raise ValueError(f"{path!r} is not a readable course_lib checkpoint (corrupt or truncated?): {e}") from e
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        found = data.get("format") if isinstance(data, dict) else type(data).__name__
+        raise ValueError(f"{path!r} is not a course_lib agent checkpoint (format {found!r}, expected {FORMAT!r})")
+    return data
+
+
+def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path="") -> None:
+    """Refuse a checkpoint made for spaces other than the given environment's."""
+    for name, space in (("observation", observation_space), ("action", action_space)):
+        saved, here = data[f"{name}_space"], space_to_dict(space)
+        if saved != here:
+            raise ValueError(
+                f"checkpoint {path!r} was made for env {data['env_id']!r} whose {name} space is "
+                f"{space_from_dict(saved)}, but this env ({env_id!r}) has {name} space {space}; "
+                "load it with the environment it was trained on")

@@ -1,0 +1,124 @@
+"""Deep Q-Network (Mnih et al., 2015), with an optional Double-DQN target (van Hasselt et al., 2016).
+
+Pseudocode (chapter 04)::
+
+    repeat:
+        with probability epsilon take a random action, else argmax_a Q(s, a)
+        store (s, a, r, s', terminated) in the replay buffer
+        every train_freq steps, gradient_steps times:
+            sample a batch;  y = r + gamma * (1 - terminated) * max_a' Q_target(s', a')
+            (Double DQN:     y = r + gamma * (1 - terminated) * Q_target(s', argmax_a' Q(s', a')))
+            minimise Huber(Q(s, a) - y)
+        every target_update_interval steps: Q_target <- Q
+    epsilon decays linearly from epsilon_start to epsilon_end over exploration_fraction of training
+
+Discrete actions only; a continuous robot needs ``course_lib.envs.wrappers.DiscretizeAction``.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
+from course_lib.agents.networks import DiscreteQNetwork, adam, params_of, polyak_update
+
+
+@dataclasses.dataclass
+class DQNConfig(OffPolicyConfig):
+    """DQN settings. The defaults are rl-baselines3-zoo's tuned CartPole-v1 values, which also
+    suit small robot tasks; ``DQNConfig.underwater()`` is the underwater source's setting."""
+
+    learning_rate: float = 2.3e-3  # Adam step size
+    buffer_size: int = 100_000
+    batch_size: int = 64
+    learning_starts: int = 1000
+    gamma: float = 0.99
+    train_freq: int = 256  # collect this many steps, then ...
+    gradient_steps: int = 128  # ... take this many gradient steps
+    target_update_interval: int = 10  # env steps between target-network updates
+    tau: float = 1.0  # 1: copy the online network; < 1: Polyak averaging
+    epsilon_start: float = 1.0  # exploration probability at the start ...
+    epsilon_end: float = 0.04  # ... decays linearly to this ...
+    exploration_fraction: float = 0.16  # ... over this fraction of the training steps
+    double_dqn: bool = False  # pick the next action with the online net, evaluate it with the target
+    huber: bool = True  # Huber (smooth L1) loss; False: squared error
+    max_grad_norm: float = 10.0  # global gradient-norm clip
+    hidden: tuple[int, ...] = (256, 256)
+    activation: str = "relu"
+
+    def validate(self) -> None:
+        super().validate()
+        self._positive("learning_rate", "target_update_interval", "max_grad_norm")
+        self._probability("tau", "epsilon_start", "epsilon_end", "exploration_fraction")
+        self._require("tau", self.tau > 0, "must be in (0, 1]")
+        self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
+
+    @classmethod
+    def underwater(cls, **overrides) -> "DQNConfig":
+        """The underwater source's DQN settings (003_cda46b6e70bc94c2.txt, table 3): learning
+        rate 0.002, discount factor 0.9, epsilon 0.9. The source does not say how epsilon is
+        used; we read it as the starting exploration rate (as in PyTorch's DQN tutorial,
+        EPS_START = 0.9), decaying to epsilon_end."""
+        return cls(**{**dict(learning_rate=0.002, gamma=0.9, epsilon_start=0.9), **overrides})
+
+
+class DQN(OffPolicyAgent):
+    Config = DQNConfig
+    algo = "DQN"
+    action_spaces = (gym.spaces.Discrete,)
+    wrong_action_space = ("DQN chooses among a finite set of actions: wrap a continuous env with "
+                          "course_lib.envs.wrappers.DiscretizeAction, or use PPO, SAC or TD3.")
+
+    @classmethod
+    def make_actor(cls, c: DQNConfig, observation_space, action_space):
+        return DiscreteQNetwork(observation_space.shape[0], int(action_space.n), c.hidden, c.activation,
+                                epsilon=c.epsilon_end)
+
+    def build(self) -> None:
+        c = self.config
+        self.q = self.networks["actor"] = self.make_actor(c, self.observation_space, self.action_space)
+        self.q_target = self.networks["q_target"] = self.make_actor(c, self.observation_space, self.action_space)
+        self.q_target.load_state_dict(self.q.state_dict())
+        self.optimizers["q"] = adam(self.q.parameters(), c.learning_rate)
+        self.build_replay()
+
+    def epsilon(self) -> float:
+        c = self.config
+        progress = self.step / max(1.0, c.exploration_fraction * self.total_steps)
+        return c.epsilon_start + min(1.0, progress) * (c.epsilon_end - c.epsilon_start)
+
+    def explore(self, raw_obs):
+        explore = self.rng.random(self.num_envs) < self.epsilon()
+        if explore.all():  # no need to evaluate the network
+            return self.rng.integers(0, self.n_actions, self.num_envs)
+        with torch.no_grad():
+            greedy = self.q(self.obs_tensor(raw_obs)).argmax(-1).numpy()
+        return np.where(explore, self.rng.integers(0, self.n_actions, self.num_envs), greedy)
+
+    def update(self) -> None:
+        c = self.config
+        obs, actions, rewards, next_obs, terminated = self.sample()
+        with torch.no_grad():
+            next_q = self.q_target(next_obs)
+            if c.double_dqn:
+                best = self.q(next_obs).argmax(-1, keepdim=True)
+                next_value = next_q.gather(-1, best).squeeze(-1)
+            else:
+                next_value = next_q.max(-1).values
+            target = rewards + c.gamma * (1.0 - terminated) * next_value
+        q_taken = self.q(obs).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+        loss = F.smooth_l1_loss(q_taken, target) if c.huber else F.mse_loss(q_taken, target)
+
+        self.optimizers["q"].zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params_of(self.q), c.max_grad_norm, foreach=True)
+        self.optimizers["q"].step()
+        self.record("q_loss", loss)
+
+    def after_step(self) -> None:
+        if (self.step // self.num_envs) % self.config.target_update_interval == 0:
+            polyak_update(self.q_target, self.q, self.config.tau)

@@ -1,0 +1,215 @@
+"""The networks every agent is built from: an MLP builder, four policies, Q and value nets.
+
+All policies act in a *normalised* action space: a discrete index ``0..n-1``, or a
+vector in ``[-1, 1]^d`` that the agent scales to the environment's bounds. Every
+acting network has the same method ``act(obs, deterministic, generator)``, so that
+``course_lib.load_policy`` can run any of them.
+
+Sampling takes an explicit ``torch.Generator`` (the agent's own), so that a run is
+reproducible whatever else uses torch's global random state.
+"""
+from __future__ import annotations
+
+import math
+import weakref
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "silu": nn.SiLU}
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+def mlp(in_dim: int, hidden: tuple[int, ...], out_dim: int, activation: str = "tanh",
+        orthogonal: bool = False, out_gain: float = 1.0) -> nn.Sequential:
+    """Linear -> activation -> ... -> Linear. ``orthogonal`` uses the PPO initialisation
+    (gain sqrt(2) on hidden layers, ``out_gain`` on the last), as in stable-baselines3."""
+    sizes = (in_dim, *hidden)
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
+    layers.append(nn.Linear(sizes[-1], out_dim))
+    if orthogonal:
+        linears = [m for m in layers if isinstance(m, nn.Linear)]
+        for i, layer in enumerate(linears):
+            nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(linears) - 1 else math.sqrt(2))
+            nn.init.zeros_(layer.bias)
+    return nn.Sequential(*layers)
+
+
+# ----------------------------------------------------------------------------- policies
+class CategoricalPolicy(nn.Module):
+    """pi(a|s) = softmax(logits(s)) over ``n`` discrete actions (PPO on discrete spaces)."""
+
+    def __init__(self, obs_dim: int, n_actions: int, hidden=(64, 64), activation="tanh"):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, n_actions, activation, orthogonal=True, out_gain=0.01)
+
+    def act(self, obs, deterministic=False, generator=None):
+        logits = self.net(obs)
+        if deterministic:
+            return logits.argmax(-1)
+        return torch.multinomial(torch.softmax(logits, -1), 1, generator=generator).squeeze(-1)
+
+    def log_prob_entropy(self, obs, actions):
+        log_p = torch.log_softmax(self.net(obs), -1)
+        entropy = -(log_p.exp() * log_p).sum(-1)
+        return log_p.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1), entropy
+
+
+class GaussianPolicy(nn.Module):
+    """pi(a|s) = N(mean(s), diag(exp(log_std))^2), log_std a learned vector independent of s
+    (PPO on continuous spaces). Samples are unbounded; the agent clips them to [-1, 1]."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden=(64, 64), activation="tanh", log_std_init=0.0):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, act_dim, activation, orthogonal=True, out_gain=0.01)
+        self.log_std = nn.Parameter(torch.full((act_dim,), float(log_std_init)))
+
+    def act(self, obs, deterministic=False, generator=None):
+        mean = self.net(obs)
+        if deterministic:
+            return mean
+        return mean + self.log_std.exp() * torch.randn(mean.shape, generator=generator)
+
+    def log_prob_entropy(self, obs, actions):
+        mean, log_std = self.net(obs), self.log_std
+        z = (actions - mean) / log_std.exp()
+        log_p = (-0.5 * z.pow(2) - log_std - 0.5 * LOG_2PI).sum(-1)
+        entropy = (0.5 + 0.5 * LOG_2PI + log_std).sum().expand(mean.shape[:-1])
+        return log_p, entropy
+
+
+class SquashedGaussianPolicy(nn.Module):
+    """a = tanh(u), u ~ N(mean(s), std(s)^2) (SAC). The tanh keeps actions in [-1, 1]; its
+    log-probability needs the change-of-variables correction in ``squashed_log_prob``."""
+
+    LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # the usual SAC bounds, as in stable-baselines3
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), activation="relu"):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, 2 * act_dim, activation)
+
+    def _mean_log_std(self, obs):
+        mean, log_std = self.net(obs).chunk(2, dim=-1)
+        return mean, log_std.clamp(self.LOG_STD_MIN, self.LOG_STD_MAX)
+
+    def sample(self, obs, generator=None):
+        """A reparameterised sample (gradients flow through it) and its log-probability."""
+        mean, log_std = self._mean_log_std(obs)
+        noise = torch.randn(mean.shape, generator=generator)
+        u = mean + log_std.exp() * noise
+        return torch.tanh(u), squashed_log_prob(u, noise, log_std)
+
+    def act(self, obs, deterministic=False, generator=None):
+        mean, log_std = self._mean_log_std(obs)
+        if deterministic:
+            return torch.tanh(mean)
+        return torch.tanh(mean + log_std.exp() * torch.randn(mean.shape, generator=generator))
+
+
+def squashed_log_prob(u, noise, log_std):
+    """log pi(tanh(u)) = log N(u) - sum log(1 - tanh(u)^2).
+
+    ``noise = (u - mean) / std``. The correction uses the identity
+    log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)), which stays finite for large |u|.
+    """
+    gaussian = (-0.5 * noise.pow(2) - log_std - 0.5 * LOG_2PI).sum(-1)
+    correction = (2.0 * (math.log(2.0) - u - F.softplus(-2.0 * u))).sum(-1)
+    return gaussian - correction
+
+
+class DeterministicActor(nn.Module):
+    """a = tanh(mu(s)) (TD3). Acting stochastically adds Gaussian noise of std ``noise_std``."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), activation="relu", noise_std=0.1):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, act_dim, activation)
+        self.noise_std = noise_std
+
+    def forward(self, obs):
+        return torch.tanh(self.net(obs))
+
+    def act(self, obs, deterministic=False, generator=None):
+        a = self(obs)
+        if deterministic or self.noise_std == 0:
+            return a
+        return (a + self.noise_std * torch.randn(a.shape, generator=generator)).clamp(-1.0, 1.0)
+
+
+# ----------------------------------------------------------------------------- critics
+class DiscreteQNetwork(nn.Module):
+    """Q(s, .) for every discrete action at once (DQN). Acting is greedy, or epsilon-greedy."""
+
+    def __init__(self, obs_dim: int, n_actions: int, hidden=(64, 64), activation="relu", epsilon=0.0):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, n_actions, activation)
+        self.epsilon = epsilon  # used only when acting with deterministic=False
+
+    def forward(self, obs):
+        return self.net(obs)
+
+    def act(self, obs, deterministic=False, generator=None):
+        greedy = self(obs).argmax(-1)
+        if deterministic or self.epsilon == 0:
+            return greedy
+        explore = torch.rand(greedy.shape, generator=generator) < self.epsilon
+        random = torch.randint(self.net[-1].out_features, greedy.shape, generator=generator)
+        return torch.where(explore, random, greedy)
+
+
+class QNetwork(nn.Module):
+    """Q(s, a) for a continuous action (SAC, TD3): the MLP reads [s, a]."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), activation="relu"):
+        super().__init__()
+        self.net = mlp(obs_dim + act_dim, hidden, 1, activation)
+
+    def forward(self, obs, actions):
+        return self.net(torch.cat([obs, actions], -1)).squeeze(-1)
+
+
+class TwinQ(nn.Module):
+    """Two independent Q networks; taking their minimum curbs overestimation (TD3, SAC)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), activation="relu"):
+        super().__init__()
+        self.q1 = QNetwork(obs_dim, act_dim, hidden, activation)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden, activation)
+
+    def forward(self, obs, actions):
+        return self.q1(obs, actions), self.q2(obs, actions)
+
+
+class ValueNetwork(nn.Module):
+    """V(s) (the PPO critic)."""
+
+    def __init__(self, obs_dim: int, hidden=(64, 64), activation="tanh"):
+        super().__init__()
+        self.net = mlp(obs_dim, hidden, 1, activation, orthogonal=True, out_gain=1.0)
+
+    def forward(self, obs):
+        return self.net(obs).squeeze(-1)
+
+
+def adam(params, lr: float, **kwargs) -> torch.optim.Adam:
+    """Adam with the fused kernel: one call updates every tensor, several times faster than the
+    default per-tensor loop for the small networks of robot control (same arithmetic)."""
+    return torch.optim.Adam(params, lr=lr, fused=True, **kwargs)
+
+
+_PARAMS: "weakref.WeakKeyDictionary[nn.Module, list]" = weakref.WeakKeyDictionary()
+
+
+def params_of(module: nn.Module) -> list[torch.Tensor]:
+    """``list(module.parameters())``, remembered: walking the module tree every update is slow."""
+    if module not in _PARAMS:
+        _PARAMS[module] = list(module.parameters())
+    return _PARAMS[module]
+
+
+@torch.no_grad()
+def polyak_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """target <- (1 - tau) target + tau source, for every parameter (tau = 1 copies)."""
+    torch._foreach_lerp_(params_of(target), params_of(source), tau)  # one call for all tensors

@@ -1,0 +1,110 @@
+"""A trained policy on its own: ``policy = course_lib.load_policy("run.pt")``.
+
+``policy.act(obs, deterministic=True)`` takes one observation (or a batch) exactly as the
+environment gives it and returns an action the environment accepts: the observation is
+normalised with the statistics frozen at save time, the network acts in its normalised
+action space, and the action is mapped back to the environment's (Box bounds, or the
+Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the same
+``act``, so ``course_lib.evaluate`` treats both alike.
+"""
+from __future__ import annotations
+
+import importlib
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from course_lib.agents.checkpoint import check_compatible, read_checkpoint, space_from_dict
+from course_lib.agents.normalizers import RunningMeanStd
+
+# Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
+ALGORITHMS = {"DQN": "course_lib.agents.dqn:DQN", "PPO": "course_lib.agents.ppo:PPO",
+              "SAC": "course_lib.agents.sac:SAC", "TD3": "course_lib.agents.td3:TD3"}
+
+
+def agent_class(algo: str):
+    if algo not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {algo!r} in checkpoint; known: {sorted(ALGORITHMS)}")
+    module, _, name = ALGORITHMS[algo].partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+class ActionMap:
+    """Normalised policy actions -> environment actions.
+
+    Box with finite bounds: [-1, 1] maps linearly onto [low, high] (so a non-symmetric box
+    such as [0, 1]^3 works); unbounded Box: passed through; Discrete: index + ``start``.
+    """
+
+    def __init__(self, space: gym.Space):
+        self.space = space
+        self.discrete = isinstance(space, gym.spaces.Discrete)
+        if not self.discrete:
+            self.bounded = bool(np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)))
+            self.low, self.high = space.low.astype(np.float64), space.high.astype(np.float64)
+
+    def __call__(self, a: np.ndarray) -> np.ndarray:
+        if self.discrete:
+            return a.astype(np.int64) + int(self.space.start)
+        if self.bounded:
+            a = self.low + 0.5 * (np.clip(a, -1.0, 1.0) + 1.0) * (self.high - self.low)
+        return a.astype(self.space.dtype)
+
+
+class Policy:
+    """An acting network with its observation normaliser and action map."""
+
+    def __init__(self, actor: torch.nn.Module, observation_space: gym.Space, action_space: gym.Space,
+                 obs_rms: RunningMeanStd | None = None, metadata: dict | None = None, seed: int = 0):
+        self.actor, self.obs_rms = actor, obs_rms
+        self.observation_space, self.action_space = observation_space, action_space
+        self.action_map = ActionMap(action_space)
+        self.metadata = metadata or {}
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def act(self, obs, deterministic: bool = True):
+        obs = np.asarray(obs, dtype=np.float32)
+        shape = self.observation_space.shape
+        single = obs.shape == shape
+        if not single and obs.shape[1:] != shape:
+            raise ValueError(f"observation has shape {obs.shape}; expected {shape} or (batch, *{shape})")
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation contains NaN or infinity")
+        batch = obs[None] if single else obs
+        if self.obs_rms is not None:
+            batch = self.obs_rms.normalize(batch)
+        with torch.no_grad():
+            a = self.actor.act(torch.from_numpy(batch), deterministic, self.generator).numpy()
+        a = self.action_map(a)
+        if single:
+            return int(a[0]) if self.action_map.discrete else a[0]
+        return a
+
+    __call__ = act
+
+    def __repr__(self) -> str:
+        m = self.metadata
+        return f"Policy({m.get('algo', '?')} for {m.get('env_id', '?')}, trained {m.get('step', '?')} steps)"
+
+
+def load_policy(path, env: gym.Env | str | None = None) -> Policy:
+    """Load the policy of a checkpoint written by ``agent.save``. With ``env`` (an instance or
+    an id), refuse a checkpoint made for other observation or action spaces."""
+    data = read_checkpoint(path)
+    obs_space, act_space = space_from_dict(data["observation_space"]), space_from_dict(data["action_space"])
+    if env is not None:
+        env_obj = gym.make(env) if isinstance(env, str) else env
+        check_compatible(data, env_obj.observation_space, env_obj.action_space,
+                         getattr(env_obj.spec, "id", type(env_obj).__name__), path)
+    cls = agent_class(data["algo"])
+    config = cls.Config.from_dict(data["config"])
+    actor = cls.make_actor(config, obs_space, act_space)
+    actor.load_state_dict(data["actor"])
+    actor.eval()
+    obs_rms = None
+    if data.get("obs_rms") is not None:
+        obs_rms = RunningMeanStd(obs_space.shape)
+        obs_rms.load_state_dict(data["obs_rms"])
+    meta = {k: data[k] for k in ("algo", "env_id", "step", "versions", "saved_at")}
+    return Policy(actor, obs_space, act_space, obs_rms, meta, seed=config.seed)

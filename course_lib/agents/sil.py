@@ -1,0 +1,95 @@
+"""Self-imitation learning (Oh et al., 2018) as an add-on to PPO, exactly as the mobile-robot
+source gives it (``002_384f3e69d036e1ed.txt``, section 3.3)::
+
+    after each PPO rollout:
+        split the rollout into episodes; for each finished episode store (s_t, a_t, R_t),
+            R_t = sum_k gamma^k r_{t+k}, in a ring buffer B (about 1e5 transitions)
+        if |B| >= 5000: repeat 10 times:
+            sample a batch of 128 (s, a, R) from B
+            A+   = clip(max(0, R - V(s)), 0, 10)          only better-than-expected actions
+            L_pi = -mean(A+ * log pi(a|s))
+            L_V  = 0.5 * mean((V(s) - clip(R, -200, 200))^2)
+            gradient step on L_pi + 0.5 * L_V (PPO's optimiser, global norm clipped to 0.5)
+        log sil/p, sil/v, sil/n
+
+PPO's own data collection and clipped updates are unchanged. Use it with
+``PPO(env, PPOConfig(sil=SILConfig()))``.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import torch
+
+from course_lib.agents.buffers import SILBuffer
+
+
+@dataclasses.dataclass
+class SILConfig:
+    """Self-imitation settings; every default is the source's (002_384f3e69d036e1ed.txt, 3.3)."""
+
+    gamma: float = 0.99  # discount of the stored returns R_t
+    capacity: int = 100_000  # ring buffer size, "capacity ~1e5 transitions"
+    min_size: int = 5000  # updates start once the buffer holds this many transitions
+    updates_per_rollout: int = 10  # SIL gradient steps after each PPO rollout
+    batch_size: int = 128
+    advantage_clip: float = 10.0  # A+ is clipped to [0, advantage_clip]
+    # The text clips target returns to [-200, 200]; its hyper-parameter list says "return clip = 10".
+    # We follow the text (the equation), which the issue also quotes.
+    return_clip: float = 200.0  # value targets are clipped to [-return_clip, return_clip]
+    value_coef: float = 0.5  # L_SIL = L_pi + value_coef * L_V
+    max_grad_norm: float = 0.5  # global-norm gradient clip
+
+    def validate(self) -> None:
+        for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
+                     "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"SILConfig.{name} = {getattr(self, name)!r} is invalid: it must be positive")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"SILConfig.gamma = {self.gamma!r} is invalid: it must lie in [0, 1]")
+        if not 0 <= self.min_size <= self.capacity:
+            raise ValueError(f"SILConfig.min_size = {self.min_size!r} is invalid: it must lie in [0, capacity]")
+        if self.value_coef < 0:
+            raise ValueError(f"SILConfig.value_coef = {self.value_coef!r} is invalid: it must be >= 0")
+
+
+def sil_losses(log_prob, values, returns, advantage_clip: float, return_clip: float):
+    """The two SIL losses of a batch. Only positive advantages count: an action that did
+    worse than expected (R < V) gets zero weight. The weight is a constant (no gradient
+    flows through V into the policy loss)."""
+    advantage = (returns - values).detach().clamp(0.0, advantage_clip)
+    policy_loss = -(advantage * log_prob).mean()
+    target = returns.clamp(-return_clip, return_clip)
+    value_loss = 0.5 * (values - target).pow(2).mean()
+    return policy_loss, value_loss
+
+
+class SelfImitation:
+    """The SIL stage of one PPO agent: its buffer and its extra updates."""
+
+    def __init__(self, config: SILConfig, agent):
+        self.config, self.agent = config, agent
+        self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
+                                agent.action_shape, agent.action_dtype)
+
+    def add_rollout(self, obs, actions, rewards, ends) -> None:
+        self.buffer.add_rollout(obs, actions, rewards, ends)
+
+    def update(self) -> None:
+        c, agent = self.config, self.agent
+        agent.record("sil/n", torch.tensor(float(self.buffer.size)))
+        if self.buffer.size < c.min_size:
+            return
+        optimizer = agent.optimizers["main"]
+        params = [p for g in optimizer.param_groups for p in g["params"]]
+        for _ in range(c.updates_per_rollout):
+            obs, actions, returns = self.buffer.sample(c.batch_size, agent.rng)
+            log_prob, _ = agent.actor.log_prob_entropy(obs, actions)
+            policy_loss, value_loss = sil_losses(log_prob, agent.critic(obs), returns,
+                                                 c.advantage_clip, c.return_clip)
+            optimizer.zero_grad(set_to_none=True)
+            (policy_loss + c.value_coef * value_loss).backward()
+            torch.nn.utils.clip_grad_norm_(params, c.max_grad_norm, foreach=True)
+            optimizer.step()
+            agent.record("sil/p", policy_loss)
+            agent.record("sil/v", value_loss)
