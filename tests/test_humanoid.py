@@ -157,7 +157,8 @@ def test_observation_layout_at_the_standing_pose():
     assert obs.shape == (61,) and obs.dtype == np.float32
     s = env.obs_slices
     assert np.allclose(obs[s["joint_pos"]], 0.0, atol=1e-6)
-    assert np.allclose(obs[s["gravity"]], (0.0, 0.0, -1.0), atol=1e-6)
+    lean = 0.05  # the keyframe's torso leans 0.05 rad forward (see the model's notes)
+    assert np.allclose(obs[s["gravity"]], (math.sin(lean), 0.0, -math.cos(lean)), atol=1e-4)
     assert np.allclose(obs[s["prev_action"]], 0.0) and obs[s["command"]][0] == 0.0
     action = np.full(N, 0.5, dtype=np.float32)
     obs, *_ = env.step(action)

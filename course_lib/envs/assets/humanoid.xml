@@ -26,7 +26,7 @@
   the step cheap.
 
   Keyframe "stand" is the standing pose (the source's "URDF default"): knees slightly
-  bent, feet flat, arms at the sides.
+  bent, feet flat, arms at the sides, torso leaning 3 degrees forward (see below).
 -->
 <mujoco model="course_humanoid">
   <compiler angle="radian" autolimits="true"/>
@@ -173,15 +173,19 @@
 
   <keyframe>
     <!-- qpos: torso position (3), quaternion (4), then the 18 joints in actuator order.
-         Bent knees: hip pitch -0.2, knee 0.4, ankle pitch -0.2 keeps the feet flat. -->
+         Bent knees (hip pitch -0.25, knee 0.4, ankle pitch -0.2) and the torso pitched
+         0.05 rad forward, so the feet are flat (0.05 - 0.25 + 0.4 - 0.2 = 0). The small
+         forward lean is there because the joints give a little under the robot's weight
+         (PD joints are springs): the robot settles upright with its centre of mass over
+         the ankles, not behind them, which makes it harder to push over backwards. -->
     <key name="stand"
-         qpos="0 0 0.763 1 0 0 0
-               0 0 -0.2 0.4 -0.2 0
-               0 0 -0.2 0.4 -0.2 0
+         qpos="0 0 0.763 0.99969 0 0.025 0
+               0 0 -0.25 0.4 -0.2 0
+               0 0 -0.25 0.4 -0.2 0
                0.1 0.1 0.3
                0.1 -0.1 0.3"
-         ctrl="0 0 -0.2 0.4 -0.2 0
-               0 0 -0.2 0.4 -0.2 0
+         ctrl="0 0 -0.25 0.4 -0.2 0
+               0 0 -0.25 0.4 -0.2 0
                0.1 0.1 0.3
                0.1 -0.1 0.3"/>
   </keyframe>
