@@ -280,6 +280,10 @@ def test_curriculum_weight_and_command_through_reset_options():
     assert sum(env.term_weights[n] for n in rw.STANDING_TERMS) == pytest.approx(0.3)
     with pytest.raises(ValueError):
         env.set_stand_weight(-0.1)
+    env.set_curriculum_progress(0.0)
+    assert env.stand_weight == pytest.approx(0.8)
+    env.set_curriculum_progress(1.0)
+    assert env.stand_weight == pytest.approx(env.config.reward.stand_weight_end)
 
 
 def test_pushes_act_on_the_torso_at_the_set_interval():
@@ -294,7 +298,16 @@ def test_pushes_act_on_the_torso_at_the_set_interval():
     # A push starts every 0.5 s (25 steps at 50 Hz) and lasts 0.1 s (5 steps).
     assert np.allclose(pushed[25:30], 80.0) and np.allclose(pushed[50:55], 80.0)
     assert np.allclose(pushed[:25], 0.0) and np.allclose(pushed[30:50], 0.0)
-    assert np.allclose(HumanoidEnv().data.xfrc_applied, 0.0)  # off by default
+    quiet = HumanoidEnv()  # pushes are off by default
+    quiet.reset(seed=0)
+    for _ in range(60):
+        quiet.step(np.zeros(N))
+    assert np.allclose(quiet.data.xfrc_applied, 0.0)
+    quiet.config.push_interval_s, quiet.config.push_force = 0.2, 40.0  # applies from the next episode
+    quiet.reset(seed=0)
+    for _ in range(11):
+        quiet.step(np.zeros(N))
+    assert np.linalg.norm(quiet.data.xfrc_applied[torso, :3]) == pytest.approx(40.0)
 
 
 def test_rgb_array_render():

@@ -43,6 +43,18 @@ past ``max_tilt``; is cut (truncated) after ``episode_seconds`` (10 s = 500 step
 
 ``info`` holds every reward term (``info["reward_terms"]``), the forward velocity, the
 torso height, the tilt, the foot forces, the command, and a ``fallen`` flag.
+
+Usage::
+
+    import gymnasium as gym, course_lib
+    from course_lib.controllers.pd_stand import PDStandController
+
+    env = gym.make("course_lib/HumanoidStand-v0")          # or HumanoidWalk-v0, Humanoid-v0
+    env = gym.make("course_lib/HumanoidStand-v0", push_interval_s=2.0, push_force=75.0)
+    controller = PDStandController(env)
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(controller.act(obs))
+    env.unwrapped.set_curriculum_progress(0.5)             # walking: shift weight toward walking
 """
 from __future__ import annotations
 
@@ -162,9 +174,8 @@ class HumanoidEnv(gym.Env):
 
         self.set_stand_weight(cfg.stand_weight if cfg.stand_weight is not None
                               else 1.0 if cfg.task == "stand" else cfg.reward.stand_weight_start)
-        self._push_every = int(round(cfg.push_interval_s / self.dt)) if cfg.push_interval_s > 0 else 0
-        self._push_steps = max(1, int(round(cfg.push_duration_s / self.dt)))
         self._renderer = None
+        self._push_every = self._push_steps = self._push_left = 0
         self.command = 0.0
         self.prev_action = np.zeros(n)
         self.steps = 0
@@ -188,6 +199,11 @@ class HumanoidEnv(gym.Env):
             raise ValueError(f"stand_weight must be in [0, 1], got {weight}")
         self.stand_weight = float(weight)
         self.term_weights = rw.term_weights(self.config.reward, self.stand_weight)
+
+    def set_curriculum_progress(self, progress: float) -> None:
+        """Set the curriculum weight from training progress in [0, 1]: 0.8 at 0 (the
+        source's 80% for standing), ``reward.stand_weight_end`` at 1."""
+        self.set_stand_weight(rw.curriculum_stand_weight(progress, self.config.reward))
 
     # -- measurements -------------------------------------------------------------------
     def _gravity_body(self) -> tuple:
@@ -218,6 +234,7 @@ class HumanoidEnv(gym.Env):
         if unknown:
             raise ValueError(f"unknown reset options {sorted(unknown)}; use 'command' or 'stand_weight'")
         cfg, m, d = self.config, self.model, self.data
+        cfg.validate()  # the config may have been edited since the last episode (e.g. pushes)
         mujoco.mj_resetDataKeyframe(m, d, self._key)
         noise = cfg.reset_joint_noise
         if noise > 0:
@@ -239,6 +256,9 @@ class HumanoidEnv(gym.Env):
             self.set_stand_weight(float(options["stand_weight"]))
         self.prev_action = np.zeros(self.n_joints)
         self.steps = 0
+        # Pushes are read from the config here, so a change to it applies from the next episode.
+        self._push_every = int(round(cfg.push_interval_s / self.dt)) if cfg.push_interval_s > 0 else 0
+        self._push_steps = max(1, int(round(cfg.push_duration_s / self.dt)))
         self._push_left = 0
         gravity = self._gravity_body()
         info = {"command": self.command, "torso_height": float(d.qpos[2]), "stand_weight": self.stand_weight}
