@@ -5,6 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PORT ?= 8888
+# Tools the tests start (alembic for nbgrader, jupyter kernels) come from the venv.
+export PATH := $(abspath $(BIN)):$(PATH)
 
 .PHONY: lab test test-fast setup demo release clean
 

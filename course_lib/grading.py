@@ -7,13 +7,20 @@ from Python, for ``python -m course_lib release`` and for the grading tests.
 """
 from __future__ import annotations
 
+import os
 import shutil
+import sys
 from pathlib import Path
 
 from traitlets.config import Config
 
 
 def _api(root: Path, db_url: str | None = None):
+    # nbgrader migrates its gradebook by running the `alembic` command: make the one beside
+    # this Python findable even when the virtual environment is not activated.
+    bin_dir = os.path.dirname(sys.executable)
+    if bin_dir not in os.environ.get("PATH", "").split(os.pathsep):
+        os.environ["PATH"] = bin_dir + os.pathsep + os.environ.get("PATH", "")
     from nbgrader.apps import NbGraderAPI
     from traitlets.config.loader import PyFileConfigLoader
 
