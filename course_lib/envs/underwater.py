@@ -223,7 +223,8 @@ class UnderwaterEnv(gym.Env):
         self.landed = False
         self.landing_speed = 0.0
         self.waypoints = np.zeros((0, 2))
-        self.passed = np.zeros(0, dtype=bool)
+        self._waypoint_list = []
+        self.passed: list[bool] = []
         self.target = (self.config.world_width / 2, self.config.robot_height / 2)
         self.current = (0.0, 0.0)
 
@@ -263,7 +264,8 @@ class UnderwaterEnv(gym.Env):
         fractions = np.arange(1, n + 1) / (n + 1)
         scatter = rng.uniform(-c.waypoint_jitter, c.waypoint_jitter, size=n)
         self.waypoints = start + fractions[:, None] * line + scatter[:, None] * normal
-        self.passed = np.zeros(n, dtype=bool)
+        self._waypoint_list = [tuple(map(float, w)) for w in self.waypoints]  # plain floats for the step loop
+        self.passed = [False] * n
         # The water current: still with probability current_none_prob, else a random direction and strength.
         if rng.random() < c.current_none_prob:
             self.current = (0.0, 0.0)
@@ -271,8 +273,10 @@ class UnderwaterEnv(gym.Env):
             heading, strength = rng.uniform(-math.pi, math.pi), rng.uniform(0.0, c.current_max_speed)
             self.current = (strength * math.cos(heading), strength * math.sin(heading))
         self.throttles = (0.0, 0.0, 0.0)
-        self._potential = self._shaping_potential(*self._measure())
-        return self._observation(), self._info()
+        self._read()
+        distance, speed, tilt = self._measure()
+        self._potential = self._shaping_potential(distance, speed, tilt)
+        return self._observation(), self._info(distance, speed)
 
     # -- physics ----------------------------------------------------------------------
     def _apply_forces(self, throttles):
@@ -292,11 +296,16 @@ class UnderwaterEnv(gym.Env):
                 body.apply_force_at_local_point((throttle * force[0], throttle * force[1]), point)
         return math.hypot(vx, vy)
 
-    def _measure(self):
-        """(distance to the flag, speed, |tilt|) of the robot now."""
+    def _read(self):
+        """Snapshot the body once per step: pymunk attribute reads are the slow part of a step."""
         x, y = self.body.position
         vx, vy = self.body.velocity
-        return math.hypot(self.target[0] - x, self.target[1] - y), math.hypot(vx, vy), abs(_wrap(self.body.angle))
+        self._state = (x, y, vx, vy, _wrap(self.body.angle))
+
+    def _measure(self):
+        """(distance to the flag, speed, |tilt|) of the robot at the last snapshot."""
+        x, y, vx, vy, angle = self._state
+        return math.hypot(self.target[0] - x, self.target[1] - y), math.hypot(vx, vy), abs(angle)
 
     def _shaping_potential(self, distance, speed, tilt):
         c = self.config
@@ -311,6 +320,7 @@ class UnderwaterEnv(gym.Env):
         speed_before = self._apply_forces(throttles)
         self.space.step(c.dt)
         self.steps += 1
+        self._read()
 
         distance, speed, tilt = self._measure()
         if self.landed:  # judge the touchdown by the speed it hit the seabed with, not after the bounce
@@ -320,10 +330,10 @@ class UnderwaterEnv(gym.Env):
         potential = self._shaping_potential(distance, speed, tilt)
         reward = potential - self._potential
         self._potential = potential
-        reward -= sum(t * e for t, e in zip(throttles, self.energy_costs))
+        reward -= throttles[0] * self.energy_costs[0] + throttles[1] * self.energy_costs[1] + throttles[2] * self.energy_costs[2]
         # Waypoints: +waypoint_reward for each one newly passed.
-        x, y = self.body.position
-        for i, (wx, wy) in enumerate(self.waypoints):
+        x, y = self._state[0], self._state[1]
+        for i, (wx, wy) in enumerate(self._waypoint_list):
             if not self.passed[i] and math.hypot(wx - x, wy - y) <= c.waypoint_radius:
                 self.passed[i] = True
                 reward += c.waypoint_reward
@@ -337,29 +347,28 @@ class UnderwaterEnv(gym.Env):
         elif out_of_bounds:
             reward -= c.out_of_bounds_penalty
         truncated = not terminated and self.steps >= c.max_episode_steps
-        info = self._info(out_of_bounds)
+        info = self._info(distance, speed, out_of_bounds)
         return self._observation(), float(reward), bool(terminated), bool(truncated), info
 
     # -- what the agent sees ----------------------------------------------------------
     def _nearest_waypoint_distance(self, x, y):
-        remaining = self.waypoints[~self.passed]
-        if len(remaining) == 0:  # all passed: the flag is the next thing to reach
+        remaining = [math.hypot(wx - x, wy - y) for (wx, wy), done in zip(self._waypoint_list, self.passed) if not done]
+        if not remaining:  # all passed: the flag is the next thing to reach
             return math.hypot(self.target[0] - x, self.target[1] - y)
-        return float(np.min(np.hypot(remaining[:, 0] - x, remaining[:, 1] - y)))
+        return min(remaining)
 
     def _observation(self) -> np.ndarray:
         c = self.config
-        x, y = self.body.position
-        vx, vy = self.body.velocity
-        obs = np.array([
+        x, y, vx, vy, angle = self._state
+        obs = (
             (self.target[0] - x) / (c.world_width / 2),
             (self.target[1] - y) / c.start_height,
             vx / c.obs_velocity_scale,
             vy / c.obs_velocity_scale,
-            _wrap(self.body.angle) / math.pi,
+            angle / math.pi,
             self._nearest_waypoint_distance(x, y) / c.start_height,
-        ], dtype=np.float32)
-        return np.clip(obs, -OBS_BOUND, OBS_BOUND)
+        )
+        return np.array([min(max(v, -OBS_BOUND), OBS_BOUND) for v in obs], dtype=np.float32)
 
     def _crashed(self) -> bool:
         return self.landed and self.landing_speed > self.config.max_landing_speed
@@ -367,17 +376,16 @@ class UnderwaterEnv(gym.Env):
     def _success(self) -> bool:
         c = self.config
         return (self.landed and not self._crashed()
-                and abs(self.body.position[0] - self.target[0]) <= c.target_tolerance
-                and abs(_wrap(self.body.angle)) <= math.radians(c.max_landing_tilt_deg))
+                and abs(self._state[0] - self.target[0]) <= c.target_tolerance
+                and abs(self._state[4]) <= math.radians(c.max_landing_tilt_deg))
 
-    def _info(self, out_of_bounds: bool = False) -> dict:
-        distance, speed, _ = self._measure()
+    def _info(self, distance: float, speed: float, out_of_bounds: bool = False) -> dict:
         return {
             "success": self._success(),
             "crashed": self._crashed(),
             "landed": self.landed,
             "out_of_bounds": bool(out_of_bounds),
-            "waypoints_passed": int(self.passed.sum()),
+            "waypoints_passed": int(sum(self.passed)),
             "landing_speed": float(self.landing_speed if self.landed else speed),
             "distance": float(distance),
         }
@@ -410,9 +418,10 @@ class UnderwaterContinuousEnv(UnderwaterEnv):
             raise ValueError(f"UnderwaterContinuous action must be 3 throttles in [0, 1], got {action!r}") from None
         if a.shape != (3,):
             raise ValueError(f"UnderwaterContinuous action must have shape (3,) [right, bottom, left], got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"UnderwaterContinuous action contains NaN or inf: {a.tolist()}")
-        if a.min() < -1e-6 or a.max() > 1.0 + 1e-6:
-            raise ValueError(f"UnderwaterContinuous throttles must lie in [0, 1], got {a.tolist()}")
-        a = np.clip(a, 0.0, 1.0)  # absorb float32 round-off at the bounds
-        return float(a[0]), float(a[1]), float(a[2])
+        throttles = a.tolist()
+        if not all(math.isfinite(t) for t in throttles):
+            raise ValueError(f"UnderwaterContinuous action contains NaN or inf: {throttles}")
+        if min(throttles) < -1e-6 or max(throttles) > 1.0 + 1e-6:
+            raise ValueError(f"UnderwaterContinuous throttles must lie in [0, 1], got {throttles}")
+        right, bottom, left = (min(max(t, 0.0), 1.0) for t in throttles)  # absorb float32 round-off at the bounds
+        return right, bottom, left
