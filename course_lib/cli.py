@@ -2,6 +2,10 @@
 
 - ``demo``: a short, visible piece of the course for a machine without a browser.
 - ``release``: regenerate the student release ``exercises/`` from ``solutions/`` (nbgrader).
+- ``list``: the robot x algorithm experiments that can be trained.
+- ``train --robot R --algo A [--task T]``: train one experiment, with a progress bar and
+  periodic checkpoints (``--resume`` continues an interrupted run).
+- ``evaluate --robot R --algo A [--task T]``: evaluate its checkpoint with the course's protocol.
 """
 from __future__ import annotations
 
@@ -56,6 +60,45 @@ def release(args) -> int:
     return 0
 
 
+def list_experiments(args) -> int:
+    from course_lib import experiments
+
+    rows = experiments.all_experiments()
+    if not rows:
+        print("no experiments registered yet")
+    for exp in rows:
+        mark = "checkpoint" if exp.checkpoint.exists() else "-"
+        print(f"{exp.robot:10s} {exp.algo:8s} {exp.task or '':6s} {exp.env_id:36s} {exp.total_steps:>10,d} steps  {mark}")
+    return 0
+
+
+def train(args) -> int:
+    from course_lib import experiments
+
+    exp = experiments.get(args.robot, args.algo, args.task)
+    _, record = experiments.train(exp, total_steps=args.steps, seed=args.seed, checkpoint=args.checkpoint,
+                                  resume=args.resume)
+    path = args.checkpoint or exp.checkpoint
+    print(f"trained {exp.name} for {record['total_steps']:,} steps in {record['wall_clock_s']:.0f} s; saved {path}")
+    return 0
+
+
+def evaluate_cmd(args) -> int:
+    from course_lib import experiments
+
+    exp = experiments.get(args.robot, args.algo, args.task)
+    result = experiments.evaluate_checkpoint(exp, args.checkpoint, episodes=args.episodes, seed=args.seed)
+    print(result)
+    return 0
+
+
+def _experiment_args(p, checkpoint_help: str) -> None:
+    p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
+    p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
+    p.add_argument("--task", default=None, help="humanoid task: stand or walk")
+    p.add_argument("--checkpoint", default=None, help=checkpoint_help)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m course_lib", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -68,6 +111,19 @@ def main(argv=None) -> int:
     p.add_argument("assignment", nargs="*", help="assignment ids (default: all under solutions/)")
     p.add_argument("--root", default=".", help="course root holding nbgrader_config.py (default: .)")
     p.set_defaults(func=release)
+    p = sub.add_parser("list", help="the experiments that can be trained")
+    p.set_defaults(func=list_experiments)
+    p = sub.add_parser("train", help="train one robot x algorithm experiment")
+    _experiment_args(p, "where to save (default: course_lib/checkpoints/<robot>_<algo>[_<task>].pt)")
+    p.add_argument("--steps", type=int, default=None, help="training budget (default: the experiment's)")
+    p.add_argument("--seed", type=int, default=None, help="seed (default: the experiment's)")
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint if it exists")
+    p.set_defaults(func=train)
+    p = sub.add_parser("evaluate", help="evaluate a trained experiment's checkpoint")
+    _experiment_args(p, "checkpoint to evaluate (default: the experiment's)")
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--seed", type=int, default=1000, help="first evaluation seed (default 1000, unseen in training)")
+    p.set_defaults(func=evaluate_cmd)
     args = parser.parse_args(argv)
     return args.func(args)
 

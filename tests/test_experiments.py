@@ -1,0 +1,47 @@
+"""The experiment matrix: train, checkpoint with its record, resume, evaluate."""
+import json
+
+import pytest
+
+from course_lib import experiments
+from course_lib.agents import PPOConfig
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    exp = experiments.Experiment(robot="cartpole", algo="ppo", env_id="CartPole-v1",
+                                 config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=2),
+                                 total_steps=1024, notes="test row")
+    experiments.register(exp)
+    yield exp, tmp_path / "cartpole_ppo.pt"
+    experiments._REGISTRY.pop(exp.name, None)
+
+
+def test_train_writes_checkpoint_and_record_then_evaluates(tiny):
+    exp, path = tiny
+    agent, record = experiments.train(exp, checkpoint=path, progress=False)
+    assert path.exists() and agent.step >= 1024
+    saved = json.loads(path.with_suffix(".json").read_text())
+    assert saved["total_steps"] == 1024 and saved["seed"] == 3 and saved["machine"]["cpu_count"]
+    result = experiments.evaluate_checkpoint(exp, path, episodes=3, progress=False)
+    assert result.episodes == 3 and result.mean_return > 0
+
+
+def test_resume_continues_the_step_count(tiny):
+    exp, path = tiny
+    experiments.train(exp, total_steps=512, checkpoint=path, progress=False)
+    agent, _ = experiments.train(exp, total_steps=1024, checkpoint=path, resume=True, progress=False)
+    assert agent.step == 1024
+
+
+def test_unknown_experiment_is_named():
+    with pytest.raises(ValueError, match="no experiment 'nowhere_ppo'"):
+        experiments.get("nowhere", "ppo")
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        experiments.register(experiments.Experiment("x", "a2c", "CartPole-v1", PPOConfig(), 10))
+
+
+def test_missing_checkpoint_says_how_to_make_it(tiny, tmp_path):
+    exp, _ = tiny
+    with pytest.raises(FileNotFoundError, match="python -m course_lib train --robot cartpole --algo ppo"):
+        experiments.evaluate_checkpoint(exp, tmp_path / "none.pt")
