@@ -45,3 +45,14 @@ def test_missing_checkpoint_says_how_to_make_it(tiny, tmp_path):
     exp, _ = tiny
     with pytest.raises(FileNotFoundError, match="python -m course_lib train --robot cartpole --algo ppo"):
         experiments.evaluate_checkpoint(exp, tmp_path / "none.pt")
+
+
+def test_exported_policy_is_small_and_loads(tiny):
+    from course_lib.agents import load_policy
+
+    exp, path = tiny
+    experiments.train(exp, total_steps=256, checkpoint=path, progress=False)
+    full = path.with_name(path.stem + ".run.pt")
+    assert full.exists() and path.stat().st_size < full.stat().st_size
+    policy = load_policy(path, exp.make_env())
+    assert policy.act(exp.make_env().reset(seed=0)[0]) in (0, 1)

@@ -12,8 +12,10 @@ budget. Each robot's module (``underwater.py``, ``mobile.py``, ``stewart.py``,
 
 or ``python -m course_lib train --robot underwater --algo ppo``.
 
-Checkpoints are ``course_lib/checkpoints/<robot>_<algo>[_<task>].pt``; beside each, a
-``.json`` record of the run that made it (machine, budget, seed, wall-clock, evaluation).
+Training keeps its full, resumable checkpoint (networks, optimisers, replay memory) under
+``runs/`` (not committed); the small policy-only file that the notebooks load is exported to
+``course_lib/checkpoints/<robot>_<algo>[_<task>].pt``, with beside it a ``.json`` record of
+the run that made it (machine, budget, seed, wall-clock, evaluation).
 """
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ import gymnasium as gym
 import course_lib  # noqa: F401  (registers the environments)
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
+RUNS_DIR = Path("runs")  # full training checkpoints, relative to where training runs
 ALGOS = ("dqn", "ppo", "ppo_sil", "sac", "td3")
 ROBOT_MODULES = ("underwater", "mobile", "stewart", "humanoid")
 
@@ -66,7 +69,13 @@ class Experiment:
 
     @property
     def checkpoint(self) -> Path:
+        """The policy-only file the notebooks load."""
         return CHECKPOINT_DIR / f"{self.name}.pt"
+
+    @property
+    def run_checkpoint(self) -> Path:
+        """The full, resumable training checkpoint."""
+        return RUNS_DIR / f"{self.name}.pt"
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -112,22 +121,43 @@ def machine() -> dict:
             "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
 
-def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, checkpoint: os.PathLike | None = None,
-          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback=None):
-    """Train ``exp`` (its full budget unless ``total_steps`` is given) and save the checkpoint.
+def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
+    """Copy a training checkpoint without its resumable state: the actor, normaliser, spaces,
+    config and training log, all that ``load_policy`` and the plots need (a few hundred kB)."""
+    from course_lib.agents.checkpoint import read_checkpoint, write_checkpoint
 
-    Saves every ``checkpoint_every`` steps (default: a tenth of the budget) so that an
-    interrupted run resumes with ``resume=True``. Writes ``<checkpoint>.json``, the record
-    of the run. Returns ``(agent, record)``.
+    data = read_checkpoint(full_checkpoint)
+    data["state"] = None
+    write_checkpoint(data, out)
+    return Path(out)
+
+
+def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, checkpoint: os.PathLike | None = None,
+          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback=None,
+          run_checkpoint: os.PathLike | None = None):
+    """Train ``exp`` (its full budget unless ``total_steps`` is given) and export its policy.
+
+    The full checkpoint (``run_checkpoint``, default ``runs/<name>.pt``) is saved every
+    ``checkpoint_every`` steps (default: a tenth of the budget), so an interrupted run resumes
+    with ``resume=True``. The policy-only file goes to ``checkpoint`` (default
+    ``course_lib/checkpoints/<name>.pt``) with ``<checkpoint>.json``, the record of the run.
+    Returns ``(agent, record)``.
     """
     steps = exp.total_steps if total_steps is None else int(total_steps)
     config = exp.config if seed is None else dataclasses.replace(exp.config, seed=seed)
     path = Path(checkpoint) if checkpoint is not None else exp.checkpoint
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if run_checkpoint is not None:
+        run_path = Path(run_checkpoint)
+    elif checkpoint is not None:  # keep the full checkpoint beside a custom policy file
+        run_path = path.with_name(path.stem + ".run.pt")
+    else:
+        run_path = exp.run_checkpoint
+    run_path.parent.mkdir(parents=True, exist_ok=True)
     agent = exp.agent_class()(exp.make_env, config)
     start = time.perf_counter()
-    log = agent.learn(steps, callback=callback, checkpoint=path, checkpoint_every=checkpoint_every or max(steps // 10, 1),
-                      resume=resume, progress=progress)
+    log = agent.learn(steps, callback=callback, checkpoint=run_path,
+                      checkpoint_every=checkpoint_every or max(steps // 10, 1), resume=resume, progress=progress)
+    export_policy(run_path, path)
     record = {
         "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
         "task": exp.task, "total_steps": steps, "seed": config.seed, "wall_clock_s": time.perf_counter() - start,
