@@ -169,7 +169,11 @@ def close_visualizer(vis: meshcat.Visualizer) -> None:
 
 def get_image(vis: meshcat.Visualizer, timeout_s: float = 5.0):
     """``vis.get_image()`` with a timeout: meshcat's own call blocks forever when no browser
-    shows the scene. Raises ``TimeoutError`` instead."""
+    shows the scene. Raises ``TimeoutError`` instead.
+
+    After a timeout the server still waits for a browser before it answers anything
+    else: open ``vis.url()`` to let it finish, or stop it with ``close_visualizer(vis)``.
+    """
     window = vis.window
     if isinstance(window, StaticWindow):
         return window.get_image()
@@ -185,7 +189,8 @@ def get_image(vis: meshcat.Visualizer, timeout_s: float = 5.0):
         window.zmq_socket.close(linger=0)
         window.connect_zmq()  # a REQ socket that missed its reply is unusable: open a fresh one
         raise TimeoutError(f"meshcat get_image got no picture in {timeout_s} s: no browser is showing "
-                           f"{window.web_url}; use render_rgb() for a picture without a browser")
+                           f"{window.web_url} (the server now waits for one; close_visualizer(vis) stops it). "
+                           "Use render_rgb() for a picture without a browser.")
     return Image.open(io.BytesIO(window.zmq_socket.recv()))
 
 
