@@ -48,7 +48,9 @@ class AgentConfig:
     num_envs: int = 1  # environment copies stepped together (gymnasium.vector.SyncVectorEnv)
     normalize_obs: bool = False  # running mean/std normaliser (source 001_b84bf64f9b2f86f0.txt, 7.2)
     obs_clip: float = 10.0  # normalised observations are clipped to +-obs_clip (as in sb3 VecNormalize)
-    torch_threads: int | None = None  # torch.set_num_threads during learn; None leaves it as it is
+    # torch threads while learning (restored afterwards). One is fastest for the small networks
+    # of robot control, and much faster on a busy machine; None leaves torch's setting alone.
+    torch_threads: int | None = 1
 
     def validate(self) -> None:
         """Raise ValueError naming the first invalid field and what to change."""
@@ -251,6 +253,7 @@ class Agent:
             raise ValueError("checkpoint_every needs a checkpoint path and a positive number of steps")
         if resume and checkpoint is not None and os.path.exists(checkpoint):
             self.load_state(checkpoint)
+        threads = torch.get_num_threads()
         if self.config.torch_threads is not None:
             torch.set_num_threads(self.config.torch_threads)
         self.total_steps = int(total_steps)
@@ -271,6 +274,7 @@ class Agent:
                     break
         finally:
             bar.close()
+            torch.set_num_threads(threads)
         if checkpoint is not None:
             self.save(checkpoint, include_buffer=True)
         return self.log

@@ -38,8 +38,9 @@ def space_to_dict(space: gym.Space) -> dict:
 def space_from_dict(d: dict) -> gym.Space:
     if d["type"] == "Discrete":
         return gym.spaces.Discrete(d["n"], start=d["start"])
-    shape = tuple(d["shape"])
-    return gym.spaces.Box(np.reshape(d["low"], shape), np.reshape(d["high"], shape), shape, np.dtype(d["dtype"]))
+    shape, dtype = tuple(d["shape"]), np.dtype(d["dtype"])
+    return gym.spaces.Box(np.reshape(d["low"], shape).astype(dtype), np.reshape(d["high"], shape).astype(dtype),
+                          shape, dtype)
 
 
 def versions() -> dict:

@@ -1,0 +1,334 @@
+"""The agents' contract: configs, spaces, reproducibility, checkpoints, resume, NaN guard.
+
+Every run here is a few hundred steps with tiny networks, so the file stays fast.
+"""
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import course_lib
+from course_lib.agents import (DQN, PPO, SAC, TD3, DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config,
+                               TrainingDiverged, load_policy)
+from course_lib.agents import checkpoint as ckpt_module
+
+TINY = {
+    "PPO": lambda **kw: (PPO, "CartPole-v1", PPOConfig(n_steps=64, num_minibatches=2, num_epochs=2,
+                                                       actor_hidden=(16,), critic_hidden=(16,), **kw)),
+    "PPO+SIL": lambda **kw: (PPO, "Pendulum-v1", PPOConfig(n_steps=100, num_minibatches=2, num_epochs=1,
+                                                           actor_hidden=(16,), critic_hidden=(16,),
+                                                           sil=SILConfig(min_size=200, updates_per_rollout=2,
+                                                                         batch_size=16), **kw)),
+    "DQN": lambda **kw: (DQN, "CartPole-v1", DQNConfig(hidden=(16,), learning_starts=50, train_freq=4,
+                                                       gradient_steps=1, batch_size=16, **kw)),
+    "SAC": lambda **kw: (SAC, "Pendulum-v1", SACConfig(hidden=(16,), learning_starts=50, batch_size=16, **kw)),
+    "TD3": lambda **kw: (TD3, "Pendulum-v1", TD3Config(hidden=(16,), learning_starts=50, batch_size=16, **kw)),
+}
+STEPS = 400
+
+
+def make(name, **kw):
+    cls, env, config = TINY[name](**kw)
+    return cls(env, config)
+
+
+# ----------------------------------------------------------------------------- reproducibility
+@pytest.mark.parametrize("name", list(TINY))
+def test_same_seed_same_log(name):
+    logs = [make(name, seed=3).learn(STEPS, progress=False).to_dict() for _ in range(2)]
+    assert logs[0] == logs[1]
+    assert len(logs[0]["episodes"]["return"]) >= 1 and logs[0]["losses"]
+    other = make(name, seed=4).learn(STEPS, progress=False).to_dict()
+    assert other != logs[0]
+
+
+def test_sil_runs_and_logs_its_diagnostics():
+    log = make("PPO+SIL").learn(STEPS, progress=False)
+    assert {"sil/p", "sil/v", "sil/n"} <= set(log.losses)
+    assert log.losses["sil/n"]["value"][-1] >= 200
+
+
+def test_seeding_does_not_touch_the_global_torch_rng():
+    torch.manual_seed(123)
+    expected = torch.rand(3)
+    torch.manual_seed(123)
+    make("SAC").learn(100, progress=False)
+    torch.testing.assert_close(torch.rand(3), expected)
+
+
+def test_log_records_success_from_info(tmp_path):
+    class Succeeds(gym.Env):
+        observation_space = gym.spaces.Box(-1, 1, (2,))
+        action_space = gym.spaces.Discrete(2)
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            self.t = 0
+            return np.zeros(2, np.float32), {}
+
+        def step(self, action):
+            self.t += 1
+            done = self.t == 5
+            return np.zeros(2, np.float32), 1.0, done, False, {"is_success": bool(action == 1)} if done else {}
+
+    log = PPO(Succeeds(), PPOConfig(n_steps=20, num_minibatches=1, num_epochs=1)).learn(20, progress=False)
+    assert len(log) == 4 and set(log.episodes["success"]) <= {True, False}
+    assert log.episodes["length"] == [5, 5, 5, 5] and log.episodes["return"] == [5.0] * 4
+
+
+def test_callback_sees_the_agent_and_can_stop_training():
+    seen = []
+    agent = make("DQN")
+    agent.learn(5000, callback=lambda a: seen.append(a.step) or len(seen) < 2, progress=False)
+    assert seen == [1000, 2000] and agent.step == 2000
+
+
+# ----------------------------------------------------------------------------- spaces and configs
+class BoxUnitEnv(gym.Env):
+    """A 1-step task with actions in the non-symmetric box [0, 1]^3; it refuses anything outside."""
+
+    observation_space = gym.spaces.Box(-1, 1, (2,))
+    action_space = gym.spaces.Box(0.0, 1.0, (3,))
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        if not self.action_space.contains(np.asarray(action, np.float32)):
+            raise ValueError(f"action {action} outside [0, 1]^3")
+        return np.zeros(2, np.float32), -float(np.sum(action)), True, False, {}
+
+
+@pytest.mark.parametrize("name", ["PPO", "SAC", "TD3"])
+def test_continuous_agents_respect_a_non_symmetric_box(name):
+    cls = {"PPO": PPO, "SAC": SAC, "TD3": TD3}[name]
+    config = cls.Config() if name != "PPO" else PPOConfig(n_steps=64, num_minibatches=2)
+    config.seed = 0
+    if name != "PPO":
+        config.learning_starts, config.hidden, config.batch_size = 20, (16,), 16
+    agent = cls(BoxUnitEnv(), config)
+    agent.learn(200, progress=False)
+    a = agent.act(np.zeros(2), deterministic=False)
+    assert a.shape == (3,) and np.all((a >= 0) & (a <= 1))
+
+
+@pytest.mark.parametrize("config, field", [
+    (lambda: PPOConfig(learning_rate=-1e-3), "learning_rate"),
+    (lambda: PPOConfig(num_minibatches=0), "num_minibatches"),
+    (lambda: PPOConfig(n_steps=8, num_minibatches=16), "num_minibatches"),
+    (lambda: PPOConfig(gamma=1.5), "gamma"),
+    (lambda: PPOConfig(lr_schedule="cosine"), "lr_schedule"),
+    (lambda: PPOConfig(learning_rate=float("nan")), "learning_rate"),
+    (lambda: PPOConfig(sil=SILConfig(batch_size=0)), "batch_size"),
+    (lambda: DQNConfig(epsilon_end=2.0), "epsilon_end"),
+    (lambda: DQNConfig(batch_size=0), "batch_size"),
+    (lambda: SACConfig(tau=0.0), "tau"),
+    (lambda: TD3Config(policy_delay=0), "policy_delay"),
+    (lambda: TD3Config(hidden=(0, 64)), "hidden"),
+])
+def test_invalid_configs_are_refused_by_name(config, field):
+    cfg = config()
+    cls = {PPOConfig: PPO, DQNConfig: DQN, SACConfig: SAC, TD3Config: TD3}[type(cfg)]
+    env = "CartPole-v1" if cls in (PPO, DQN) else "Pendulum-v1"
+    with pytest.raises(ValueError, match=field):
+        cls(env, cfg)
+
+
+def test_wrong_action_space_is_refused_with_what_to_use():
+    with pytest.raises(ValueError, match="DiscretizeAction"):
+        DQN("Pendulum-v1")
+    with pytest.raises(ValueError, match="UnderwaterContinuous"):
+        SAC("CartPole-v1")
+    with pytest.raises(ValueError, match="continuous"):
+        TD3("CartPole-v1")
+    with pytest.raises(ValueError, match="PPOConfig"):
+        PPO("CartPole-v1", DQNConfig())
+
+
+def test_total_steps_must_be_a_non_negative_integer():
+    with pytest.raises(ValueError, match="total_steps"):
+        make("DQN").learn(-5)
+
+
+# ----------------------------------------------------------------------------- checkpoints
+@pytest.mark.parametrize("name", list(TINY))
+def test_checkpoint_round_trip(name, tmp_path):
+    agent = make(name, normalize_obs=True)
+    agent.learn(300, progress=False)
+    path = tmp_path / "run.pt"
+    agent.save(path)
+    policy = course_lib.load_policy(path)
+    obs = np.stack([agent.envs.envs[0].observation_space.sample() for _ in range(8)])
+    np.testing.assert_allclose(policy.act(obs), agent.act(obs, deterministic=True), atol=1e-6)
+    assert policy.act(obs[0]) == pytest.approx(agent.act(obs[0], deterministic=True), abs=1e-6)
+    assert policy.metadata["env_id"] == agent.env_id and policy.metadata["step"] == agent.step
+    assert set(policy.metadata["versions"]) >= {"course_lib", "torch", "gymnasium", "numpy"}
+    np.testing.assert_allclose(policy.obs_rms.mean, agent.obs_rms.mean)
+
+    again = type(agent).load(path)
+    assert again.step == agent.step and again.config == agent.config
+    for k, net in agent.networks.items():
+        for p, q in zip(net.parameters(), again.networks[k].parameters()):
+            torch.testing.assert_close(p, q)
+
+
+def test_policy_act_rejects_bad_observations(tmp_path):
+    agent = make("PPO")
+    agent.save(tmp_path / "run.pt")
+    policy = load_policy(tmp_path / "run.pt")
+    with pytest.raises(ValueError, match="shape"):
+        policy.act(np.zeros(3))
+    with pytest.raises(ValueError, match="NaN"):
+        policy.act(np.array([0.0, np.nan, 0.0, 0.0]))
+
+
+def test_corrupt_checkpoints_get_a_clear_error(tmp_path):
+    agent = make("PPO")
+    good = tmp_path / "good.pt"
+    agent.save(good)
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(os.urandom(2000))
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": torch.zeros(3)}, foreign)
+    for path in (truncated, garbage, foreign):
+        with pytest.raises(ValueError, match="checkpoint"):
+            load_policy(path)
+    with pytest.raises(FileNotFoundError):
+        load_policy(tmp_path / "missing.pt")
+
+
+def test_checkpoint_for_another_env_is_refused(tmp_path):
+    path = tmp_path / "cartpole.pt"
+    make("PPO").save(path)
+    with pytest.raises(ValueError, match="CartPole-v1.*observation space"):
+        load_policy(path, env="Acrobot-v1")
+    with pytest.raises(ValueError, match="observation space"):
+        PPO.load(path, env="Acrobot-v1")
+    with pytest.raises(ValueError, match="holds a PPO agent"):
+        DQN.load(path)
+    other = PPO("CartPole-v1", PPOConfig(actor_hidden=(8,)))
+    with pytest.raises(ValueError, match="actor_hidden"):
+        other.load_state(path)
+
+
+def test_a_kill_during_save_leaves_the_previous_checkpoint_whole(tmp_path, monkeypatch):
+    agent = make("DQN")
+    path = tmp_path / "run.pt"
+    agent.save(path)
+    before = path.read_bytes()
+
+    def dying_save(data, f):
+        f.write(b"half a checkpoint")
+        raise KeyboardInterrupt("killed during save")
+
+    monkeypatch.setattr(ckpt_module.torch, "save", dying_save)
+    agent.learn(200, progress=False)
+    with pytest.raises(KeyboardInterrupt):
+        agent.save(path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert load_policy(path).metadata["step"] == 0
+    assert os.listdir(tmp_path) == ["run.pt"]  # no temporary file left behind
+
+
+# ----------------------------------------------------------------------------- resume
+class Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("name", ["PPO", "SAC"])
+def test_resume_after_interruption(name, tmp_path):
+    path = tmp_path / "run.pt"
+    agent = make(name, normalize_obs=True)
+    every = 128
+    agent.chunk_steps = every  # off-policy: shorter iterations, so that checkpoints come sooner
+    stop_at = 3 * every
+
+    def kill(a):
+        if a.step >= stop_at:
+            raise Killed
+
+    with pytest.raises(Killed):
+        agent.learn(10 * every, callback=kill, checkpoint=path, checkpoint_every=every, progress=False)
+    assert agent.step == stop_at
+
+    resumed = type(agent).load(path)
+    assert resumed.step == stop_at
+    assert resumed.log.to_dict() == agent.log.to_dict()
+    np.testing.assert_allclose(resumed.obs_rms.mean, agent.obs_rms.mean)
+    for k, opt in agent.optimizers.items():
+        for s1, s2 in zip(opt.state_dict()["state"].values(), resumed.optimizers[k].state_dict()["state"].values()):
+            torch.testing.assert_close(s1["exp_avg"], s2["exp_avg"])
+    if name == "SAC":
+        assert resumed.replay.size == agent.replay.size
+        np.testing.assert_array_equal(resumed.replay.obs[: agent.replay.size], agent.replay.obs[: agent.replay.size])
+
+    log = resumed.learn(4 * every, progress=False)
+    assert resumed.step == 4 * every
+    assert log.episodes["return"][: len(agent.log)] == agent.log.episodes["return"]
+    assert max(log.losses[next(iter(log.losses))]["step"]) == 4 * every
+
+
+def test_learn_resume_flag_continues_from_checkpoint(tmp_path):
+    path = tmp_path / "run.pt"
+    make("DQN").learn(1000, checkpoint=path, progress=False)
+    agent = make("DQN")
+    agent.learn(2000, checkpoint=path, resume=True, progress=False)
+    assert agent.step == 2000 and load_policy(path).metadata["step"] == 2000
+
+
+# ----------------------------------------------------------------------------- NaN guard
+def test_nan_stops_training_naming_step_and_quantity_and_keeps_last_checkpoint(tmp_path):
+    path = tmp_path / "run.pt"
+    agent = make("DQN")
+
+    def poison(a):
+        if a.step == 2000:
+            with torch.no_grad():
+                a.q.net[0].weight[0, 0] = float("nan")
+
+    with pytest.raises(TrainingDiverged, match=r"(q_loss|parameter).*step 3000.*run\.pt.*step 2000"):
+        agent.learn(5000, callback=poison, checkpoint=path, checkpoint_every=1000, progress=False)
+    good = load_policy(path)
+    assert good.metadata["step"] == 2000
+    assert all(torch.isfinite(p).all() for p in good.actor.parameters())
+
+
+def test_nan_reward_from_env_is_a_clear_error():
+    class NanReward(gym.Wrapper):
+        def step(self, action):
+            obs, r, te, tr, info = self.env.step(action)
+            return obs, float("nan"), te, tr, info
+
+    agent = PPO(NanReward(gym.make("CartPole-v1")), PPOConfig(n_steps=16, num_minibatches=1))
+    with pytest.raises(ValueError, match="NaN.*reward"):
+        agent.learn(16, progress=False)
+
+
+def test_presets_carry_the_sources_values():
+    h = PPOConfig.humanoid()
+    assert (h.learning_rate, h.lr_schedule, h.entropy_coef, h.gamma, h.gae_lambda, h.num_epochs,
+            h.num_minibatches, h.actor_hidden, h.critic_hidden) == (
+        1e-5, "adaptive", 0.001, 0.994, 0.9, 2, 4, (512, 256, 128), (768, 256, 128))
+    u = DQNConfig.underwater()
+    assert (u.learning_rate, u.gamma, u.epsilon_start) == (0.002, 0.9, 0.9)
+    s = SACConfig()
+    assert (s.hidden, s.learning_rate, s.gamma, s.batch_size, s.buffer_size) == ((256, 256), 3e-4, 0.99, 256, 10**6)
+    sil = SILConfig()
+    assert (sil.capacity, sil.min_size, sil.updates_per_rollout, sil.batch_size, sil.advantage_clip,
+            sil.return_clip, sil.value_coef, sil.max_grad_norm) == (100_000, 5000, 10, 128, 10.0, 200.0, 0.5, 0.5)
+
+
+def test_adaptive_learning_rate_reacts_to_kl():
+    agent = PPO("CartPole-v1", PPOConfig.humanoid(n_steps=64, actor_hidden=(16,), critic_hidden=(16,)))
+    agent.adapt_learning_rate(1.0)  # far above 2 * desired_kl: shrink (but not below the lower bound)
+    assert agent.optimizers["main"].param_groups[0]["lr"] == pytest.approx(1e-5)
+    agent.adapt_learning_rate(0.0)  # far below: grow by the factor
+    assert agent.optimizers["main"].param_groups[0]["lr"] == pytest.approx(1.5e-5)
+    agent.learn(128, progress=False)
+    assert agent.optimizers["main"].param_groups[0]["lr"] != pytest.approx(1.5e-5)

@@ -1,0 +1,207 @@
+"""Unit tests of the agents' pieces against hand-computed cases (fast, no training)."""
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from course_lib.agents.buffers import ReplayBuffer, RolloutBuffer, SILBuffer, compute_gae
+from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, SquashedGaussianPolicy,
+                                        squashed_log_prob, polyak_update, mlp)
+from course_lib.agents.normalizers import RunningMeanStd
+from course_lib.agents.policy import ActionMap
+from course_lib.agents.ppo import clipped_surrogate_loss
+from course_lib.agents.sil import sil_losses
+from course_lib.agents.td3 import smoothed_target_action
+
+
+def col(x):
+    return np.asarray(x, np.float32)[:, None]  # (T,) -> (T, 1 env)
+
+
+# ----------------------------------------------------------------------------- GAE
+def test_gae_hand_computed_with_termination():
+    # gamma = lam = 0.5; the episode terminates at t=1 and a new one starts at t=2.
+    # delta = [1 + .5*1 - .5, 2 + 0 - 1, 3 + .5*4 - 2] = [1, 1, 3]
+    # A2 = 3; A1 = 1 (chain cut); A0 = 1 + .25 * 1 = 1.25
+    adv, ret = compute_gae(col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 9.0, 4.0]),
+                           col([0, 1, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5)
+    np.testing.assert_allclose(adv[:, 0], [1.25, 1.0, 3.0])
+    np.testing.assert_allclose(ret[:, 0], [1.75, 2.0, 5.0])
+
+
+def test_gae_truncation_bootstraps_but_cuts_the_chain():
+    # Same rollout, but t=1 is a time-limit cut whose final state is worth 6:
+    # delta1 = 2 + .5*6 - 1 = 4; A1 = 4; A0 = 1 + .25*4 = 2.
+    adv, _ = compute_gae(col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 6.0, 4.0]),
+                         col([0, 0, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5)
+    np.testing.assert_allclose(adv[:, 0], [2.0, 4.0, 3.0])
+
+
+def test_gae_lambda_one_is_discounted_return_minus_value():
+    r = np.array([1.0, 1.0, 1.0], np.float32)
+    adv, ret = compute_gae(col(r), col([0, 0, 0]), col([0, 0, 0]), col([0, 0, 1]), col([0, 0, 1]), 0.9, 1.0)
+    np.testing.assert_allclose(ret[:, 0], [1 + 0.9 + 0.81, 1 + 0.9, 1], rtol=1e-6)
+
+
+def test_rollout_buffer_bootstraps_truncated_final_obs():
+    buf = RolloutBuffer(3, 1, (2,), (), np.int64)
+    for t in range(3):
+        truncated = np.array([t == 1])
+        buf.add(t, np.zeros((1, 2)), np.zeros(1), np.ones(1), np.array([False]), truncated, np.full((1, 2), 7.0))
+    nxt = buf.next_values(col([1, 2, 3]), np.array([4.0], np.float32), lambda o: o.sum(-1))
+    np.testing.assert_allclose(nxt[:, 0], [2, 14, 4])  # V(final obs) = 7 + 7 from the value function
+
+
+# ----------------------------------------------------------------------------- PPO loss
+def test_clipped_surrogate_hand_computed():
+    ratio = torch.tensor([0.5, 1.5, 1.0, 0.5])
+    adv = torch.tensor([1.0, 1.0, -1.0, -1.0])
+    # min(.5, .8) = .5; min(1.5, 1.2) = 1.2; -1; min(-.5, -.8) = -.8  -> mean = -0.1/4
+    loss = clipped_surrogate_loss(ratio, adv, 0.2)
+    assert loss.item() == pytest.approx(-(0.5 + 1.2 - 1.0 - 0.8) / 4)
+
+
+def test_clipped_surrogate_has_no_gradient_beyond_the_clip():
+    ratio = torch.tensor([1.5, 0.5, 1.1], requires_grad=True)
+    adv = torch.tensor([1.0, -1.0, 1.0])
+    clipped_surrogate_loss(ratio, adv, 0.2).backward()
+    # Moving further in the favoured direction earns nothing; inside the range the gradient is -A/n.
+    np.testing.assert_allclose(ratio.grad.numpy(), [0.0, 0.0, -1 / 3], atol=1e-7)
+
+
+# ----------------------------------------------------------------------------- SIL loss
+def test_sil_keeps_only_positive_advantages():
+    log_prob = torch.tensor([-1.0, -2.0, -0.5], requires_grad=True)
+    values = torch.tensor([2.0, 3.0, 0.0], requires_grad=True)
+    returns = torch.tensor([5.0, 1.0, 100.0])
+    policy_loss, value_loss = sil_losses(log_prob, values, returns, advantage_clip=10.0, return_clip=50.0)
+    # advantages: max(0, 5-2) = 3; max(0, 1-3) = 0; clip(100, 0, 10) = 10
+    assert policy_loss.item() == pytest.approx(-(3 * -1.0 + 0 + 10 * -0.5) / 3)
+    policy_loss.backward(retain_graph=True)
+    np.testing.assert_allclose(log_prob.grad.numpy(), [-1.0, 0.0, -10 / 3], rtol=1e-6)
+    assert values.grad is None  # the advantage weight is a constant for the policy loss
+    # value targets clipped to +-50: 0.5 * mean((2-5)^2, (3-1)^2, (0-50)^2)
+    assert value_loss.item() == pytest.approx(0.5 * (9 + 4 + 2500) / 3)
+
+
+def test_sil_buffer_stores_discounted_returns_of_finished_episodes_only():
+    buf = SILBuffer(100, 0.5, (1,), (), np.int64)
+    obs = np.arange(4, dtype=np.float32).reshape(4, 1, 1)
+    # Episode A spans t=0..1 (ends at t=1); episode B starts at t=2 and is still running.
+    buf.add_rollout(obs, np.zeros((4, 1), np.int64), col([1, 2, 3, 4]), col([0, 1, 0, 0]))
+    assert buf.size == 2
+    np.testing.assert_allclose(buf.returns[:2], [1 + 0.5 * 2, 2])
+    # B ends in the next rollout: its returns include the pending steps.
+    buf.add_rollout(obs[:1], np.zeros((1, 1), np.int64), col([8]), col([1]))
+    assert buf.size == 5
+    np.testing.assert_allclose(buf.returns[2:5], [3 + 0.5 * 4 + 0.25 * 8, 4 + 0.5 * 8, 8])
+
+
+# ----------------------------------------------------------------------------- SAC squashing
+def test_squashed_log_prob_matches_change_of_variables():
+    torch.manual_seed(0)
+    mean, log_std = torch.randn(1000, 3), torch.randn(1000, 3).clamp(-2, 1)
+    noise = torch.randn(1000, 3)
+    u = mean + log_std.exp() * noise
+    ours = squashed_log_prob(u, noise, log_std)
+    base = torch.distributions.Normal(mean, log_std.exp())
+    reference = (base.log_prob(u) - torch.log(1 - torch.tanh(u) ** 2)).sum(-1)
+    ok = torch.tanh(u).abs().max(-1).values < 0.999  # where the naive formula is still accurate
+    torch.testing.assert_close(ours[ok], reference[ok], rtol=1e-4, atol=1e-4)
+
+
+def test_squashed_log_prob_stays_finite_for_saturated_actions():
+    u = torch.tensor([[30.0, -30.0]])
+    value = squashed_log_prob(u, torch.zeros_like(u), torch.zeros_like(u))
+    assert torch.isfinite(value).all()
+    # log(1 - tanh(30)^2) ~ log(4) - 60: the correction adds about 2 * (60 - log 4)
+    assert value.item() == pytest.approx(-math.log(2 * math.pi) + 2 * (60 - math.log(4)), rel=1e-4)
+
+
+def test_squashed_policy_actions_in_bounds_and_deterministic_is_tanh_mean():
+    pi = SquashedGaussianPolicy(3, 2, (16,))
+    obs = torch.randn(64, 3)
+    a, logp = pi.sample(obs, torch.Generator().manual_seed(0))
+    assert a.abs().max() <= 1 and logp.shape == (64,)
+    mean, _ = pi._mean_log_std(obs)
+    torch.testing.assert_close(pi.act(obs, deterministic=True), torch.tanh(mean))
+
+
+# ----------------------------------------------------------------------------- TD3 smoothing
+class Constant(torch.nn.Module):
+    def __init__(self, value):
+        super().__init__()
+        self.value = value
+
+    def forward(self, obs):
+        return torch.full((obs.shape[0], 2), self.value)
+
+
+def test_target_policy_smoothing_noise_is_clipped_and_actions_bounded():
+    g = torch.Generator().manual_seed(0)
+    obs = torch.zeros(20000, 3)
+    a = smoothed_target_action(Constant(0.0), obs, noise_std=10.0, noise_clip=0.5, generator=g)
+    assert a.abs().max().item() == pytest.approx(0.5)  # huge noise, clipped to +-0.5
+    a = smoothed_target_action(Constant(0.0), obs, noise_std=0.2, noise_clip=5.0, generator=g)
+    assert a.std().item() == pytest.approx(0.2, rel=0.05)  # unclipped: the noise std
+    assert a.mean().abs().item() < 0.01
+    a = smoothed_target_action(Constant(0.9), obs, noise_std=0.2, noise_clip=0.5, generator=g)
+    assert a.max().item() == 1.0 and a.min().item() >= 0.4 - 1e-6  # kept inside the action bounds
+
+
+# ----------------------------------------------------------------------------- other pieces
+def test_policies_log_prob_entropy_match_torch_distributions():
+    torch.manual_seed(0)
+    obs = torch.randn(5, 4)
+    cat = CategoricalPolicy(4, 3, (8,))
+    a = cat.act(obs, generator=torch.Generator().manual_seed(1))
+    lp, ent = cat.log_prob_entropy(obs, a)
+    ref = torch.distributions.Categorical(logits=cat.net(obs))
+    torch.testing.assert_close(lp, ref.log_prob(a))
+    torch.testing.assert_close(ent, ref.entropy())
+    gauss = GaussianPolicy(4, 2, (8,), log_std_init=-0.5)
+    a = gauss.act(obs, generator=torch.Generator().manual_seed(1))
+    lp, ent = gauss.log_prob_entropy(obs, a)
+    ref = torch.distributions.Normal(gauss.net(obs), gauss.log_std.exp())
+    torch.testing.assert_close(lp, ref.log_prob(a).sum(-1))
+    torch.testing.assert_close(ent, ref.entropy().sum(-1))
+
+
+def test_running_mean_std_matches_batch_statistics():
+    rng = np.random.default_rng(0)
+    data = rng.normal([5.0, -3.0], [2.0, 0.1], size=(3000, 2))
+    rms = RunningMeanStd((2,))
+    for chunk in np.split(data, 30):
+        rms.update(chunk)
+    np.testing.assert_allclose(rms.mean, data.mean(0), rtol=1e-4)
+    np.testing.assert_allclose(rms.var, data.var(0), rtol=1e-3)
+    z = rms.normalize(data)
+    np.testing.assert_allclose(z.mean(0), 0, atol=1e-3)
+    np.testing.assert_allclose(z.std(0), 1, atol=1e-3)
+
+
+def test_replay_buffer_ring_overwrites_oldest():
+    buf = ReplayBuffer(3, (1,), (), np.int64)
+    for i in range(5):
+        buf.add(np.full((1, 1), i), np.array([i]), np.array([i]), np.full((1, 1), i + 1), np.array([0.0]))
+    assert buf.size == 3 and sorted(buf.rewards.tolist()) == [2, 3, 4]
+    obs, actions, rewards, next_obs, _ = buf.sample(50, np.random.default_rng(0))
+    assert set(rewards.tolist()) <= {2.0, 3.0, 4.0}
+    torch.testing.assert_close(next_obs[:, 0], obs[:, 0] + 1)
+
+
+def test_action_map_scales_non_symmetric_box():
+    amap = ActionMap(gym.spaces.Box(0.0, 1.0, (3,)))
+    np.testing.assert_allclose(amap(np.array([[-1.0, 0.0, 1.0]])), [[0.0, 0.5, 1.0]])
+    np.testing.assert_allclose(amap(np.array([[-5.0, 0.5, 5.0]])), [[0.0, 0.75, 1.0]])  # clipped first
+    assert ActionMap(gym.spaces.Discrete(3, start=2))(np.array([0, 2])).tolist() == [2, 4]
+
+
+def test_polyak_update():
+    a, b = mlp(2, (3,), 1), mlp(2, (3,), 1)
+    before = [p.clone() for p in a.parameters()]
+    polyak_update(a, b, 0.25)
+    for pa, p0, pb in zip(a.parameters(), before, b.parameters()):
+        torch.testing.assert_close(pa, 0.75 * p0 + 0.25 * pb)
