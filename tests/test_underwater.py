@@ -315,3 +315,17 @@ def test_manual_panel_runs_without_a_browser():
     assert panel.info["crashed"] and "crashed" in panel.status.value
     panel.new_episode()
     assert not panel.done and panel.total == 0.0
+
+
+def test_reset_options_set_up_a_chosen_scenario():
+    env = UnderwaterEnv()
+    obs, _ = env.reset(seed=5, options={"target_x": 4.0, "current": (0.3, -0.1)})
+    assert env.target[0] == 4.0 and env.current == (0.3, -0.1)
+    assert obs[0] == pytest.approx((4.0 - 10.0) / 10.0)
+    assert np.all(env.waypoints[:, 0] < 10.0)  # the waypoints follow the flag to the left
+    with pytest.raises(ValueError, match="target_x"):
+        env.reset(seed=5, options={"target_x": 0.5})
+    with pytest.raises(ValueError, match="current"):
+        env.reset(seed=5, options={"current": (np.nan, 0.0)})
+    with pytest.raises(ValueError, match="unknown"):
+        env.reset(seed=5, options={"wind": 1})

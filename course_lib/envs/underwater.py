@@ -248,35 +248,56 @@ class UnderwaterEnv(gym.Env):
         self.landed = True
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``options={"target_x": 4.0, "current": (0.3, 0.0)}`` sets up a chosen
+        scenario; the random draws happen either way, so a seed gives the same rest of the episode."""
         super().reset(seed=seed)
         c = self.config
         self._reset_state()
         self._build_space()
         rng = self.np_random
-        # The flag, and the point where the robot's centre rests when it lands on it.
         x_flag = float(rng.uniform(c.target_margin, c.world_width - c.target_margin))
-        self.target = (x_flag, c.robot_height / 2)
-        # Waypoints evenly spaced on the line from the drop point to the flag, scattered sideways.
-        start = np.array([c.world_width / 2, c.start_height])
-        line = np.array(self.target) - start
-        normal = np.array([-line[1], line[0]]) / np.linalg.norm(line)
         n = int(c.n_waypoints)
-        fractions = np.arange(1, n + 1) / (n + 1)
         scatter = rng.uniform(-c.waypoint_jitter, c.waypoint_jitter, size=n)
-        self.waypoints = start + fractions[:, None] * line + scatter[:, None] * normal
-        self._waypoint_list = [tuple(map(float, w)) for w in self.waypoints]  # plain floats for the step loop
-        self.passed = [False] * n
         # The water current: still with probability current_none_prob, else a random direction and strength.
         if rng.random() < c.current_none_prob:
             self.current = (0.0, 0.0)
         else:
             heading, strength = rng.uniform(-math.pi, math.pi), rng.uniform(0.0, c.current_max_speed)
             self.current = (strength * math.cos(heading), strength * math.sin(heading))
+        x_flag = self._apply_options(options or {}, x_flag)
+        # The flag, and the point where the robot's centre rests when it lands on it.
+        self.target = (x_flag, c.robot_height / 2)
+        # Waypoints evenly spaced on the line from the drop point to the flag, scattered sideways.
+        start = np.array([c.world_width / 2, c.start_height])
+        line = np.array(self.target) - start
+        normal = np.array([-line[1], line[0]]) / np.linalg.norm(line)
+        fractions = np.arange(1, n + 1) / (n + 1)
+        self.waypoints = start + fractions[:, None] * line + scatter[:, None] * normal
+        self._waypoint_list = [tuple(map(float, w)) for w in self.waypoints]  # plain floats for the step loop
+        self.passed = [False] * n
         self.throttles = (0.0, 0.0, 0.0)
         self._read()
         distance, speed, tilt = self._measure()
         self._potential = self._shaping_potential(distance, speed, tilt)
         return self._observation(), self._info(distance, speed)
+
+    def _apply_options(self, options: dict, x_flag: float) -> float:
+        """Override the drawn flag position and current from ``reset(options=...)``; returns the flag's x."""
+        c = self.config
+        unknown = set(options) - {"target_x", "current"}
+        if unknown:
+            raise ValueError(f"unknown Underwater reset options {sorted(unknown)}; use 'target_x' and/or 'current'")
+        if "target_x" in options:
+            x_flag = float(options["target_x"])
+            if not c.target_margin <= x_flag <= c.world_width - c.target_margin:
+                raise ValueError(f"target_x must be in [{c.target_margin}, {c.world_width - c.target_margin}], "
+                                 f"got {x_flag}")
+        if "current" in options:
+            current = np.asarray(options["current"], dtype=np.float64)
+            if current.shape != (2,) or not np.all(np.isfinite(current)):
+                raise ValueError(f"current must be two finite numbers (vx, vy) in m/s, got {options['current']!r}")
+            self.current = (float(current[0]), float(current[1]))
+        return x_flag
 
     # -- physics ----------------------------------------------------------------------
     def _apply_forces(self, throttles):
