@@ -198,7 +198,12 @@ def leg_vectors(position, rpy, base: np.ndarray, top: np.ndarray):
 
 
 def wrap_angle(a):
+    """Angle(s) wrapped into [-pi, pi)."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 # ---------------------------------------------------------------------------------------
@@ -305,6 +310,13 @@ class StewartEnv(gym.Env):
         scales = (cfg.obs_pos_scale, cfg.obs_vel_scale, cfg.obs_angle_scale, cfg.obs_angvel_scale,
                   cfg.obs_err_pos_scale, cfg.obs_err_angle_scale, cfg.obs_pos_scale, cfg.obs_angle_scale)
         self.obs_scale = np.repeat(scales, 3) if cfg.normalize_obs else np.ones(24)
+        self._inv_scale = 1.0 / self.obs_scale
+        self._raw, self._omega = np.zeros(24), np.zeros(3)
+        # The slide joints sit at evenly spaced qpos addresses: a strided view reads them fastest.
+        stride = int(self._slide_adr[1] - self._slide_adr[0])
+        evenly = np.all(np.diff(self._slide_adr) == stride)
+        self._slide_view = slice(int(self._slide_adr[0]), int(self._slide_adr[-1]) + 1, stride) if evenly \
+            else self._slide_adr
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(24,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
 
@@ -378,24 +390,39 @@ class StewartEnv(gym.Env):
         return obs, {"position_error": e_pos, "orientation_error": e_ori, "trajectory": name}
 
     def _observe(self):
-        """Observation, and the position and orientation error norms behind it."""
-        d = self.data
-        pos = d.qpos[0:3] - self.home
-        rpy = quat_to_rpy(d.qpos[3:7])
+        """Observation, and the position and orientation error norms behind it.
+
+        Written for speed (this runs every step): plain floats for the angles and one
+        preallocated buffer, so the env costs little more than the physics.
+        """
+        d, raw = self.data, self._raw
+        qpos = d.qpos
+        raw[0:3] = qpos[0:3]
+        raw[0:3] -= self.home
+        raw[3:6] = d.qvel[0:3]
+        rpy = quat_to_rpy(qpos[3:7].tolist())
+        raw[6:9] = rpy
         # Free-joint angular velocity is in the body frame: rotate it to the world frame.
-        omega = d.xmat[self._platform_body].reshape(3, 3) @ d.qvel[3:6]
+        mujoco.mju_rotVecQuat(self._omega, d.qvel[3:6], qpos[3:7])
+        raw[9:12] = self._omega
         target = self.targets[self.t]
-        err_pos = target[:3] - pos
-        err_ori = wrap_angle(target[3:] - rpy)
-        raw = np.concatenate([pos, d.qvel[0:3], rpy, omega, err_pos, err_ori, target])
-        self._pos, self._rpy = pos, rpy
-        return (raw / self.obs_scale).astype(np.float32), math.sqrt(err_pos @ err_pos), math.sqrt(err_ori @ err_ori)
+        raw[12:15] = target[:3]
+        raw[12:15] -= raw[0:3]
+        tr, tp, ty = target[3:].tolist()
+        err_ori = (_wrap(tr - rpy[0]), _wrap(tp - rpy[1]), _wrap(ty - rpy[2]))
+        raw[15:18] = err_ori
+        raw[18:24] = target
+        e = raw[12:15]
+        e_pos = math.sqrt(e @ e)
+        e_ori = math.sqrt(err_ori[0] ** 2 + err_ori[1] ** 2 + err_ori[2] ** 2)
+        self._rpy = rpy
+        return (raw * self._inv_scale).astype(np.float32), e_pos, e_ori
 
     def _check_action(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (6,):
             raise ValueError(f"Stewart action must have shape (6,), one force command per leg, got shape {a.shape}")
-        if not (np.abs(a) <= 1.0 + 1e-6).all():  # one test catches NaN (every comparison fails) and range
+        if not all(-1.000001 <= v <= 1.000001 for v in a.tolist()):  # also false for NaN
             if not np.isfinite(a).all():
                 raise ValueError(f"Stewart action contains NaN or infinity: {a}")
             raise ValueError(f"Stewart action must lie in [-1, 1] (it is scaled by F_max), got {a}")
@@ -414,7 +441,7 @@ class StewartEnv(gym.Env):
         reward = -cfg.alpha * e_pos**2 - cfg.beta * e_ori**2 - cfg.lam * float(a @ a)
         if e_pos * e_pos + e_ori * e_ori < cfg.bonus_tol**2:
             reward += cfg.bonus
-        terminated = self._unsafe(obs)
+        terminated = self._unsafe()
         if terminated:
             reward += cfg.termination_reward
         truncated = self.t >= cfg.max_episode_steps
@@ -425,15 +452,16 @@ class StewartEnv(gym.Env):
             info["episode_steps"] = self.t
         return obs, float(reward), terminated, truncated, info
 
-    def _unsafe(self, obs) -> bool:
+    def _unsafe(self) -> bool:
         """Left the workspace, tilted too far, hit a stroke end, or the physics blew up."""
         cfg = self.config
-        pos = self._pos
+        pos = self._raw[0:3]
         if pos @ pos > cfg.workspace_radius**2 or max(map(abs, self._rpy)) > cfg.max_angle:
             return True
-        if np.abs(self.data.qpos[self._slide_adr]).max() > self._stroke_limit:
+        limit = self._stroke_limit
+        if not all(-limit <= q <= limit for q in self.data.qpos[self._slide_view].tolist()):
             return True
-        return not np.isfinite(obs).all()
+        return not math.isfinite(self._raw.sum())
 
     # -- pictures ----------------------------------------------------------------------------------
     def render(self):
