@@ -28,7 +28,8 @@ from course_lib.envs.underwater import UnderwaterConfig
 
 @dataclass
 class ScriptedConfig:
-    """Gains of the scripted controller (course choices, tuned by hand on seeds 1000-1099)."""
+    """Gains of the scripted controller (course choices, set by hand and checked on seeds 1000-1099,
+    which the benchmark (seeds 0-99) does not use)."""
 
     cruise_speed: float = 1.0  # m/s along the line to the flag
     approach_gain: float = 0.4  # 1/s: desired speed = min(cruise, min_speed + gain * distance)
