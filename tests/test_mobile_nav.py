@@ -149,6 +149,11 @@ def test_reward_terms():
     assert r == pytest.approx((1.5 - info["distance"]) - 0.01)
     assert not (term or trunc or info["near_obstacle"])
 
+    weighted = open_env(progress_weight=10.0)
+    weighted.reset(seed=0)
+    _, r, *_, info = weighted.step(np.array([1.0, 1.0], np.float32))
+    assert r == pytest.approx(10 * (1.5 - info["distance"]) - 0.01)
+
     env.place_robot(0.5, 0.6 - 0.01 - 0.037 - 0.005, math.pi / 2)  # 5 mm from the top wall, facing it
     _, r, term, _, info = env.step(np.zeros(2, np.float32))
     assert info["near_obstacle"] and not term

@@ -31,6 +31,15 @@ when any ``p_i >= tau = 0.10`` (an obstacle within about 2 cm); +100 on reaching
 goal (``d < 0.10`` m). Episodes end on success or on contact with an obstacle or wall,
 and are truncated at 500 steps (32 s).
 
+**Learning it.** At full wheel speed the robot closes 8.2 mm per step, less than the
+0.01 step cost, so under the source's reward the dense term barely separates driving
+at the goal from standing still, and the +100 must be found by exploration. Normalise
+the observations (the IR values are small: 0.016 at 7 cm, 0.1 at 2 cm); for a short
+training budget, ``progress_weight`` (default 1, the source's) strengthens the shaping
+(``benchmarks/mobile_learnability_probe.py`` measures both). To generalise to the
+held-out maps, training on ``map_set="random"`` (a fresh map per episode) is an option
+beside the source's 5 training maps.
+
 **Maps** (``course_lib.envs.nav_maps``): 5 training maps and 100 held-out test maps
 from disjoint seed ranges, and fresh random ones. Pick with the config
 (``map_set="test", map_index=3``) or per episode with
@@ -45,7 +54,10 @@ Controllers that need more than the observation (the APF's odometry reads ``enco
 get ``info`` through ``course_lib.evaluate``.
 
 **Rendering**: ``render_mode="rgb_array"`` gives a top view (obstacles, goal, robot,
-heading, IR rays coloured by reading) as a uint8 image.
+heading, IR rays coloured by reading) as a uint8 image; ``env.unwrapped.render_rgb()``
+gives it in any render mode. For experiments: ``env.unwrapped.nav_map`` (the current
+map, drawable with ``nav_maps.plot_map``) and ``env.unwrapped.place_robot(x, y, yaw)``
+(move the robot, get the new observation).
 """
 from __future__ import annotations
 
@@ -95,6 +107,7 @@ class MobileNavConfig:
     ir_noise: float = 0.0  # ours: Gaussian noise, std as a fraction of the reading (0: exact)
     # reward and episode
     tau: float = 0.10  # source 3.1: collision-proxy threshold on max p
+    progress_weight: float = 1.0  # source 3.1: the (implicit) 1 in 1 * (d_{t-1} - d_t)
     step_cost: float = 0.01  # source 3.1
     proximity_penalty: float = 10.0  # source 3.1: the 10 in -10 C_t
     success_bonus: float = 100.0  # source 3.1
@@ -329,7 +342,7 @@ class MobileNavEnv(gym.Env):
         obs = self._observe()
         near = self._p.max() >= cfg.tau
         success = self._d < cfg.success_distance
-        reward = (d_prev - self._d) - cfg.step_cost - cfg.proximity_penalty * near
+        reward = cfg.progress_weight * (d_prev - self._d) - cfg.step_cost - cfg.proximity_penalty * near
         reward += cfg.success_bonus * success - cfg.collision_penalty * self._collided
         terminated = bool(success or (self._collided and cfg.terminate_on_collision))
         truncated = bool(self.steps >= cfg.max_steps and not terminated)
