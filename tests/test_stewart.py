@@ -190,7 +190,7 @@ def test_trajectories_start_at_home_and_vary_with_the_seed(name):
     assert a.shape == (1001, 6)
     np.testing.assert_allclose(a[0], 0.0, atol=1e-12)
     assert not np.allclose(a, b)
-    assert np.abs(a[:, :3]).max() < 0.1  # inside the workspace
+    assert np.linalg.norm(a[:, :3], axis=1).max() < 0.8 * StewartConfig().workspace_radius  # well inside
     assert np.abs(np.diff(a, axis=0)).max() < 0.005  # smooth: under 5 mm or 5 mrad per step
 
 
@@ -200,7 +200,7 @@ def test_circle_is_horizontal_one_lap_and_default():
     assert np.allclose(c[:, 2:], 0.0)  # constant height and orientation
     centre = c[:, :2].mean(axis=0)
     r = np.linalg.norm(c[:, :2] - centre, axis=1)
-    assert r.std() < 1e-3 * r.mean() and 0.02 <= r.mean() <= 0.05
+    assert r.std() < 1e-3 * r.mean() and 0.02 <= r.mean() <= 0.04
     np.testing.assert_allclose(c[-1], c[0], atol=1e-9)  # one full circle in 10 s
     assert StewartConfig().trajectory == "circle"
 

@@ -2,7 +2,8 @@
 
 A trajectory is a function of time returning a 6-D pose ``(x, y, z, roll, pitch, yaw)``
 relative to the platform's home pose (metres and radians). Every one starts at the
-home pose at t = 0, so an episode begins with a small tracking error, and each draws
+home pose at t = 0, so an episode begins with a small tracking error, stays within
+8 cm of home (the env's workspace is a 10 cm ball), and draws
 its parameters (size, direction, phase) from the env's random generator, so that the
 agent cannot memorise one path.
 
@@ -25,7 +26,8 @@ class TrajectoryConfig:
     """Ranges that the random trajectory parameters are drawn from (uniformly)."""
 
     duration: float = 10.0  # s; one full circle / figure-eight per 1000-step episode (source, section 5.2)
-    radius: tuple[float, float] = (0.02, 0.05)  # m, circle radius and figure-eight half-width
+    radius: tuple[float, float] = (0.02, 0.04)  # m, circle radius: the far side lies 2r from home
+    eight_size: tuple[float, float] = (0.02, 0.05)  # m, figure-eight half-length
     sine_amplitude: tuple[float, float] = (0.01, 0.04)  # m, sinusoid amplitude along a random direction
     sine_frequency: tuple[float, float] = (0.1, 0.5)  # Hz
     angle_amplitude: tuple[float, float] = (0.0, 0.05)  # rad, orientation part of sinusoid / point-to-point
@@ -33,7 +35,7 @@ class TrajectoryConfig:
     waypoint_box: float = 0.04  # m, waypoints lie in [-box, box]^3 around home
 
     def validate(self) -> None:
-        for name in ("radius", "sine_amplitude", "sine_frequency", "angle_amplitude"):
+        for name in ("radius", "eight_size", "sine_amplitude", "sine_frequency", "angle_amplitude"):
             lo, hi = getattr(self, name)
             if not 0 <= lo <= hi:
                 raise ValueError(f"trajectory range {name} must satisfy 0 <= low <= high, got {(lo, hi)}")
@@ -67,7 +69,7 @@ def circle(t: np.ndarray, rng: np.random.Generator, cfg: TrajectoryConfig) -> np
 
 def figure_eight(t: np.ndarray, rng: np.random.Generator, cfg: TrajectoryConfig) -> np.ndarray:
     """A horizontal figure-eight (lemniscate of Gerono) centred at home, one loop per episode."""
-    a = _uniform(rng, cfg.radius)
+    a = _uniform(rng, cfg.eight_size)
     heading = rng.uniform(0, 2 * np.pi)  # the eight's long axis in the horizontal plane
     w = 2 * np.pi * t / cfg.duration
     u, v = a * np.sin(w), a * np.sin(w) * np.cos(w)
