@@ -111,3 +111,106 @@ def test_domain_randomization_and_pushes_on_mujoco():
     assert info["pushes"] >= 1
     with pytest.raises(ValueError, match="no body named"):
         RandomPushes(gym.make("InvertedPendulum-v5").unwrapped, body="torso")
+
+
+# -- the sim-to-real additions: recipe, normalisation, curriculum, safety -----------------
+from course_lib.envs.wrappers import (CurriculumStage, ObservationNormalization, RandomizationConfig,  # noqa: E402
+                                      SafetyLayer, TrajectoryCurriculum, domain_randomized,
+                                      stewart_near_limits, stewart_safety_layer)
+
+
+def stewart():
+    return gym.make("course_lib/Stewart-v0").unwrapped
+
+
+def test_domain_randomized_stacks_the_recipe():
+    env = domain_randomized(stewart(), RandomizationConfig(push_force=20.0), push_body="platform")
+    names, e = [], env
+    while isinstance(e, gym.Wrapper):
+        names.append(type(e).__name__)
+        e = e.env
+    assert names == ["ObservationNoise", "ActionDelay", "RandomPushes", "DomainRandomization"]
+    _, info = env.reset(seed=3)
+    assert 1 <= info["action_delay"] <= 3
+    with pytest.raises(ValueError, match="delay_steps"):
+        domain_randomized(stewart(), RandomizationConfig(delay_steps=(3, 1)))
+
+
+def test_observation_normalization_learns_then_freezes():
+    env = ObservationNormalization(pendulum())
+    env.reset(seed=0)
+    obs = [env.step(np.array([2.0], np.float32))[0] for _ in range(300)]
+    assert abs(np.mean(obs[-100:], axis=0)).max() < 1.5  # roughly centred by its own statistics
+    env.freeze()
+    mean = env.rms.mean.copy()
+    env.step(np.array([2.0], np.float32))
+    assert np.array_equal(env.rms.mean, mean)
+    with pytest.raises(ValueError, match="Box"):
+        ObservationNormalization(gym.make("FrozenLake-v1"))
+
+
+def test_curriculum_retimes_the_target():
+    env = TrajectoryCurriculum(stewart(), promote_below=None)
+    speeds = []
+    for stage in range(3):
+        env.set_stage(stage)
+        _, info = env.reset(seed=0)
+        targets = env.unwrapped.targets
+        speeds.append(np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1).mean() / env.unwrapped.config.dt)
+        assert info["curriculum_stage"] == ("hold", "slow", "full")[stage]
+    assert speeds[0] == 0.0
+    assert speeds[1] == pytest.approx(0.01, rel=1e-3)  # the source's slow phase, 0.01 m/s
+    assert speeds[2] > speeds[1]
+    env.set_curriculum_progress(1.0)
+    assert env.stage == 2
+    with pytest.raises(ValueError, match="stage"):
+        env.set_stage(3)
+    with pytest.raises(ValueError, match="target-tracking"):
+        TrajectoryCurriculum(pendulum())
+
+
+def test_curriculum_promotes_a_good_controller():
+    from course_lib.controllers.ik_pd import IKPDController
+
+    stages = (CurriculumStage("hold", 0.0), CurriculumStage("full", None))
+    env = TrajectoryCurriculum(gym.make("course_lib/Stewart-v0", max_episode_steps=50), stages=stages,
+                               promote_below=0.05, window=2)
+    controller = IKPDController(env)
+    for episode in range(2):
+        obs, _ = env.reset(seed=episode)
+        controller.reset()
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(controller.act(obs))
+            done = terminated or truncated
+    assert env.stage == 1
+
+
+def test_safety_layer_saves_a_random_policy():
+    rng = np.random.default_rng(0)
+
+    def steps(env):
+        env.reset(seed=0)
+        for t in range(300):
+            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+            if terminated or truncated:
+                break
+        return t + 1, info
+
+    unguarded, _ = steps(gym.make("course_lib/Stewart-v0", max_episode_steps=300))
+    guarded_env = stewart_safety_layer(gym.make("course_lib/Stewart-v0", max_episode_steps=300))
+    guarded, info = steps(guarded_env)
+    assert unguarded < 50 and guarded == 300
+    assert guarded_env.overrides > 0 and "safety_override" in info
+    with pytest.raises(ValueError, match="both"):
+        SafetyLayer(stewart(), monitor=stewart_near_limits())
+    with pytest.raises(ValueError, match="finite"):
+        guarded_env.step(np.full(6, np.nan))
+
+
+def test_safety_layer_clips_force():
+    env = SafetyLayer(stewart(), max_action=0.5)
+    env.reset(seed=0)
+    *_, info = env.step(np.ones(6, np.float32))
+    assert info["safety_clipped"] and np.allclose(env.unwrapped.data.ctrl, 0.5)
+    check_env(SafetyLayer(stewart(), max_action=0.5), skip_render_check=True)

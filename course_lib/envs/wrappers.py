@@ -7,6 +7,12 @@
 - ``ObservationNoise``: Gaussian sensor noise.
 - ``DomainRandomization``: for MuJoCo robots, masses, inertias and friction drawn per episode.
 - ``RandomPushes``: for MuJoCo robots, random external forces on a body.
+- ``domain_randomized``: the source's full randomisation recipe (7.5) as one stack of the above.
+- ``ObservationNormalization``: running mean/std of the observation, frozen for deployment.
+- ``TrajectoryCurriculum``: the Stewart platform's three phases (7.4): hold a point, a slow
+  trajectory, full speed with noise.
+- ``SafetyLayer``: clips the force command and hands control to a safe fallback near the
+  workspace limits (section 8: "safety layers ... override the RL policy").
 
 Each one draws its randomness from the wrapped env's seeded generator, so ``reset(seed=...)``
 still makes a run reproducible.
@@ -14,6 +20,7 @@ still makes a run reproducible.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 from collections import deque
 
 import gymnasium as gym
@@ -80,7 +87,11 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
 
 
 class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
-    """a_sent = alpha * a_sent_prev + (1 - alpha) * a_policy: alpha 0 is no filter, near 1 is sluggish."""
+    """a_sent = alpha * a_sent_prev + (1 - alpha) * a_policy: alpha 0 is no filter, near 1 is sluggish.
+
+    The source (001, 7.3) writes the same filter with its alpha on the *new* action,
+    ``a_applied = alpha_src * a_policy + (1 - alpha_src) * a_prev``: ``alpha = 1 - alpha_src``.
+    """
 
     def __init__(self, env, alpha: float = 0.5):
         RecordConstructorArgs.__init__(self, alpha=alpha)
@@ -259,3 +270,270 @@ class RandomPushes(gym.Wrapper, RecordConstructorArgs):
                 data.xfrc_applied[self.body] = 0.0
         obs, reward, terminated, truncated, info = result
         return obs, reward, terminated, truncated, dict(info, pushing=self._left > 0, pushes=self.pushes)
+
+
+# ----------------------------------------------------------------------------- the source's recipe
+@dataclass
+class RandomizationConfig:
+    """Domain randomisation as the Stewart source lists it (001, section 7.5).
+
+    The source names the quantities and gives two numbers (mass and inertia +-20%, delay
+    1-3 steps); the rest are the course's choices, in the units of the robot's observation
+    and in newtons.
+    """
+
+    mass_range: float = 0.2  # source 7.5: "Mass & inertia: +-20% variation"
+    friction_range: tuple[float, float] = (0.7, 1.3)  # source: "random friction coefficients" (no values given)
+    obs_noise_std: float = 0.01  # source: "Gaussian noise on position/velocity readings" (no value given)
+    delay_steps: tuple[int, int] = (1, 3)  # source 7.5: "Random 1-3 step delay in action execution"
+    push_force: float = 0.0  # N; source: "Random perturbations during trajectory" (0: no pushes)
+    push_interval: int = 100  # mean steps between pushes
+    push_duration: int = 5  # steps each push lasts
+
+    def validate(self) -> None:
+        if not 0 <= self.mass_range < 1:
+            raise ValueError(f"mass_range must be in [0, 1), got {self.mass_range}")
+        lo, hi = self.delay_steps
+        if not 0 <= lo <= hi:
+            raise ValueError(f"delay_steps must be (min, max) with 0 <= min <= max, got {self.delay_steps}")
+        if self.obs_noise_std < 0 or self.push_force < 0:
+            raise ValueError("obs_noise_std and push_force must be non-negative")
+
+
+def domain_randomized(env, config: RandomizationConfig | None = None, push_body: str | int = 1) -> gym.Env:
+    """``env`` wrapped in the full recipe: physics drawn per episode, pushes on ``push_body``,
+    a random 1-3 step delay, then sensor noise (outermost: the agent sees noisy readings)."""
+    c = config or RandomizationConfig()
+    c.validate()
+    env = DomainRandomization(env, mass_range=c.mass_range, friction_range=c.friction_range)
+    if c.push_force > 0:
+        env = RandomPushes(env, body=push_body, force=c.push_force, interval=c.push_interval,
+                           duration=c.push_duration)
+    if c.delay_steps[1] > 0:
+        env = ActionDelay(env, delay=tuple(c.delay_steps))
+    if c.obs_noise_std > 0:
+        env = ObservationNoise(env, std=c.obs_noise_std)
+    return env
+
+
+# ----------------------------------------------------------------------------- normalisation
+class ObservationNormalization(gym.ObservationWrapper, RecordConstructorArgs):
+    """(obs - mean) / std, clipped, with a running mean and variance (source 001, 7.2).
+
+    While ``update`` is true every observation refines the statistics; ``freeze()`` stops
+    that, which is what a deployed policy needs: a real robot's controller must not drift
+    with what it happens to see. (The course's agents normalise inside themselves, see
+    ``course_lib.agents.normalizers``; this wrapper is for any other learner or a controller.)
+    """
+
+    def __init__(self, env, clip: float = 10.0, update: bool = True):
+        RecordConstructorArgs.__init__(self, clip=clip, update=update)
+        super().__init__(env)
+        if not isinstance(env.observation_space, spaces.Box):
+            raise ValueError(f"ObservationNormalization needs a Box observation space, got {env.observation_space}")
+        if not clip > 0:
+            raise ValueError(f"clip must be positive, got {clip}")
+        from course_lib.agents.normalizers import RunningMeanStd
+
+        self.rms = RunningMeanStd(env.observation_space.shape, clip=clip)
+        self.update = update
+        self.observation_space = spaces.Box(-clip, clip, env.observation_space.shape, np.float32)
+
+    def freeze(self) -> None:
+        self.update = False
+
+    def observation(self, observation):
+        obs = np.asarray(observation, dtype=np.float64)
+        if self.update:
+            self.rms.update(obs[None])
+        return self.rms.normalize(obs)
+
+
+# ----------------------------------------------------------------------------- curriculum
+@dataclass(frozen=True)
+class CurriculumStage:
+    """One phase of a trajectory curriculum.
+
+    ``speed``: the target's mean speed in m/s; 0 holds the start point, ``None`` plays the
+    trajectory at its own speed. ``obs_noise_std``: sensor noise in observation units.
+    """
+
+    name: str
+    speed: float | None
+    obs_noise_std: float = 0.0
+
+
+# The source's three phases (001, section 7.4): "Point stabilization", "Slow trajectory ...
+# at low speed (0.01 m/s)", "Full speed + noise ... disturbances and observation noise".
+STEWART_STAGES = (CurriculumStage("hold", 0.0),
+                  CurriculumStage("slow", 0.01),  # source 7.4: 0.01 m/s
+                  CurriculumStage("full", None, obs_noise_std=0.05))  # noise: course's choice (0.5 mm of error)
+
+
+class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
+    """Stage the Stewart platform's target trajectory from easy to hard.
+
+    After the env draws an episode's trajectory, this wrapper re-times it: stage "hold"
+    freezes the target at its start, "slow" stretches time so that the target moves at
+    ``speed`` m/s on average (never faster than the original), "full" keeps it and adds
+    sensor noise. With ``promote_below`` (m), the stage advances by itself once the RMS
+    position error of the last ``window`` episodes averages below it; ``set_stage`` and
+    ``set_curriculum_progress`` set it by hand. ``info["curriculum_stage"]`` names the stage.
+    """
+
+    def __init__(self, env, stages=STEWART_STAGES, stage: int = 0, promote_below: float | None = 0.005,
+                 window: int = 10):
+        RecordConstructorArgs.__init__(self, stages=stages, stage=stage, promote_below=promote_below, window=window)
+        super().__init__(env)
+        base = env.unwrapped
+        if not hasattr(base, "targets") or not hasattr(base, "config") or not hasattr(base.config, "dt"):
+            raise ValueError(f"TrajectoryCurriculum needs a target-tracking env like Stewart-v0, got {type(base).__name__}")
+        if len(stages) == 0:
+            raise ValueError("TrajectoryCurriculum needs at least one stage")
+        if window < 1:
+            raise ValueError(f"window must be at least 1, got {window}")
+        self.stages = tuple(stages)
+        self.promote_below, self.window = promote_below, window
+        self.set_stage(stage)
+
+    def set_stage(self, stage: int) -> None:
+        if not 0 <= stage < len(self.stages):
+            raise ValueError(f"stage must be in 0..{len(self.stages) - 1}, got {stage}")
+        self.stage = int(stage)
+        self._errors = deque(maxlen=self.window)
+
+    def set_curriculum_progress(self, progress: float) -> None:
+        """Progress in [0, 1] -> stage: the stages share the range equally."""
+        if not 0.0 <= progress <= 1.0:
+            raise ValueError(f"curriculum progress must be in [0, 1], got {progress}")
+        self.set_stage(min(int(progress * len(self.stages)), len(self.stages) - 1))
+
+    def _retime(self) -> None:
+        base, stage = self.env.unwrapped, self.stages[self.stage]
+        targets = base.targets
+        if stage.speed is None:
+            return
+        if stage.speed == 0.0:
+            targets[:] = targets[0]
+            return
+        steps = np.linalg.norm(np.diff(targets[:, :3], axis=0), axis=1)
+        own_speed = steps.mean() / base.config.dt
+        if own_speed <= stage.speed:
+            return
+        # Sample the same path at a slower clock: step t of the episode shows time t * factor.
+        t = np.arange(len(targets)) * (stage.speed / own_speed)
+        index = np.arange(len(targets))
+        targets[:] = np.stack([np.interp(t, index, targets[:, k]) for k in range(targets.shape[1])], axis=1)
+
+    def _noisy(self, obs):
+        std = self.stages[self.stage].obs_noise_std
+        if std == 0.0:
+            return obs
+        noise = self.env.unwrapped.np_random.normal(size=np.shape(obs)) * std
+        return (obs + noise).astype(self.observation_space.dtype)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._sq_error, self._steps = 0.0, 0
+        self._retime()  # step 0's target is unchanged, so the first observation stays valid
+        return self._noisy(obs), dict(info, curriculum_stage=self.stages[self.stage].name)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info, curriculum_stage=self.stages[self.stage].name)
+        self._sq_error += info["position_error"] ** 2
+        self._steps += 1
+        if terminated or truncated:
+            # A fall counts as a failure whatever its error so far.
+            self._errors.append(np.inf if terminated else float(np.sqrt(self._sq_error / self._steps)))
+            if (self.promote_below is not None and len(self._errors) == self.window
+                    and np.mean(self._errors) < self.promote_below and self.stage < len(self.stages) - 1):
+                self.set_stage(self.stage + 1)
+        return self._noisy(obs), reward, terminated, truncated, info
+
+
+# ----------------------------------------------------------------------------- safety
+class SafetyLayer(gym.Wrapper, RecordConstructorArgs):
+    """Guards between the policy and the robot (source 001, section 8: "workspace limits and
+    force constraints that override the RL policy when necessary").
+
+    1. **Force limit**: each command is clipped to ``[-max_action, max_action]``.
+    2. **Workspace guard**: when ``monitor(env.unwrapped)`` says the robot is near a limit,
+       the ``fallback`` controller (anything with ``act(obs)``) drives instead of the
+       policy, until the monitor says it is clear again.
+
+    ``info["safety_override"]`` says whether the fallback drove this step and
+    ``info["safety_clipped"]`` whether the force limit cut the command; ``overrides`` and
+    ``clips`` count them over the episode.
+    """
+
+    def __init__(self, env, max_action: float = 1.0, monitor=None, fallback=None):
+        RecordConstructorArgs.__init__(self, max_action=max_action)
+        super().__init__(env)
+        _check_box(env, "SafetyLayer")
+        if not max_action > 0:
+            raise ValueError(f"max_action must be positive, got {max_action}")
+        if (monitor is None) != (fallback is None):
+            raise ValueError("SafetyLayer needs both a monitor and a fallback controller, or neither")
+        self.max_action, self.monitor, self.fallback = float(max_action), monitor, fallback
+        self._obs = None
+        self.overrides = self.clips = 0
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs, self.overrides, self.clips = obs, 0, 0
+        if hasattr(self.fallback, "reset"):
+            self.fallback.reset()
+        return obs, info
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape or not np.all(np.isfinite(action)):
+            raise ValueError(f"SafetyLayer: action must be finite with shape {self.action_space.shape}, got {action}")
+        override = self.monitor is not None and bool(self.monitor(self.env.unwrapped))
+        if override:
+            action = np.asarray(self.fallback.act(self._obs), dtype=np.float64)
+            self.overrides += 1
+        elif hasattr(self.fallback, "act"):
+            self.fallback.act(self._obs)  # keep a stateful fallback (e.g. a D term) up to date
+        limited = np.clip(action, -self.max_action, self.max_action)
+        clipped = bool(np.any(limited != action))
+        self.clips += clipped
+        obs, reward, terminated, truncated, info = self.env.step(limited.astype(self.env.action_space.dtype))
+        self._obs = obs
+        return obs, reward, terminated, truncated, dict(info, safety_override=override, safety_clipped=clipped)
+
+
+def stewart_near_limits(margin: float = 0.8, lookahead_s: float = 0.05):
+    """A monitor for the Stewart platform: true when the platform, extrapolated
+    ``lookahead_s`` ahead at its current velocity, is beyond ``margin`` of the workspace
+    radius or the tilt limit, or a leg is beyond ``margin`` of its stroke. (Tilting is
+    fast: without the look-ahead the guard wakes too late to catch a tipping platform.)"""
+    if not 0 < margin <= 1:
+        raise ValueError(f"margin must be in (0, 1], got {margin}")
+    if not lookahead_s >= 0:
+        raise ValueError(f"lookahead_s must be >= 0, got {lookahead_s}")
+
+    def near(base) -> bool:
+        cfg = base.config
+        position, rpy = base.platform_pose()
+        # Body-frame angular velocity ~ rpy rates for the small angles the workspace allows.
+        position = position + lookahead_s * base.data.qvel[0:3]
+        rpy = rpy + lookahead_s * base.data.qvel[3:6]
+        stroke = base.leg_lengths() - base.home_lengths  # each leg's travel from home
+        stroke_limit = cfg.leg_stroke / 2 - cfg.stroke_margin  # where the env ends the episode
+        return bool(np.linalg.norm(position) > margin * cfg.workspace_radius
+                    or np.abs(rpy).max() > margin * cfg.max_angle
+                    or np.abs(stroke).max() > margin * stroke_limit)
+
+    return near
+
+
+def stewart_safety_layer(env, max_force: float = 0.8, margin: float = 0.8, lookahead_s: float = 0.05) -> SafetyLayer:
+    """The Stewart platform behind a safety layer: leg forces capped at ``max_force * F_max``;
+    near the workspace limits the IK+PD controller (a well-understood classical loop)
+    takes over and tracks the same target until the platform is clear."""
+    from course_lib.controllers.ik_pd import IKPDController
+
+    return SafetyLayer(env, max_action=max_force, monitor=stewart_near_limits(margin, lookahead_s),
+                       fallback=IKPDController(env))

@@ -1,0 +1,75 @@
+"""The humanoid rows of the experiment matrix: standing under pushes, then walking.
+
+Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (PPO with an adaptive learning rate from
+1e-5, entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
+[512, 256, 128], critic [768, 256, 128]: :meth:`PPOConfig.humanoid`). Chapter 09 and
+``benchmarks/humanoid_agents.py`` use these rows.
+
+**Standing** is trained *under pushes* (:data:`TRAIN_PUSHES`): the zero action already
+is the PD stand, which stands unperturbed, so an unpushed standing task teaches nothing.
+The evaluation pushes (:data:`EVAL_PUSHES`, 100 N for 0.1 s every 2 s) are the smallest
+of ``benchmarks/humanoid_baselines.py``'s table that the PD stand fails (it survives 20%
+of 10 s episodes); training pushes are 20% harder, so the evaluation is inside the range
+the policy saw.
+
+Two choices beyond the source, both for the shared 2-core machine: ``log_std_init = -1``
+(action std 0.37: at std 1 the robot falls within 1.4 s and the first rollouts are all
+falls, see ``benchmarks/humanoid_stand_ppo_probe.py``) and the rollout size (4 envs x 512
+steps; the source gives none).
+"""
+from __future__ import annotations
+
+import functools
+
+from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
+from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.experiments import Experiment, register
+
+STAND_ID = "course_lib/HumanoidStand-v0"
+WALK_ID = "course_lib/HumanoidWalk-v0"
+
+# Pushes while training standing and while evaluating it (see the module docstring).
+TRAIN_PUSHES = dict(push_interval_s=2.0, push_force=120.0, push_duration_s=0.1)
+EVAL_PUSHES = dict(push_interval_s=2.0, push_force=100.0, push_duration_s=0.1)
+
+
+def _ppo(**overrides) -> PPOConfig:
+    return PPOConfig.humanoid(seed=0, num_envs=4, n_steps=512, log_std_init=-1.0, normalize_obs=True,
+                              torch_threads=1, **overrides)
+
+
+def humanoid_rows() -> list[Experiment]:
+    off_policy = dict(seed=0, hidden=(256, 256), batch_size=128, buffer_size=300_000, learning_starts=2000,
+                      torch_threads=1, normalize_obs=True)
+    return [
+        Experiment(
+            robot="humanoid", algo="ppo", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            config=_ppo(), total_steps=400_000,
+            notes="Source PPO settings (PPOConfig.humanoid) with log_std_init -1, 4 envs x 512 steps, observation "
+                  "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES)."),
+        Experiment(
+            robot="humanoid", algo="ppo", task="walk", env_id=WALK_ID, config=_ppo(), total_steps=3_000_000,
+            notes="Source PPO settings; the reward curriculum (standing share 0.8 -> 0.3) is driven by "
+                  "benchmarks/humanoid_agents.py through env.set_curriculum_progress."),
+        Experiment(
+            robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=100_000,
+            notes="SAC defaults with [256, 256]; 1e5 steps (the update per step dominates the cost here)."),
+        Experiment(
+            robot="humanoid", algo="td3", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy), total_steps=100_000,
+            notes="TD3 paper defaults with [256, 256]; 1e5 steps."),
+        Experiment(
+            robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
+            config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
+                             train_freq=4, target_update_interval=1000, double_dqn=True, exploration_fraction=0.3,
+                             hidden=(256, 256), torch_threads=1),
+            total_steps=100_000,
+            notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
+                  "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run."),
+    ]
+
+
+for _row in humanoid_rows():
+    register(_row)
