@@ -8,16 +8,18 @@ Each control step:
    platform's twist, ``dL_i/dt = u_i . (v + w x R p_i)``.
 2. **PD on each leg**: ``F_i = Kp (L*_i - L_i) + Kd (dL*_i/dt - dL_i/dt) + F_grav,i``,
    where ``dL*/dt`` is the change of ``L*`` since the previous step and ``F_grav`` holds
-   the payload up: the static leg forces that balance the platform's weight at the
-   target pose (``J^T F = weight``), plus each rod's own weight along its axis.
+   the robot up: the static leg forces that balance, at the target pose, the weight of
+   the platform and payload and of the legs hanging from their base joints
+   (``gravity_forces``).
 3. The action is ``F / F_max``, clipped to ``[-1, 1]``.
 
 The controller reads the pose, velocities and target from the observation; from the
 env it was built with it takes only what a designer knows from the drawings: the
 geometry (attachment points), the masses, ``F_max`` and the observation scaling.
-What it does not model: leg inertia and friction, the platform's dynamics while it
-accelerates, and the compliance of the joints, which is where the tracking error
-comes from, and what a learned policy may compensate for.
+What it does not model: the actuators' friction (each leg's viscous damping costs a
+steady lag of about ``damping * speed / Kp``, under a millimetre on the default circle),
+the dynamics while the platform accelerates, and the compliance of the joints. That
+is where its tracking error comes from, and what a learned policy may compensate for.
 """
 from __future__ import annotations
 
@@ -32,7 +34,9 @@ from course_lib.envs.stewart import leg_vectors, rotation_matrix
 @dataclass
 class IKPDConfig:
     kp: float = 6000.0  # N/m per leg
-    kd: float = 150.0  # N s/m per leg
+    # The D term acts at 100 Hz on legs of about 1 kg effective mass: above kd ~ 2 m / dt = 200
+    # it overshoots every step. The actuators' own damping (200 N s/m) does most of the damping.
+    kd: float = 50.0  # N s/m per leg
     gravity_compensation: bool = True  # add the static leg forces that hold the payload up
     target_velocity: bool = True  # differentiate the target leg lengths (feed-forward in the D term)
 
@@ -58,7 +62,12 @@ class IKPDController:
         # Mass carried through the platform (platform + payload) and its centre, platform frame.
         self.mass = float(model.body_subtreemass[platform])
         self.com = self._platform_com(model, platform)
-        self.rod_mass = np.array([model.body_mass[model.body(f"rod{i}").id] for i in range(6)])
+        # Each leg: housing (fixed length) and rod (slides), masses and centres along the leg axis.
+        housing = [model.body(f"leg{i}").id for i in range(6)]
+        rods = [model.body(f"rod{i}").id for i in range(6)]
+        self.housing_mass, self.rod_mass = model.body_mass[housing].copy(), model.body_mass[rods].copy()
+        self.housing_com, self.rod_com0 = model.body_ipos[housing, 2].copy(), model.body_ipos[rods, 2].copy()
+        self.home_lengths = self.env.home_lengths
         self.g = -float(model.opt.gravity[2])
         self._prev_target = None
 
@@ -75,15 +84,29 @@ class IKPDController:
     def reset(self) -> None:
         self._prev_target = None
 
-    def gravity_forces(self, position, rpy, dirs, arms) -> np.ndarray:
-        """Leg forces (N) that hold the platform still at this pose against gravity."""
-        # Column i: the wrench (force; torque about the centre) of a unit push along leg i.
-        A = np.vstack([dirs.T, np.cross(arms, dirs).T])
+    def gravity_forces(self, position, rpy, lengths, dirs, arms) -> np.ndarray:
+        """Leg forces (N) that hold the robot still at this pose against gravity.
+
+        Statics of the closed chain: each leg hangs from its base ball joint, so the
+        platform must hold the leg's top end up with a push ``p_i`` across the leg; the six
+        axial leg forces ``s`` then balance the platform's weight and these pushes
+        (``A s = -wrench``, ``A``'s columns the wrench of a unit push along each leg);
+        finally each rod's own weight along its axis adds to its actuator's force.
+        """
+        g_vec = np.array([0.0, 0.0, -self.g])
+        # Weight torque of each leg about its base pivot, and the cross push it needs at the top.
+        rod_com = self.rod_com0 + (lengths - self.home_lengths)
+        lever = self.housing_mass * self.housing_com + self.rod_mass * rod_com  # sum of m d along the axis
+        torque = np.cross(lever[:, None] * dirs, g_vec)
+        cross_push = np.cross(dirs, torque) / lengths[:, None]  # force from the platform on leg i
+        on_platform = -cross_push  # and its reaction on the platform
         r_com = rotation_matrix(rpy) @ self.com
-        weight = np.array([0.0, 0.0, self.mass * self.g])
-        wrench = np.concatenate([weight, np.cross(r_com, weight)])
-        forces = np.linalg.solve(A, wrench)
-        return forces + self.rod_mass * self.g * dirs[:, 2]  # each rod's own weight along its axis
+        weight = self.mass * g_vec
+        load = np.concatenate([weight + on_platform.sum(axis=0),
+                               np.cross(r_com, weight) + np.cross(arms, on_platform).sum(axis=0)])
+        A = np.vstack([dirs.T, np.cross(arms, dirs).T])
+        axial = np.linalg.solve(A, -load)
+        return axial - self.rod_mass * (dirs @ g_vec)  # each rod's own weight along its axis
 
     def act(self, obs) -> np.ndarray:
         x = self.env.unscale_obs(obs)
@@ -99,6 +122,6 @@ class IKPDController:
         # 2. PD on each leg, plus the static forces that carry the payload
         force = self.config.kp * (L_star - L) + self.config.kd * (L_star_dot - L_dot)
         if self.config.gravity_compensation:
-            force += self.gravity_forces(x["target_position"], x["target_rpy"], dirs_t, arms_t)
+            force += self.gravity_forces(x["target_position"], x["target_rpy"], L_star, dirs_t, arms_t)
         # 3. normalised command
         return np.clip(force / self.f_max, -1.0, 1.0).astype(np.float32)

@@ -64,8 +64,11 @@ class StewartConfig:
     payload_mass: float = 2.0  # a box on top of the platform
     rod_mass: float = 0.2  # moving part of each leg
     housing_mass: float = 0.5  # fixed-length part of each leg
-    f_max: float = 200.0  # N, leg force at |a| = 1 (source, Fig. 2: "Δρ × Fmax")
-    leg_damping: float = 50.0  # N s/m, viscous friction in each prismatic actuator
+    # F_max is named by the source (Fig. 2: "Δρ × Fmax") but not valued. 60 N is about six times
+    # each leg's share of the weight: holding the payload takes |a| ~ 0.2, and a random action
+    # does not slam a leg into its stroke end at once (exploration survives ~80 steps).
+    f_max: float = 60.0  # N, leg force at |a| = 1
+    leg_damping: float = 200.0  # N s/m, viscous friction of each (geared) prismatic actuator
     ball_damping: float = 0.02  # N m s/rad, friction in the ball joints
     gravity: float = 9.81
     closure_timeconst: float = 0.004  # s, stiffness of the loop-closure constraints (MuJoCo solref; >= 2 timesteps)
@@ -90,7 +93,7 @@ class StewartConfig:
     # --- observation scaling (section 7.2: "normalize observations to roughly [-1, 1]") -----------
     normalize_obs: bool = True
     obs_pos_scale: float = 0.05  # m
-    obs_vel_scale: float = 0.2  # m/s
+    obs_vel_scale: float = 0.1  # m/s
     obs_angle_scale: float = 0.1  # rad
     obs_angvel_scale: float = 1.0  # rad/s
     obs_err_pos_scale: float = 0.01  # m: 1 cm of error reads as 1.0

@@ -1,0 +1,112 @@
+"""Is Stewart-v0 learnable? A short SAC probe with stable-baselines3 (a reference implementation).
+
+Trains SB3's SAC with the source's table 5.2 settings (MLP [256, 256], learning rate
+3e-4, gamma 0.99, batch 256) for a small budget, and every ``EVAL_EVERY`` steps runs
+the deterministic policy on circle episodes with held-out seeds. Reported: episode
+length (1000 = no early termination), RMS position error (mm) and return, against
+the same numbers for zero and random actions. It checks the MDP, not the course's
+own SAC (``course_lib.agents``), and the budget is far below the source's 5e5 steps.
+
+    python benchmarks/stewart_sac_probe.py [--steps 30000]   # writes results/stewart_sac_probe.{json,png}
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from stable_baselines3 import SAC  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+
+from course_lib.envs.stewart import StewartEnv  # noqa: E402
+
+RESULTS = Path(__file__).resolve().parent / "results"
+EVAL_SEEDS = [1000, 1001]
+EVAL_EVERY = 5000
+SEED = 0
+
+
+def evaluate(act, seeds=EVAL_SEEDS):
+    env = StewartEnv()
+    rows = []
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed, options={"trajectory": "circle"})
+        total = 0.0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(act(obs))
+            total += reward
+            if terminated or truncated:
+                break
+        rows.append({"steps": info["episode_steps"], "rms_position_mm": 1000 * info["rms_position_error"],
+                     "return": total})
+    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+
+
+class EvalCallback(BaseCallback):
+    def __init__(self, history):
+        super().__init__()
+        self.history = history
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % EVAL_EVERY == 0:
+            res = evaluate(lambda o: self.model.predict(o, deterministic=True)[0])
+            res.update(step=self.num_timesteps, wall_s=time.perf_counter() - self.t0)
+            self.history.append(res)
+            print(res, flush=True)
+        return True
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--steps", type=int, default=30_000)
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    t_start = time.perf_counter()
+    rng = np.random.default_rng(0)
+    references = {"zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
+                  "random_action": evaluate(lambda o: rng.uniform(-1, 1, 6).astype(np.float32))}
+    env = StewartEnv()
+    model = SAC("MlpPolicy", env, learning_rate=3e-4, gamma=0.99, batch_size=256, buffer_size=1_000_000,
+                learning_starts=2000, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0)
+    history = []
+    model.learn(total_timesteps=args.steps, callback=EvalCallback(history))
+    results = {"benchmark": "stewart_sac_probe", "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+               "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
+               "budget": {"total_steps": args.steps, "learning_starts": 2000, "eval_every": EVAL_EVERY,
+                          "eval_seeds": EVAL_SEEDS, "trajectory": "circle", "train_seed": SEED},
+               "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
+                           "python": platform.python_version(), "torch_threads": 1,
+                           "note": "shared machine: 2 cores used by several engineers at once; timings are noisy"},
+               "references": references, "history": history,
+               "wall_time_s": round(time.perf_counter() - t_start, 1)}
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "stewart_sac_probe.json").write_text(json.dumps(results, indent=2))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    steps = [h["step"] for h in history]
+    axes[0].plot(steps, [h["steps"] for h in history], "o-")
+    axes[0].set_ylabel("episode length (steps)")
+    axes[1].semilogy(steps, [h["rms_position_mm"] for h in history], "o-", label="SAC (SB3)")
+    axes[1].axhline(references["zero_action"]["rms_position_mm"], color="grey", ls=":", label="zero action")
+    axes[1].set_ylabel("RMS position error (mm)")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.set_xlabel("training steps")
+    fig.suptitle("Stewart-v0 SAC probe, circle, held-out seeds (shared 2-core machine)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(RESULTS / "stewart_sac_probe.png", dpi=110)
+    print(f"wrote {RESULTS / 'stewart_sac_probe.json'} in {results['wall_time_s']} s")
+
+
+if __name__ == "__main__":
+    main()
