@@ -1,0 +1,75 @@
+"""Train one Stewart row of the experiment matrix, with a tracking-error curve on the side.
+
+    python benchmarks/stewart_train.py sac            # the row's full budget
+    python benchmarks/stewart_train.py td3 --steps 20000 --resume
+
+It is ``experiments.train`` (full checkpoint under ``runs/``, policy-only export to
+``course_lib/checkpoints/stewart_<algo>.pt`` with its ``.json`` record) plus a callback
+that, every ``--eval-every`` steps, runs the current deterministic policy on a few
+circle episodes with held-out seeds and writes their RMS position error to
+``benchmarks/results/stewart_<algo>_progress.json``: the learning curve in millimetres
+that ``benchmarks/stewart_agents.py`` plots beside the return curve.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from course_lib import experiments
+from course_lib.evaluate import evaluate
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("algo", choices=experiments.ALGOS)
+    p.add_argument("--steps", type=int, default=None, help="training budget (default: the row's)")
+    p.add_argument("--eval-every", type=int, default=5000)
+    p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--resume", action="store_true")
+    args = p.parse_args(argv)
+    torch.set_num_threads(1)
+
+    exp = experiments.get("stewart", args.algo)
+    out = RESULTS / f"stewart_{args.algo}_progress.json"
+    RESULTS.mkdir(exist_ok=True)
+    history = json.loads(out.read_text()) if (args.resume and out.exists()) else {"step": [], "rms_mm": [],
+                                                                                  "return": [], "steps": [], "wall_s": []}
+    eval_env = exp.make_env()
+    start = time.perf_counter() - (history["wall_s"][-1] if history["wall_s"] else 0.0)
+    next_eval = [history["step"][-1] + args.eval_every if history["step"] else args.eval_every]
+
+    def callback(agent):
+        if agent.step < next_eval[0]:
+            return True
+        next_eval[0] += args.eval_every
+        r = evaluate(agent.policy(), eval_env, episodes=args.eval_episodes, seed=2000, progress=False,
+                     reset_options={"trajectory": "circle"})
+        rms = 1000 * r.extra.get("rms_position_error", np.nan)
+        history["step"].append(agent.step)
+        history["rms_mm"].append(float(rms))
+        history["return"].append(float(r.mean_return))
+        history["steps"].append(float(r.mean_steps))  # < 1000: it fell or left the workspace
+        history["wall_s"].append(time.perf_counter() - start)
+        history.update(experiment=exp.name, eval_seed=2000, eval_episodes=args.eval_episodes,
+                       note="deterministic policy on circle episodes with seeds 2000.., during training; "
+                            "machine shared with other engineers")
+        out.write_text(json.dumps(history, indent=1))
+        print(f"step {agent.step:>7d}  rms {rms:7.2f} mm  return {r.mean_return:9.1f}  "
+              f"len {r.mean_steps:6.0f}  train recent {agent.log.recent_return():9.1f}  {history['wall_s'][-1]:6.0f} s", flush=True)
+        return True
+
+    _, record = experiments.train(exp, total_steps=args.steps, resume=args.resume, callback=callback, progress=False,
+                                  checkpoint_every=10_000)
+    print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
