@@ -218,6 +218,18 @@ def test_ik_pd_tracks_within_millimetres(env, trajectory):
     assert info["rms_position_error"] < 0.003, info
     assert info["rms_orientation_error"] < 0.01, info
     assert ret > 0.9 * env.config.bonus * steps  # inside the 1 cm tolerance nearly all the time
+    assert info["success"]
+
+
+def test_ik_pd_rejects_a_wrong_observation(env):
+    with pytest.raises(ValueError, match="24"):
+        IKPDController(env).act(np.zeros(23))
+
+
+def test_course_evaluate_protocol_runs_the_baseline():
+    result = course_lib.evaluate(IKPDController(StewartEnv()), "course_lib/Stewart-v0", episodes=2, progress=False)
+    assert result.success_rate == 1.0 and result.mean_steps == 1000
+    assert result.extra["rms_position_error"] < 0.003
 
 
 def test_ik_pd_needs_its_gravity_model(env):

@@ -108,7 +108,12 @@ class IKPDController:
         axial = np.linalg.solve(A, -load)
         return axial - self.rod_mass * (dirs @ g_vec)  # each rod's own weight along its axis
 
-    def act(self, obs) -> np.ndarray:
+    def act(self, obs, deterministic: bool = True) -> np.ndarray:
+        """Leg commands in [-1, 1] for one observation (``deterministic`` is accepted for
+        symmetry with learned policies; the controller always is)."""
+        obs = np.asarray(obs, dtype=float)
+        if obs.shape != (24,):
+            raise ValueError(f"IK+PD needs one 24-number Stewart observation, got shape {obs.shape}")
         x = self.env.unscale_obs(obs)
         home = self.home
         # 1. inverse kinematics, current and target

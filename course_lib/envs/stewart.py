@@ -29,7 +29,8 @@ MDP (section 3):
 
 ``info`` holds ``position_error`` (m) and ``orientation_error`` (rad) at every step,
 and at the episode's end ``rms_position_error`` (m) and ``rms_orientation_error`` (rad)
-over the steps played.
+over the steps played, ``episode_steps``, and ``success``: the episode ran its full
+length and the RMS 6-D error stayed below ``bonus_tol``.
 """
 from __future__ import annotations
 
@@ -450,9 +451,11 @@ class StewartEnv(gym.Env):
         truncated = self.t >= cfg.max_episode_steps
         info = {"position_error": e_pos, "orientation_error": e_ori}
         if terminated or truncated:
-            info["rms_position_error"] = math.sqrt(self._sq_pos / self.t)
-            info["rms_orientation_error"] = math.sqrt(self._sq_ori / self.t)
+            info["rms_position_error"] = rms_pos = math.sqrt(self._sq_pos / self.t)
+            info["rms_orientation_error"] = rms_ori = math.sqrt(self._sq_ori / self.t)
             info["episode_steps"] = self.t
+            # Success: the whole episode played, tracked within the bonus tolerance on average.
+            info["success"] = bool(truncated and not terminated and math.hypot(rms_pos, rms_ori) < cfg.bonus_tol)
         return obs, float(reward), terminated, truncated, info
 
     def _unsafe(self) -> bool:
