@@ -33,12 +33,13 @@ and are truncated at 500 steps (32 s).
 
 **Learning it.** At full wheel speed the robot closes 8.2 mm per step, less than the
 0.01 step cost, so under the source's reward the dense term barely separates driving
-at the goal from standing still, and the +100 must be found by exploration. Normalise
-the observations (the IR values are small: 0.016 at 7 cm, 0.1 at 2 cm); for a short
-training budget, ``progress_weight`` (default 1, the source's) strengthens the shaping
-(``benchmarks/mobile_learnability_probe.py`` measures both). To generalise to the
-held-out maps, training on ``map_set="random"`` (a fresh map per episode) is an option
-beside the source's 5 training maps.
+at the goal from standing still, and the +100 must be found by exploration; an agent
+first learns to stand still. Normalise the observations (the IR values are small:
+0.016 at 7 cm, 0.1 at 2 cm). ``progress_weight`` (default 1, the source's) scales the
+progress term for reward-shaping experiments; ``benchmarks/mobile_learnability_probe.py``
+trains PPO in the empty arena with both. To generalise to the held-out maps, training
+on ``map_set="random"`` (a fresh map per episode) is an option beside the source's 5
+training maps.
 
 **Maps** (``course_lib.envs.nav_maps``): 5 training maps and 100 held-out test maps
 from disjoint seed ranges, and fresh random ones. Pick with the config
