@@ -147,3 +147,12 @@ def test_package_attribute_is_callable():
     assert r.success_rate == 1.0 and r.mean_steps_success == 8
     r = course_lib.evaluate(lambda obs: 1, Counter(), episodes=2, progress=False, reset_options={"length": 3})
     assert r.success_rate == 1.0 and r.mean_steps == 3
+
+
+def test_predict_style_policy_and_max_steps_cap():
+    class SB3Like:  # stable-baselines3 models expose predict(obs, deterministic) -> (action, state)
+        def predict(self, obs, deterministic=True):
+            return 1, None
+
+    r = evaluate(SB3Like(), Counter(), episodes=1, reset_options={"length": 50}, max_steps=7, progress=False)
+    assert r.lengths == [7] and r.success_rate == 0.0
