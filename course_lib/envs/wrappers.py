@@ -7,6 +7,9 @@
 - ``ObservationNoise``: Gaussian sensor noise.
 - ``DomainRandomization``: for MuJoCo robots, masses, inertias and friction drawn per episode.
 - ``RandomPushes``: for MuJoCo robots, random external forces on a body.
+- ``FixedPerturbation``: for MuJoCo robots, one fixed change of the physics (a heavier body,
+  less friction or damping): the "real robot" that a simulated policy meets.
+- ``ActionRecorder``: keeps the actions that reach the robot, to measure smoothness.
 - ``domain_randomized``: the source's full randomisation recipe (7.5) as one stack of the above.
 - ``ObservationNormalization``: running mean/std of the observation, frozen for deployment.
 - ``TrajectoryCurriculum``: the Stewart platform's three phases (7.4): hold a point, a slow
@@ -270,6 +273,56 @@ class RandomPushes(gym.Wrapper, RecordConstructorArgs):
                 data.xfrc_applied[self.body] = 0.0
         obs, reward, terminated, truncated, info = result
         return obs, reward, terminated, truncated, dict(info, pushing=self._left > 0, pushes=self.pushes)
+
+
+class ActionRecorder(gym.Wrapper):
+    """Records the actions of the current episode as they reach the wrapped env; wrap it
+    *inside* a filter or delay to see what the robot receives."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.actions = []
+
+    def reset(self, **kwargs):
+        self.actions = []
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        self.actions.append(np.array(action, dtype=np.float64))
+        return self.env.step(action)
+
+    def mean_action_change(self) -> float:
+        """Mean |a_t - a_{t-1}| per action dimension and step (0 for fewer than two steps)."""
+        if len(self.actions) < 2:
+            return 0.0
+        return float(np.abs(np.diff(np.array(self.actions), axis=0)).mean())
+
+
+class FixedPerturbation(gym.Wrapper, RecordConstructorArgs):
+    """A fixed change of a MuJoCo robot's physics, for evaluating a policy off its training
+    model: ``mass_scale`` maps body names to factors on mass and inertia (a heavier torso or
+    payload), ``friction_scale`` multiplies every geom's sliding friction and
+    ``damping_scale`` every joint's damping (the Stewart platform's leg friction)."""
+
+    def __init__(self, env, mass_scale: dict | None = None, friction_scale: float = 1.0, damping_scale: float = 1.0):
+        RecordConstructorArgs.__init__(self, mass_scale=mass_scale, friction_scale=friction_scale,
+                                       damping_scale=damping_scale)
+        super().__init__(env)
+        model, _ = _mujoco_parts(env, "FixedPerturbation")
+        if not (friction_scale > 0 and damping_scale >= 0):
+            raise ValueError(f"friction_scale must be > 0 and damping_scale >= 0, got {friction_scale}, {damping_scale}")
+        for name, factor in (mass_scale or {}).items():
+            body = model.body(name).id if name in [model.body(i).name for i in range(model.nbody)] else -1
+            if body < 0:
+                raise ValueError(f"FixedPerturbation: the model has no body named {name!r}")
+            if not factor > 0:
+                raise ValueError(f"mass scale of {name!r} must be positive, got {factor}")
+            model.body_mass[body] *= factor
+            model.body_inertia[body] *= factor
+        model.geom_friction[:, 0] *= friction_scale
+        model.dof_damping[:] *= damping_scale
+        self.perturbation = {"mass_scale": dict(mass_scale or {}), "friction_scale": friction_scale,
+                             "damping_scale": damping_scale}
 
 
 # ----------------------------------------------------------------------------- the source's recipe

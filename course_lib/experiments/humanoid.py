@@ -22,11 +22,18 @@ from __future__ import annotations
 import functools
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
-from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.envs.wrappers import ActionRatePenalty, DiscretizeAction, RandomizationConfig, domain_randomized
 from course_lib.experiments import Experiment, register
 
 STAND_ID = "course_lib/HumanoidStand-v0"
 WALK_ID = "course_lib/HumanoidWalk-v0"
+
+# The sim-to-real variants of the standing row (chapter 10, benchmarks/sim_to_real.py): the
+# source's randomisation recipe (001, 7.5; the env's own pushes stay on, so push_force 0 here),
+# and an action-rate penalty (001, 7.3). RATE_PENALTY is the course's choice: exploration
+# noise alone (std 0.37 on 18 joints) costs about 0.25 per step, a quarter of a standing reward.
+RANDOMIZATION = RandomizationConfig(push_force=0.0)
+RATE_PENALTY = 0.05
 
 # Pushes while training standing and while evaluating it (see the module docstring).
 TRAIN_PUSHES = dict(push_interval_s=2.0, push_force=120.0, push_duration_s=0.1)
@@ -47,6 +54,17 @@ def humanoid_rows() -> list[Experiment]:
             config=_ppo(), total_steps=400_000,
             notes="Source PPO settings (PPOConfig.humanoid) with log_std_init -1, 4 envs x 512 steps, observation "
                   "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES)."),
+        Experiment(
+            robot="humanoid", algo="ppo", task="stand_dr", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            wrappers=(functools.partial(domain_randomized, config=RANDOMIZATION, push_body="torso"),),
+            config=_ppo(), total_steps=400_000,
+            notes="The standing row trained under domain randomisation (source 001, 7.5): masses and inertias "
+                  "+-20%, friction x0.7-1.3, sensor noise 0.01, actuator delay 1-3 steps, plus the pushes."),
+        Experiment(
+            robot="humanoid", algo="ppo", task="stand_smooth", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            wrappers=(functools.partial(ActionRatePenalty, weight=RATE_PENALTY),),
+            config=_ppo(), total_steps=400_000,
+            notes=f"The standing row with an action-rate penalty (source 001, 7.3), weight {RATE_PENALTY}."),
         Experiment(
             robot="humanoid", algo="ppo", task="walk", env_id=WALK_ID, config=_ppo(), total_steps=3_000_000,
             notes="Source PPO settings; the reward curriculum (standing share 0.8 -> 0.3) is driven by "

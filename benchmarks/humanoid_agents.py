@@ -1,0 +1,192 @@
+"""The humanoid with the course's agents: PPO standing under pushes, and what each reward term does.
+
+Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (reward shaping, PPO settings).
+
+``stand`` (default): evaluates the checkpoint ``course_lib/checkpoints/humanoid_ppo_stand.pt``
+(trained with ``python -m course_lib train --robot humanoid --algo ppo --task stand``; its
+``.json`` record holds the training wall-clock) on 100 held-out 10 s episodes under the
+evaluation pushes (100 N for 0.1 s every 2 s, see ``course_lib/experiments/humanoid.py``
+for why), beside the PD stand on the same seeds, and plots the learning curve from the
+checkpoint's training log. Target: at least 95% of episodes survive.
+
+``ablations``: short PPO runs of the standing row with one standing reward term removed
+at a time (its scale set to 0), against the full reward, all on the same budget and
+seed, evaluated under the same pushes: survival, how far the joints drift from the
+standing pose, and how far the torso tilts.
+
+    python benchmarks/humanoid_agents.py             # -> benchmarks/results/humanoid_agents.{json,png}
+    python benchmarks/humanoid_agents.py ablations   # -> benchmarks/results/humanoid_ablations.{json,png}
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import course_lib  # noqa: F401  (registers the environments)
+from course_lib import experiments
+from course_lib.agents import PPO, load_policy
+from course_lib.agents.checkpoint import read_checkpoint
+from course_lib.agents.logs import TrainingLog
+from course_lib.controllers.pd_stand import PDStandController
+from course_lib.envs.humanoid_rewards import RewardConfig
+from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES
+
+torch.set_num_threads(1)
+RESULTS = Path(__file__).resolve().parent / "results"
+ENV_ID = "course_lib/HumanoidStand-v0"
+EVAL_SEED = 1000
+ABLATION_STEPS = 50_000
+ABLATIONS = {"full reward": {}, "without pose": {"pose": 0.0}, "without upright": {"upright": 0.0},
+             "without alive": {"alive": 0.0}}
+
+
+def machine(load_before):
+    return {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
+            "torch_threads": 1, "note": "shared machine: 2 cores used by several engineers at once; timings are noisy",
+            "load_average_before": [round(x, 2) for x in load_before],
+            "load_average_after": [round(x, 2) for x in os.getloadavg()]}
+
+
+def standing_episodes(act, episodes, seed=EVAL_SEED, **env_kwargs):
+    """Per episode: time standing (s), RMS joint deviation from the standing pose (rad), mean tilt (rad)."""
+    env = gym.make(ENV_ID, **{**EVAL_PUSHES, **env_kwargs})
+    base = env.unwrapped
+    out = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        dev, tilt = [], []
+        while True:
+            obs, _, terminated, truncated, info = env.step(act(obs))
+            dev.append(float(np.sqrt(np.mean((base.data.qpos[7:] - base.standing_pose) ** 2))))
+            tilt.append(info["tilt"])
+            if terminated or truncated:
+                break
+        out.append({"time_s": round(info["time"], 3), "survived": bool(truncated and not terminated),
+                    "joint_rms_dev_rad": float(np.mean(dev)), "mean_tilt_rad": float(np.mean(tilt))})
+    env.close()
+    return out
+
+
+def summarize(rows):
+    return {"episodes": len(rows), "survived": float(np.mean([r["survived"] for r in rows])),
+            "mean_time_s": float(np.mean([r["time_s"] for r in rows])),
+            "joint_rms_dev_rad": float(np.mean([r["joint_rms_dev_rad"] for r in rows])),
+            "mean_tilt_rad": float(np.mean([r["mean_tilt_rad"] for r in rows]))}
+
+
+def stand(episodes):
+    load_before, start = os.getloadavg(), time.time()
+    exp = experiments.get("humanoid", "ppo", "stand")
+    policy = load_policy(exp.checkpoint)
+    ppo = lambda obs: policy.act(obs, deterministic=True)  # noqa: E731
+    pd = PDStandController(gym.make(ENV_ID)).act
+    record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
+    results = {
+        "benchmark": "humanoid_agents_stand", "env_id": ENV_ID,
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "checkpoint": str(exp.checkpoint.relative_to(exp.checkpoint.parents[2])),
+        "training": {k: record.get(k) for k in ("total_steps", "seed", "wall_clock_s", "env_kwargs", "date", "notes")},
+        "training_machine": record.get("machine"),
+        "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES},
+        "ppo": summarize(standing_episodes(ppo, episodes)),
+        "pd_stand": summarize(standing_episodes(pd, episodes)),
+        "ppo_at_training_pushes": summarize(standing_episodes(ppo, episodes, **TRAIN_PUSHES)),
+        "target_survival": 0.95,
+    }
+    results["target_met"] = results["ppo"]["survived"] >= results["target_survival"]
+    results["eval_wall_s"] = round(time.time() - start, 1)
+    results["machine"] = machine(load_before)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "humanoid_agents.json").write_text(json.dumps(results, indent=2))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log = TrainingLog.from_dict(read_checkpoint(exp.checkpoint)["log"])
+    steps, lengths = log.steps, np.array(log.episodes["length"], float)
+    window = 50
+    smooth = np.convolve(lengths, np.ones(window) / window, mode="valid") * gym.make(ENV_ID).unwrapped.dt
+    fig, ax = plt.subplots(figsize=(6.5, 3.5))
+    ax.plot(steps[window - 1:], smooth, label=f"training episodes (stochastic, {TRAIN_PUSHES['push_force']:.0f} N)")
+    ax.axhline(10 * results["ppo"]["survived"], color="tab:green", ls="--",
+               label=f"deterministic, 100 N: {results['ppo']['survived']:.0%} survive")
+    ax.axhline(10 * results["pd_stand"]["survived"], color="tab:red", ls=":",
+               label=f"PD stand, 100 N: {results['pd_stand']['survived']:.0%} survive")
+    ax.set(xlabel="env steps", ylabel="episode length (s) / 10 x survival", ylim=(0, 10.5),
+           title=f"PPO standing under pushes ({record.get('wall_clock_s', 0) / 60:.0f} min, shared 2-core machine)")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(RESULTS / "humanoid_agents.png", dpi=110)
+    print(json.dumps({k: results[k] for k in ("ppo", "pd_stand", "ppo_at_training_pushes", "target_met")}, indent=1))
+
+
+def ablations(episodes, steps):
+    load_before, start = os.getloadavg(), time.time()
+    base = experiments.get("humanoid", "ppo", "stand")
+    results = {"benchmark": "humanoid_ablations", "env_id": ENV_ID,
+               "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+               "budget": {"train_steps_each": steps, "seed": base.config.seed, "eval_episodes": episodes,
+                          "first_eval_seed": EVAL_SEED, "train_pushes": TRAIN_PUSHES, "eval_pushes": EVAL_PUSHES},
+               "runs": {}}
+    for label, scales in ABLATIONS.items():
+        reward = dataclasses.replace(RewardConfig(), **scales)
+        make = lambda reward=reward: gym.make(ENV_ID, **TRAIN_PUSHES, reward=reward)  # noqa: E731
+        t0 = time.time()
+        agent = PPO(make, base.config)
+        log = agent.learn(steps, progress=False)
+        train_s = time.time() - t0
+        policy = agent.policy()
+        rows = standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes)
+        results["runs"][label] = {"scales_changed": scales, "train_wall_s": round(train_s, 1),
+                                  "final_mean_episode_steps": float(np.mean(log.episodes["length"][-20:])),
+                                  **summarize(rows)}
+        print(label, results["runs"][label], flush=True)
+        agent.close()
+    results["wall_time_s"] = round(time.time() - start, 1)
+    results["machine"] = machine(load_before)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "humanoid_ablations.json").write_text(json.dumps(results, indent=2))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(results["runs"])
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
+    for ax, key, title in zip(axes, ("survived", "joint_rms_dev_rad", "mean_tilt_rad"),
+                              ("survived 10 s (100 N pushes)", "RMS joint drift from pose (rad)", "mean torso tilt (rad)")):
+        ax.bar(labels, [results["runs"][k][key] for k in labels], color=["tab:green"] + ["tab:orange"] * 3)
+        ax.set_title(title, fontsize=9)
+        ax.tick_params(axis="x", labelrotation=25, labelsize=8)
+    fig.suptitle(f"Standing reward ablations, PPO {steps} steps each (shared 2-core machine)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(RESULTS / "humanoid_ablations.png", dpi=110)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations"))
+    parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (stand 100, ablations 20)")
+    parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: training steps per run")
+    args = parser.parse_args()
+    if args.what == "stand":
+        stand(args.episodes or 100)
+    else:
+        ablations(args.episodes or 20, args.steps)
+
+
+if __name__ == "__main__":
+    main()
