@@ -8,6 +8,7 @@ the same numbers for zero and random actions. It checks the MDP, not the course'
 own SAC (``course_lib.agents``), and the budget is far below the source's 5e5 steps.
 
     python benchmarks/stewart_sac_probe.py [--steps 30000]   # writes results/stewart_sac_probe.{json,png}
+    python benchmarks/stewart_sac_probe.py --counterbalance  # the same with leg springs: ..._counterbalance.*
 """
 from __future__ import annotations
 
@@ -36,8 +37,11 @@ EVAL_EVERY = 5000
 SEED = 0
 
 
+ENV_KWARGS: dict = {}
+
+
 def evaluate(act, seeds=EVAL_SEEDS):
-    env = StewartEnv()
+    env = StewartEnv(**ENV_KWARGS)
     rows = []
     for seed in seeds:
         obs, _ = env.reset(seed=seed, options={"trajectory": "circle"})
@@ -70,18 +74,22 @@ class EvalCallback(BaseCallback):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=30_000)
+    p.add_argument("--counterbalance", action="store_true", help="legs with counterbalance springs")
     args = p.parse_args()
+    if args.counterbalance:
+        ENV_KWARGS["counterbalance"] = True
+    name = "stewart_sac_probe" + ("_counterbalance" if args.counterbalance else "")
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     rng = np.random.default_rng(0)
     references = {"zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
                   "random_action": evaluate(lambda o: rng.uniform(-1, 1, 6).astype(np.float32))}
-    env = StewartEnv()
+    env = StewartEnv(**ENV_KWARGS)
     model = SAC("MlpPolicy", env, learning_rate=3e-4, gamma=0.99, batch_size=256, buffer_size=1_000_000,
                 learning_starts=2000, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0)
     history = []
     model.learn(total_timesteps=args.steps, callback=EvalCallback(history))
-    results = {"benchmark": "stewart_sac_probe", "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    results = {"benchmark": name, "env_kwargs": ENV_KWARGS, "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
                "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
                "budget": {"total_steps": args.steps, "learning_starts": 2000, "eval_every": EVAL_EVERY,
                           "eval_seeds": EVAL_SEEDS, "trajectory": "circle", "train_seed": SEED},
@@ -91,7 +99,7 @@ def main():
                "references": references, "history": history,
                "wall_time_s": round(time.perf_counter() - t_start, 1)}
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "stewart_sac_probe.json").write_text(json.dumps(results, indent=2))
+    (RESULTS / f"{name}.json").write_text(json.dumps(results, indent=2))
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     steps = [h["step"] for h in history]
     axes[0].plot(steps, [h["steps"] for h in history], "o-")
@@ -102,10 +110,10 @@ def main():
     axes[1].legend(fontsize=8)
     for ax in axes:
         ax.set_xlabel("training steps")
-    fig.suptitle("Stewart-v0 SAC probe, circle, held-out seeds (shared 2-core machine)", fontsize=10)
+    fig.suptitle(f"Stewart-v0 SAC probe {ENV_KWARGS or ''}, circle, held-out seeds (shared 2-core machine)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(RESULTS / "stewart_sac_probe.png", dpi=110)
-    print(f"wrote {RESULTS / 'stewart_sac_probe.json'} in {results['wall_time_s']} s")
+    fig.savefig(RESULTS / f"{name}.png", dpi=110)
+    print(f"wrote {RESULTS / (name + '.json')} in {results['wall_time_s']} s")
 
 
 if __name__ == "__main__":

@@ -253,3 +253,18 @@ def test_rgb_array_render():
     assert img.shape == (120, 160, 3) and img.dtype == np.uint8
     assert img.std() > 10  # a picture, not a blank frame
     env.close()
+
+
+def test_counterbalance_springs_hold_the_platform_at_home():
+    """With the option on, each leg's spring carries its share of the weight at home, so a
+    zero action hovers there instead of sinking; IK+PD accounts for the springs."""
+    env = StewartEnv(counterbalance=True)
+    assert 'springref="' in env.mjcf and 'springref="' not in StewartEnv().mjcf
+    env.reset(seed=0)
+    for _ in range(env.config.max_episode_steps):
+        _, _, terminated, truncated, info = env.step(np.zeros(6))
+        assert not terminated
+    pos, rpy = env.platform_pose()
+    assert np.linalg.norm(pos) < 0.002 and np.abs(rpy).max() < 0.01
+    ret, steps, terminated, info = run_episode(env, IKPDController(env), seed=0)
+    assert not terminated and info["rms_position_error"] < 0.003

@@ -10,7 +10,7 @@ Each control step:
    where ``dL*/dt`` is the change of ``L*`` since the previous step and ``F_grav`` holds
    the robot up: the static leg forces that balance, at the target pose, the weight of
    the platform and payload and of the legs hanging from their base joints
-   (``gravity_forces``).
+   (``LegStatics``), less what counterbalance springs push, if the robot has them.
 3. The action is ``F / F_max``, clipped to ``[-1, 1]``.
 
 The controller reads the pose, velocities and target from the observation; from the
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from course_lib.envs.stewart import leg_vectors, rotation_matrix
+from course_lib.envs.stewart import LegStatics, leg_vectors
 
 
 @dataclass
@@ -58,55 +58,31 @@ class IKPDController:
         self.f_max = cfg.f_max
         self.dt = cfg.dt
         model = self.env.model
-        platform = model.body("platform").id
-        # Mass carried through the platform (platform + payload) and its centre, platform frame.
-        self.mass = float(model.body_subtreemass[platform])
-        self.com = self._platform_com(model, platform)
-        # Each leg: housing (fixed length) and rod (slides), masses and centres along the leg axis.
-        housing = [model.body(f"leg{i}").id for i in range(6)]
-        rods = [model.body(f"rod{i}").id for i in range(6)]
-        self.housing_mass, self.rod_mass = model.body_mass[housing].copy(), model.body_mass[rods].copy()
-        self.housing_com, self.rod_com0 = model.body_ipos[housing, 2].copy(), model.body_ipos[rods, 2].copy()
+        # What the designer knows of the masses, and of the counterbalance springs if any.
+        self.statics = LegStatics(model, self.env.home_lengths)
+        slides = [model.joint(f"slide{i}").id for i in range(6)]
+        self.spring_k = model.jnt_stiffness[slides].copy()
+        self.spring_ref = model.qpos_spring[model.jnt_qposadr[slides]].copy()
         self.home_lengths = self.env.home_lengths
-        self.g = -float(model.opt.gravity[2])
         self._prev_target = None
 
-    @staticmethod
-    def _platform_com(model, platform) -> np.ndarray:
-        """Centre of mass of the platform and everything fixed to it, in the platform frame."""
-        data = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        com_world = data.subtree_com[platform]
-        R = data.xmat[platform].reshape(3, 3)
-        return R.T @ (com_world - data.xpos[platform])
+    @property
+    def mass(self) -> float:
+        """The platform + payload mass the controller believes in (kg)."""
+        return self.statics.mass
+
+    @mass.setter
+    def mass(self, value: float) -> None:
+        self.statics.mass = float(value)
 
     def reset(self) -> None:
         self._prev_target = None
 
-    def gravity_forces(self, position, rpy, lengths, dirs, arms) -> np.ndarray:
-        """Leg forces (N) that hold the robot still at this pose against gravity.
-
-        Statics of the closed chain: each leg hangs from its base ball joint, so the
-        platform must hold the leg's top end up with a push ``p_i`` across the leg; the six
-        axial leg forces ``s`` then balance the platform's weight and these pushes
-        (``A s = -wrench``, ``A``'s columns the wrench of a unit push along each leg);
-        finally each rod's own weight along its axis adds to its actuator's force.
-        """
-        g_vec = np.array([0.0, 0.0, -self.g])
-        # Weight torque of each leg about its base pivot, and the cross push it needs at the top.
-        rod_com = self.rod_com0 + (lengths - self.home_lengths)
-        lever = self.housing_mass * self.housing_com + self.rod_mass * rod_com  # sum of m d along the axis
-        torque = np.cross(lever[:, None] * dirs, g_vec)
-        cross_push = np.cross(dirs, torque) / lengths[:, None]  # force from the platform on leg i
-        on_platform = -cross_push  # and its reaction on the platform
-        r_com = rotation_matrix(rpy) @ self.com
-        weight = self.mass * g_vec
-        load = np.concatenate([weight + on_platform.sum(axis=0),
-                               np.cross(r_com, weight) + np.cross(arms, on_platform).sum(axis=0)])
-        A = np.vstack([dirs.T, np.cross(arms, dirs).T])
-        axial = np.linalg.solve(A, -load)
-        return axial - self.rod_mass * (dirs @ g_vec)  # each rod's own weight along its axis
+    def gravity_forces(self, rpy, lengths, dirs, arms) -> np.ndarray:
+        """Actuator forces (N) that hold the robot still at this pose: the static leg
+        forces (``LegStatics``) minus what the counterbalance springs already push."""
+        springs = -self.spring_k * ((lengths - self.home_lengths) - self.spring_ref)
+        return self.statics.forces(rpy, lengths, dirs, arms) - springs
 
     def act(self, obs, deterministic: bool = True) -> np.ndarray:
         """Leg commands in [-1, 1] for one observation (``deterministic`` is accepted for
@@ -127,6 +103,6 @@ class IKPDController:
         # 2. PD on each leg, plus the static forces that carry the payload
         force = self.config.kp * (L_star - L) + self.config.kd * (L_star_dot - L_dot)
         if self.config.gravity_compensation:
-            force += self.gravity_forces(x["target_position"], x["target_rpy"], L_star, dirs_t, arms_t)
+            force += self.gravity_forces(x["target_rpy"], L_star, dirs_t, arms_t)
         # 3. normalised command
         return np.clip(force / self.f_max, -1.0, 1.0).astype(np.float32)

@@ -72,6 +72,11 @@ class StewartConfig:
     leg_damping: float = 200.0  # N s/m, viscous friction of each (geared) prismatic actuator
     ball_damping: float = 0.02  # N m s/rad, friction in the ball joints
     gravity: float = 9.81
+    # Counterbalance: a soft preloaded spring in each leg that carries the nominal payload at
+    # home, as many real hexapods have (gas springs). Off by default: the source's MDP has the
+    # agent hold the weight itself. On, a zero action hovers near home.
+    counterbalance: bool = False
+    counterbalance_stiffness: float = 500.0  # N/m per leg: stiff enough to centre the platform (100 N/m lets it drift off)
     closure_timeconst: float = 0.004  # s, stiffness of the loop-closure constraints (MuJoCo solref; >= 2 timesteps)
     # --- simulation -------------------------------------------------------------------------
     timestep: float = 0.002  # s, physics step
@@ -109,7 +114,7 @@ class StewartConfig:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"StewartConfig.{name} must be a positive number, got {value!r}")
-        for name in ("payload_mass", "leg_damping", "ball_damping", "gravity", "stroke_margin",
+        for name in ("payload_mass", "leg_damping", "counterbalance_stiffness", "ball_damping", "gravity", "stroke_margin",
                      "init_pos_noise", "init_angle_noise", "alpha", "beta", "lam"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
@@ -210,6 +215,52 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+class LegStatics:
+    """Statics of the closed chain: the leg forces that hold the robot still against gravity.
+
+    Built from a compiled model (its masses and centres of mass), as a designer builds it
+    from the drawings. ``mass`` (platform + payload) is a plain attribute, so an
+    experiment can give a controller a wrong belief about the payload.
+    """
+
+    def __init__(self, model: mujoco.MjModel, home_lengths: np.ndarray):
+        platform = model.body("platform").id
+        self.mass = float(model.body_subtreemass[platform])  # platform + payload
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        R = data.xmat[platform].reshape(3, 3)
+        self.com = R.T @ (data.subtree_com[platform] - data.xpos[platform])  # platform frame
+        # Each leg: housing (fixed length) and rod (slides), masses and centres along the leg axis.
+        housing = [model.body(f"leg{i}").id for i in range(6)]
+        rods = [model.body(f"rod{i}").id for i in range(6)]
+        self.housing_mass, self.rod_mass = model.body_mass[housing].copy(), model.body_mass[rods].copy()
+        self.housing_com, self.rod_com0 = model.body_ipos[housing, 2].copy(), model.body_ipos[rods, 2].copy()
+        self.home_lengths = np.asarray(home_lengths, dtype=float)
+        self.g = -float(model.opt.gravity[2])
+
+    def forces(self, rpy, lengths, dirs, arms) -> np.ndarray:
+        """Axial leg forces (N, positive = push) that hold the robot still at this pose.
+
+        Each leg hangs from its base ball joint, so the platform must hold the leg's top end
+        up with a push across the leg; the six axial forces ``s`` then balance the weight of
+        the platform and these pushes (``A s = -load``, column ``i`` of ``A`` the wrench of
+        a unit push along leg ``i``); each rod's own weight along its axis adds to its
+        actuator's force. ``lengths, dirs, arms`` come from :func:`leg_vectors`.
+        """
+        g_vec = np.array([0.0, 0.0, -self.g])
+        rod_com = self.rod_com0 + (lengths - self.home_lengths)
+        lever = self.housing_mass * self.housing_com + self.rod_mass * rod_com  # sum of m d along the axis
+        torque = np.cross(lever[:, None] * dirs, g_vec)  # each leg's weight about its base pivot
+        on_platform = -np.cross(dirs, torque) / lengths[:, None]  # reaction of the push holding it
+        r_com = rotation_matrix(rpy) @ self.com
+        weight = self.mass * g_vec
+        load = np.concatenate([weight + on_platform.sum(axis=0),
+                               np.cross(r_com, weight) + np.cross(arms, on_platform).sum(axis=0)])
+        A = np.vstack([dirs.T, np.cross(arms, dirs).T])
+        return np.linalg.solve(A, -load) - self.rod_mass * (dirs @ g_vec)
+
+
 # ---------------------------------------------------------------------------------------
 # The MuJoCo model, generated from the geometry
 # ---------------------------------------------------------------------------------------
@@ -217,8 +268,12 @@ def _f(v) -> str:
     return " ".join(f"{x:.6g}" for x in np.atleast_1d(v))
 
 
-def build_mjcf(cfg: StewartConfig) -> str:
-    """The MJCF text of the platform at its home pose (where every constraint holds)."""
+def build_mjcf(cfg: StewartConfig, spring_forces=None) -> str:
+    """The MJCF text of the platform at its home pose (where every constraint holds).
+
+    ``spring_forces``: with a counterbalance, each leg's spring force at home (N); the
+    slide joint then gets ``stiffness`` and a ``springref`` that gives that force there.
+    """
     base, top = attachment_points(cfg)
     home = np.array([0.0, 0.0, cfg.base_height + cfg.home_height])
     _, lengths, dirs, _ = leg_vectors(home, (0, 0, 0), base, top)
@@ -227,6 +282,10 @@ def build_mjcf(cfg: StewartConfig) -> str:
     legs, eqs, motors = [], [], []
     for i in range(6):
         L0 = lengths[i]
+        spring = ""
+        if spring_forces is not None:
+            k = cfg.counterbalance_stiffness
+            spring = f' stiffness="{k:.6g}" springref="{spring_forces[i] / k:.6g}"'
         legs.append(f"""
     <body name="leg{i}" pos="{_f(base[i])}" quat="{_f(_quat_z_to(dirs[i]))}">
       <joint name="ball{i}" type="ball" damping="{cfg.ball_damping}" armature="0.001"/>
@@ -234,7 +293,7 @@ def build_mjcf(cfg: StewartConfig) -> str:
             mass="{cfg.housing_mass}" rgba="0.35 0.37 0.42 1"/>
       <body name="rod{i}">
         <joint name="slide{i}" type="slide" axis="0 0 1" limited="true" range="{-half:.6g} {half:.6g}"
-               damping="{cfg.leg_damping}"/>
+               damping="{cfg.leg_damping}"{spring}/>
         <geom name="rod{i}" type="capsule" fromto="0 0 {0.3 * housing_len:.6g} 0 0 {L0:.6g}" size="0.01"
               mass="{cfg.rod_mass}" rgba="0.80 0.80 0.82 1"/>
         <site name="tip{i}" pos="0 0 {L0:.6g}" size="0.012"/>
@@ -298,12 +357,17 @@ class StewartEnv(gym.Env):
         self.render_mode, self._size, self._renderer = render_mode, (height, width), None
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / cfg.dt)))
 
-        self.mjcf = build_mjcf(cfg)
-        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
-        self.data = mujoco.MjData(self.model)
         self.base_points, self.platform_points = attachment_points(cfg)
         self.home = np.array([0.0, 0.0, cfg.base_height + cfg.home_height])
-        _, self.home_lengths, _, _ = leg_vectors(self.home, (0, 0, 0), self.base_points, self.platform_points)
+        _, self.home_lengths, home_dirs, home_arms = leg_vectors(self.home, (0, 0, 0), self.base_points,
+                                                                 self.platform_points)
+        self.mjcf = build_mjcf(cfg)
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        if cfg.counterbalance:  # size each leg's spring to the static load at home, then rebuild
+            statics = LegStatics(self.model, self.home_lengths)
+            self.mjcf = build_mjcf(cfg, statics.forces((0, 0, 0), self.home_lengths, home_dirs, home_arms))
+            self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        self.data = mujoco.MjData(self.model)
         self._leg_quat0 = self.model.body_quat[[self.model.body(f"leg{i}").id for i in range(6)]].copy()
         self._ball_adr = [self.model.jnt_qposadr[self.model.joint(f"ball{i}").id] for i in range(6)]
         self._slide_adr = np.array([self.model.jnt_qposadr[self.model.joint(f"slide{i}").id] for i in range(6)])
