@@ -9,6 +9,10 @@ evaluation pushes (100 N for 0.1 s every 2 s, see ``course_lib/experiments/human
 for why), beside the PD stand on the same seeds, and plots the learning curve from the
 checkpoint's training log. Target: at least 95% of episodes survive.
 
+``matrix``: every humanoid standing checkpoint present (``humanoid_<algo>_stand.pt``: PPO,
+SAC, TD3, DQN through action discretisation), evaluated the same way on 20 episodes, with
+the training budget and wall-clock from each checkpoint's record.
+
 ``ablations``: short PPO runs of the standing row with one standing reward term removed
 at a time (its scale set to 0), against the full reward, all on the same budget and
 seed, evaluated under the same pushes: survival, how far the joints drift from the
@@ -16,6 +20,7 @@ standing pose, and how far the torso tilts.
 
     python benchmarks/humanoid_agents.py             # -> benchmarks/results/humanoid_agents.{json,png}
     python benchmarks/humanoid_agents.py ablations   # -> benchmarks/results/humanoid_ablations.{json,png}
+    python benchmarks/humanoid_agents.py matrix      # -> benchmarks/results/humanoid_matrix.json
 """
 from __future__ import annotations
 
@@ -57,9 +62,9 @@ def machine(load_before):
             "load_average_after": [round(x, 2) for x in os.getloadavg()]}
 
 
-def standing_episodes(act, episodes, seed=EVAL_SEED, **env_kwargs):
+def standing_episodes(act, episodes, seed=EVAL_SEED, make_env=None, **env_kwargs):
     """Per episode: time standing (s), RMS joint deviation from the standing pose (rad), mean tilt (rad)."""
-    env = gym.make(ENV_ID, **{**EVAL_PUSHES, **env_kwargs})
+    env = make_env() if make_env is not None else gym.make(ENV_ID, **{**EVAL_PUSHES, **env_kwargs})
     base = env.unwrapped
     out = []
     for i in range(episodes):
@@ -176,14 +181,42 @@ def ablations(episodes, steps):
     fig.savefig(RESULTS / "humanoid_ablations.png", dpi=110)
 
 
+def matrix(episodes):
+    load_before, start = os.getloadavg(), time.time()
+    rows = {}
+    for algo in ("ppo", "sac", "td3", "dqn"):
+        exp = experiments.get("humanoid", algo, "stand")
+        if not exp.checkpoint.exists():
+            rows[algo] = {"missing": f"no checkpoint; train it: python -m course_lib train --robot humanoid "
+                                     f"--algo {algo} --task stand"}
+            continue
+        record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
+        policy = load_policy(exp.checkpoint)
+        make = lambda exp=exp: exp.make_env(**EVAL_PUSHES)  # noqa: E731  (DQN keeps its discretising wrapper)
+        result = summarize(standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes, make_env=make))
+        rows[algo] = {**result, "train_steps": record.get("total_steps"), "train_wall_s": record.get("wall_clock_s"),
+                      "final_recent_return": record.get("final_recent_return"), "notes": exp.notes}
+        print(algo, rows[algo], flush=True)
+    pd = PDStandController(gym.make(ENV_ID)).act
+    rows["pd_stand"] = summarize(standing_episodes(pd, episodes))
+    results = {"benchmark": "humanoid_matrix", "env_id": ENV_ID,
+               "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+               "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES}, "rows": rows,
+               "eval_wall_s": round(time.time() - start, 1), "machine": machine(load_before)}
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "humanoid_matrix.json").write_text(json.dumps(results, indent=2))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations"))
+    parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations", "matrix"))
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (stand 100, ablations 20)")
     parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: training steps per run")
     args = parser.parse_args()
     if args.what == "stand":
         stand(args.episodes or 100)
+    elif args.what == "matrix":
+        matrix(args.episodes or 20)
     else:
         ablations(args.episodes or 20, args.steps)
 

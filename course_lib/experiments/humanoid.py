@@ -71,19 +71,20 @@ def humanoid_rows() -> list[Experiment]:
                   "benchmarks/humanoid_agents.py through env.set_curriculum_progress."),
         Experiment(
             robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
-            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=100_000,
-            notes="SAC defaults with [256, 256]; 1e5 steps (the update per step dominates the cost here)."),
+            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=50_000,
+            notes="SAC defaults with [256, 256]; 5e4 steps (one update per step dominates the cost on the shared "
+                  "machine)."),
         Experiment(
             robot="humanoid", algo="td3", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
-            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy), total_steps=100_000,
-            notes="TD3 paper defaults with [256, 256]; 1e5 steps."),
+            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy), total_steps=50_000,
+            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC."),
         Experiment(
             robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
             config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
                              train_freq=4, target_update_interval=1000, double_dqn=True, exploration_fraction=0.3,
                              hidden=(256, 256), torch_threads=1),
-            total_steps=100_000,
+            total_steps=50_000,
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
                   "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run."),
     ]
