@@ -205,3 +205,20 @@ def test_polyak_update():
     polyak_update(a, b, 0.25)
     for pa, p0, pb in zip(a.parameters(), before, b.parameters()):
         torch.testing.assert_close(pa, 0.75 * p0 + 0.25 * pb)
+
+
+def test_clip_grad_norm_matches_torch():
+    from course_lib.agents.networks import clip_grad_norm
+
+    nets = [mlp(3, (5,), 2) for _ in range(2)]
+    x = torch.randn(7, 3)
+    for net in nets:
+        (net(x).pow(2).sum() * 10).backward()
+    ours, ref = list(nets[0].parameters()), list(nets[1].parameters())
+    for p, q in zip(ours, ref):
+        q.grad = p.grad.clone()
+    n1 = clip_grad_norm(ours, 0.5)
+    n2 = torch.nn.utils.clip_grad_norm_(ref, 0.5)
+    torch.testing.assert_close(n1, n2)
+    for p, q in zip(ours, ref):
+        torch.testing.assert_close(p.grad, q.grad)

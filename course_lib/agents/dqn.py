@@ -24,7 +24,7 @@ import torch
 import torch.nn.functional as F
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
-from course_lib.agents.networks import DiscreteQNetwork, adam, params_of, polyak_update
+from course_lib.agents.networks import DiscreteQNetwork, adam, clip_grad_norm, params_of, polyak_update
 
 
 @dataclasses.dataclass
@@ -115,7 +115,7 @@ class DQN(OffPolicyAgent):
 
         self.optimizers["q"].zero_grad(set_to_none=True)
         loss.backward()
-        torch.nn.utils.clip_grad_norm_(params_of(self.q), c.max_grad_norm, foreach=True)
+        clip_grad_norm(params_of(self.q), c.max_grad_norm)
         self.optimizers["q"].step()
         self.record("q_loss", loss)
 

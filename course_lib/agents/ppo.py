@@ -24,7 +24,7 @@ import torch
 
 from course_lib.agents.base import Agent, AgentConfig
 from course_lib.agents.buffers import RolloutBuffer, compute_gae
-from course_lib.agents.networks import CategoricalPolicy, GaussianPolicy, ValueNetwork, adam
+from course_lib.agents.networks import CategoricalPolicy, GaussianPolicy, ValueNetwork, adam, clip_grad_norm
 from course_lib.agents.sil import SelfImitation, SILConfig
 
 
@@ -180,19 +180,20 @@ class PPO(Agent):
         for _ in range(c.num_epochs):
             order = torch.randperm(n, generator=self.generator)
             for idx in order.chunk(c.num_minibatches):
-                log_prob, entropy = self.actor.log_prob_entropy(obs[idx], actions[idx])
+                mb_obs = obs[idx]
+                log_prob, entropy = self.actor.log_prob_entropy(mb_obs, actions[idx])
                 log_ratio = log_prob - old_log_prob[idx]
                 ratio = log_ratio.exp()
                 adv = advantages[idx]
                 if c.normalize_advantages and len(idx) > 1:
                     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
                 policy_loss = clipped_surrogate_loss(ratio, adv, clip)
-                value_loss = (self.critic(obs[idx]) - returns[idx]).pow(2).mean()
+                value_loss = (self.critic(mb_obs) - returns[idx]).pow(2).mean()
                 loss = policy_loss + c.value_coef * value_loss - c.entropy_coef * entropy.mean()
 
                 self.optimizers["main"].zero_grad(set_to_none=True)
                 loss.backward()
-                torch.nn.utils.clip_grad_norm_(params, c.max_grad_norm, foreach=True)
+                clip_grad_norm(params, c.max_grad_norm)
                 self.optimizers["main"].step()
 
                 approx_kl = ((ratio - 1.0) - log_ratio).mean().detach()  # k3 estimator of KL(old || new)

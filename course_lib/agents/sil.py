@@ -22,6 +22,7 @@ import dataclasses
 import torch
 
 from course_lib.agents.buffers import SILBuffer
+from course_lib.agents.networks import clip_grad_norm
 
 
 @dataclasses.dataclass
@@ -89,7 +90,7 @@ class SelfImitation:
                                                  c.advantage_clip, c.return_clip)
             optimizer.zero_grad(set_to_none=True)
             (policy_loss + c.value_coef * value_loss).backward()
-            torch.nn.utils.clip_grad_norm_(params, c.max_grad_norm, foreach=True)
+            clip_grad_norm(params, c.max_grad_norm)
             optimizer.step()
             agent.record("sil/p", policy_loss)
             agent.record("sil/v", value_loss)
