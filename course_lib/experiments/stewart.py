@@ -108,32 +108,32 @@ def stewart_rows() -> list[Experiment]:
                   "cost on one shared core), buffer 2e5 (holds the whole run), 6e4 steps instead of 5e5 "
                   "(the shared machine ran SAC at about 40 steps/s)."),
         Experiment(
-            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=40_000,
+            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=30_000,
             config=TD3Config(seed=0, learning_rate=1e-3, hidden=(256, 256), batch_size=128, buffer_size=200_000,
                              learning_starts=1000, exploration_noise=0.1, torch_threads=1),
             notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch; "
-                  "4e4 steps, what the shared machine allowed after the SAC run."),
+                  "3e4 steps, what the shared machine allowed after the SAC run."),
         Experiment(
-            robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=150_000,
+            robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
             config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
                              actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
                              torch_threads=1),
             notes="stable-baselines3's PPO defaults with the source's [256, 256] network; log_std_init -1 "
-                  "(std 0.37) so that early exploration does not drop the platform at once; 1.5e5 steps."),
+                  "(std 0.37) so that early exploration does not drop the platform at once; 1e5 steps."),
         Experiment(
-            robot="stewart", algo="ppo_sil", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=150_000,
+            robot="stewart", algo="ppo_sil", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
             config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
                              actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
                              sil=SILConfig(), torch_threads=1),
-            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1.5e5 steps."),
+            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps."),
         Experiment(
-            robot="stewart", algo="dqn", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=30_000,
+            robot="stewart", algo="dqn", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=20_000,
             wrappers=(PrecisionReward, functools.partial(DiscretizeAction, bins=DQN_BINS, mode=DQN_MODE)),
             config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
                              train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
                              exploration_fraction=0.3, hidden=(256, 256), torch_threads=1),
             notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
-                  "at a time; a poor fit for force control, shown by a measured run of 3e4 steps."),
+                  "at a time; a poor fit for force control, shown by a measured run of 2e4 steps."),
     ]
 
 

@@ -1,0 +1,90 @@
+"""The Stewart rows of the experiment matrix, their reward, and what their training produced.
+
+Training SAC from scratch to a useful policy takes tens of thousands of steps (minutes on
+this machine; ``benchmarks/stewart_train.py``), far over a unit test's budget, and a few
+thousand steps are not enough for a reliable improvement (SAC's first critic estimates are
+noise: short probes got worse before they got better). So the learning is checked on its
+product: the committed checkpoint, trained by the row itself, must hold the platform up for
+the whole episode and track far better than doing nothing, on seeds it never trained on.
+"""
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import course_lib  # noqa: F401  (registers the environments)
+from course_lib import experiments
+from course_lib.agents import load_policy
+from course_lib.experiments import stewart_lessons as lessons
+from course_lib.experiments.stewart import ENV_KWARGS, PrecisionReward, training_phases
+from course_lib.viz.live_panel import play_episode
+
+ALGOS = ("sac", "td3", "ppo", "ppo_sil", "dqn")
+
+
+def test_every_algorithm_has_a_stewart_row():
+    for algo in ALGOS:
+        exp = experiments.get("stewart", algo)
+        exp.config.validate()
+        assert exp.env_kwargs == ENV_KWARGS
+        env = exp.make_env()
+        assert env.observation_space.shape == (24,)
+    dqn_env = experiments.get("stewart", "dqn").make_env()
+    assert isinstance(dqn_env.action_space, gym.spaces.Discrete) and dqn_env.action_space.n == 13
+    assert experiments.get("stewart", "ppo_sil").config.sil is not None
+
+
+def test_precision_reward_is_positive_bounded_and_falls_with_the_error():
+    env = PrecisionReward(gym.make("course_lib/Stewart-v0", **ENV_KWARGS))
+    base = gym.make("course_lib/Stewart-v0", **ENV_KWARGS)
+    errors = [0.0, 0.001, 0.005, 0.02, 0.1]
+    shaped = []
+    for e in errors:
+        shaped.append(env.wide_weight * math.exp(-e / env.wide_scale)
+                      + env.fine_weight * math.exp(-(e / env.fine_scale) ** 2))
+    assert all(a > b for a, b in zip(shaped, shaped[1:])) and shaped[0] == pytest.approx(10.0) and shaped[-1] > 0
+    env.reset(seed=3)
+    base.reset(seed=3)
+    a = np.full(6, 0.2, np.float32)
+    _, r, _, _, info = env.step(a)
+    _, r0, _, _, _ = base.step(a)
+    e = info["position_error"]
+    assert r - r0 == pytest.approx(5 * math.exp(-e / 0.03) + 5 * math.exp(-(e / 0.005) ** 2))
+
+
+@pytest.mark.parametrize("bad", [dict(wide_weight=-1.0), dict(fine_scale=0.0), dict(wide_scale=float("nan"))])
+def test_precision_reward_rejects_bad_settings(bad):
+    with pytest.raises(ValueError, match="PrecisionReward"):
+        PrecisionReward(gym.make("course_lib/Stewart-v0"), **bad)
+
+
+def test_the_reward_hacking_loophole_and_its_fix():
+    out = lessons.reward_hacking(steps=200)
+    unbounded, course_reward = out.values()
+    assert unbounded["drop"]["fell"] and unbounded["drop"]["steps"] < 100
+    assert unbounded["drop"]["return"] > unbounded["hold still"]["return"]  # the loophole
+    assert course_reward["drop"]["return"] < course_reward["hold still"]["return"] < course_reward["track (IK+PD)"]["return"]
+
+
+def test_training_phases_are_found_on_a_rising_curve():
+    steps = np.arange(0, 100_000, 1000)
+    returns = 1000 / (1 + np.exp(-(steps - 40_000) / 5000))  # a logistic rise around 40k
+    ph = training_phases(steps, returns, window=1)
+    assert 20_000 <= ph["exploration_end_step"] < 40_000 < ph["rapid_learning_end_step"] <= 60_000
+    assert training_phases(steps, np.zeros(len(steps))) == {}
+
+
+def test_the_trained_sac_checkpoint_tracks_the_circle():
+    exp = experiments.get("stewart", "sac")
+    if not exp.checkpoint.exists():
+        pytest.skip("no SAC checkpoint yet: python benchmarks/stewart_train.py sac")
+    record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
+    assert record["experiment"] == "stewart_sac" and record["total_steps"] <= 100_000
+    env = exp.make_env()
+    policy = load_policy(exp.checkpoint, env)
+    learned = play_episode(env, policy, seed=4242)  # a seed no training or benchmark episode used
+    still = play_episode(env, lambda obs: np.zeros(6, np.float32), seed=4242)
+    assert not learned["terminated"] and learned["steps"] == 1000  # held up for the whole 10 s
+    assert learned["rms_mm"] < still["rms_mm"] / 3
