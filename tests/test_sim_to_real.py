@@ -82,3 +82,17 @@ def test_heavier_payload_costs_ikpd_accuracy():
 
     heavy = functools.partial(FixedPerturbation, mass_scale={"platform": 2.0})
     assert rms([heavy]) > 1.2 * rms([])
+
+
+def test_progress_curriculum_lowers_the_standing_share():
+    from course_lib.envs.wrappers import ProgressCurriculum
+
+    env = ProgressCurriculum(gym.make("course_lib/HumanoidWalk-v0"), steps=10)
+    _, info = env.reset(seed=0)
+    assert info["stand_weight"] == pytest.approx(0.8)  # the source's 80% at the start
+    for _ in range(10):
+        env.step(np.zeros(18, np.float32))
+    _, info = env.reset(seed=1)
+    assert info["curriculum_progress"] == 1.0 and info["stand_weight"] < 0.8
+    with pytest.raises(ValueError, match="set_curriculum_progress"):
+        ProgressCurriculum(gym.make("Pendulum-v1"), steps=10)

@@ -14,6 +14,8 @@
 - ``ObservationNormalization``: running mean/std of the observation, frozen for deployment.
 - ``TrajectoryCurriculum``: the Stewart platform's three phases (7.4): hold a point, a slow
   trajectory, full speed with noise.
+- ``ProgressCurriculum``: drives any ``set_curriculum_progress`` (the humanoid's walking
+  reward, ``TrajectoryCurriculum``) from the number of steps played.
 - ``SafetyLayer``: clips the force command and hands control to a safe fallback near the
   workspace limits (section 8: "safety layers ... override the RL policy").
 
@@ -503,6 +505,39 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
                     and np.mean(self._errors) < self.promote_below and self.stage < len(self.stages) - 1):
                 self.set_stage(self.stage + 1)
         return self._noisy(obs), reward, terminated, truncated, info
+
+
+class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
+    """At every reset, set the curriculum to ``min(1, steps played / steps)`` through the
+    ``set_curriculum_progress`` of the wrapped env (or of a curriculum wrapper inside it).
+
+    Each env copy counts its own steps: with ``num_envs`` copies, pass ``steps = total / num_envs``.
+    (A resumed training run starts counting again from 0.)
+    """
+
+    def __init__(self, env, steps: int):
+        RecordConstructorArgs.__init__(self, steps=steps)
+        super().__init__(env)
+        if not steps >= 1:
+            raise ValueError(f"steps must be at least 1, got {steps}")
+        try:
+            self._setter = env.get_wrapper_attr("set_curriculum_progress")
+        except AttributeError:
+            raise ValueError(f"ProgressCurriculum needs an env with set_curriculum_progress, got {env}") from None
+        self.steps, self.played = int(steps), 0
+
+    @property
+    def progress(self) -> float:
+        return min(1.0, self.played / self.steps)
+
+    def reset(self, **kwargs):
+        self._setter(self.progress)
+        obs, info = self.env.reset(**kwargs)
+        return obs, dict(info, curriculum_progress=self.progress)
+
+    def step(self, action):
+        self.played += 1
+        return self.env.step(action)
 
 
 # ----------------------------------------------------------------------------- safety

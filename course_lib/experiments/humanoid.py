@@ -22,7 +22,9 @@ from __future__ import annotations
 import functools
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
-from course_lib.envs.wrappers import ActionRatePenalty, DiscretizeAction, RandomizationConfig, domain_randomized
+from course_lib.envs.humanoid_rewards import RewardConfig
+from course_lib.envs.wrappers import (ActionRatePenalty, DiscretizeAction, ProgressCurriculum, RandomizationConfig,
+                                      domain_randomized)
 from course_lib.experiments import Experiment, register
 
 STAND_ID = "course_lib/HumanoidStand-v0"
@@ -35,13 +37,21 @@ WALK_ID = "course_lib/HumanoidWalk-v0"
 RANDOMIZATION = RandomizationConfig(push_force=0.0)
 RATE_PENALTY = 0.05
 
+# Walking: the env's reward with a sharper velocity kernel. With the defaults (sigma 0.5 m/s, the
+# curriculum ending at a 30% standing share) a robot that stands still at a 0.5 m/s command keeps
+# 82% of the best reward (chapter 09 measures it); sigma 0.25 leaves it exp(-4) = 2% of the
+# velocity term, and the curriculum ends at 20% standing. Course's choices, not yet tuned by a run.
+WALK_REWARD = dict(velocity_sigma=0.25, stand_weight_end=0.2)
+WALK_STEPS = 3_000_000
+NUM_ENVS = 4
+
 # Pushes while training standing and while evaluating it (see the module docstring).
 TRAIN_PUSHES = dict(push_interval_s=2.0, push_force=120.0, push_duration_s=0.1)
 EVAL_PUSHES = dict(push_interval_s=2.0, push_force=100.0, push_duration_s=0.1)
 
 
 def _ppo(**overrides) -> PPOConfig:
-    return PPOConfig.humanoid(seed=0, num_envs=4, n_steps=512, log_std_init=-1.0, normalize_obs=True,
+    return PPOConfig.humanoid(seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True,
                               torch_threads=1, **overrides)
 
 
@@ -66,9 +76,11 @@ def humanoid_rows() -> list[Experiment]:
             config=_ppo(), total_steps=400_000,
             notes=f"The standing row with an action-rate penalty (source 001, 7.3), weight {RATE_PENALTY}."),
         Experiment(
-            robot="humanoid", algo="ppo", task="walk", env_id=WALK_ID, config=_ppo(), total_steps=3_000_000,
-            notes="Source PPO settings; the reward curriculum (standing share 0.8 -> 0.3) is driven by "
-                  "benchmarks/humanoid_agents.py through env.set_curriculum_progress."),
+            robot="humanoid", algo="ppo", task="walk", env_id=WALK_ID, config=_ppo(), total_steps=WALK_STEPS,
+            env_kwargs=dict(reward=RewardConfig(**WALK_REWARD)),
+            wrappers=(functools.partial(ProgressCurriculum, steps=WALK_STEPS // NUM_ENVS),),
+            notes="Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
+                  "(ProgressCurriculum); sharper velocity kernel (WALK_REWARD). Not trained yet."),
         Experiment(
             robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=50_000,
