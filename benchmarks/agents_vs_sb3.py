@@ -44,29 +44,29 @@ def linear(start):
 
 
 def td3_starts(steps):
-    return min(10_000, steps // 4)  # the zoo's 10k warm-up, shortened with the budget
+    return min(10_000, steps // 2)  # the zoo's 10k warm-up of its 20k steps, shortened with the budget
 
 
 # name: (env, zoo budget, short budget, our agent factory, sb3 model factory)
 PAIRS = {
-    "PPO": ("CartPole-v1", 100_000, 40_000,
+    "PPO": ("CartPole-v1", 100_000, 20_000,
             lambda seed, steps: PPO("CartPole-v1", PPOConfig(
                 seed=seed, num_envs=8, n_steps=32, num_minibatches=1, num_epochs=20, gamma=0.98, gae_lambda=0.8,
                 learning_rate=1e-3, lr_schedule="linear", anneal_clip=True, entropy_coef=0.0)),
             lambda seed, steps: sb3.PPO("MlpPolicy", make_vec_env("CartPole-v1", n_envs=8, seed=seed), seed=seed,
                                         n_steps=32, batch_size=256, n_epochs=20, gamma=0.98, gae_lambda=0.8,
                                         learning_rate=linear(1e-3), clip_range=linear(0.2), ent_coef=0.0)),
-    "DQN": ("CartPole-v1", 50_000, 20_000,
+    "DQN": ("CartPole-v1", 50_000, 10_000,
             lambda seed, steps: DQN("CartPole-v1", DQNConfig(seed=seed)),  # our defaults are the zoo's values
             lambda seed, steps: sb3.DQN("MlpPolicy", "CartPole-v1", seed=seed, learning_rate=2.3e-3, batch_size=64,
                                         buffer_size=100_000, learning_starts=1000, gamma=0.99,
                                         target_update_interval=10, train_freq=256, gradient_steps=128,
                                         exploration_fraction=0.16, exploration_final_eps=0.04,
                                         policy_kwargs=dict(net_arch=[256, 256]))),
-    "SAC": ("Pendulum-v1", 20_000, 4_000,
+    "SAC": ("Pendulum-v1", 20_000, 1_500,
             lambda seed, steps: SAC("Pendulum-v1", SACConfig(seed=seed, learning_rate=1e-3)),
             lambda seed, steps: sb3.SAC("MlpPolicy", "Pendulum-v1", seed=seed, learning_rate=1e-3)),
-    "TD3": ("Pendulum-v1", 20_000, 4_000,
+    "TD3": ("Pendulum-v1", 20_000, 1_500,
             lambda seed, steps: TD3("Pendulum-v1", TD3Config(
                 seed=seed, gamma=0.98, buffer_size=200_000, learning_starts=td3_starts(steps),
                 exploration_noise=0.1, learning_rate=1e-3, hidden=(400, 300))),
@@ -97,7 +97,8 @@ def run_ours(name, seed, steps):
     agent.learn(steps, progress=False)
     wall = time.perf_counter() - t0
     return {"steps": agent.step, "seconds": wall, "steps_per_s": agent.step / wall,
-            "mean_return": evaluate(lambda o: agent.act(o, deterministic=True), env_id)}
+            "mean_return": evaluate(lambda o: agent.act(o, deterministic=True), env_id),
+            "config": agent.config.to_dict()}
 
 
 def run_sb3(name, seed, steps):

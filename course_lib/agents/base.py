@@ -297,9 +297,12 @@ class Agent:
 
     # --- acting, saving, loading
     def policy(self) -> Policy:
-        """The current acting network as a ``Policy`` (shares the live weights)."""
-        meta = {"algo": self.algo, "env_id": self.env_id, "step": self.step}
-        return Policy(self.actor, self.observation_space, self.action_space, self.obs_rms, meta, self.config.seed)
+        """The current acting network as a ``Policy`` (it shares the live weights and normaliser)."""
+        if getattr(self, "_policy", None) is None:
+            self._policy = Policy(self.actor, self.observation_space, self.action_space, self.obs_rms,
+                                  {"algo": self.algo, "env_id": self.env_id}, self.config.seed)
+        self._policy.metadata["step"] = self.step
+        return self._policy
 
     def act(self, obs, deterministic: bool = False):
         """An environment action for one observation (or a batch), as the env gives it."""
@@ -344,7 +347,7 @@ class Agent:
         self.rng.bit_generator.state = state["rng"]["numpy"]
         self.generator.set_state(state["rng"]["torch"])
         if self.obs_rms is not None:
-            self.obs_rms.load_state_dict(data["obs_rms"])
+            self.obs_rms.load_state_dict(data["obs_rms"])  # in place: a cached Policy sees it
         self.load_extra_state(state["extra"])
         self.log = TrainingLog.from_dict(data["log"])
         self.step = int(data["step"])
