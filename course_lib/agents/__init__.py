@@ -1,15 +1,26 @@
 """The reference agents (DQN, PPO, PPO+SIL, SAC, TD3) and the shared pieces they are built from.
 
     from course_lib.agents import PPO, PPOConfig, SILConfig
-    agent = PPO("CartPole-v1", PPOConfig(seed=0))            # an env id or an env instance
+    agent = PPO("CartPole-v1", PPOConfig(seed=0))            # an env id, an env instance or a factory
     log = agent.learn(total_steps=50_000, callback=None)     # progress bar; returns a TrainingLog
     agent.save("run.pt")
-    policy = course_lib.load_policy("run.pt")                # or load_policy("run.pt", env) to check spaces
+    policy = course_lib.load_policy("run.pt")                # load_policy("run.pt", env) also checks spaces
     action = policy.act(obs, deterministic=True)
 
-PPO with self-imitation is ``PPO(env, PPOConfig(sil=SILConfig()))`` (``sil.py``).
+- PPO with self-imitation: ``PPO(env, PPOConfig(sil=SILConfig()))`` (``sil.py``).
+- The sources' presets: ``PPOConfig.humanoid()``, ``PPOConfig.underwater()``,
+  ``DQNConfig.underwater()``; ``SACConfig()``'s defaults are the Stewart source's.
+- Long runs: ``agent.learn(N, checkpoint="run.pt", checkpoint_every=10_000, resume=True)``
+  saves atomically every 10k steps and, started again, continues from the file;
+  ``PPO.load("run.pt")`` rebuilds an agent (config, step count, optimiser, normaliser, log).
+- A loss or parameter that turns NaN raises ``TrainingDiverged`` naming the step and the
+  quantity; the last checkpoint stays as it was.
+- ``callback(agent)`` runs after every iteration (a PPO rollout, or 1000 off-policy steps);
+  returning ``False`` stops training.
+
 Modules: ``networks``, ``buffers``, ``normalizers``, ``logs``, ``checkpoint``, ``policy``,
-``base`` (shared plumbing) and one per algorithm: ``dqn``, ``ppo``, ``sil``, ``sac``, ``td3``.
+``base`` (the shared plumbing) and one per algorithm: ``dqn``, ``ppo``, ``sil``, ``sac``, ``td3``.
+Plots of the training log: ``course_lib.viz.curves``.
 """
 from course_lib.agents.base import Agent, AgentConfig, TrainingDiverged
 from course_lib.agents.dqn import DQN, DQNConfig

@@ -150,6 +150,7 @@ class PPO(Agent):
         self.set_learning_rate()
 
     def iteration(self, max_steps: int) -> None:
+        """One rollout and its updates (the last rollout may run past ``total_steps``)."""
         c, buf = self.config, self.buffer
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
         for t in range(c.n_steps):
@@ -161,13 +162,11 @@ class PPO(Agent):
 
         # 2. Old log-probabilities, values, and GAE advantages of the whole rollout.
         obs, actions = buf.flat(buf.obs, buf.actions)
+        value_of = lambda o: self.critic(torch.from_numpy(o)).numpy()  # noqa: E731  (any leading shape)
         with torch.no_grad():
             old_log_prob, _ = self.actor.log_prob_entropy(obs, actions)
-            values = self.critic(obs).numpy().reshape(c.n_steps, c.num_envs)
-            last_values = self.critic(torch.from_numpy(self.normalize(self.raw_obs))).numpy()
-        value_fn = lambda o: self.critic(torch.from_numpy(o)).numpy()  # noqa: E731
-        with torch.no_grad():
-            next_values = buf.next_values(values, last_values, value_fn)
+            values = value_of(buf.obs)  # (n_steps, num_envs)
+            next_values = buf.next_values(values, value_of(self.normalize(self.raw_obs)), value_of)
         advantages, returns = compute_gae(buf.rewards, values, next_values, buf.terminated, buf.ends,
                                           c.gamma, c.gae_lambda)
         advantages, returns = buf.flat(advantages, returns)
