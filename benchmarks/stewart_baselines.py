@@ -5,7 +5,8 @@
    point-to-point). Reported: the episode RMS position error (mm) and orientation error
    (mrad) from ``info``, mean and worst over the seeds, the return and the number of
    early terminations. Two variants show what the classical controller owes to its
-   model: without gravity compensation, and with a 10 kg payload it does not know about.
+   model: without gravity compensation, and with a 10 kg payload it does not know about;
+   a third runs it on the platform with counterbalance springs (``counterbalance=True``).
    Zero and uniformly random actions are the reference at the other end.
 2. Step rate: ``StewartEnv.step`` against raw ``mujoco.mj_step`` on the same model for
    the same physics steps (``frame_skip`` = 5 per env step), with the same action
@@ -204,6 +205,10 @@ def main():
     rows, paths["circle_no_gravity"] = episodes(lambda env, seed: IKPDController(env, gravity_compensation=False),
                                                 "circle", keep_path=True)
     results["variants"]["circle_no_gravity_compensation"] = summary(rows)
+    rows, _ = episodes(ik, "circle", {"counterbalance": True})
+    results["variants"]["circle_with_counterbalance_springs"] = summary(rows)
+    results["references"]["zero_action_circle_with_counterbalance"] = summary(
+        episodes(lambda env, seed: _Zero(), "circle", {"counterbalance": True})[0])
     results["references"]["zero_action_circle"] = summary(episodes(lambda env, seed: _Zero(), "circle")[0])
     results["references"]["random_action_circle"] = summary(episodes(_Random, "circle")[0])
     for k, v in {**results["variants"], **results["references"]}.items():
