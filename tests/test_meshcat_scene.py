@@ -214,3 +214,20 @@ def test_headless_chromium_shows_the_robot(tmp_path):
     assert red_pixels(blank) < 50, "the empty scene should show (almost) no red: only its thin x-axis line"
     assert red_pixels(robot) > 2000, f"only {red_pixels(robot)} red pixels: the platform is not drawn"
     assert robot.std() > 20  # not a blank page
+
+
+def test_the_course_humanoid_plays_in_meshcat():
+    """The course's own humanoid (another module's model) builds and animates too."""
+    try:
+        import gymnasium as gym
+        import course_lib  # noqa: F401
+        env = gym.make("course_lib/HumanoidStand-v0")
+    except Exception as exc:  # noqa: BLE001
+        pytest.skip(f"course humanoid not available: {exc}")
+    model = env.unwrapped.model
+    rec = ms.record_episode(env, lambda obs: np.zeros(env.action_space.shape, dtype=np.float32),
+                            seed=0, max_steps=20, every=5)
+    scene = ms.MeshcatScene(model)
+    anim = scene.animate(rec["qpos"])
+    assert len(objects(scene)) >= 10 and len(anim.lower()) >= 10  # many moving bodies
+    env.close()

@@ -314,7 +314,7 @@ def build_mjcf(cfg: StewartConfig, spring_forces=None) -> str:
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{cfg.timestep}" gravity="0 0 {-cfg.gravity}" integrator="implicitfast"/>
   <default><geom contype="0" conaffinity="0"/></default>
-  <visual><global offwidth="640" offheight="480"/></visual>
+  <visual><global offwidth="1280" offheight="960"/></visual>
   <worldbody>
     <light pos="0.3 -0.3 1.5" dir="-0.2 0.2 -1" directional="true"/>
     <geom name="floor" type="plane" size="0.6 0.6 0.01" rgba="0.92 0.92 0.92 1"/>
