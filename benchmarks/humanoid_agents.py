@@ -50,7 +50,7 @@ torch.set_num_threads(1)
 RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/HumanoidStand-v0"
 EVAL_SEED = 1000
-ABLATION_STEPS = 50_000
+ABLATION_STEPS = 150_000  # where the full reward has begun to stand (see the learning curve); a third of the checkpoint's budget
 ABLATIONS = {"full reward": {}, "without pose": {"pose": 0.0}, "without upright": {"upright": 0.0},
              "without alive": {"alive": 0.0}}
 
