@@ -8,7 +8,15 @@ geometry numbers (``StewartConfig``) as a MuJoCo model:
 - six legs, each a ball joint at the base and an actuated prismatic (slide) joint;
 - the chain is closed at the platform by six MuJoCo ``connect`` equality constraints
   (a ball joint at each top attachment point), the "closed-loop kinematics" that make
-  parallel robots hard for classical control.
+  parallel robots hard for classical control;
+- geared actuators with strong viscous friction (a leg's speed follows its force), and
+  optionally (``counterbalance=True``) preloaded leg springs that carry the payload.
+
+Physics at 500 Hz, control at 100 Hz. Usage::
+
+    env = gym.make("course_lib/Stewart-v0")                      # the circle (source, section 5)
+    env = gym.make("course_lib/Stewart-v0", trajectory="figure_eight", counterbalance=True)
+    obs, info = env.reset(seed=0, options={"trajectory": "sinusoid"})
 
 MDP (section 3):
 
