@@ -332,3 +332,9 @@ def test_adaptive_learning_rate_reacts_to_kl():
     assert agent.optimizers["main"].param_groups[0]["lr"] == pytest.approx(1.5e-5)
     agent.learn(128, progress=False)
     assert agent.optimizers["main"].param_groups[0]["lr"] != pytest.approx(1.5e-5)
+
+
+def test_double_dqn_switch_changes_the_target():
+    plain = make("DQN").learn(STEPS, progress=False).losses["q_loss"]["value"]
+    double = make("DQN", double_dqn=True).learn(STEPS, progress=False).losses["q_loss"]["value"]
+    assert len(plain) == len(double) and plain != double

@@ -12,7 +12,8 @@ source gives it (``002_384f3e69d036e1ed.txt``, section 3.3)::
             gradient step on L_pi + 0.5 * L_V (PPO's optimiser, global norm clipped to 0.5)
         log sil/p, sil/v, sil/n
 
-PPO's own data collection and clipped updates are unchanged. Use it with
+PPO's own data collection and clipped updates are unchanged. Observations are stored as PPO's
+rollout holds them (normalised, when ``normalize_obs`` is on). Use it with
 ``PPO(env, PPOConfig(sil=SILConfig()))``.
 """
 from __future__ import annotations
