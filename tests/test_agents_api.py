@@ -335,6 +335,7 @@ def test_adaptive_learning_rate_reacts_to_kl():
 
 
 def test_double_dqn_switch_changes_the_target():
-    plain = make("DQN").learn(STEPS, progress=False).losses["q_loss"]["value"]
-    double = make("DQN", double_dqn=True).learn(STEPS, progress=False).losses["q_loss"]["value"]
+    # A stale target network, so that the online and target networks disagree on argmax a'.
+    plain, double = (make("DQN", target_update_interval=500, double_dqn=d).learn(1000, progress=False)
+                     .losses["q_loss"]["value"] for d in (False, True))
     assert len(plain) == len(double) and plain != double
