@@ -13,10 +13,14 @@ checkpoint's training log. Target: at least 95% of episodes survive.
 SAC, TD3, DQN through action discretisation), evaluated the same way on 20 episodes, with
 the training budget and wall-clock from each checkpoint's record.
 
-``ablations``: short PPO runs of the standing row with one standing reward term removed
-at a time (its scale set to 0), against the full reward, all on the same budget and
-seed, evaluated under the same pushes: survival, how far the joints drift from the
-standing pose, and how far the torso tilts.
+``ablations``: what each standing reward term holds in place. Training from scratch four
+times (full reward, and one term's scale set to 0) to the point where the full reward stands
+under pushes (~250k steps, see the learning curve) did not fit the shared machine's time, so
+each ablation starts from the trained standing agent (the full, resumable checkpoint under
+``runs/``: networks, optimiser, normaliser) and trains it on for a short budget with the term
+removed, against a control that trains on with the full reward, all from the same state and
+seed. Each is then evaluated under the same pushes: survival, how far the joints drift from
+the standing pose, and how far the torso tilts.
 
     python benchmarks/humanoid_agents.py             # -> benchmarks/results/humanoid_agents.{json,png}
     python benchmarks/humanoid_agents.py ablations   # -> benchmarks/results/humanoid_ablations.{json,png}
@@ -50,7 +54,7 @@ torch.set_num_threads(1)
 RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/HumanoidStand-v0"
 EVAL_SEED = 1000
-ABLATION_STEPS = 150_000  # where the full reward has begun to stand (see the learning curve); a third of the checkpoint's budget
+ABLATION_STEPS = 50_000  # steps of training on, from the trained agent, per ablation
 ABLATIONS = {"full reward": {}, "without pose": {"pose": 0.0}, "without upright": {"upright": 0.0},
              "without alive": {"alive": 0.0}}
 
@@ -140,23 +144,30 @@ def stand(episodes):
 def ablations(episodes, steps):
     load_before, start = os.getloadavg(), time.time()
     base = experiments.get("humanoid", "ppo", "stand")
+    if not base.run_checkpoint.exists():
+        raise FileNotFoundError(f"no full checkpoint at {base.run_checkpoint}: train the standing row first "
+                                "(python -m course_lib train --robot humanoid --algo ppo --task stand)")
     results = {"benchmark": "humanoid_ablations", "env_id": ENV_ID,
                "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               "budget": {"train_steps_each": steps, "seed": base.config.seed, "eval_episodes": episodes,
-                          "first_eval_seed": EVAL_SEED, "train_pushes": TRAIN_PUSHES, "eval_pushes": EVAL_PUSHES},
+               "design": "each run starts from the trained standing agent and trains on with one term removed",
+               "budget": {"train_on_steps_each": steps, "start_checkpoint": str(base.run_checkpoint),
+                          "eval_episodes": episodes, "first_eval_seed": EVAL_SEED, "train_pushes": TRAIN_PUSHES,
+                          "eval_pushes": EVAL_PUSHES},
                "runs": {}}
     for label, scales in ABLATIONS.items():
         reward = dataclasses.replace(RewardConfig(), **scales)
         make = lambda reward=reward: gym.make(ENV_ID, **TRAIN_PUSHES, reward=reward)  # noqa: E731
         t0 = time.time()
         agent = PPO(make, base.config)
-        log = agent.learn(steps, progress=False)
+        agent.load_state(base.run_checkpoint)
+        begin = agent.step
+        agent.learn(begin + steps, progress=False)
         train_s = time.time() - t0
+        lengths = agent.log.episodes["length"][-20:]
         policy = agent.policy()
         rows = standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes)
         results["runs"][label] = {"scales_changed": scales, "train_wall_s": round(train_s, 1),
-                                  "final_mean_episode_steps": float(np.mean(log.episodes["length"][-20:])),
-                                  **summarize(rows)}
+                                  "final_mean_episode_steps": float(np.mean(lengths)), **summarize(rows)}
         print(label, results["runs"][label], flush=True)
         agent.close()
     results["wall_time_s"] = round(time.time() - start, 1)
@@ -176,7 +187,8 @@ def ablations(episodes, steps):
         ax.bar(labels, [results["runs"][k][key] for k in labels], color=["tab:green"] + ["tab:orange"] * 3)
         ax.set_title(title, fontsize=9)
         ax.tick_params(axis="x", labelrotation=25, labelsize=8)
-    fig.suptitle(f"Standing reward ablations, PPO {steps} steps each (shared 2-core machine)", fontsize=10)
+    fig.suptitle(f"Standing reward ablations: the trained PPO trained on {steps} steps without each term "
+                 "(shared 2-core machine)", fontsize=10)
     fig.tight_layout()
     fig.savefig(RESULTS / "humanoid_ablations.png", dpi=110)
 
@@ -211,7 +223,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations", "matrix"))
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (stand 100, ablations 20)")
-    parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: training steps per run")
+    parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: steps of training on per run")
     args = parser.parse_args()
     if args.what == "stand":
         stand(args.episodes or 100)

@@ -20,8 +20,9 @@ policies); each is then evaluated on a *perturbed* one, the stand-in for the rea
    with and without ``stewart_safety_layer``: episodes ended early, share of steps on
    the fallback, largest command sent.
 5. **Curriculum ladder**: IK+PD's RMS error at each stage of ``TrajectoryCurriculum``
-   (how hard each stage is); **observation scales** of the Stewart platform with and
-   without its normalisation (why 7.2 calls it "critical").
+   (how hard each stage is); **observation scales** of the Stewart platform: the spread of
+   the entries' standard deviations in raw SI units, with the env's fixed scales, and after
+   a running mean/std normaliser (why 7.2 calls normalisation "critical").
 
     python benchmarks/sim_to_real.py            # writes benchmarks/results/sim_to_real.{json,png}
     python benchmarks/sim_to_real.py --quick    # a smoke run with 2 episodes per cell
@@ -43,9 +44,10 @@ import torch
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.agents import load_policy
+from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.controllers.ik_pd import IKPDController
 from course_lib.controllers.pd_stand import PDStandController
-from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRecorder, CurriculumStage, FixedPerturbation,
+from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRecorder, FixedPerturbation,
                                       ObservationNoise, RandomPushes, TrajectoryCurriculum, stewart_safety_layer)
 from course_lib import experiments
 from course_lib.experiments.humanoid import EVAL_PUSHES
@@ -249,19 +251,29 @@ def main():
                            (functools.partial(TrajectoryCurriculum, stage=k, promote_below=None),))
         ladder[stage] = summary(run_episodes(make, lambda env: IKPDController(env), n_s), s_dt)
     results["stewart_curriculum_ikpd"] = ladder
-    scales = {}
-    for normalized in (False, True):
-        env = gym.make(STEWART, **{**STEWART_KWARGS, "normalize_obs": normalized})
+    # Spread of the observation entries' std under IK+PD: raw SI units, the env's fixed scales
+    # (typical sizes: 1 cm of error reads 1.0), and a running normaliser (the agents' RunningMeanStd,
+    # as in ObservationNormalization: statistics learned on one episode, applied to the next).
+    def episode_obs(normalize_obs, seed, steps=500):
+        env = gym.make(STEWART, **{**STEWART_KWARGS, "normalize_obs": normalize_obs})
         controller = IKPDController(env)
-        obs, _ = env.reset(seed=SEED)
+        obs, _ = env.reset(seed=seed)
         seen = [obs]
-        for _ in range(500):
+        for _ in range(steps):
             obs, *_ = env.step(controller.act(obs))
             seen.append(obs)
-        std = np.array(seen).std(0)
+        return np.array(seen, dtype=np.float64)
+
+    def spread(observations):
+        std = observations.std(0)
         std = std[std > 1e-12]  # entries that never change here (e.g. the circle's target angles) say nothing
-        scales["normalized" if normalized else "raw"] = {"min_std": float(std.min()), "max_std": float(std.max()),
-                                                         "ratio_max_over_min": float(std.max() / std.min())}
+        return {"min_std": float(std.min()), "max_std": float(std.max()),
+                "ratio_max_over_min": float(std.max() / std.min())}
+
+    rms = RunningMeanStd((24,))
+    rms.update(episode_obs(False, SEED))
+    scales = {"raw": spread(episode_obs(False, SEED + 1)), "env scales": spread(episode_obs(True, SEED + 1)),
+              "running normaliser": spread(rms.normalize(episode_obs(False, SEED + 1)).astype(np.float64))}
     results["stewart_observation_scales"] = scales
 
     results["wall_time_s"] = round(time.time() - start, 1)
