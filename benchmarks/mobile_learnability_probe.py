@@ -10,12 +10,18 @@ driving at the goal earns almost nothing until the +100 bonus is found. The prob
 whether the env can be learnt at all in a small budget, and how much a stronger
 shaping term speeds the first successes; one seed, so read it as a sketch.
 
-    python benchmarks/mobile_learnability_probe.py     # a few minutes
+``--arena maps`` runs the harder question with the same two rewards: obstacle maps
+drawn fresh each episode (``map_set="random"``), a larger budget, evaluation on the
+100 held-out test maps, with the APF's test success beside it for scale.
 
-Writes ``benchmarks/results/mobile_learnability_probe.json`` and ``.png``.
+    python benchmarks/mobile_learnability_probe.py               # empty arena, a few minutes
+    python benchmarks/mobile_learnability_probe.py --arena maps  # obstacle maps, longer
+
+Writes ``benchmarks/results/mobile_learnability_probe[_maps].json`` and ``.png``.
 """
 from __future__ import annotations
 
+import argparse
 import datetime
 import json
 import os
@@ -39,12 +45,17 @@ from course_lib.envs.nav_maps import MapConfig  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 OPEN = MapConfig(n_circles=(0, 0), n_walls=(0, 0), require_blocked=False)
-BUDGET = 120_000  # aggregated env steps per run (the source trains 1.2M)
 CHUNK = 20_000
 N_ENVS = 6  # source 3.2
 SEED = 0
-EVAL_EPISODES = 20
-VARIANTS = {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}}
+# arena -> (env settings for training, budget in aggregated env steps, variants, evaluation)
+ARENAS = {
+    "open": ({"maps": OPEN}, 120_000,
+             {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
+             {"episodes": 20, "reset_options": None}),
+    "maps": ({"map_set": "random"}, 300_000, {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
+             {"episodes": 100, "reset_options": lambda i: {"map_set": "test", "map_index": i}}),
+}
 
 
 class SuccessLog(Monitor):
@@ -61,13 +72,14 @@ class SuccessLog(Monitor):
         return obs, reward, terminated, truncated, info
 
 
-def run(overrides: dict) -> dict:
-    venv = DummyVecEnv([lambda: SuccessLog(MobileNavEnv(maps=OPEN, **overrides)) for _ in range(N_ENVS)])
+def run(env_kwargs: dict, budget: int, overrides: dict, evaluation: dict) -> dict:
+    kwargs = {**env_kwargs, **overrides}
+    venv = DummyVecEnv([lambda: SuccessLog(MobileNavEnv(**kwargs)) for _ in range(N_ENVS)])
     venv = VecNormalize(venv, norm_reward=False)
     venv.seed(SEED)
     model = PPO("MlpPolicy", venv, seed=SEED, device="cpu", verbose=0)
     curve, start = [], time.perf_counter()
-    for k in range(BUDGET // CHUNK):
+    for k in range(budget // CHUNK):
         model.learn(CHUNK, reset_num_timesteps=False)
         recent = [r for env in venv.envs for r in env.get_episode_rewards()[-10:]]
         wins = [s for env in venv.envs for s in env.successes[-10:]]
@@ -80,28 +92,40 @@ def run(overrides: dict) -> dict:
         def act(self, obs, deterministic=True):
             return model.predict(venv.normalize_obs(obs), deterministic=deterministic)[0]
 
-    result = course_lib.evaluate(Policy(), MobileNavEnv(maps=OPEN, **overrides), episodes=EVAL_EPISODES,
-                                 seed=10_000, progress=False, name=str(overrides or "source"))
+    result = course_lib.evaluate(Policy(), MobileNavEnv(**kwargs), episodes=evaluation["episodes"], seed=10_000,
+                                 reset_options=evaluation["reset_options"], progress=False,
+                                 name=str(overrides or "source"))
     return {"overrides": overrides, "curve": curve, "train_wall_s": time.perf_counter() - start,
             "eval": {k: v for k, v in result.to_dict().items() if not isinstance(v, list)}}
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--arena", choices=sorted(ARENAS), default="open")
+    arena = parser.parse_args().arena
+    env_kwargs, budget, variants, evaluation = ARENAS[arena]
     torch.set_num_threads(1)
     RESULTS.mkdir(exist_ok=True)
-    runs = {name: run(overrides) for name, overrides in VARIANTS.items()}
+    runs = {name: run(env_kwargs, budget, overrides, evaluation) for name, overrides in variants.items()}
+    stem = "mobile_learnability_probe" + ("" if arena == "open" else f"_{arena}")
     out = {
         "benchmark": "mobile_learnability_probe",
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": {"cpu": platform.processor() or platform.machine(), "cores_visible": os.cpu_count(),
                     "torch_threads": 1, "note": "2-core machine shared with other engineers' jobs"},
         "setup": {"algorithm": "stable-baselines3 PPO, default hyperparameters, MlpPolicy",
-                  "n_envs": N_ENVS, "budget_env_steps": BUDGET, "seed": SEED, "arena": "empty (walls only)",
+                  "n_envs": N_ENVS, "budget_env_steps": budget, "seed": SEED,
+                  "arena": "empty (walls only)" if arena == "open" else "obstacle maps, a fresh random map per episode",
                   "obs_normalisation": "VecNormalize(norm_reward=False)",
-                  "eval": f"{EVAL_EPISODES} deterministic episodes, seeds 10000+"},
+                  "eval": f"{evaluation['episodes']} deterministic episodes, seeds 10000+"
+                          + ("" if arena == "open" else ", episode i on held-out test map i")},
         "runs": runs,
     }
-    (RESULTS / "mobile_learnability_probe.json").write_text(json.dumps(out, indent=1))
+    baselines = RESULTS / "mobile_baselines.json"
+    if arena == "maps" and baselines.exists():  # for scale: the APF on the same 100 test maps
+        out["apf_test_success_from_mobile_baselines"] = json.loads(baselines.read_text())["results"]["APF test"][
+            "success_rate"]
+    (RESULTS / f"{stem}.json").write_text(json.dumps(out, indent=1))
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for name, r in runs.items():
         steps = [c["steps"] for c in r["curve"]]
@@ -110,10 +134,10 @@ def main() -> None:
     ax.set_xlabel("env steps (6 envs together)")
     ax.set_ylabel("success, last 10 episodes per env")
     ax.set_ylim(-0.05, 1.05)
-    ax.set_title("SB3 PPO on MobileNav, empty arena (one seed)")
+    ax.set_title(f"SB3 PPO on MobileNav, {'empty arena' if arena == 'open' else 'random obstacle maps'} (one seed)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_learnability_probe.png", dpi=90)
+    fig.savefig(RESULTS / f"{stem}.png", dpi=90)
 
 
 if __name__ == "__main__":
