@@ -81,19 +81,20 @@ def underwater_rows() -> list[Experiment]:
                   "SB3 learnability check (8 envs x 512 steps, minibatch 256, 10 epochs, entropy 0.01), a linear "
                   "learning-rate decay and rewards scaled by 0.01 while training."),
         Experiment(
-            robot="underwater", algo="dqn", env_id=ENV_ID, wrappers=SCALED, config=dqn_config(), total_steps=400_000,
+            robot="underwater", algo="dqn", env_id=ENV_ID, wrappers=SCALED, config=dqn_config(), total_steps=700_000,
             notes="DQN tuned for the robot: gamma 0.99 (the landing is 200-300 steps away), Double DQN, lr 5e-4, "
                   "[128, 128], a hard target copy every 1000 steps, epsilon 1 -> 0.02 over 20% of training, "
-                  "rewards scaled by 0.01 while training."),
+                  "rewards scaled by 0.01 while training. The checkpoint: 400k steps, then resumed to 700k "
+                  "(at 400k it landed but 20% on the flag; soft-landing success in training was still rising)."),
         Experiment(
             robot="underwater", algo="dqn", task="source", env_id=ENV_ID, wrappers=SCALED, config=source_dqn_config(),
-            total_steps=200_000,
+            total_steps=150_000,
             notes="The source's DQN preset (lr 0.002, gamma 0.9, epsilon_start 0.9), all else as underwater_dqn; "
-                  "200k steps (half the tuned budget, for the shared machine)."),
+                  "150k steps (the shared machine's budget)."),
         Experiment(
             robot="underwater", algo="dqn", task="source_gamma", env_id=ENV_ID, wrappers=SCALED,
-            config=source_dqn_config(gamma=0.99), total_steps=200_000,
-            notes="The source's DQN preset with only gamma raised from 0.9 to 0.99; 200k steps."),
+            config=source_dqn_config(gamma=0.99), total_steps=150_000,
+            notes="The source's DQN preset with only gamma raised from 0.9 to 0.99; 150k steps."),
         Experiment(
             robot="underwater", algo="ppo_sil", env_id=ENV_ID, wrappers=SCALED, config=ppo_config(sil=SILConfig()),
             total_steps=600_000,
@@ -165,8 +166,12 @@ def animate(frames, interval_ms: int = 100, width_in: float = 5.0):
     ax.set_axis_off()
     fig.subplots_adjust(0, 0, 1, 1)
     image = ax.imshow(frames[0])
-    anim = animation.FuncAnimation(fig, lambda i: (image.set_data(frames[i]),), frames=len(frames),
-                                   interval=interval_ms, blit=True)
+
+    def show(i):
+        image.set_data(frames[i])
+        return [image]
+
+    anim = animation.FuncAnimation(fig, show, frames=len(frames), interval=interval_ms, blit=True)
     plt.close(fig)
     return anim
 
