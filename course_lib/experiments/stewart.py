@@ -106,13 +106,13 @@ def stewart_rows() -> list[Experiment]:
                              batch_size=128, buffer_size=200_000, learning_starts=1000, torch_threads=1),
             notes="Source table 5.2 network, learning rate and gamma; batch 128 instead of 256 (half the update "
                   "cost on one shared core), buffer 2e5 (holds the whole run), 6e4 steps instead of 5e5 "
-                  "(the shared machine ran SAC at about 40 steps/s)."),
+                  "(the shared machine ran SAC at about 30 steps/s: 34 min)."),
         Experiment(
-            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=30_000,
+            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=20_000,
             config=TD3Config(seed=0, learning_rate=1e-3, hidden=(256, 256), batch_size=128, buffer_size=200_000,
                              learning_starts=1000, exploration_noise=0.1, torch_threads=1),
             notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch; "
-                  "3e4 steps, what the shared machine allowed after the SAC run."),
+                  "2e4 steps, what the shared machine allowed after the SAC run."),
         Experiment(
             robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
             config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
