@@ -1,0 +1,73 @@
+"""Does a lower entropy target help SAC track the Stewart circle? A probe beside the SAC row.
+
+The SAC row (``course_lib/experiments/stewart.py``, entropy target -6 = -dim A) had not
+reached the 5 mm aim after 6e4 steps, while PPO with the same env and reward got there in
+about 4e4. One hypothesis: SAC's entropy target keeps its training policy noisy (a spread
+of about 0.1 F_max per leg at 100 Hz), which disturbs millimetre tracking. This probe trains
+the same row with a lower target (``--target-entropy``, default -18, i.e. -3 per leg) and
+measures the deterministic policy's RMS error on the circle every 5000 steps, on the same
+held-out seeds as ``stewart_train.py``.
+
+    python benchmarks/stewart_sac_entropy_probe.py --steps 30000   # results/stewart_sac_entropy_probe.json
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from course_lib import experiments
+from course_lib.agents import SAC
+from course_lib.evaluate import evaluate
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--steps", type=int, default=30_000)
+    p.add_argument("--target-entropy", type=float, default=-18.0)
+    p.add_argument("--eval-every", type=int, default=5000)
+    args = p.parse_args(argv)
+    torch.set_num_threads(1)
+    exp = experiments.get("stewart", "sac")
+    config = dataclasses.replace(exp.config, target_entropy=args.target_entropy)
+    agent = SAC(exp.make_env, config)
+    eval_env = exp.make_env()
+    out = RESULTS / "stewart_sac_entropy_probe.json"
+    history = {"probe": "stewart_sac_entropy_probe", "target_entropy": args.target_entropy,
+               "row_target_entropy": -6.0, "config": config.to_dict(), "env_kwargs": exp.env_kwargs,
+               "machine": experiments.machine(), "machine_note": "2-core machine shared with other engineers",
+               "eval": "deterministic policy, 2 circle episodes, seeds 2000..", "step": [], "rms_mm": [],
+               "steps": [], "return": [], "wall_s": []}
+    start = time.perf_counter()
+    next_eval = [args.eval_every]
+
+    def callback(a):
+        if a.step < next_eval[0]:
+            return True
+        next_eval[0] += args.eval_every
+        r = evaluate(a.policy(), eval_env, episodes=2, seed=2000, progress=False, reset_options={"trajectory": "circle"})
+        history["step"].append(a.step)
+        history["rms_mm"].append(1000 * r.extra.get("rms_position_error", np.nan))
+        history["steps"].append(r.mean_steps)
+        history["return"].append(r.mean_return)
+        history["wall_s"].append(time.perf_counter() - start)
+        history["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+        out.write_text(json.dumps(history, indent=1, default=float))
+        print(f"step {a.step:>7d}  rms {history['rms_mm'][-1]:7.2f} mm  len {r.mean_steps:6.0f}  "
+              f"{history['wall_s'][-1]:6.0f} s", flush=True)
+        return True
+
+    agent.learn(args.steps, callback=callback, progress=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
