@@ -24,6 +24,7 @@ the standing pose, and how far the torso tilts.
 
     python benchmarks/humanoid_agents.py             # -> benchmarks/results/humanoid_agents.{json,png}
     python benchmarks/humanoid_agents.py ablations   # -> benchmarks/results/humanoid_ablations.{json,png}
+    python benchmarks/humanoid_agents.py ablations --from-scratch --steps 150000   # -> humanoid_ablations_scratch.*
     python benchmarks/humanoid_agents.py matrix      # -> benchmarks/results/humanoid_matrix.json
 """
 from __future__ import annotations
@@ -141,16 +142,18 @@ def stand(episodes):
     print(json.dumps({k: results[k] for k in ("ppo", "pd_stand", "ppo_at_training_pushes", "target_met")}, indent=1))
 
 
-def ablations(episodes, steps):
+def ablations(episodes, steps, from_scratch=False):
     load_before, start = os.getloadavg(), time.time()
     base = experiments.get("humanoid", "ppo", "stand")
-    if not base.run_checkpoint.exists():
+    if not from_scratch and not base.run_checkpoint.exists():
         raise FileNotFoundError(f"no full checkpoint at {base.run_checkpoint}: train the standing row first "
                                 "(python -m course_lib train --robot humanoid --algo ppo --task stand)")
     results = {"benchmark": "humanoid_ablations", "env_id": ENV_ID,
                "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               "design": "each run starts from the trained standing agent and trains on with one term removed",
-               "budget": {"train_on_steps_each": steps, "start_checkpoint": str(base.run_checkpoint),
+               "design": ("each run trains from scratch with one term removed" if from_scratch else
+                          "each run starts from the trained standing agent and trains on with one term removed"),
+               "budget": {"train_on_steps_each": steps,
+                          "start_checkpoint": None if from_scratch else str(base.run_checkpoint),
                           "eval_episodes": episodes, "first_eval_seed": EVAL_SEED, "train_pushes": TRAIN_PUSHES,
                           "eval_pushes": EVAL_PUSHES},
                "runs": {}}
@@ -159,7 +162,8 @@ def ablations(episodes, steps):
         make = lambda reward=reward: gym.make(ENV_ID, **TRAIN_PUSHES, reward=reward)  # noqa: E731
         t0 = time.time()
         agent = PPO(make, base.config)
-        agent.load_state(base.run_checkpoint)
+        if not from_scratch:
+            agent.load_state(base.run_checkpoint)
         begin = agent.step
         agent.learn(begin + steps, progress=False)
         train_s = time.time() - t0
@@ -173,7 +177,8 @@ def ablations(episodes, steps):
     results["wall_time_s"] = round(time.time() - start, 1)
     results["machine"] = machine(load_before)
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "humanoid_ablations.json").write_text(json.dumps(results, indent=2))
+    name = "humanoid_ablations_scratch" if from_scratch else "humanoid_ablations"
+    (RESULTS / f"{name}.json").write_text(json.dumps(results, indent=2))
 
     import matplotlib
 
@@ -187,10 +192,10 @@ def ablations(episodes, steps):
         ax.bar(labels, [results["runs"][k][key] for k in labels], color=["tab:green"] + ["tab:orange"] * 3)
         ax.set_title(title, fontsize=9)
         ax.tick_params(axis="x", labelrotation=25, labelsize=8)
-    fig.suptitle(f"Standing reward ablations: the trained PPO trained on {steps} steps without each term "
-                 "(shared 2-core machine)", fontsize=10)
+    fig.suptitle(f"Standing reward ablations: {results['design']}, {steps} steps (shared 2-core machine)",
+                 fontsize=9)
     fig.tight_layout()
-    fig.savefig(RESULTS / "humanoid_ablations.png", dpi=110)
+    fig.savefig(RESULTS / f"{name}.png", dpi=110)
 
 
 def matrix(episodes):
@@ -224,13 +229,15 @@ def main():
     parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations", "matrix"))
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (stand 100, ablations 20)")
     parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: steps of training on per run")
+    parser.add_argument("--from-scratch", action="store_true",
+                        help="ablations: train each run from scratch (-> humanoid_ablations_scratch.json)")
     args = parser.parse_args()
     if args.what == "stand":
         stand(args.episodes or 100)
     elif args.what == "matrix":
         matrix(args.episodes or 20)
     else:
-        ablations(args.episodes or 20, args.steps)
+        ablations(args.episodes or 20, args.steps, args.from_scratch)
 
 
 if __name__ == "__main__":
