@@ -94,7 +94,8 @@ def humanoid_rows() -> list[Experiment]:
             robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
             config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
-                             train_freq=4, target_update_interval=1000, double_dqn=True, exploration_fraction=0.3,
+                             train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
+                             exploration_fraction=0.3,
                              hidden=(256, 256), torch_threads=1),
             total_steps=50_000,
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
