@@ -15,7 +15,7 @@ from pathlib import Path
 
 
 def demo(args) -> int:
-    """Value iteration on the GridWorld: printed, and plotted to a PNG."""
+    """Value iteration on the GridWorld, then the underwater robot landing: printed and drawn to PNGs."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,7 +45,54 @@ def demo(args) -> int:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     print(f"\nWrote {path.resolve()}")
+    if not args.skip_robots:
+        _demo_underwater(out)
     return 0
+
+
+def _demo_underwater(out: Path) -> None:
+    """The underwater robot: one landing by the scripted controller (and by the pretrained PPO
+    policy when its checkpoint is there), drawn as a strip of frames, then a short evaluation."""
+    import gymnasium as gym
+    import matplotlib.pyplot as plt
+
+    from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
+    from course_lib.evaluate import evaluate
+    from course_lib.experiments import CHECKPOINT_DIR
+
+    env_id = "course_lib/Underwater-v0"
+    pilots = {"scripted controller": UnderwaterScriptedController()}
+    checkpoint = CHECKPOINT_DIR / "underwater_ppo.pt"
+    if checkpoint.exists():
+        from course_lib.agents import load_policy
+
+        pilots["PPO (pretrained checkpoint)"] = load_policy(checkpoint, env_id)
+    print("\nUnderwater robot: land softly on the flag (seed 0)")
+    fig, axes = plt.subplots(len(pilots), 6, figsize=(15, 2.3 * len(pilots)), squeeze=False)
+    for row, (name, pilot) in enumerate(pilots.items()):
+        env = gym.make(env_id, render_mode="rgb_array")
+        obs, info = env.reset(seed=0)
+        frames, done, total = [env.render()], False, 0.0
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(pilot.act(obs))
+            total += reward
+            done = terminated or truncated
+            frames.append(env.render())
+        env.close()
+        picks = [round(i * (len(frames) - 1) / 5) for i in range(6)]
+        for ax, k in zip(axes[row], picks):
+            ax.imshow(frames[k])
+            ax.set_title(f"{name}\nstep {k}" if k == 0 else f"step {k}", fontsize=9)
+            ax.axis("off")
+        outcome = "soft landing on the flag" if info.get("success") else "no soft landing"
+        print(f"  {name}: {outcome}, return {total:.1f}, {len(frames) - 1} steps")
+        result = evaluate(pilot, env_id, episodes=10, seed=1000, progress=True, name=name)
+        print(f"  {name} over 10 test episodes: success {result.success_rate:.0%}, mean return {result.mean_return:.1f}")
+    fig.tight_layout()
+    path = out / "underwater_landing.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    print(f"Wrote {path.resolve()}")
 
 
 def _format_grid(grid) -> str:
@@ -106,6 +153,7 @@ def main(argv=None) -> int:
     p = sub.add_parser("demo", help="a short headless run of the course, written to PNG files")
     p.add_argument("--out", default="outputs/demo", help="folder for the pictures (default: outputs/demo)")
     p.add_argument("--gamma", type=float, default=0.95, help="discount factor (default 0.95)")
+    p.add_argument("--skip-robots", action="store_true", help="only the GridWorld part")
     p.set_defaults(func=demo)
     p = sub.add_parser("release", help="regenerate exercises/ from solutions/ with nbgrader")
     p.add_argument("assignment", nargs="*", help="assignment ids (default: all under solutions/)")

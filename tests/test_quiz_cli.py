@@ -31,3 +31,5 @@ def test_demo_prints_and_writes_png(tmp_path):
     png = tmp_path / "gridworld_value_iteration.png"
     assert png.exists() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert str(png) in out.stdout
+    landing = tmp_path / "underwater_landing.png"
+    assert landing.exists() and "scripted controller" in out.stdout
