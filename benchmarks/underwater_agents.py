@@ -44,7 +44,7 @@ from course_lib.experiments.underwater import ENV_ID, REWARD_SCALE
 RESULTS = Path(__file__).resolve().parent / "results"
 SEED = 1000  # held-out test seeds (training resets with the agent's seed 0 and its own stream)
 EPISODES = (20, 100)
-ROWS = ("ppo", "dqn", "dqn_source", "dqn_source_gamma")  # experiment names after "underwater_"
+ROWS = ("ppo", "ppo_sil", "dqn", "dqn_source", "dqn_source_gamma")  # experiment names after "underwater_"
 SOURCE_TABLE_4 = {"keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
                   "DQN": {"success_rate": 0.0, "average_reward": -300.4},
                   "PPO": {"success_rate": 0.84, "average_reward": 401.3}}
@@ -58,6 +58,9 @@ class FreeFall:
 
 
 def row_experiment(row: str):
+    """Row name -> experiment: "dqn_source" is underwater / dqn / source; "ppo_sil" is an algorithm of its own."""
+    if row.startswith("ppo_sil"):
+        return experiments.get("underwater", "ppo_sil", row[len("ppo_sil_"):] or None)
     algo, _, task = row.partition("_")
     return experiments.get("underwater", algo, task or None)
 
@@ -194,7 +197,7 @@ def results_page(out: dict) -> str:
              "*return > 300* = the source's success test.", "",
              "| method | episodes | success | return > 300 | mean return | source: success | source: mean return |",
              "|---|---|---|---|---|---|---|"]
-    source_of = {"underwater_dqn_source": "DQN", "underwater_ppo": "PPO"}
+    source_of = {"underwater_dqn_source": "DQN", "underwater_ppo": "PPO"}  # the source rows each measured row stands beside
     lines.append(f"| keyboard (source only) | 20 | | | | {src['keyboard']['success_rate']:.0%} | "
                  f"{src['keyboard']['average_reward']} |")
     for name, modes in out["table"].items():

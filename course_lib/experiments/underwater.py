@@ -140,12 +140,13 @@ def manual_scoreboard(env, seed: int = 2000, show: bool = True):
     return ScoredPanel(env, seed=seed, show=show)
 
 
-def episode_frames(policy, env, seed: int, every: int = 5, max_frames: int = 80) -> tuple[list, dict]:
-    """Run one deterministic episode; return every ``every``-th rendered frame and the final info."""
+def episode_frames(policy, env, seed: int, every: int = 5, max_frames: int = 80,
+                   deterministic: bool = True) -> tuple[list, dict]:
+    """Run one episode; return every ``every``-th rendered frame and the final info."""
     obs, info = env.reset(seed=seed)
     frames, t, done = [env.render()], 0, False
     while not done:
-        action = policy.act(obs, deterministic=True) if hasattr(policy, "act") else policy(obs)
+        action = policy.act(obs, deterministic=deterministic) if hasattr(policy, "act") else policy(obs)
         obs, _, terminated, truncated, info = env.step(action)
         done, t = terminated or truncated, t + 1
         if t % every == 0 or done:
@@ -205,7 +206,7 @@ def demo(out_dir, algo: str = "ppo", total_steps: int = 20_000) -> dict:
     ax.figure.savefig(out / f"underwater_{algo}_curve.png", dpi=90)
     plt.close(ax.figure)
     env = gym.make(ENV_ID, render_mode="rgb_array")
-    frames, info = episode_frames(policy, env, seed=1000)
+    frames, info = episode_frames(policy, env, seed=1000, deterministic=algo.startswith("dqn"))
     anim = animate(frames)
     from matplotlib.animation import PillowWriter
 
