@@ -15,8 +15,9 @@ The learning curves come from the training runs themselves: the return of every 
 episode (the checkpoint's log) and the RMS error of the deterministic policy measured every
 few thousand steps during training (``results/stewart_<algo>_progress.json``, written by
 ``benchmarks/stewart_train.py``). The source's three phases of training (exploration, rapid
-learning, fine-tuning) are marked on the SAC curve where the measured return crosses 10 %
-and 90 % of its total rise.
+learning, fine-tuning) are found on every row's curve where the smoothed return crosses
+10 % and 90 % of its total rise (``rows.<algo>.phases``), and shaded on the plot for the
+run that learned most.
 
 Writes ``results/stewart_agents.json`` and ``results/stewart_agents.png``.
 """
@@ -146,7 +147,10 @@ def plot(result, path) -> None:
     for algo, c in result["curves"].items():
         if c["returns"]:
             ax.plot(c["steps"], smooth(c["returns"], 20), label=LABELS[algo])
-    ph = result["rows"].get("sac", {}).get("phases", {})
+    # Shade the phases of the run that learned most (the highest final smoothed return).
+    learned = {a: smooth(c["returns"], 20)[-1] for a, c in result["curves"].items() if c["returns"]}
+    best = max(learned, key=learned.get) if learned else None
+    ph = result["rows"][best].get("phases", {}) if best else {}
     if ph:
         end = ph["final_step"]
         for (a, b), name, color in (((0, ph["exploration_end_step"]), "exploration", "tab:red"),
@@ -156,7 +160,7 @@ def plot(result, path) -> None:
             ax.axvspan(a, b, color=color, alpha=0.08)
             ax.text((a + b) / 2, 1.01, name, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
     ax.set(xlabel="environment steps", ylabel="training episode return (20-episode mean)",
-           title="learning curves (SAC phases shaded)")
+           title=f"learning curves (phases of the {LABELS.get(best, '')} run shaded)")
     ax.legend(fontsize=8)
     ax = axes[1]
     for algo, c in result["curves"].items():
