@@ -92,8 +92,8 @@ class Chattering:
 def action_penalty(steps: int = 1000, seed: int = 0) -> dict:
     """Smooth IK+PD vs the chattering one, under no action penalty, lam |a|^2 and lam |delta a|^2."""
     out = {}
-    for name, kwargs, rate in (("no action penalty", dict(lam=0.0), 0.0), ("lam |a|^2 (lam = 0.1)", {}, 0.0),
-                               ("lam |delta a|^2 (lam = 0.1)", dict(lam=0.0), 0.1)):
+    for name, kwargs, rate in (("no action penalty", dict(lam=0.0), 0.0), ("lam ‖a‖² (lam = 0.1)", {}, 0.0),
+                               ("lam ‖Δa‖² (lam = 0.1)", dict(lam=0.0), 0.1)):
         env = make_env(steps, **kwargs)
         if rate:
             env = ActionRatePenalty(env, weight=rate)
