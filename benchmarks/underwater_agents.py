@@ -197,7 +197,7 @@ def results_page(out: dict) -> str:
              "*return > 300* = the source's success test.", "",
              "| method | episodes | success | return > 300 | mean return | source: success | source: mean return |",
              "|---|---|---|---|---|---|---|"]
-    source_of = {"underwater_dqn_source": "DQN", "underwater_ppo": "PPO"}  # the source rows each measured row stands beside
+    source_of = {"underwater_dqn_source": "DQN", "underwater_dqn": "DQN", "underwater_ppo": "PPO"}  # the source rows each measured row stands beside
     lines.append(f"| keyboard (source only) | 20 | | | | {src['keyboard']['success_rate']:.0%} | "
                  f"{src['keyboard']['average_reward']} |")
     for name, modes in out["table"].items():
