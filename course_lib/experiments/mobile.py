@@ -5,12 +5,12 @@ lambda 0.95, clip 0.2, 10 epochs; SIL as in :class:`SILConfig`; trained on 5 map
 100 held-out maps). Chapter 06 and ``benchmarks/mobile_agents.py`` are to use these rows.
 
 Choices beyond the source, the same for every row: observation normalisation (the IR
-readings are tiny, see ``course_lib/envs/mobile_nav.py``) and the env's training maps
-(``map_set="train"``); evaluation on the held-out maps is ``eval_options=test_map_options``.
+readings are tiny, see ``course_lib/envs/mobile_nav.py``), the env's training maps
+(``map_set="train"``) and a progress weight of 10 while training (see ``TRAIN_ENV``);
+evaluation on the held-out maps is ``eval_options=test_map_options``.
 
-Status: these rows are registered and their configs are the starting point; no tuned
-checkpoint has been trained for them yet (the shared 2-core machine ran out of time in the
-session that wrote them), so their budgets are the source's order of magnitude, not measured.
+Status: only ``mobilenav_ppo_sil`` has been trained (one seed, 800k steps); the other rows are
+registered starting points whose budgets are the source's order of magnitude, not measured.
 """
 from __future__ import annotations
 
@@ -21,7 +21,12 @@ from course_lib.envs.wrappers import DiscretizeAction
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/MobileNav-v0"
-TRAIN_ENV = dict(map_set="train")
+# Training env: the 5 training maps, and the progress term of the reward x10 (the env's
+# progress_weight knob). With the source's weight 1, full speed closes 8.2 mm per step, less than
+# the 0.01 step cost, and our first PPO+SIL run sat still for 330k steps (return -5.2 = 500 x -0.01,
+# no success); benchmarks/mobile_learnability_probe.py found weight 10 learns sooner. Evaluation
+# (benchmarks/mobile_agents.py) uses the source's reward, so returns are in the source's units.
+TRAIN_ENV = dict(map_set="train", progress_weight=10.0)
 
 
 def test_map_options(i: int) -> dict:

@@ -1,0 +1,133 @@
+"""Mobile robot, the source's Tables 1-2: APF vs PPO vs PPO+SIL on training and held-out maps.
+
+Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (Table 1, 100 episodes: APF 0.65 / 260 steps /
+0.6 collisions / reward 40, PPO 0.80 / 280 / 0.3 / 80, PPO+SIL 0.92 / 190 / 0.1 / 95; Table 2,
+trained on 5 maps, tested on 100 held-out maps: APF 0.43, PPO 0.70, PPO+SIL 0.82).
+
+It evaluates the pretrained policies ``course_lib/checkpoints/mobilenav_<algo>.pt`` that exist
+(made by ``course_lib.experiments.train``, rows in ``course_lib/experiments/mobile.py``) and the
+APF controller with ``course_lib.evaluate``, with the protocol of ``mobile_baselines.py``:
+100 episodes on the 5 training maps (episode i on map i % 5) and one episode on each of the
+100 held-out test maps, seeds 0..99, deterministic policies.
+
+    python benchmarks/mobile_agents.py     # writes benchmarks/results/mobile_agents.{json,png}
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import course_lib
+from course_lib import experiments
+from course_lib.agents import load_policy
+from course_lib.agents.checkpoint import read_checkpoint
+from course_lib.agents.logs import TrainingLog
+from course_lib.controllers.apf import APFController
+from course_lib.experiments.mobile import ENV_ID
+
+RESULTS = Path(__file__).resolve().parent / "results"
+EPISODES, SEED = 100, 0
+ALGOS = ("ppo", "ppo_sil", "dqn", "sac", "td3")
+SOURCE = {"APF": {"success": 0.65, "mean_steps": 260, "collisions": 0.6, "total_reward": 40, "test_success": 0.43},
+          "PPO": {"success": 0.80, "mean_steps": 280, "collisions": 0.3, "total_reward": 80, "test_success": 0.70},
+          "PPO+SIL": {"success": 0.92, "mean_steps": 190, "collisions": 0.1, "total_reward": 95,
+                      "test_success": 0.82}}
+
+
+def train_options(i: int) -> dict:
+    return {"map_set": "train", "map_index": i % 5}
+
+
+def test_options(i: int) -> dict:
+    return {"map_set": "test", "map_index": i}
+
+
+def summarise(r) -> dict:
+    return {"success_rate": r.success_rate, "mean_steps": r.mean_steps, "mean_steps_success": r.mean_steps_success,
+            "collisions": r.collisions, "mean_return": r.mean_return}
+
+
+def main():
+    torch.set_num_threads(1)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    policies, records, logs = {"APF": APFController()}, {}, {}
+    for algo in ALGOS:
+        exp = experiments.get("mobilenav", algo)
+        if not exp.checkpoint.exists():
+            print(f"skipping {exp.name}: no checkpoint")
+            continue
+        env = exp.make_env()
+        policies[exp.name] = load_policy(exp.checkpoint, env)
+        records[exp.name] = json.loads(exp.checkpoint.with_suffix(".json").read_text())
+        logs[exp.name] = TrainingLog.from_dict(read_checkpoint(exp.checkpoint)["log"])
+        env.close()
+
+    table = {}
+    for name, policy in policies.items():
+        # The source's reward for every row (the rows train with progress_weight 10), so returns compare
+        # with Table 1; DQN's row needs its action wrapper.
+        exp = None if name == "APF" else next(e for e in experiments.all_experiments() if e.name == name)
+        env = gym.make(ENV_ID) if exp is None else exp.make_env(progress_weight=1.0)
+        table[name] = {}
+        for split, options in (("train", train_options), ("test", test_options)):
+            r = course_lib.evaluate(policy, env, episodes=EPISODES, seed=SEED, reset_options=options, progress=False,
+                                    name=f"{name} {split}")
+            table[name][split] = summarise(r)
+            s = table[name][split]
+            print(f"{name:20s} {split:5s}: success {s['success_rate']:.2f}  steps {s['mean_steps']:.0f}  "
+                  f"collisions {s['collisions']:.2f}  return {s['mean_return']:.1f}", flush=True)
+        env.close()
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from course_lib.viz.curves import smooth
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    names = list(table)
+    x = np.arange(len(names))
+    axes[0].bar(x - 0.2, [table[n]["train"]["success_rate"] for n in names], 0.4, label="training maps")
+    axes[0].bar(x + 0.2, [table[n]["test"]["success_rate"] for n in names], 0.4, label="100 held-out maps")
+    axes[0].set_xticks(x, [n.replace("mobilenav_", "") for n in names])
+    axes[0].set(ylabel="success rate", ylim=(0, 1.05), title="Tables 1-2, measured")
+    axes[0].legend()
+    for name, log in logs.items():
+        success = np.array([bool(s) for s in log.episodes["success"]], float)
+        axes[1].plot(log.steps, smooth(success, 100), label=name.replace("mobilenav_", ""))
+    axes[1].set(xlabel="environment steps", ylabel="training success (mean of 100 episodes)",
+                title="learning curves (one seed)")
+    axes[1].legend()
+    fig.tight_layout()
+    fig.savefig(RESULTS / "mobile_agents.png", dpi=100)
+
+    out = {
+        "benchmark": "benchmarks/mobile_agents.py",
+        "what": "Tables 1-2 of source 002: APF vs the trained rows on the 5 training maps and 100 held-out maps",
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {**experiments.machine(), "torch_threads": 1,
+                    "note": "2-core machine shared with other engineers' jobs while measuring"},
+        "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
+                   "train": "episode i on training map i % 5", "test": "episode i on held-out test map i",
+                   "policy": "deterministic"},
+        "source": SOURCE, "table": table,
+        "training_records": {k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date",
+                                                       "notes")} for k, v in records.items()},
+        "seeds_trained": {k: 1 for k in records},
+        "wall_seconds": round(time.perf_counter() - started, 1),
+    }
+    with open(RESULTS / "mobile_agents.json", "w") as f:
+        json.dump(out, f, indent=1)
+    print(f"wrote {RESULTS / 'mobile_agents.json'} in {out['wall_seconds']} s")
+
+
+if __name__ == "__main__":
+    main()
