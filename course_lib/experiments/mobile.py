@@ -9,8 +9,9 @@ readings are tiny, see ``course_lib/envs/mobile_nav.py``), the env's training ma
 (``map_set="train"``) and a progress weight of 10 while training (see ``TRAIN_ENV``);
 evaluation on the held-out maps is ``eval_options=test_map_options``.
 
-Status: only ``mobilenav_ppo_sil`` has been trained (one seed, 800k steps); the other rows are
-registered starting points whose budgets are the source's order of magnitude, not measured.
+Status: ``mobilenav_ppo`` and ``mobilenav_ppo_sil`` have been trained once each (seed 0, 800k
+steps; ``benchmarks/results/mobile_agents.json``), both well below APF on the held-out maps: these
+configs are not tuned yet. The other rows are registered starting points, not measured.
 """
 from __future__ import annotations
 
