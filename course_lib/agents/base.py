@@ -397,8 +397,13 @@ class OffPolicyAgent(Agent):
         self.replay = ReplayBuffer(c.buffer_size, self.observation_space.shape, self.action_shape, self.action_dtype)
 
     def explore(self, raw_obs: np.ndarray) -> np.ndarray:
-        """Normalised actions to take while training."""
-        raise NotImplementedError
+        """Normalised actions to take while training. For a continuous actor (SAC, TD3):
+        uniform random actions until ``learning_starts``, then the actor's exploring action
+        (its sample, or its output plus noise). DQN overrides this with epsilon-greedy."""
+        if self.step < self.config.learning_starts:
+            return self.rng.uniform(-1.0, 1.0, (self.num_envs, self.act_dim)).astype("float32")
+        with torch.no_grad():
+            return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).numpy()
 
     def update(self) -> None:
         """One gradient step on a replay batch."""

@@ -78,12 +78,6 @@ class TD3(OffPolicyAgent):
         self.n_updates = 0
         self.build_replay()
 
-    def explore(self, raw_obs):
-        if self.step < self.config.learning_starts:
-            return self.rng.uniform(-1.0, 1.0, (self.num_envs, self.act_dim)).astype("float32")
-        with torch.no_grad():
-            return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).numpy()
-
     def update(self) -> None:
         c = self.config
         obs, actions, rewards, next_obs, terminated = self.sample()
