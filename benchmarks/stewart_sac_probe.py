@@ -9,6 +9,9 @@ own SAC (``course_lib.agents``), and the budget is far below the source's 5e5 st
 
     python benchmarks/stewart_sac_probe.py [--steps 30000]   # writes results/stewart_sac_probe.{json,png}
     python benchmarks/stewart_sac_probe.py --counterbalance  # the same with leg springs: ..._counterbalance.*
+    python benchmarks/stewart_sac_probe.py --row             # SB3's SAC on the course's SAC row: same env
+                                                             # settings, reward wrapper and SAC settings as
+                                                             # course_lib/experiments/stewart.py -> ..._row.*
 """
 from __future__ import annotations
 
@@ -75,23 +78,37 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=30_000)
     p.add_argument("--counterbalance", action="store_true", help="legs with counterbalance springs")
+    p.add_argument("--row", action="store_true", help="train on the course's SAC row (env settings, reward, SAC settings)")
     args = p.parse_args()
     if args.counterbalance:
         ENV_KWARGS["counterbalance"] = True
-    name = "stewart_sac_probe" + ("_counterbalance" if args.counterbalance else "")
+    row = None
+    if args.row:  # the same MDP and settings as our SAC's run, to tell an MDP problem from an agent problem
+        from course_lib import experiments
+
+        row = experiments.get("stewart", "sac")
+        ENV_KWARGS.update(row.env_kwargs)
+    name = "stewart_sac_probe" + ("_counterbalance" if args.counterbalance else "") + ("_row" if args.row else "")
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     rng = np.random.default_rng(0)
     references = {"zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
                   "random_action": evaluate(lambda o: rng.uniform(-1, 1, 6).astype(np.float32))}
-    env = StewartEnv(**ENV_KWARGS)
-    model = SAC("MlpPolicy", env, learning_rate=3e-4, gamma=0.99, batch_size=256, buffer_size=1_000_000,
-                learning_starts=2000, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0)
+    if row is None:
+        env = StewartEnv(**ENV_KWARGS)
+        settings = dict(learning_rate=3e-4, gamma=0.99, batch_size=256, buffer_size=1_000_000, learning_starts=2000)
+    else:
+        env, c = row.make_env(), row.config
+        settings = dict(learning_rate=c.learning_rate, gamma=c.gamma, batch_size=c.batch_size,
+                        buffer_size=c.buffer_size, learning_starts=c.learning_starts)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0, **settings)
     history = []
     model.learn(total_timesteps=args.steps, callback=EvalCallback(history))
     results = {"benchmark": name, "env_kwargs": ENV_KWARGS, "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
                "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
-               "budget": {"total_steps": args.steps, "learning_starts": 2000, "eval_every": EVAL_EVERY,
+               "training_env": "the course's SAC row (experiments.get('stewart', 'sac').make_env())" if row else "StewartEnv",
+               "sac_settings": settings,
+               "budget": {"total_steps": args.steps, "learning_starts": settings["learning_starts"], "eval_every": EVAL_EVERY,
                           "eval_seeds": EVAL_SEEDS, "trajectory": "circle", "train_seed": SEED},
                "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
                            "python": platform.python_version(), "torch_threads": 1,
