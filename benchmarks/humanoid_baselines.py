@@ -31,6 +31,7 @@ import numpy as np
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.controllers.pd_stand import PDStandController
 from course_lib.envs.humanoid import HumanoidEnv
+from course_lib.controllers.random_policy import RandomPolicy
 
 try:  # the project's rule for benchmarks; torch itself is not used here
     import torch
@@ -68,15 +69,6 @@ def summary(times, episode_s):
     t = np.array(times)
     return {"times_s": times, "mean_s": float(t.mean()), "min_s": float(t.min()), "max_s": float(t.max()),
             "full_episodes": float(np.mean(t >= episode_s - 1e-9))}
-
-
-class RandomPolicy:
-    def __init__(self, env, seed):
-        self.space = env.action_space
-        self.space.seed(seed)
-
-    def act(self, obs):
-        return self.space.sample()
 
 
 def step_rate():

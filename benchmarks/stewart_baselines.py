@@ -38,6 +38,7 @@ import numpy as np  # noqa: E402
 import course_lib  # noqa: E402,F401  (registers the environments)
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.envs.stewart import StewartEnv  # noqa: E402
+from course_lib.controllers.random_policy import RandomPolicy  # noqa: E402
 
 try:  # the project's rule for benchmarks; torch itself is not used here
     import torch
@@ -52,15 +53,6 @@ TRAJECTORIES = ["circle", "figure_eight", "sinusoid", "point_to_point"]
 UNKNOWN_PAYLOAD = 10.0  # kg, the payload the "model mismatch" variant carries but does not model
 RATE_BLOCKS, RATE_STEPS = 7, 2000
 NOISE = 0.05
-
-
-class _Random:
-    def __init__(self, env, seed):
-        self.space = env.action_space
-        self.space.seed(seed)
-
-    def act(self, obs):
-        return self.space.sample()
 
 
 class _Zero:
@@ -210,7 +202,7 @@ def main():
     results["references"]["zero_action_circle_with_counterbalance"] = summary(
         episodes(lambda env, seed: _Zero(), "circle", {"counterbalance": True})[0])
     results["references"]["zero_action_circle"] = summary(episodes(lambda env, seed: _Zero(), "circle")[0])
-    results["references"]["random_action_circle"] = summary(episodes(_Random, "circle")[0])
+    results["references"]["random_action_circle"] = summary(episodes(RandomPolicy, "circle")[0])
     for k, v in {**results["variants"], **results["references"]}.items():
         print(f"{k:40s} RMS {v['rms_position_mm_mean']:.2f} mm, steps {v['steps_mean']:.0f}, terminated {v['terminated']}")
     results["step_rate"] = step_rate()

@@ -29,6 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 import course_lib
+from course_lib.controllers.random_policy import RandomPolicy
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -38,15 +39,6 @@ IDS = {"discrete": "course_lib/Underwater-v0", "continuous": "course_lib/Underwa
 SOURCE_TABLE_4 = {"keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
                   "DQN": {"success_rate": 0.0, "average_reward": -300.4},
                   "PPO": {"success_rate": 0.84, "average_reward": 401.3}}
-
-
-class RandomPolicy:
-    def __init__(self, space, seed):
-        self.space = space
-        self.space.seed(seed)
-
-    def act(self, obs):
-        return self.space.sample()
 
 
 def policies(kind, env):

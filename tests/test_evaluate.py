@@ -156,3 +156,15 @@ def test_predict_style_policy_and_max_steps_cap():
 
     r = evaluate(SB3Like(), Counter(), episodes=1, reset_options={"length": 50}, max_steps=7, progress=False)
     assert r.lengths == [7] and r.success_rate == 0.0
+
+
+def test_random_policy_is_the_seeded_floor():
+    import gymnasium as gym
+
+    from course_lib.controllers.random_policy import RandomPolicy
+
+    env = gym.make("course_lib/GridWorld-v0")
+    a = [RandomPolicy(env, seed=4).act(None) for _ in range(1)] + [RandomPolicy(env.action_space, seed=4).act(None)]
+    assert a[0] == a[1] and env.action_space.contains(a[0])
+    result = course_lib.evaluate(RandomPolicy(env, seed=0), env, episodes=3, seed=0, progress=False, max_steps=50)
+    assert result.episodes == 3
