@@ -29,15 +29,18 @@ from course_lib.agents import load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.apf import APFController
-from course_lib.experiments.mobile import ENV_ID
+from course_lib.experiments.mobile import ENV_ID, SOURCE_REWARD
 
 RESULTS = Path(__file__).resolve().parent / "results"
 EPISODES, SEED = 100, 0
 ALGOS = ("ppo", "ppo_sil", "dqn", "sac", "td3")
-SOURCE = {"APF": {"success": 0.65, "mean_steps": 260, "collisions": 0.6, "total_reward": 40, "test_success": 0.43},
-          "PPO": {"success": 0.80, "mean_steps": 280, "collisions": 0.3, "total_reward": 80, "test_success": 0.70},
+# Table 1 (success .. total_reward) and Table 2 (train_success, test_success, drop in %).
+SOURCE = {"APF": {"success": 0.65, "mean_steps": 260, "collisions": 0.6, "total_reward": 40,
+                  "train_success": 0.67, "test_success": 0.43, "drop": 36},
+          "PPO": {"success": 0.80, "mean_steps": 280, "collisions": 0.3, "total_reward": 80,
+                  "train_success": 0.83, "test_success": 0.70, "drop": 16},
           "PPO+SIL": {"success": 0.92, "mean_steps": 190, "collisions": 0.1, "total_reward": 95,
-                      "test_success": 0.82}}
+                      "train_success": 0.93, "test_success": 0.82, "drop": 12}}
 
 
 def train_options(i: int) -> dict:
@@ -71,10 +74,10 @@ def main():
 
     table = {}
     for name, policy in policies.items():
-        # The source's reward for every row (the rows train with progress_weight 10), so returns compare
-        # with Table 1; DQN's row needs its action wrapper.
+        # The source's reward for every row (the rows train with a reshaped one), so returns compare
+        # with Table 1; each row keeps its wrappers (the previous action, DQN's action menu).
         exp = None if name == "APF" else next(e for e in experiments.all_experiments() if e.name == name)
-        env = gym.make(ENV_ID) if exp is None else exp.make_env(progress_weight=1.0)
+        env = gym.make(ENV_ID) if exp is None else exp.make_env(**SOURCE_REWARD)
         table[name] = {}
         for split, options in (("train", train_options), ("test", test_options)):
             r = course_lib.evaluate(policy, env, episodes=EPISODES, seed=SEED, reset_options=options, progress=False,
@@ -83,6 +86,8 @@ def main():
             s = table[name][split]
             print(f"{name:20s} {split:5s}: success {s['success_rate']:.2f}  steps {s['mean_steps']:.0f}  "
                   f"collisions {s['collisions']:.2f}  return {s['mean_return']:.1f}", flush=True)
+        train, test = table[name]["train"]["success_rate"], table[name]["test"]["success_rate"]
+        table[name]["drop_percent"] = round(100 * (train - test) / train, 1) if train > 0 else None  # Table 2
         env.close()
 
     import matplotlib
@@ -121,7 +126,7 @@ def main():
         "source": SOURCE, "table": table,
         "training_records": {k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date",
                                                        "notes")} for k, v in records.items()},
-        "seeds_trained": {k: 1 for k in records},
+        "seeds": "one training run per row (seed 0); benchmarks/mobile_seeds.py trains the PPO rows over seeds",
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
     with open(RESULTS / "mobile_agents.json", "w") as f:

@@ -39,12 +39,12 @@ from course_lib.agents import load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
-from course_lib.experiments.underwater import ENV_ID, REWARD_SCALE
+from course_lib.experiments.underwater import CONTINUOUS_ID, ENV_ID, REWARD_SCALE
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SEED = 1000  # held-out test seeds (training resets with the agent's seed 0 and its own stream)
 EPISODES = (20, 100)
-ROWS = ("ppo", "ppo_sil", "dqn", "dqn_source", "dqn_source_gamma")  # experiment names after "underwater_"
+ROWS = ("ppo", "ppo_sil", "dqn", "dqn_source", "dqn_source_gamma", "sac", "td3")  # experiment names after "underwater_"
 SOURCE_TABLE_4 = {"keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
                   "DQN": {"success_rate": 0.0, "average_reward": -300.4},
                   "PPO": {"success_rate": 0.84, "average_reward": 401.3}}
@@ -122,7 +122,9 @@ def main():
     torch.set_num_threads(1)
     RESULTS.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    env = gym.make(ENV_ID)
+    envs = {ENV_ID: gym.make(ENV_ID), CONTINUOUS_ID: gym.make(CONTINUOUS_ID)}  # raw envs: the source's units
+    env = envs[ENV_ID]
+    env_of = {}  # policy name -> the env it acts in (SAC and TD3 fly the continuous-thrust robot)
 
     policies, records, curves = {}, {}, {}
     for row in ROWS:
@@ -132,11 +134,13 @@ def main():
                 print(f"skipping {exp.name}: no checkpoint (run with --train)")
                 continue
             experiments.train(exp)
-        policies[exp.name] = load_policy(exp.checkpoint, env)
+        env_of[exp.name] = envs[exp.env_id]
+        policies[exp.name] = load_policy(exp.checkpoint, env_of[exp.name])
         records[exp.name] = json.loads(exp.checkpoint.with_suffix(".json").read_text())
         curves[exp.name] = training_curve(TrainingLog.from_dict(read_checkpoint(exp.checkpoint)["log"]))
     policies["scripted"] = UnderwaterScriptedController(env)
     policies["free fall"] = FreeFall()
+    env_of.update({"scripted": env, "free fall": env})
 
     table = {}
     for name, policy in policies.items():
@@ -146,8 +150,8 @@ def main():
             table[name][mode] = {}
             for n in EPISODES:
                 if mode == "sampled":  # a freshly loaded policy: its sampling stream starts from its seed
-                    policy = load_policy(row_experiment(name.removeprefix("underwater_")).checkpoint, env)
-                r = course_lib.evaluate(policy, env, episodes=n, seed=SEED, progress=False, name=name,
+                    policy = load_policy(row_experiment(name.removeprefix("underwater_")).checkpoint, env_of[name])
+                r = course_lib.evaluate(policy, env_of[name], episodes=n, seed=SEED, progress=False, name=name,
                                         deterministic=(mode == "deterministic"))
                 table[name][mode][str(n)] = summarise(r)
             s20, s100 = table[name][mode]["20"], table[name][mode]["100"]
@@ -158,7 +162,7 @@ def main():
                  if name.startswith("underwater_dqn") or name == "underwater_ppo"}
     for name, d in diagnosis.items():
         print(f"{name:32s} how 20 episodes ended: {d['ends']}, final height {d['mean_final_height_m']:.1f} m")
-    traces = {name: altitude_trace(env, p, SEED) for name, p in policies.items()}
+    traces = {name: altitude_trace(env_of[name], p, SEED) for name, p in policies.items()}
 
     plot(curves, traces, table)
     out = {

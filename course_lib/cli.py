@@ -47,7 +47,25 @@ def demo(args) -> int:
     print(f"\nWrote {path.resolve()}")
     if not args.skip_robots:
         _demo_underwater(out)
+        _demo_agents(out)
     return 0
+
+
+def _demo_agents(out: Path) -> None:
+    """The 2-D robots' learned agents: the underwater PPO's learning curve and one landing as a
+    GIF (trained briefly when no checkpoint is there), and the mobile robot's paths on held-out
+    maps, PPO+SIL beside the potential field."""
+    from course_lib.experiments import mobile, underwater
+
+    print("\nUnderwater PPO: learning curve and one landing")
+    result = underwater.demo(out, "ppo")
+    print(f"  {result['policy']} policy: {'soft landing' if result['success'] else 'no soft landing'}")
+    print("Mobile robot on held-out maps: APF vs PPO+SIL")
+    result = mobile.demo(out)
+    for name, outcome in result["outcomes"].items():
+        print(f"  {name}: {outcome}")
+    for name in ["underwater_ppo_curve.png", "underwater_ppo.gif", *result["files"]]:
+        print(f"Wrote {(out / name).resolve()}")
 
 
 def _demo_underwater(out: Path) -> None:

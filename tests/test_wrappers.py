@@ -5,7 +5,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction,
-                                      DomainRandomization, ObservationNoise, RandomPushes)
+                                      DomainRandomization, ObservationNoise, PreviousAction, RandomPushes)
 
 
 def pendulum():
@@ -225,3 +225,18 @@ def test_fixed_perturbation_changes_the_model():
     assert np.allclose(env.unwrapped.model.dof_damping, 0.5 * damping)
     with pytest.raises(ValueError, match="no body named"):
         FixedPerturbation(stewart(), mass_scale={"torso": 2.0})
+
+
+def test_previous_action_is_appended_clipped_and_reset():
+    env = PreviousAction(pendulum())
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (4,) and obs[-1] == 0.0
+    obs, *_ = env.step(np.array([1.5], np.float32))
+    assert obs[-1] == pytest.approx(1.5)
+    obs, *_ = env.step(np.array([9.0], np.float32))  # out of bounds: the robot got 2.0, so the memory says 2.0
+    assert obs[-1] == pytest.approx(2.0)
+    obs, _ = env.reset(seed=1)
+    assert obs[-1] == 0.0
+    with pytest.raises(ValueError, match="continuous"):
+        PreviousAction(gym.make("CartPole-v1"))

@@ -5,6 +5,7 @@
 - ``ActionRatePenalty``: a reward penalty on the change of action per step.
 - ``ActionDelay``: the command reaches the actuators 1..k steps late, as over a real bus.
 - ``ObservationNoise``: Gaussian sensor noise.
+- ``PreviousAction``: the last action appended to the observation, a one-step memory.
 - ``DomainRandomization``: for MuJoCo robots, masses, inertias and friction drawn per episode.
 - ``RandomPushes``: for MuJoCo robots, random external forces on a body.
 - ``FixedPerturbation``: for MuJoCo robots, one fixed change of the physics (a heavier body,
@@ -189,6 +190,43 @@ class ObservationNoise(gym.ObservationWrapper, RecordConstructorArgs):
     def observation(self, observation):
         noise = self.env.unwrapped.np_random.normal(size=np.shape(observation)) * self.std
         return (observation + noise).astype(self.observation_space.dtype)
+
+
+class PreviousAction(gym.Wrapper, RecordConstructorArgs):
+    """The observation with the previous action (clipped to the action bounds) appended; zeros
+    after a reset.
+
+    A one-step memory for a reactive policy. Why it helps on the mobile robot: facing an
+    obstacle with the goal behind it, "turn away" and "turn back to the goal" balance, and a
+    deterministic policy that sees only the present stops there. Knowing which way it was
+    turning lets it keep going, like the hysteresis of a wall-following rule.
+    """
+
+    def __init__(self, env):
+        RecordConstructorArgs.__init__(self)
+        super().__init__(env)
+        _check_box(env, "PreviousAction")
+        obs_space, act_space = env.observation_space, env.action_space
+        if not isinstance(obs_space, spaces.Box) or len(obs_space.shape) != 1:
+            raise ValueError(f"PreviousAction needs a flat Box observation, got {obs_space}")
+        self.observation_space = spaces.Box(np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
+                                            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
+                                            dtype=np.float32)
+        self._last = np.zeros(act_space.shape, np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._last = np.zeros_like(self._last)
+        return self._join(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        space = self.env.action_space
+        self._last = np.clip(np.asarray(action, np.float32).reshape(space.shape), space.low, space.high)
+        return self._join(obs), reward, terminated, truncated, info
+
+    def _join(self, obs):
+        return np.concatenate([np.asarray(obs, np.float32), self._last])
 
 
 def _mujoco_parts(env, who):

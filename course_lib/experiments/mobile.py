@@ -2,32 +2,43 @@
 
 Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (section 3: PPO with lr 3e-4, gamma 0.99,
 lambda 0.95, clip 0.2, 10 epochs; SIL as in :class:`SILConfig`; trained on 5 maps, tested on
-100 held-out maps). Chapter 06 and ``benchmarks/mobile_agents.py`` are to use these rows.
+100 held-out maps). Chapters 05 and 06 and the mobile benchmarks use these rows.
 
-Choices beyond the source, the same for every row: observation normalisation (the IR
-readings are tiny, see ``course_lib/envs/mobile_nav.py``), the env's training maps
-(``map_set="train"``) and a progress weight of 10 while training (see ``TRAIN_ENV``);
-evaluation on the held-out maps is ``eval_options=test_map_options``.
+Choices beyond the source, the same for every row (``TRAIN_ENV``, ``WRAPPERS``), each measured
+by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
 
-Status: ``mobilenav_ppo`` and ``mobilenav_ppo_sil`` have been trained once each (seed 0, 800k
-steps; ``benchmarks/results/mobile_agents.json``), both well below APF on the held-out maps: these
-configs are not tuned yet. The other rows are registered starting points, not measured.
+- a fresh random map every training episode (``map_set="random"``) instead of the source's 5
+  training maps: with 5 maps our first PPO row learned them (0.60 success) and not the task
+  (0.15 on the held-out maps);
+- a training reward reshaped three ways: progress x10 (with weight 1, full speed closes 8.2 mm per
+  step, less than the 0.01 step cost, and PPO learns to stand still), the proximity penalty cut
+  from 10 to 1 per step and a -10 penalty on contact instead (with -10 per step near an obstacle,
+  the robot learns to keep away from everything it can see, so it stops in front of obstacles);
+- the previous action appended to the observation (:class:`~course_lib.envs.wrappers.PreviousAction`):
+  a one-step memory that lets a deterministic policy keep turning the way it was turning,
+  instead of stopping where "away from the obstacle" and "toward the goal" balance;
+- observation normalisation (the IR values are tiny: 0.016 at 7 cm).
+
+Evaluation (``benchmarks/mobile_agents.py``) uses the source's reward (``SOURCE_REWARD``), so
+returns are in the source's units, and the held-out maps (``eval_options=test_map_options``).
+Success, the figure that counts, does not depend on the reward.
+
+The PPO rows are measured over seeds by ``benchmarks/mobile_seeds.py``; every row's checkpoint
+is evaluated by ``benchmarks/mobile_agents.py``.
 """
 from __future__ import annotations
 
 import functools
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
-from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/MobileNav-v0"
-# Training env: the 5 training maps, and the progress term of the reward x10 (the env's
-# progress_weight knob). With the source's weight 1, full speed closes 8.2 mm per step, less than
-# the 0.01 step cost, and our first PPO+SIL run sat still for 330k steps (return -5.2 = 500 x -0.01,
-# no success); benchmarks/mobile_learnability_probe.py found weight 10 learns sooner. Evaluation
-# (benchmarks/mobile_agents.py) uses the source's reward, so returns are in the source's units.
-TRAIN_ENV = dict(map_set="train", progress_weight=10.0)
+# Training env (see the module docstring): random maps, progress x10, proximity penalty 1, contact -10.
+TRAIN_ENV = dict(map_set="random", progress_weight=10.0, proximity_penalty=1.0, collision_penalty=10.0)
+SOURCE_REWARD = dict(progress_weight=1.0, proximity_penalty=10.0, collision_penalty=0.0)  # for evaluation
+WRAPPERS = (PreviousAction,)
 
 
 def test_map_options(i: int) -> dict:
@@ -44,28 +55,93 @@ def ppo_config(**overrides) -> PPOConfig:
 
 def mobile_rows() -> list[Experiment]:
     off_policy = dict(seed=0, normalize_obs=True, torch_threads=1, buffer_size=300_000, learning_starts=5000)
-    common = dict(robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options)
+    common = dict(robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options,
+                  wrappers=WRAPPERS)
     return [
-        Experiment(algo="ppo", config=ppo_config(), total_steps=1_000_000,
-                   notes="Source PPO settings, 8 envs x 256 steps, observation normalisation; 5 training maps.",
+        Experiment(algo="ppo", config=ppo_config(), total_steps=800_000,
+                   notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
+                         "steps; random training maps, reshaped training reward, previous action observed, "
+                         "observation normalisation (see course_lib/experiments/mobile.py).",
                    **common),
-        Experiment(algo="ppo_sil", config=ppo_config(sil=SILConfig()), total_steps=1_000_000,
+        Experiment(algo="ppo_sil", config=ppo_config(sil=SILConfig()), total_steps=800_000,
                    notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5).",
                    **common),
-        Experiment(algo="sac", config=SACConfig(hidden=(256, 256), **off_policy), total_steps=300_000,
-                   notes="SAC defaults with observation normalisation.", **common),
-        Experiment(algo="td3", config=TD3Config(hidden=(256, 256), **off_policy), total_steps=300_000,
-                   notes="TD3 defaults with observation normalisation.", **common),
-        Experiment(algo="dqn", wrappers=(functools.partial(DiscretizeAction, bins=3, mode="grid"),),
+        Experiment(algo="sac", config=SACConfig(hidden=(256, 256), **off_policy), total_steps=60_000,
+                   notes="SAC defaults with observation normalisation; the PPO rows' env; 60k steps (an off-policy "
+                         "step costs about 40 PPO steps here).", **common),
+        Experiment(algo="td3", config=TD3Config(hidden=(256, 256), **off_policy), total_steps=60_000,
+                   notes="TD3 defaults with observation normalisation; the PPO rows' env; 60k steps.", **common),
+        Experiment(algo="dqn", **{**common, "wrappers": WRAPPERS + (functools.partial(DiscretizeAction, bins=3,
+                                                                                       mode="grid"),)},
                    config=DQNConfig(seed=0, normalize_obs=True, torch_threads=1, learning_rate=5e-4,
                                     buffer_size=200_000, learning_starts=5000, train_freq=4, gradient_steps=1,
                                     target_update_interval=1000, double_dqn=True, exploration_fraction=0.2,
                                     hidden=(128, 128)),
-                   total_steps=500_000,
-                   notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2.",
-                   **common),
+                   total_steps=150_000,
+                   notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
+                         "the PPO rows' env; 150k steps."),
     ]
 
 
 for _row in mobile_rows():
     register(_row)
+
+
+def demo(out_dir, algo: str = "ppo_sil", maps: tuple[int, ...] = (0, 1, 2)) -> dict:
+    """For the headless ``python -m course_lib demo``: the pretrained ``mobilenav_<algo>`` policy
+    (or, without its checkpoint, the APF alone) driving on held-out test maps beside the APF,
+    drawn as the source's Figure 2 (``mobilenav_paths.png`` in ``out_dir``). Returns the
+    outcome of each drive."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathlib import Path
+
+    import gymnasium as gym
+    import matplotlib.pyplot as plt
+
+    from course_lib.agents import load_policy
+    from course_lib.controllers.apf import APFController
+    from course_lib.envs.nav_maps import plot_map
+    from course_lib.evaluate import make_actor
+    from course_lib.experiments import get
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    exp = get("mobilenav", algo)
+    drivers = {"APF": (APFController(), gym.make(ENV_ID))}
+    if exp.checkpoint.exists():
+        env = exp.make_env(**SOURCE_REWARD)
+        try:
+            drivers[algo.upper().replace("_", "+")] = (load_policy(exp.checkpoint, env), env)
+        except ValueError as err:  # a checkpoint of an older recipe: show the APF alone, say why
+            print(f"  skipping {exp.checkpoint.name}: {err}")
+            env.close()
+    fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 3.4), squeeze=False)
+    outcomes = {}
+    for ax, index in zip(axes[0], maps):
+        for color, (name, (driver, env)) in zip(("C0", "C2"), drivers.items()):
+            act = make_actor(driver)
+            obs, info = env.reset(seed=index, options=test_map_options(index))
+            if hasattr(driver, "reset"):
+                driver.reset()
+            path, done = [info["pose"][:2]], False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(act(obs, info))
+                path.append(info["pose"][:2])
+                done = terminated or truncated
+            xs, ys = zip(*path)
+            ax.plot(xs, ys, color=color, label=name)
+            if info["collision"]:
+                ax.plot(xs[-1], ys[-1], "rx", ms=10)
+            outcomes[f"{name} map {index}"] = ("success" if info["success"] else
+                                               "collision" if info["collision"] else "time limit")
+        plot_map(env.unwrapped.nav_map, ax=ax)
+        ax.set_title(f"held-out map {index}")
+        ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(out / "mobilenav_paths.png", dpi=90)
+    plt.close(fig)
+    for _, env in drivers.values():
+        env.close()
+    return {"outcomes": outcomes, "files": ["mobilenav_paths.png"]}

@@ -23,6 +23,10 @@ Rows:
   chapter 04 that shows why the source's robot "keeps parking at the starting point".
 - ``underwater_dqn_source_gamma``: the source preset with only gamma raised to 0.99, to show
   which change is the fix.
+- ``underwater_sac``, ``underwater_td3``: the continuous-thrust robot
+  (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) with the agents' defaults, a
+  smaller replay memory, 5000 random steps first and the same reward scale. Not in the source:
+  the rest of the course's robot x algorithm matrix.
 """
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ import functools
 import gymnasium as gym
 import numpy as np
 
-from course_lib.agents import DQNConfig, PPOConfig, SILConfig
+from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.experiments import Experiment, get, register
 
 ENV_ID = "course_lib/Underwater-v0"
@@ -99,6 +103,16 @@ def underwater_rows() -> list[Experiment]:
             robot="underwater", algo="ppo_sil", env_id=ENV_ID, wrappers=SCALED, config=ppo_config(sil=SILConfig()),
             total_steps=600_000,
             notes="The tuned PPO row plus self-imitation with the mobile-robot source's SIL settings (002, 3.3)."),
+        Experiment(
+            robot="underwater", algo="sac", env_id=CONTINUOUS_ID, wrappers=SCALED, total_steps=100_000,
+            config=SACConfig(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
+            notes="SAC defaults ([256, 256], lr 3e-4, gamma 0.99, batch 256, learned temperature) on the continuous "
+                  "thrusters, 5000 random steps first, rewards scaled by 0.01 while training."),
+        Experiment(
+            robot="underwater", algo="td3", env_id=CONTINUOUS_ID, wrappers=SCALED, total_steps=100_000,
+            config=TD3Config(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
+            notes="TD3 defaults ([256, 256], lr 1e-3, policy delay 2, smoothing noise 0.2) on the continuous "
+                  "thrusters, 5000 random steps first, rewards scaled by 0.01 while training."),
     ]
 
 

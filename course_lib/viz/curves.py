@@ -34,6 +34,21 @@ def smooth(values, window: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)
 
 
+def mean_band(curves) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows = runs, columns = common x points -> (mean, lower, upper): the 95 % confidence
+    interval of the mean over runs (Student t). One run gives a band of zero width."""
+    curves = np.asarray(curves, float)
+    if curves.ndim != 2 or curves.shape[0] < 1:
+        raise ValueError(f"curves must be a 2-D array (runs x points), got shape {curves.shape}")
+    mean = curves.mean(0)
+    n = len(curves)
+    if n < 2:
+        return mean, mean, mean
+    t = _T95[n - 2] if n - 1 <= len(_T95) else 1.96
+    half = t * curves.std(0, ddof=1) / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
 def seed_band(logs, window: int = 20, points: int = 200):
     """Smoothed return curves of several runs on a common step grid -> (steps, mean, lower, upper).
 
@@ -48,13 +63,7 @@ def seed_band(logs, window: int = 20, points: int = 200):
     start = max(log.steps[0] for log in logs)
     grid = np.linspace(start, end, points)
     curves = np.stack([np.interp(grid, log.steps, smooth(log.returns, window)) for log in logs])
-    mean = curves.mean(0)
-    n = len(curves)
-    if n < 2:
-        return grid, mean, mean, mean
-    t = _T95[n - 2] if n - 1 <= len(_T95) else 1.96
-    half = t * curves.std(0, ddof=1) / math.sqrt(n)
-    return grid, mean, mean - half, mean + half
+    return (grid, *mean_band(curves))
 
 
 def plot_returns(log, window: int = 20, ax=None, label: str | None = None, color=None):

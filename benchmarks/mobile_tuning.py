@@ -1,0 +1,127 @@
+"""Mobile robot: how the course's PPO recipe was found, one change at a time.
+
+Each variant trains the PPO settings of ``course_lib/experiments/mobile.py`` (the source's: lr 3e-4,
+gamma 0.99, lambda 0.95, clip 0.2, 10 epochs; 8 envs x 256 steps; observation normalisation) with
+seed 0 on a fresh random map per episode, and every 250k steps measures success on the 100
+held-out test maps, with the deterministic policy (the source's protocol) and with the sampled
+one (50 maps). The variants add, in order:
+
+1. ``progress x10``: the progress term of the reward x10 (with the source's weight the robot
+   stands still, ``mobile_learnability_probe*.json``);
+2. ``+ reward x0.1, linear lr``: smaller returns for the shared actor-critic gradient clip, decay;
+3. ``+ entropy 0.01``: more exploration (on variant 1);
+4. ``soft proximity``: on variant 1, the proximity penalty 10 -> 1 per step and -10 on contact;
+5. ``+ previous action``: variant 4 with the last action in the observation (``PreviousAction``),
+   the recipe that the rows use.
+
+    python benchmarks/mobile_tuning.py                    # all variants, 1M steps each (about 30 min)
+    python benchmarks/mobile_tuning.py --variants 4 5     # some of them
+
+writes ``benchmarks/results/mobile_tuning.{json,png}``.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import course_lib
+from course_lib import experiments
+from course_lib.agents import PPO
+from course_lib.envs.wrappers import PreviousAction
+from course_lib.experiments.mobile import ENV_ID, ppo_config, test_map_options
+from course_lib.experiments.underwater import scale_reward
+
+RESULTS = Path(__file__).resolve().parent / "results"
+PW10 = dict(map_set="random", progress_weight=10.0)
+SOFT = dict(PW10, proximity_penalty=1.0, collision_penalty=10.0)
+VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action observed)
+    "1 progress x10": (PW10, {}, 1.0, False),
+    "2 + reward x0.1, linear lr": (PW10, {"lr_schedule": "linear"}, 0.1, False),
+    "3 + entropy 0.01": (PW10, {"entropy_coef": 0.01}, 1.0, False),
+    "4 soft proximity": (SOFT, {}, 1.0, False),
+    "5 + previous action": (SOFT, {}, 1.0, True),
+}
+
+
+def run_variant(name: str, steps: int, eval_every: int) -> dict:
+    env_kwargs, overrides, scale, previous = VARIANTS[name]
+
+    def make():
+        env = scale_reward(gym.make(ENV_ID, **env_kwargs), scale)
+        return PreviousAction(env) if previous else env
+
+    test_env = make()
+    agent = PPO(make, ppo_config(**overrides))
+    curve, start, next_eval = [], time.perf_counter(), [0]
+
+    def callback(a):
+        if a.step >= next_eval[0]:
+            det = course_lib.evaluate(a.policy(), test_env, episodes=100, seed=0, reset_options=test_map_options,
+                                      progress=False)
+            sampled = course_lib.evaluate(a.policy(), test_env, episodes=50, seed=0, reset_options=test_map_options,
+                                          progress=False, deterministic=False)
+            curve.append({"step": int(a.step), "wall_s": round(time.perf_counter() - start, 1),
+                          "test_success": det.success_rate, "test_success_sampled": sampled.success_rate,
+                          "collisions": det.collisions, "mean_steps": det.mean_steps})
+            print(name, curve[-1], flush=True)
+            next_eval[0] += eval_every
+
+    agent.learn(steps, callback=callback, progress=False)
+    if curve[-1]["step"] != agent.step:
+        next_eval[0] = 0
+        callback(agent)
+    return {"env_kwargs": env_kwargs, "ppo_overrides": overrides, "reward_scale": scale,
+            "previous_action": previous, "curve": curve}
+
+
+def plot(out: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
+    for name, run in out["variants"].items():
+        steps = [c["step"] for c in run["curve"]]
+        axes[0].plot(steps, [c["test_success"] for c in run["curve"]], "o-", label=name)
+        sampled = [c.get("test_success_sampled") for c in run["curve"]]
+        if any(s is not None for s in sampled):
+            axes[1].plot([s for s, v in zip(steps, sampled) if v is not None], [v for v in sampled if v is not None],
+                         "o-", label=name)
+    axes[0].set(xlabel="environment steps", ylabel="success on held-out maps", ylim=(0, 1), title="deterministic")
+    axes[1].set(xlabel="environment steps", title="sampled actions")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(RESULTS / "mobile_tuning.png", dpi=100)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--variants", nargs="+", type=int, default=list(range(1, len(VARIANTS) + 1)))
+    parser.add_argument("--steps", type=int, default=1_000_000)
+    parser.add_argument("--eval-every", type=int, default=250_000)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    path = RESULTS / "mobile_tuning.json"
+    out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
+    names = list(VARIANTS)
+    for i in args.variants:
+        name = names[i - 1]
+        out["variants"][name] = {**run_variant(name, args.steps, args.eval_every), "total_steps": args.steps}
+        out.update({"benchmark": "benchmarks/mobile_tuning.py", "seed": 0,
+                    "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
+                    "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                    "machine": {**experiments.machine(), "torch_threads": 1}})
+        path.write_text(json.dumps(out, indent=1))
+        plot(out)
+
+
+if __name__ == "__main__":
+    main()
