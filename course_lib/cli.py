@@ -54,13 +54,13 @@ def demo(args) -> int:
 def _demo_agents(out: Path) -> None:
     """The 2-D robots' learned agents: the underwater PPO's learning curve and one landing as a
     GIF (trained briefly when no checkpoint is there), and the mobile robot's paths on held-out
-    maps, PPO+SIL beside the potential field."""
+    maps, PPO and PPO+SIL beside the potential field."""
     from course_lib.experiments import mobile, underwater
 
     print("\nUnderwater PPO: learning curve and one landing")
     result = underwater.demo(out, "ppo")
     print(f"  {result['policy']} policy: {'soft landing' if result['success'] else 'no soft landing'}")
-    print("Mobile robot on held-out maps: APF vs PPO+SIL")
+    print("Mobile robot on held-out maps: APF, PPO and PPO+SIL")
     result = mobile.demo(out)
     for name, outcome in result["outcomes"].items():
         print(f"  {name}: {outcome}")

@@ -33,3 +33,7 @@ def test_demo_prints_and_writes_png(tmp_path):
     assert str(png) in out.stdout
     landing = tmp_path / "underwater_landing.png"
     assert landing.exists() and "scripted controller" in out.stdout
+    # the 2-D agents: the underwater PPO's curve and landing, the mobile robot's paths beside the APF
+    for name in ("underwater_ppo_curve.png", "underwater_ppo.gif", "mobilenav_paths.png"):
+        assert (tmp_path / name).stat().st_size > 1000, name
+    assert "APF map 0:" in out.stdout and "PPO map 0:" in out.stdout and "PPO+SIL map 0:" in out.stdout

@@ -87,10 +87,10 @@ for _row in mobile_rows():
     register(_row)
 
 
-def demo(out_dir, algo: str = "ppo_sil", maps: tuple[int, ...] = (0, 1, 2)) -> dict:
-    """For the headless ``python -m course_lib demo``: the pretrained ``mobilenav_<algo>`` policy
-    (or, without its checkpoint, the APF alone) driving on held-out test maps beside the APF,
-    drawn as the source's Figure 2 (``mobilenav_paths.png`` in ``out_dir``). Returns the
+def demo(out_dir, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps: tuple[int, ...] = (0, 1, 2)) -> dict:
+    """For the headless ``python -m course_lib demo``: the pretrained ``mobilenav_<algo>`` policies
+    that exist driving on held-out test maps beside the APF, drawn as the source's Figure 2
+    (APF blue, PPO orange, PPO+SIL green; ``mobilenav_paths.png`` in ``out_dir``). Returns the
     outcome of each drive."""
     import matplotlib
 
@@ -108,19 +108,22 @@ def demo(out_dir, algo: str = "ppo_sil", maps: tuple[int, ...] = (0, 1, 2)) -> d
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    exp = get("mobilenav", algo)
     drivers = {"APF": (APFController(), gym.make(ENV_ID))}
-    if exp.checkpoint.exists():
+    for algo in algos:
+        exp = get("mobilenav", algo)
+        if not exp.checkpoint.exists():
+            continue
         env = exp.make_env(**SOURCE_REWARD)
         try:
             drivers[algo.upper().replace("_", "+")] = (load_policy(exp.checkpoint, env), env)
-        except ValueError as err:  # a checkpoint of an older recipe: show the APF alone, say why
+        except ValueError as err:  # a checkpoint of an older recipe: leave it out, say why
             print(f"  skipping {exp.checkpoint.name}: {err}")
             env.close()
     fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 3.4), squeeze=False)
     outcomes = {}
     for ax, index in zip(axes[0], maps):
-        for color, (name, (driver, env)) in zip(("C0", "C2"), drivers.items()):
+        for name, (driver, env) in drivers.items():
+            color = {"APF": "C0", "PPO": "C1", "PPO+SIL": "C2"}.get(name, "C3")
             act = make_actor(driver)
             obs, info = env.reset(seed=index, options=test_map_options(index))
             if hasattr(driver, "reset"):
