@@ -50,6 +50,16 @@ def test_sil_runs_and_logs_its_diagnostics():
     assert log.losses["sil/n"]["value"][-1] >= 200
 
 
+def test_sil_memory_keeps_raw_observations_under_normalisation():
+    # The normaliser's statistics move on; the memory must not freeze old normalised values.
+    agent = make("PPO+SIL", normalize_obs=True)
+    agent.learn(STEPS, progress=False)
+    stored = agent.sil.buffer.obs[:agent.sil.buffer.size]
+    assert np.abs(stored[:, :2]).max() <= 1.0 + 1e-6  # Pendulum's cos/sin: raw values, not z-scores
+    assert np.abs(stored[:, 2]).max() <= 8.0 + 1e-6
+    assert np.abs(stored).max() > 0.5
+
+
 def test_seeding_does_not_touch_the_global_torch_rng():
     torch.manual_seed(123)
     expected = torch.rand(3)

@@ -153,7 +153,10 @@ class PPO(Agent):
         """One rollout and its updates (the last rollout may run past ``total_steps``)."""
         c, buf = self.config, self.buffer
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
+        raw = np.empty((c.n_steps, *self.raw_obs.shape), np.float32) if self.sil is not None else None
         for t in range(c.n_steps):
+            if raw is not None:
+                raw[t] = self.raw_obs  # SIL keeps raw observations: its memory outlives the normaliser's stats
             obs = self.normalize(self.raw_obs)
             with torch.no_grad():
                 action = self.actor.act(torch.from_numpy(obs), generator=self.generator).numpy()
@@ -205,7 +208,7 @@ class PPO(Agent):
 
         # 4. Self-imitation (if configured): extra updates on the best past episodes.
         if self.sil is not None:
-            self.sil.add_rollout(buf.obs, buf.actions, buf.rewards, buf.ends)
+            self.sil.add_rollout(raw, buf.actions, buf.rewards, buf.ends)
             self.sil.update()
 
     def extra_state(self, include_buffer: bool) -> dict:

@@ -74,8 +74,9 @@ class SelfImitation:
         self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
                                 agent.action_shape, agent.action_dtype)
 
-    def add_rollout(self, obs, actions, rewards, ends) -> None:
-        self.buffer.add_rollout(obs, actions, rewards, ends)
+    def add_rollout(self, raw_obs, actions, rewards, ends) -> None:
+        """One rollout, with the *raw* observations (they are normalised when sampled)."""
+        self.buffer.add_rollout(raw_obs, actions, rewards, ends)
 
     def update(self) -> None:
         c, agent = self.config, self.agent
@@ -86,6 +87,9 @@ class SelfImitation:
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):
             obs, actions, returns = self.buffer.sample(c.batch_size, agent.rng)
+            # The memory holds raw observations, normalised here with today's statistics: a step stored
+            # 100k steps ago, normalised then, would reach the networks on a scale they no longer use.
+            obs = torch.as_tensor(agent.normalize(obs.numpy()), dtype=torch.float32)
             log_prob, _ = agent.actor.log_prob_entropy(obs, actions)
             policy_loss, value_loss = sil_losses(log_prob, agent.critic(obs), returns,
                                                  c.advantage_clip, c.return_clip)
