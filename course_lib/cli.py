@@ -160,7 +160,7 @@ def evaluate_cmd(args) -> int:
 def _experiment_args(p, checkpoint_help: str) -> None:
     p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
     p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
-    p.add_argument("--task", default=None, help="humanoid task: stand, walk, stand_dr or stand_smooth")
+    p.add_argument("--task", default=None, help="the variant: humanoid stand, walk, stand_dr or stand_smooth; stewart dr; underwater source or source_gamma (dqn)")
     p.add_argument("--checkpoint", default=None, help=checkpoint_help)
 
 

@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
-from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, domain_randomized
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/Stewart-v0"
@@ -48,6 +48,13 @@ WIDE_SCALE = 0.03  # m: ... falling to a third at 3 cm (the workspace radius is 
 # grid would be 3^6 = 729 actions; either way every leg command is -1, 0 or +1.
 DQN_BINS = 3
 DQN_MODE = "axes"
+
+# The sim-to-real variant of the PPO row (chapter 10, benchmarks/sim_to_real.py): the source's
+# recipe (7.5) sized for the platform. Masses +-40% so that training covers the evaluation's
+# heavier payload (x1.4), sensor noise 0.03 (the observation is scaled to order one), a delay of
+# 1-3 steps, and 20 N pushes on the platform about once a second.
+STEWART_RANDOMIZATION = RandomizationConfig(mass_range=0.4, obs_noise_std=0.03, push_force=20.0, push_interval=100,
+                                            push_duration=5)
 
 
 class PrecisionReward(gym.Wrapper):
@@ -134,6 +141,15 @@ def stewart_rows() -> list[Experiment]:
                              exploration_fraction=0.3, hidden=(256, 256), torch_threads=1),
             notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
                   "at a time; a poor fit for force control, shown by a measured run of 2e4 steps."),
+        Experiment(
+            robot="stewart", algo="ppo", task="dr", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=100_000,
+            wrappers=(PrecisionReward, functools.partial(domain_randomized, config=STEWART_RANDOMIZATION,
+                                                         push_body="platform")),
+            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
+                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
+                             torch_threads=1),
+            notes="The PPO row trained under domain randomisation (source 001, 7.5; STEWART_RANDOMIZATION): masses "
+                  "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps."),
     ]
 
 
