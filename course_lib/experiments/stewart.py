@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
-from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, domain_randomized
+from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, TrajectoryCurriculum, domain_randomized
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/Stewart-v0"
@@ -150,6 +150,15 @@ def stewart_rows() -> list[Experiment]:
                              torch_threads=1),
             notes="The PPO row trained under domain randomisation (source 001, 7.5; STEWART_RANDOMIZATION): masses "
                   "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps."),
+        Experiment(
+            robot="stewart", algo="ppo", task="curriculum", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS),
+            total_steps=100_000, wrappers=(PrecisionReward, TrajectoryCurriculum),
+            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
+                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
+                             torch_threads=1),
+            notes="The PPO row trained through the source's curriculum (001, 7.4; TrajectoryCurriculum): hold the "
+                  "start point, then the trajectory at 0.01 m/s, then full speed with sensor noise 0.05, each "
+                  "stage promoted once 10 episodes average under 5 mm RMS; 1e5 steps."),
     ]
 
 
