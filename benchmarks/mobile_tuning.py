@@ -12,10 +12,14 @@ one (50 maps). The variants add, in order:
 3. ``+ entropy 0.01``: more exploration (on variant 1);
 4. ``soft proximity``: on variant 1, the proximity penalty 10 -> 1 per step and -10 on contact;
 5. ``+ previous action``: variant 4 with the last action in the observation (``PreviousAction``),
-   the recipe that the rows use.
+   the recipe that the rows use;
+6. ``PPO+SIL, positive-only value loss``: the PPO+SIL row (source SIL settings) with Oh et al.'s
+   one-sided SIL value loss (``SILConfig.positive_value_only``), a test of chapter 06's diagnosis
+   of why the source's two-sided SIL is unstable here.
 
     python benchmarks/mobile_tuning.py                    # all variants, 1M steps each (about 30 min)
     python benchmarks/mobile_tuning.py --variants 4 5     # some of them
+    python benchmarks/mobile_tuning.py --variants 6 --seed 1 --steps 800000 --eval-every 100000
 
 writes ``benchmarks/results/mobile_tuning.{json,png}``.
 """
@@ -33,7 +37,7 @@ import torch
 
 import course_lib
 from course_lib import experiments
-from course_lib.agents import PPO
+from course_lib.agents import PPO, SILConfig
 from course_lib.envs.wrappers import PreviousAction
 from course_lib.experiments.mobile import ENV_ID, ppo_config, test_map_options
 from course_lib.experiments.underwater import scale_reward
@@ -47,10 +51,11 @@ VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action 
     "3 + entropy 0.01": (PW10, {"entropy_coef": 0.01}, 1.0, False),
     "4 soft proximity": (SOFT, {}, 1.0, False),
     "5 + previous action": (SOFT, {}, 1.0, True),
+    "6 PPO+SIL, positive-only value loss": (SOFT, {"sil": SILConfig(positive_value_only=True)}, 1.0, True),
 }
 
 
-def run_variant(name: str, steps: int, eval_every: int) -> dict:
+def run_variant(name: str, steps: int, eval_every: int, seed: int = 0) -> dict:
     env_kwargs, overrides, scale, previous = VARIANTS[name]
 
     def make():
@@ -58,7 +63,7 @@ def run_variant(name: str, steps: int, eval_every: int) -> dict:
         return PreviousAction(env) if previous else env
 
     test_env = make()
-    agent = PPO(make, ppo_config(**overrides))
+    agent = PPO(make, ppo_config(seed=seed, **overrides))
     curve, start, next_eval = [], time.perf_counter(), [0]
 
     def callback(a):
@@ -77,8 +82,8 @@ def run_variant(name: str, steps: int, eval_every: int) -> dict:
     if curve[-1]["step"] != agent.step:
         next_eval[0] = 0
         callback(agent)
-    return {"env_kwargs": env_kwargs, "ppo_overrides": overrides, "reward_scale": scale,
-            "previous_action": previous, "curve": curve}
+    return {"env_kwargs": env_kwargs, "ppo_overrides": {k: repr(v) for k, v in overrides.items()},
+            "reward_scale": scale, "previous_action": previous, "seed": seed, "curve": curve}
 
 
 def plot(out: dict) -> None:
@@ -107,6 +112,7 @@ def main():
     parser.add_argument("--variants", nargs="+", type=int, default=list(range(1, len(VARIANTS) + 1)))
     parser.add_argument("--steps", type=int, default=1_000_000)
     parser.add_argument("--eval-every", type=int, default=250_000)
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(1)
     path = RESULTS / "mobile_tuning.json"
@@ -114,8 +120,9 @@ def main():
     names = list(VARIANTS)
     for i in args.variants:
         name = names[i - 1]
-        out["variants"][name] = {**run_variant(name, args.steps, args.eval_every), "total_steps": args.steps}
-        out.update({"benchmark": "benchmarks/mobile_tuning.py", "seed": 0,
+        key = name if args.seed == 0 else f"{name} (seed {args.seed})"
+        out["variants"][key] = {**run_variant(name, args.steps, args.eval_every, args.seed), "total_steps": args.steps}
+        out.update({"benchmark": "benchmarks/mobile_tuning.py",
                     "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
                     "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                     "machine": {**experiments.machine(), "torch_threads": 1}})

@@ -84,6 +84,9 @@ def test_sil_keeps_only_positive_advantages():
     assert values.grad is None  # the advantage weight is a constant for the policy loss
     # value targets clipped to +-50: 0.5 * mean((2-5)^2, (3-1)^2, (0-50)^2)
     assert value_loss.item() == pytest.approx(0.5 * (9 + 4 + 2500) / 3)
+    # Oh et al.'s variant: the step with R < V (3 > 1) no longer pulls V down
+    _, positive = sil_losses(log_prob, values, returns, advantage_clip=10.0, return_clip=50.0, positive_value_only=True)
+    assert positive.item() == pytest.approx(0.5 * (9 + 0 + 2500) / 3)
 
 
 def test_sil_buffer_stores_discounted_returns_of_finished_episodes_only():

@@ -41,6 +41,9 @@ class SILConfig:
     return_clip: float = 200.0  # value targets are clipped to [-return_clip, return_clip]
     value_coef: float = 0.5  # L_SIL = L_pi + value_coef * L_V
     max_grad_norm: float = 0.5  # global-norm gradient clip
+    # The source fits V to the stored returns both ways; Oh et al. (2018) only where R > V, so that old,
+    # worse episodes do not drag V down against PPO's own targets. False: the source's.
+    positive_value_only: bool = False
 
     def validate(self) -> None:
         for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
@@ -55,14 +58,19 @@ class SILConfig:
             raise ValueError(f"SILConfig.value_coef = {self.value_coef!r} is invalid: it must be >= 0")
 
 
-def sil_losses(log_prob, values, returns, advantage_clip: float, return_clip: float):
+def sil_losses(log_prob, values, returns, advantage_clip: float, return_clip: float,
+               positive_value_only: bool = False):
     """The two SIL losses of a batch. Only positive advantages count: an action that did
     worse than expected (R < V) gets zero weight. The weight is a constant (no gradient
-    flows through V into the policy loss)."""
+    flows through V into the policy loss). ``positive_value_only``: the value loss too counts
+    only R > V (Oh et al., 2018), instead of the source's two-sided fit."""
     advantage = (returns - values).detach().clamp(0.0, advantage_clip)
     policy_loss = -(advantage * log_prob).mean()
     target = returns.clamp(-return_clip, return_clip)
-    value_loss = 0.5 * (values - target).pow(2).mean()
+    error = target - values
+    if positive_value_only:
+        error = error.clamp(min=0.0)
+    value_loss = 0.5 * error.pow(2).mean()
     return policy_loss, value_loss
 
 
@@ -92,7 +100,7 @@ class SelfImitation:
             obs = torch.as_tensor(agent.normalize(obs.numpy()), dtype=torch.float32)
             log_prob, _ = agent.actor.log_prob_entropy(obs, actions)
             policy_loss, value_loss = sil_losses(log_prob, agent.critic(obs), returns,
-                                                 c.advantage_clip, c.return_clip)
+                                                 c.advantage_clip, c.return_clip, c.positive_value_only)
             optimizer.zero_grad(set_to_none=True)
             (policy_loss + c.value_coef * value_loss).backward()
             clip_grad_norm(params, c.max_grad_norm)
