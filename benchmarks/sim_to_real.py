@@ -131,13 +131,15 @@ def env_factory(env_id, kwargs, wrappers, outer=()):
 
 
 class Fixed:
-    """A loaded policy behind the ``act``/``reset`` interface, deterministic."""
+    """A loaded policy behind the ``act``/``reset`` interface, deterministic; ``action_wrapper``
+    (an action wrapper of the policy's training env) turns its actions into the robot's."""
 
-    def __init__(self, policy):
-        self.policy = policy
+    def __init__(self, policy, action_wrapper=None):
+        self.policy, self.action_wrapper = policy, action_wrapper
 
     def act(self, obs):
-        return self.policy.act(obs, deterministic=True)
+        action = self.policy.act(obs, deterministic=True)
+        return action if self.action_wrapper is None else self.action_wrapper.action(action)
 
 
 class Random:
@@ -167,9 +169,21 @@ def stewart_policies(skipped):
         if trained_on != STEWART_KWARGS:
             skipped[path.name] = f"trained on env settings {trained_on}, not the matrix's {STEWART_KWARGS}"
             continue
-        policy = Fixed(load_policy(path))
+        policy = Fixed(load_policy(path), action_wrapper=_action_menu(path.stem))
         out[path.stem] = lambda env, p=policy: p
     return out
+
+
+def _action_menu(name):
+    """A discrete policy's action wrapper (DQN's DiscretizeAction), so that its index becomes the
+    platform's six force commands; None for a continuous policy."""
+    rows = {e.name: e for e in experiments.all_experiments()}
+    if name not in rows:
+        return None
+    env = rows[name].make_env()
+    while isinstance(env, gym.Wrapper) and not isinstance(env, gym.ActionWrapper):
+        env = env.env
+    return env if isinstance(env, gym.ActionWrapper) else None
 
 
 def main():
