@@ -9,6 +9,11 @@ measures the deterministic policy's RMS error on the circle every 5000 steps, on
 held-out seeds as ``stewart_train.py``.
 
     python benchmarks/stewart_sac_entropy_probe.py --steps 30000   # results/stewart_sac_entropy_probe.json
+
+Other settings of the same row can be probed the same way, each to its own result file:
+
+    python benchmarks/stewart_sac_entropy_probe.py --gamma 0.95 --alpha 0.1 --target-entropy -6 --tag gamma095
+    # -> results/stewart_sac_probe_gamma095.json
 """
 from __future__ import annotations
 
@@ -34,15 +39,20 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=30_000)
     p.add_argument("--target-entropy", type=float, default=-18.0)
     p.add_argument("--eval-every", type=int, default=5000)
+    p.add_argument("--gamma", type=float, default=None, help="discount (default: the row's)")
+    p.add_argument("--alpha", type=float, default=None, help="initial temperature (default: the row's)")
+    p.add_argument("--tag", default=None, help="result file results/stewart_sac_probe_<tag>.json")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     exp = experiments.get("stewart", "sac")
-    config = dataclasses.replace(exp.config, target_entropy=args.target_entropy)
+    changes = {"target_entropy": args.target_entropy}
+    changes.update({k: v for k, v in (("gamma", args.gamma), ("alpha", args.alpha)) if v is not None})
+    config = dataclasses.replace(exp.config, **changes)
     agent = SAC(exp.make_env, config)
     eval_env = exp.make_env()
-    out = RESULTS / "stewart_sac_entropy_probe.json"
+    out = RESULTS / ("stewart_sac_entropy_probe.json" if args.tag is None else f"stewart_sac_probe_{args.tag}.json")
     history = {"probe": "stewart_sac_entropy_probe", "target_entropy": args.target_entropy,
-               "row_target_entropy": -6.0, "config": config.to_dict(), "env_kwargs": exp.env_kwargs,
+               "row_target_entropy": -6.0, "changes": changes, "config": config.to_dict(), "env_kwargs": exp.env_kwargs,
                "machine": experiments.machine(), "machine_note": "2-core machine shared with other engineers",
                "eval": "deterministic policy, 2 circle episodes, seeds 2000..", "step": [], "rms_mm": [],
                "steps": [], "return": [], "wall_s": []}
