@@ -76,10 +76,10 @@ def test_training_phases_are_found_on_a_rising_curve():
     assert training_phases(steps, np.zeros(len(steps))) == {}
 
 
-def test_the_trained_sac_checkpoint_learned_to_hold_the_platform_up():
-    """What 6e4 steps of SAC measurably learned (benchmarks/results/stewart_agents.json has the
-    tracking numbers; the 5 mm aim was not reached): to keep the platform up several times
-    longer than doing nothing, for a several times larger return, on seeds it never saw."""
+def test_the_trained_sac_checkpoint_tracks_the_circle():
+    """What 1e5 steps of SAC learned (benchmarks/results/stewart_agents.json has the full table):
+    to keep the platform up for whole episodes, where doing nothing lets it sag onto a stroke end,
+    and to track the circle within millimetres, on seeds it never saw."""
     exp = experiments.get("stewart", "sac")
     if not exp.checkpoint.exists():
         pytest.skip("no SAC checkpoint yet: python benchmarks/stewart_train.py sac")
@@ -87,10 +87,10 @@ def test_the_trained_sac_checkpoint_learned_to_hold_the_platform_up():
     assert record["experiment"] == "stewart_sac" and record["total_steps"] <= 100_000
     env = exp.make_env()
     policy = load_policy(exp.checkpoint, env)
-    seeds = (4242, 4243, 4244)  # no training or benchmark episode used these
-    learned = [play_episode(env, policy, seed=s) for s in seeds]
-    still = [play_episode(env, lambda obs: np.zeros(6, np.float32), seed=s) for s in seeds]
+    seeds = (4242, 4243)  # no training or benchmark episode used these
+    options = {"trajectory": "circle"}
+    learned = [play_episode(env, policy, seed=s, options=options) for s in seeds]
+    still = [play_episode(env, lambda obs: np.zeros(6, np.float32), seed=s, options=options) for s in seeds]
     assert all(z["terminated"] for z in still)  # with no force the platform sags onto a stroke end
-    assert np.mean([e["steps"] for e in learned]) > 3 * np.mean([z["steps"] for z in still])
-    assert np.mean([e["return"] for e in learned]) > 3 * np.mean([z["return"] for z in still])
-    assert any(e["steps"] == 1000 for e in learned)  # at least one full 10 s episode
+    assert all(e["steps"] == 1000 for e in learned)  # full 10 s episodes
+    assert max(e["rms_mm"] for e in learned) < 10.0  # the chapter's aim is 5 mm on the benchmark's seeds

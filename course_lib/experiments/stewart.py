@@ -108,18 +108,21 @@ def training_phases(steps, returns, window: int = 20) -> dict:
 def stewart_rows() -> list[Experiment]:
     return [
         Experiment(
-            robot="stewart", algo="sac", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=60_000,
-            config=SACConfig(seed=0, learning_rate=3e-4, hidden=(256, 256), gamma=0.99,  # source, table 5.2
+            robot="stewart", algo="sac", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
+            config=SACConfig(seed=0, learning_rate=3e-4, hidden=(256, 256),  # source, table 5.2
+                             gamma=0.95, alpha=0.1,
                              batch_size=128, buffer_size=200_000, learning_starts=1000, torch_threads=1),
-            notes="Source table 5.2 network, learning rate and gamma; batch 128 instead of 256 (half the update "
-                  "cost on one shared core), buffer 2e5 (holds the whole run), 6e4 steps instead of 5e5 "
-                  "(the shared machine ran SAC at about 30 steps/s: 34 min)."),
+            notes="Source table 5.2 network and learning rate; gamma 0.95 instead of the source's 0.99 and an initial "
+                  "temperature of 0.1 instead of 1 (with 0.99 and 1, SAC and stable-baselines3's SAC stayed at "
+                  "40-60 mm for 6e4 steps; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
+                  "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
+                  "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5."),
         Experiment(
-            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=20_000,
+            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
             config=TD3Config(seed=0, learning_rate=1e-3, hidden=(256, 256), batch_size=128, buffer_size=200_000,
-                             learning_starts=1000, exploration_noise=0.1, torch_threads=1),
-            notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch; "
-                  "2e4 steps, what the shared machine allowed after the SAC run."),
+                             learning_starts=1000, exploration_noise=0.1, gamma=0.95, torch_threads=1),
+            notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch, and "
+                  "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps."),
         Experiment(
             robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
             config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,

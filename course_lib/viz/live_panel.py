@@ -214,15 +214,17 @@ class LivePanel:
         display(self.widget)
 
 
-def play_episode(env, policy, seed=None, max_steps: int | None = None, every: int = RECORD_EVERY) -> dict:
+def play_episode(env, policy, seed=None, max_steps: int | None = None, every: int = RECORD_EVERY,
+                 options: dict | None = None) -> dict:
     """One deterministic episode of ``policy`` (anything with ``act(obs)``, or a function):
     every ``every``-th ``qpos`` for the view, the return, and the RMS position error (mm) over
-    the steps played, also when ``max_steps`` cuts the episode before the env's own end."""
+    the steps played, also when ``max_steps`` cuts the episode before the env's own end.
+    ``options`` go to ``reset`` (e.g. ``{"trajectory": "circle"}``)."""
     act = policy.act if hasattr(policy, "act") else policy
     if hasattr(policy, "reset"):
         policy.reset()
     base = env.unwrapped
-    obs, info = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed, options=options)
     frames, ret, sq, steps = [base.data.qpos.copy()], 0.0, 0.0, 0
     while max_steps is None or steps < max_steps:
         obs, reward, terminated, truncated, info = env.step(act(obs))
