@@ -15,7 +15,9 @@ one (50 maps). The variants add, in order:
    the recipe that the rows use;
 6. ``PPO+SIL, positive-only value loss``: the PPO+SIL row (source SIL settings) with Oh et al.'s
    one-sided SIL value loss (``SILConfig.positive_value_only``), a test of chapter 06's diagnosis
-   of why the source's two-sided SIL is unstable here.
+   of why the source's two-sided SIL is unstable here;
+7. ``PPO+SIL, linear lr decay``: the PPO+SIL row with the step size (PPO's and SIL's, one
+   optimiser) decayed linearly to 0, a test of whether late updates are what undo it.
 
     python benchmarks/mobile_tuning.py                    # all variants, 1M steps each (about 30 min)
     python benchmarks/mobile_tuning.py --variants 4 5     # some of them
@@ -52,6 +54,7 @@ VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action 
     "4 soft proximity": (SOFT, {}, 1.0, False),
     "5 + previous action": (SOFT, {}, 1.0, True),
     "6 PPO+SIL, positive-only value loss": (SOFT, {"sil": SILConfig(positive_value_only=True)}, 1.0, True),
+    "7 PPO+SIL, linear lr decay": (SOFT, {"sil": SILConfig(), "lr_schedule": "linear"}, 1.0, True),
 }
 
 
