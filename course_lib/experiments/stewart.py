@@ -105,6 +105,14 @@ def training_phases(steps, returns, window: int = 20) -> dict:
     return {"exploration_end_step": start, "rapid_learning_end_step": end, "final_step": int(steps[-1])}
 
 
+def ppo_config(**overrides) -> PPOConfig:
+    """The Stewart PPO rows' settings: stable-baselines3's defaults with the source's [256, 256]
+    network and log_std_init -1 (std 0.37), so that early exploration does not drop the platform."""
+    base = dict(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
+                actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0, torch_threads=1)
+    return PPOConfig(**{**base, **overrides})
+
+
 def stewart_rows() -> list[Experiment]:
     return [
         Experiment(
@@ -125,16 +133,12 @@ def stewart_rows() -> list[Experiment]:
                   "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps."),
         Experiment(
             robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
-            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
-                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
-                             torch_threads=1),
+            config=ppo_config(),
             notes="stable-baselines3's PPO defaults with the source's [256, 256] network; log_std_init -1 "
                   "(std 0.37) so that early exploration does not drop the platform at once; 1e5 steps."),
         Experiment(
             robot="stewart", algo="ppo_sil", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
-            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
-                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
-                             sil=SILConfig(), torch_threads=1),
+            config=ppo_config(sil=SILConfig()),
             notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps."),
         Experiment(
             robot="stewart", algo="dqn", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=20_000,
@@ -148,17 +152,13 @@ def stewart_rows() -> list[Experiment]:
             robot="stewart", algo="ppo", task="dr", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=100_000,
             wrappers=(PrecisionReward, functools.partial(domain_randomized, config=STEWART_RANDOMIZATION,
                                                          push_body="platform")),
-            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
-                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
-                             torch_threads=1),
+            config=ppo_config(),
             notes="The PPO row trained under domain randomisation (source 001, 7.5; STEWART_RANDOMIZATION): masses "
                   "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps."),
         Experiment(
             robot="stewart", algo="ppo", task="curriculum", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS),
             total_steps=100_000, wrappers=(PrecisionReward, TrajectoryCurriculum),
-            config=PPOConfig(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
-                             actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0,
-                             torch_threads=1),
+            config=ppo_config(),
             notes="The PPO row trained through the source's curriculum (001, 7.4; TrajectoryCurriculum): hold the "
                   "start point, then the trajectory at 0.01 m/s, then full speed with sensor noise 0.05, each "
                   "stage promoted once 10 episodes average under 5 mm RMS; 1e5 steps."),
