@@ -88,6 +88,15 @@ def main():
                   f"collisions {s['collisions']:.2f}  return {s['mean_return']:.1f}", flush=True)
         train, test = table[name]["train"]["success_rate"], table[name]["test"]["success_rate"]
         table[name]["drop_percent"] = round(100 * (train - test) / train, 1) if train > 0 else None  # Table 2
+        if name in ("mobilenav_ppo", "mobilenav_ppo_sil"):
+            # The Gaussian policies also with sampled actions (the source tests deterministically): with SIL the
+            # mean action can fail where the distribution still works (chapter 06, section 8).
+            policy = load_policy(exp.checkpoint, env)  # a fresh sampling stream, from the policy's seed
+            r = course_lib.evaluate(policy, env, episodes=EPISODES, seed=SEED, reset_options=test_options,
+                                    progress=False, deterministic=False, name=f"{name} test sampled")
+            table[name]["test_sampled"] = summarise(r)
+            print(f"{name:20s} test, sampled actions: success {r.success_rate:.2f}  collisions {r.collisions:.2f}",
+                  flush=True)
         env.close()
 
     import matplotlib
@@ -122,7 +131,7 @@ def main():
                     "note": "2-core machine shared with other engineers' jobs while measuring"},
         "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
                    "train": "episode i on training map i % 5", "test": "episode i on held-out test map i",
-                   "policy": "deterministic"},
+                   "policy": "deterministic; test_sampled: the PPO rows with sampled actions"},
         "source": SOURCE, "table": table,
         "training_records": {k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date",
                                                        "notes")} for k, v in records.items()},
