@@ -23,6 +23,7 @@ writes ``benchmarks/results/mobile_sensitivity.{json,png}``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import json
 import time
@@ -55,7 +56,7 @@ def q_star_point(q_star: float) -> tuple[float, float]:
 
 def tau_point(tau: float, steps: int, seed: int) -> float:
     exp = experiments.get("mobilenav", "ppo")
-    exp = experiments.Experiment(**{**exp.__dict__, "env_kwargs": {**exp.env_kwargs, "tau": tau}})
+    exp = dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, "tau": tau})
     out = Path("runs") / "mobile_sensitivity" / f"ppo_tau{tau}_s{seed}.pt"
     out.parent.mkdir(parents=True, exist_ok=True)
     agent, _ = experiments.train(exp, total_steps=steps, seed=seed, checkpoint=out, progress=False)

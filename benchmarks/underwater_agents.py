@@ -158,8 +158,8 @@ def main():
             print(f"{name:30s} {mode:13s} 20 ep: success {s20['success_rate']:.2f} (return>300 "
                   f"{s20['return_above_300_rate']:.2f}) mean return {s20['mean_return']:7.1f} | 100 ep: success "
                   f"{s100['success_rate']:.2f} mean return {s100['mean_return']:7.1f}", flush=True)
-    diagnosis = {name: outcome_counts(env, p, 20, SEED) for name, p in policies.items()
-                 if name.startswith("underwater_dqn") or name == "underwater_ppo"}
+    diagnosis = {name: outcome_counts(env_of[name], p, 20, SEED) for name, p in policies.items()
+                 if name.startswith("underwater_dqn") or name in ("underwater_ppo", "underwater_sac", "underwater_td3")}
     for name, d in diagnosis.items():
         print(f"{name:32s} how 20 episodes ended: {d['ends']}, final height {d['mean_final_height_m']:.1f} m")
     traces = {name: altitude_trace(env_of[name], p, SEED) for name, p in policies.items()}

@@ -121,8 +121,8 @@ def stewart_rows() -> list[Experiment]:
                              gamma=0.95, alpha=0.1,
                              batch_size=128, buffer_size=200_000, learning_starts=1000, torch_threads=1),
             notes="Source table 5.2 network and learning rate; gamma 0.95 instead of the source's 0.99 and an initial "
-                  "temperature of 0.1 instead of 1 (with 0.99 and 1, SAC and stable-baselines3's SAC stayed at "
-                  "40-60 mm for 6e4 steps; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
+                  "temperature of 0.1 instead of 1 (with 0.99 and 1, our SAC stayed at 40-60 mm for 6e4 steps and "
+                  "stable-baselines3's at 45 mm after 3e4; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
                   "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
                   "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5."),
         Experiment(
