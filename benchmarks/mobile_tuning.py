@@ -17,7 +17,11 @@ one (50 maps). The variants add, in order:
    one-sided SIL value loss (``SILConfig.positive_value_only``), a test of chapter 06's diagnosis
    of why the source's two-sided SIL is unstable here;
 7. ``PPO+SIL, linear lr decay``: the PPO+SIL row with the step size (PPO's and SIL's, one
-   optimiser) decayed linearly to 0, a test of whether late updates are what undo it.
+   optimiser) decayed linearly to 0, a test of whether late updates are what undo it;
+8. ``PPO+SIL, mean-only imitation``: SIL moves the policy's mean only (``SILConfig.imitate_std``
+   False): a test of whether SIL's pull on the action spread is what undoes the mean action;
+9. ``PPO+SIL, SIL weight to 0``: the SIL loss weighted by 1 - progress
+   (``SILConfig.weight_schedule="linear"``): SIL for the fast start, plain PPO to finish.
 
     python benchmarks/mobile_tuning.py                    # all variants, 1M steps each (about 30 min)
     python benchmarks/mobile_tuning.py --variants 4 5     # some of them
@@ -55,6 +59,8 @@ VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action 
     "5 + previous action": (SOFT, {}, 1.0, True),
     "6 PPO+SIL, positive-only value loss": (SOFT, {"sil": SILConfig(positive_value_only=True)}, 1.0, True),
     "7 PPO+SIL, linear lr decay": (SOFT, {"sil": SILConfig(), "lr_schedule": "linear"}, 1.0, True),
+    "8 PPO+SIL, mean-only imitation": (SOFT, {"sil": SILConfig(imitate_std=False)}, 1.0, True),
+    "9 PPO+SIL, SIL weight to 0": (SOFT, {"sil": SILConfig(weight_schedule="linear")}, 1.0, True),
 }
 
 
@@ -119,12 +125,14 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(1)
     path = RESULTS / "mobile_tuning.json"
-    out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
     names = list(VARIANTS)
     for i in args.variants:
         name = names[i - 1]
         key = name if args.seed == 0 else f"{name} (seed {args.seed})"
-        out["variants"][key] = {**run_variant(name, args.steps, args.eval_every, args.seed), "total_steps": args.steps}
+        run = {**run_variant(name, args.steps, args.eval_every, args.seed), "total_steps": args.steps}
+        # Read the file again just before writing: another seed may be running beside this one.
+        out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
+        out["variants"][key] = run
         out.update({"benchmark": "benchmarks/mobile_tuning.py",
                     "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
                     "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

@@ -89,6 +89,29 @@ def test_sil_keeps_only_positive_advantages():
     assert positive.item() == pytest.approx(0.5 * (9 + 0 + 2500) / 3)
 
 
+def test_mean_only_imitation_leaves_the_std_alone():
+    from course_lib.agents.networks import GaussianPolicy
+
+    torch.manual_seed(0)
+    policy = GaussianPolicy(3, 2, hidden=(8,))
+    obs, far_actions = torch.randn(16, 3), torch.full((16, 2), 3.0)  # old actions far from the mean
+    for detach, std_moves in ((False, True), (True, False)):
+        policy.zero_grad()
+        log_p, _ = policy.log_prob_entropy(obs, far_actions, detach_std=detach)
+        (-log_p.mean()).backward()
+        assert (policy.log_std.grad is not None and policy.log_std.grad.abs().sum() > 0) == std_moves
+        assert policy.net[-1].weight.grad.abs().sum() > 0  # the mean moves either way
+
+
+def test_sil_options_are_checked():
+    from course_lib.agents import PPO, PPOConfig, SILConfig
+
+    with pytest.raises(ValueError, match="weight_schedule"):
+        SILConfig(weight_schedule="cosine").validate()
+    with pytest.raises(ValueError, match="Gaussian policy"):
+        PPO("CartPole-v1", PPOConfig(sil=SILConfig(imitate_std=False)))
+
+
 def test_sil_buffer_stores_discounted_returns_of_finished_episodes_only():
     buf = SILBuffer(100, 0.5, (1,), (), np.int64)
     obs = np.arange(4, dtype=np.float32).reshape(4, 1, 1)

@@ -56,3 +56,25 @@ def test_exported_policy_is_small_and_loads(tiny):
     assert full.exists() and path.stat().st_size < full.stat().st_size
     policy = load_policy(path, exp.make_env())
     assert policy.act(exp.make_env().reset(seed=0)[0]) in (0, 1)
+
+
+def test_record_holds_config_dataclasses_in_env_kwargs(tmp_path):
+    # The walking row passes a RewardConfig to its env: the run's record must still be written.
+    from course_lib.envs.humanoid_rewards import RewardConfig
+
+    out = experiments.write_record(tmp_path / "walk.pt", {"env_kwargs": {"reward": RewardConfig(velocity_sigma=0.3)}})
+    saved = json.loads(out.read_text())["env_kwargs"]["reward"]
+    assert saved["type"] == "RewardConfig" and saved["velocity_sigma"] == 0.3
+
+
+def test_walking_measure_reports_a_standing_robot_as_not_walking():
+    import numpy as np
+
+    from course_lib.experiments.humanoid import measure_walking, walk_row
+
+    env = walk_row(total_steps=1000).make_env()
+    result = measure_walking(lambda obs: np.zeros(18, np.float32), env, episodes=1)
+    env.close()
+    ep = result["episodes"][0]
+    assert ep["seconds"] == pytest.approx(10.0) and abs(ep["distance_m"]) < 0.1  # the PD stand stays put
+    assert result["walked"] == 0.0 and result["command"] == 0.5

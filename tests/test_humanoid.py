@@ -1,4 +1,5 @@
 """Tests of the humanoid: its model, reward terms, environment and PD-stand baseline."""
+import functools
 import math
 import os
 
@@ -77,6 +78,15 @@ def test_forward_velocity_reward_tracks_the_command():
     assert rw.forward_velocity_reward(0.5, 0.5, 0.5) == pytest.approx(1.0)
     assert rw.forward_velocity_reward(0.0, 0.5, 0.5) == pytest.approx(math.exp(-1.0))
     assert rw.forward_velocity_reward(0.4, 0.5, 0.5) > rw.forward_velocity_reward(1.2, 0.5, 0.5)
+
+
+def test_linear_velocity_kernel_pays_the_same_for_every_step_toward_the_command():
+    lin = functools.partial(rw.forward_velocity_reward, command=0.5, sigma=1.0, kernel="linear")
+    assert lin(0.5) == pytest.approx(1.0) and lin(0.0) == pytest.approx(0.5) and lin(-2.0) == 0.0
+    assert lin(0.2) - lin(0.1) == pytest.approx(lin(0.4) - lin(0.3))  # constant slope below the command
+    assert lin(0.7) == pytest.approx(lin(0.3))  # overshooting costs as much as falling short
+    with pytest.raises(ValueError, match="velocity_kernel"):
+        rw.RewardConfig(velocity_kernel="cubic").validate()
 
 
 def test_feet_clearance_rewards_lifted_swinging_feet():

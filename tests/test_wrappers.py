@@ -240,3 +240,43 @@ def test_previous_action_is_appended_clipped_and_reset():
     assert obs[-1] == 0.0
     with pytest.raises(ValueError, match="continuous"):
         PreviousAction(gym.make("CartPole-v1"))
+
+
+def test_gait_clock_adds_the_phase_and_pays_for_lifting_the_swing_foot():
+    from course_lib.envs.wrappers import GaitClock
+
+    env = GaitClock(gym.make("course_lib/HumanoidWalk-v0"), period_s=0.8, weight=0.5)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (63,) and obs[-2:] == pytest.approx([0.0, 1.0])  # phase 0 at reset
+    w = env.unwrapped.weight
+    # First half of the cycle: the left foot swings. Unloaded left, still right: full score.
+    assert env.gait_reward((0.0, w), (0.5, 0.0), phase=0.1) == pytest.approx(1.0)
+    # Both feet loaded (standing still) scores low on the swinging foot.
+    standing = env.gait_reward((w / 2, w / 2), (0.0, 0.0), phase=0.1)
+    assert standing == pytest.approx((np.exp(-0.5 / 0.2) + 1.0) / 2)
+    # The second half swaps the feet: the same unloaded left foot is now wrong.
+    assert env.gait_reward((0.0, w), (0.0, 0.0), phase=0.6) < standing
+    obs, reward, *_, info = env.step(np.zeros(18, np.float32))
+    assert 0.0 <= info["gait_reward"] <= 1.0 and obs.shape == (63,)
+    for _ in range(9):
+        obs, *_ = env.step(np.zeros(18, np.float32))
+    assert obs[-2:] == pytest.approx([1.0, 0.0], abs=1e-6)  # 10 steps = 0.2 s: a quarter period
+    check_env(GaitClock(gym.make("course_lib/HumanoidWalk-v0")), skip_render_check=True)
+
+
+def test_assist_force_pushes_forward_then_withdraws():
+    from course_lib.envs.wrappers import AssistForce
+
+    def distance(progress):
+        env = AssistForce(gym.make("course_lib/HumanoidWalk-v0"), force=50.0, fade=0.5)
+        env.set_curriculum_progress(progress)
+        env.reset(seed=0, options={"command": 0.5})
+        pushes = [env.step(np.zeros(18, np.float32))[-1]["assist_force"] for _ in range(25)]
+        return env.unwrapped.data.qpos[0], max(pushes)
+
+    x_helped, push = distance(0.0)
+    x_alone, none = distance(0.5)  # the hand is gone at progress = fade
+    assert push == pytest.approx(50.0) and none == 0.0
+    assert x_helped > x_alone + 0.05
+    with pytest.raises(ValueError, match="command"):
+        AssistForce(gym.make("course_lib/Stewart-v0"), body="world")

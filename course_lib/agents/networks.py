@@ -73,8 +73,10 @@ class GaussianPolicy(nn.Module):
             return mean
         return mean + self.log_std.exp() * torch.randn(mean.shape, generator=generator)
 
-    def log_prob_entropy(self, obs, actions):
-        mean, log_std = self.net(obs), self.log_std
+    def log_prob_entropy(self, obs, actions, detach_std: bool = False):
+        """log pi(a|s) and the entropy. ``detach_std``: treat the std as a constant, so a loss
+        on log pi moves the mean only (self-imitation's ``imitate_std=False``)."""
+        mean, log_std = self.net(obs), (self.log_std.detach() if detach_std else self.log_std)
         z = (actions - mean) / log_std.exp()
         log_p = (-0.5 * z.pow(2) - log_std - 0.5 * LOG_2PI).sum(-1)
         entropy = (0.5 + 0.5 * LOG_2PI + log_std).sum().expand(mean.shape[:-1])

@@ -12,9 +12,16 @@ source gives it (``002_384f3e69d036e1ed.txt``, section 3.3)::
             gradient step on L_pi + 0.5 * L_V (PPO's optimiser, global norm clipped to 0.5)
         log sil/p, sil/v, sil/n
 
-PPO's own data collection and clipped updates are unchanged. Observations are stored as PPO's
-rollout holds them (normalised, when ``normalize_obs`` is on). Use it with
-``PPO(env, PPOConfig(sil=SILConfig()))``.
+PPO's own data collection and clipped updates are unchanged. The memory keeps raw observations and
+normalises them when it samples (with ``normalize_obs`` on, the statistics move on while old steps
+stay in memory). Use it with ``PPO(env, PPOConfig(sil=SILConfig()))``.
+
+Two options beyond the source, both off by default, for the instability that chapter 06
+diagnoses (SIL imitates old, noisy actions, which widens the policy):
+
+- ``imitate_std=False``: the imitation loss moves the mean only; the action spread stays PPO's;
+- ``weight_schedule="linear"``: the SIL loss weight falls from 1 to 0 over training, so SIL
+  speeds up the start and plain PPO finishes.
 """
 from __future__ import annotations
 
@@ -44,6 +51,10 @@ class SILConfig:
     # The source fits V to the stored returns both ways; Oh et al. (2018) only where R > V, so that old,
     # worse episodes do not drag V down against PPO's own targets. False: the source's.
     positive_value_only: bool = False
+    # False: the imitation loss sees the Gaussian's std as a constant (it moves the mean only).
+    imitate_std: bool = True
+    # "linear": the SIL loss is weighted by 1 - progress (1 at the start, 0 at total_steps).
+    weight_schedule: str = "constant"
 
     def validate(self) -> None:
         for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
@@ -54,6 +65,9 @@ class SILConfig:
             raise ValueError(f"SILConfig.gamma = {self.gamma!r} is invalid: it must lie in [0, 1]")
         if not 0 <= self.min_size <= self.capacity:
             raise ValueError(f"SILConfig.min_size = {self.min_size!r} is invalid: it must lie in [0, capacity]")
+        if self.weight_schedule not in ("constant", "linear"):
+            raise ValueError(f"SILConfig.weight_schedule = {self.weight_schedule!r} is invalid: use 'constant' or "
+                             "'linear'")
         if self.value_coef < 0:
             raise ValueError(f"SILConfig.value_coef = {self.value_coef!r} is invalid: it must be >= 0")
 
@@ -79,6 +93,9 @@ class SelfImitation:
 
     def __init__(self, config: SILConfig, agent):
         self.config, self.agent = config, agent
+        if not config.imitate_std and not hasattr(agent.actor, "log_std"):
+            raise ValueError("SILConfig.imitate_std=False needs a Gaussian policy (a continuous action space); "
+                             f"this agent's policy is a {type(agent.actor).__name__}")
         self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
                                 agent.action_shape, agent.action_dtype)
 
@@ -91,6 +108,9 @@ class SelfImitation:
         agent.record("sil/n", torch.tensor(float(self.buffer.size)))
         if self.buffer.size < c.min_size:
             return
+        weight = 1.0 if c.weight_schedule == "constant" else max(0.0, 1.0 - agent.step / max(1, agent.total_steps))
+        if weight == 0.0:
+            return
         optimizer = agent.optimizers["main"]
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):
@@ -98,11 +118,12 @@ class SelfImitation:
             # The memory holds raw observations, normalised here with today's statistics: a step stored
             # 100k steps ago, normalised then, would reach the networks on a scale they no longer use.
             obs = torch.as_tensor(agent.normalize(obs.numpy()), dtype=torch.float32)
-            log_prob, _ = agent.actor.log_prob_entropy(obs, actions)
+            log_prob, _ = (agent.actor.log_prob_entropy(obs, actions) if c.imitate_std
+                           else agent.actor.log_prob_entropy(obs, actions, detach_std=True))
             policy_loss, value_loss = sil_losses(log_prob, agent.critic(obs), returns,
                                                  c.advantage_clip, c.return_clip, c.positive_value_only)
             optimizer.zero_grad(set_to_none=True)
-            (policy_loss + c.value_coef * value_loss).backward()
+            (weight * (policy_loss + c.value_coef * value_loss)).backward()
             clip_grad_norm(params, c.max_grad_norm)
             optimizer.step()
             agent.record("sil/p", policy_loss)

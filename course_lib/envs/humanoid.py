@@ -42,7 +42,8 @@ past ``max_tilt``; is cut (truncated) after ``episode_seconds`` (10 s = 500 step
 (the standing benchmark and the sim-to-real chapter use them).
 
 ``info`` holds every reward term (``info["reward_terms"]``), the forward velocity, the
-torso height, the tilt, the foot forces, the command, and a ``fallen`` flag.
+torso height, the tilt, the foot forces and horizontal foot speeds, the command, and a
+``fallen`` flag.
 
 Usage::
 
@@ -318,7 +319,8 @@ class HumanoidEnv(gym.Env):
             "pose": rw.pose_reward(joint_pos, self.standing_pose, rc.pose_sigma),
             "upright": rw.upright_reward(gravity, rc.upright_sigma),
             "alive": rw.alive_reward(fallen),
-            "forward_velocity": rw.forward_velocity_reward(velocity, self.command, rc.velocity_sigma),
+            "forward_velocity": rw.forward_velocity_reward(velocity, self.command, rc.velocity_sigma,
+                                                          rc.velocity_kernel),
             "feet_clearance": rw.feet_clearance_reward(heights, speeds, rc.clearance_height, rc.clearance_sigma),
             "contact_forces": rw.contact_forces_reward(forces, rc.max_contact_force, rc.contact_force_sigma),
             "action_smoothness": rw.action_smoothness_reward(a, self.prev_action, rc.smoothness_sigma),
@@ -333,6 +335,7 @@ class HumanoidEnv(gym.Env):
             "torso_height": height,
             "tilt": tilt,
             "foot_forces": tuple(f * self.weight for f in forces),  # N
+            "foot_speeds": tuple(speeds),  # m/s, horizontal
             "command": self.command,
             "stand_weight": self.stand_weight,
             "fallen": fallen,

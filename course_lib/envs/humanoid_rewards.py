@@ -36,6 +36,7 @@ import numpy as np
 STANDING_TERMS = ("pose", "upright", "alive")
 WALKING_TERMS = ("forward_velocity", "feet_clearance", "contact_forces", "action_smoothness")
 TERMS = STANDING_TERMS + WALKING_TERMS
+VELOCITY_KERNELS = ("gaussian", "linear")
 
 
 @dataclass
@@ -58,7 +59,8 @@ class RewardConfig:
     # -- kernel widths (not in the source; the course's choices) --
     pose_sigma: float = 0.25  # rad of RMS joint deviation for e^-1
     upright_sigma: float = 0.3  # rad of torso tilt for e^-1
-    velocity_sigma: float = 0.5  # m/s of velocity error for e^-1
+    velocity_sigma: float = 0.5  # m/s of velocity error for e^-1 (gaussian) or for 0 (linear)
+    velocity_kernel: str = "gaussian"  # "gaussian" or "linear" (see forward_velocity_reward)
     clearance_height: float = 0.08  # m, target height of a swinging foot's sole
     clearance_sigma: float = 0.01  # m^2 * m/s, for e^-1 of sum (h - h_target)^2 * |v_xy|
     max_contact_force: float = 1.2  # body weights: a foot force above this is penalised
@@ -79,6 +81,8 @@ class RewardConfig:
                      "max_contact_force", "contact_force_sigma", "smoothness_sigma"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.velocity_kernel not in VELOCITY_KERNELS:
+            raise ValueError(f"velocity_kernel must be one of {VELOCITY_KERNELS}, got {self.velocity_kernel!r}")
         if not self.clearance_height >= 0.0:
             raise ValueError(f"clearance_height must be >= 0, got {self.clearance_height}")
 
@@ -106,9 +110,20 @@ def alive_reward(fallen: bool) -> float:
 
 
 # -- walking terms ----------------------------------------------------------------------
-def forward_velocity_reward(velocity: float, command: float, sigma: float) -> float:
-    """exp(-((v - v_cmd) / sigma)^2): 1 when the torso moves forward at the commanded speed."""
-    return math.exp(-((velocity - command) / sigma) ** 2)
+def forward_velocity_reward(velocity: float, command: float, sigma: float, kernel: str = "gaussian") -> float:
+    """1 when the torso moves forward at the commanded speed, less the further it is off.
+
+    - ``"gaussian"``: exp(-((v - v_cmd) / sigma)^2), the usual tracking kernel. It is flat far
+      from the command: with sigma 0.25 a robot standing at a 0.5 m/s command scores
+      exp(-4) = 0.02 and gains almost nothing from its first small steps.
+    - ``"linear"``: max(0, 1 - |v - v_cmd| / sigma), a tent with the same slope, 1 / sigma,
+      everywhere below the command: every extra cm/s pays the same, from a standstill on.
+    """
+    if kernel == "gaussian":
+        return math.exp(-((velocity - command) / sigma) ** 2)
+    if kernel == "linear":
+        return max(0.0, 1.0 - abs(velocity - command) / sigma)
+    raise ValueError(f"velocity kernel must be one of {VELOCITY_KERNELS}, got {kernel!r}")
 
 
 def feet_clearance_reward(foot_heights, foot_speeds,

@@ -168,12 +168,20 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
     return agent, record
 
 
+def _jsonable(value):
+    """JSON for what a record holds beyond plain types: config dataclasses (e.g. a reward
+    config in ``env_kwargs``) as their fields, numpy numbers as floats."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {"type": type(value).__name__, **dataclasses.asdict(value)}
+    return float(value)
+
+
 def write_record(checkpoint: os.PathLike, record: dict) -> Path:
     out = Path(checkpoint).with_suffix(".json")
     old = json.loads(out.read_text()) if out.exists() else {}
     old.update(record)
     tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(old, indent=2, default=float))
+    tmp.write_text(json.dumps(old, indent=2, default=_jsonable))
     os.replace(tmp, out)
     return out
 

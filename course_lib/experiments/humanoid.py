@@ -23,7 +23,7 @@ import functools
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
-from course_lib.envs.wrappers import (ActionRatePenalty, DiscretizeAction, ProgressCurriculum, RandomizationConfig,
+from course_lib.envs.wrappers import (ActionRatePenalty, AssistForce, GaitClock, DiscretizeAction, ProgressCurriculum, RandomizationConfig,
                                       domain_randomized)
 from course_lib.experiments import Experiment, register
 
@@ -42,6 +42,8 @@ RATE_PENALTY = 0.05
 # 82% of the best reward (chapter 09 measures it); sigma 0.25 leaves it exp(-4) = 2% of the
 # velocity term, and the curriculum ends at 20% standing. Course's choices, not yet tuned by a run.
 WALK_REWARD = dict(velocity_sigma=0.25, stand_weight_end=0.2)
+WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock)
+WALK_ASSIST = None  # AssistForce settings of the walking row (None: no helping hand)
 WALK_STEPS = 3_000_000
 NUM_ENVS = 4
 
@@ -53,6 +55,27 @@ EVAL_PUSHES = dict(push_interval_s=2.0, push_force=100.0, push_duration_s=0.1)
 def _ppo(**overrides) -> PPOConfig:
     return PPOConfig.humanoid(seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True,
                               torch_threads=1, **overrides)
+
+
+def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: str = "walk",
+             notes: str = "", assist: dict | None = None, clock: dict | None = None, algo: str = "ppo",
+             config=None) -> Experiment:
+    """A walking row (by default PPO's; or a variant for ``benchmarks/humanoid_walk.py``): the
+    curriculum runs over the whole of ``total_steps``; ``assist``: the ``AssistForce`` settings
+    (``{}``: no helping hand); ``clock``: the ``GaitClock`` settings (``{}``: no clock); None takes
+    the row's (WALK_ASSIST, WALK_CLOCK)."""
+    config = _ppo() if config is None else config
+    num_envs = getattr(config, "num_envs", 1)
+    assist = WALK_ASSIST if assist is None else assist
+    clock = WALK_CLOCK if clock is None else clock
+    wrappers = (functools.partial(AssistForce, **assist),) if assist else ()
+    wrappers += (functools.partial(GaitClock, **clock),) if clock else ()
+    return Experiment(
+        robot="humanoid", algo=algo, task=task, env_id=WALK_ID, config=config, total_steps=total_steps,
+        env_kwargs=dict(reward=RewardConfig(**(WALK_REWARD if reward is None else reward))),
+        wrappers=wrappers + (functools.partial(ProgressCurriculum, steps=max(1, total_steps // num_envs)),),
+        notes=notes or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
+                       "(ProgressCurriculum); sharper velocity kernel (WALK_REWARD). Not trained yet.")
 
 
 def humanoid_rows() -> list[Experiment]:
@@ -75,12 +98,7 @@ def humanoid_rows() -> list[Experiment]:
             wrappers=(functools.partial(ActionRatePenalty, weight=RATE_PENALTY),),
             config=_ppo(), total_steps=400_000,
             notes=f"The standing row with an action-rate penalty (source 001, 7.3), weight {RATE_PENALTY}."),
-        Experiment(
-            robot="humanoid", algo="ppo", task="walk", env_id=WALK_ID, config=_ppo(), total_steps=WALK_STEPS,
-            env_kwargs=dict(reward=RewardConfig(**WALK_REWARD)),
-            wrappers=(functools.partial(ProgressCurriculum, steps=WALK_STEPS // NUM_ENVS),),
-            notes="Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
-                  "(ProgressCurriculum); sharper velocity kernel (WALK_REWARD). Not trained yet."),
+        walk_row(),
         Experiment(
             robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=50_000,
@@ -105,3 +123,31 @@ def humanoid_rows() -> list[Experiment]:
 
 for _row in humanoid_rows():
     register(_row)
+
+
+# The walking aim of the course (issue #8): forward at WALK_SPEED or more for 10 s without falling.
+WALK_SPEED = 0.5  # m/s, also the command of the walking test
+
+
+def measure_walking(act, env, episodes: int = 3, seed: int = 1000, command: float = WALK_SPEED) -> dict:
+    """Play ``episodes`` walking episodes at ``command`` m/s and measure how far and how long
+    the robot went: per episode the seconds it stayed up, the forward distance of the torso
+    (m) and its mean speed over the full 10 s (distance / episode length, so a fall early
+    scores low). An episode *walks* when the robot stays up to the time limit at a mean speed
+    of at least ``command``."""
+    base = env.unwrapped
+    rows = []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k, options={"command": command})
+        x0 = float(base.data.qpos[0])
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(act(obs))
+        distance = float(base.data.qpos[0]) - x0
+        rows.append(dict(seconds=info["time"], distance_m=distance,
+                         mean_speed=distance / base.config.episode_seconds,
+                         walked=bool(truncated and not terminated and distance / base.config.episode_seconds >= command)))
+    return dict(command=command, episodes=rows, seed=seed,
+                mean_seconds=sum(r["seconds"] for r in rows) / episodes,
+                mean_speed=sum(r["mean_speed"] for r in rows) / episodes,
+                walked=sum(r["walked"] for r in rows) / episodes)

@@ -1,0 +1,138 @@
+"""The humanoid learns to walk: PPO across the standing-to-walking curriculum.
+
+Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (standing terms at 80% of the reward at
+first, then the walking terms). Aim (issue #8): forward at 0.5 m/s or more for 10 s without
+falling, trained within 2 hours on this 2-core machine.
+
+A *variant* is the walking row (:func:`course_lib.experiments.humanoid.walk_row`) with one
+reward setting changed; its curriculum (standing share 0.8 -> ``stand_weight_end``) spans
+the whole budget, so a short probe runs the same curriculum faster. Every ``--eval-every``
+steps the deterministic policy walks 3 test episodes at a 0.5 m/s command (held-out seeds
+from 1000, :func:`measure_walking`): the learning curve across the curriculum. The result
+file is rewritten after every evaluation, so an interrupted run keeps its curve.
+
+    python benchmarks/humanoid_walk.py linear --steps 600000     # a probe -> results/humanoid_walk_linear_600k.json
+    python benchmarks/humanoid_walk.py row                       # the registered row, its full budget,
+                                                                 # -> course_lib/checkpoints/humanoid_ppo_walk.pt
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from course_lib import experiments
+from course_lib.agents import load_policy
+from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, measure_walking, walk_row
+
+torch.set_num_threads(1)
+RESULTS = Path(__file__).resolve().parent / "results"
+
+# Each variant: the reward settings (RewardConfig fields) and why.
+LINEAR = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocity=2.0, stand_weight_end=0.2)
+# Each variant: the reward settings (RewardConfig fields), the AssistForce and GaitClock settings (or
+# None), and why.
+VARIANTS = {
+    "row": (WALK_REWARD, WALK_ASSIST, WALK_CLOCK, "the registered walking row (WALK_REWARD, WALK_ASSIST, WALK_CLOCK)"),
+    "gaussian": (dict(velocity_sigma=0.25, stand_weight_end=0.2), None, None,
+                 "the first walking reward: gaussian velocity kernel, sigma 0.25 m/s"),
+    "linear": (LINEAR, None, None,
+               "linear (tent) velocity kernel of slope 1 per m/s, velocity scale 2 (57% of the walking group)"),
+    "assist50": (LINEAR, dict(force=50.0), None, "linear, plus a helping hand of at most 50 N, gone at 70% of training"),
+    "assist100": (LINEAR, dict(force=100.0), None,
+                  "linear, plus a helping hand of at most 100 N, gone at 70% of training"),
+    "clock": (LINEAR, None, dict(period_s=0.8, weight=0.5),
+              "linear, plus a gait clock (period 0.8 s) and its swing/stance reward at weight 0.5"),
+    "clock_stand": (dict(LINEAR, stand_weight_start=0.5), None, dict(period_s=0.8, weight=0.5),
+                    "as clock, with the standing share starting at 0.5 instead of the source's 0.8"),
+    "assist_clock": (dict(LINEAR, stand_weight_start=0.5), dict(force=50.0), dict(period_s=0.8, weight=0.5),
+                     "clock_stand plus the 50 N helping hand of assist50"),
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("variant", choices=sorted(VARIANTS))
+    parser.add_argument("--steps", type=int, default=None, help="training budget (default: the row's)")
+    parser.add_argument("--eval-every", type=int, default=100_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/")
+    args = parser.parse_args()
+
+    reward, assist, clock, why = VARIANTS[args.variant]
+    row = experiments.get("humanoid", "ppo", "walk")
+    steps = args.steps or row.total_steps
+    full = args.variant == "row" and steps == row.total_steps and args.seed == 0
+    exp = row if full else walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
+    # The registered row at its full budget makes the course's checkpoint; a probe keeps its files in runs/.
+    checkpoint = exp.checkpoint if full else Path("runs") / f"humanoid_walk_{args.variant}_s{args.seed}.pt"
+    budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
+    out = RESULTS / f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}.json"
+
+    test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
+    start = time.perf_counter()
+    result = dict(
+        benchmark="humanoid_walk", variant=args.variant, why=why, reward=dataclasses.asdict(
+            exp.env_kwargs["reward"]), assist=assist, clock=clock, steps=steps, seed=args.seed, eval_every=args.eval_every,
+        test="deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds 1000-1002",
+        machine=experiments.machine(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        curve=[])
+    next_eval = [0]
+
+    def evaluate(agent) -> None:
+        if agent.step < next_eval[0] and agent.step < steps:
+            return
+        next_eval[0] = agent.step + args.eval_every
+        walk = measure_walking(agent.policy(), test_env)
+        progress = min(1.0, agent.step / steps)
+        cfg = exp.env_kwargs["reward"]
+        result["curve"].append(dict(
+            step=agent.step, wall_clock_s=time.perf_counter() - start,
+            stand_weight=cfg.stand_weight_start + progress * (cfg.stand_weight_end - cfg.stand_weight_start),
+            recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
+            mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
+            episodes=walk["episodes"]))
+        result["machine"]["load_average_now"] = experiments.machine()["load_average"]
+        out.write_text(json.dumps(result, indent=2))
+        print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
+              f"walked {walk['walked']:.2f}", flush=True)
+
+    _, record = experiments.train(exp, total_steps=steps, seed=args.seed, checkpoint=checkpoint, resume=args.resume,
+                                  callback=evaluate, checkpoint_every=args.eval_every)
+    evaluate_final = measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10)
+    result.update(wall_clock_s=record["wall_clock_s"], checkpoint=str(checkpoint), final_test=evaluate_final)
+    out.write_text(json.dumps(result, indent=2))
+    plot(result, out.with_suffix(".png"))
+    print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
+
+
+def plot(result: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curve = result["curve"]
+    steps = [p["step"] for p in curve]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.6))
+    ax1.plot(steps, [p["mean_speed"] for p in curve], "o-", label="mean speed over 10 s")
+    ax1.axhline(0.5, color="k", ls=":", label="aim 0.5 m/s")
+    ax1.set(xlabel="environment steps", ylabel="m/s", title=f"walking test ({result['variant']})")
+    twin = ax1.twinx()
+    twin.plot(steps, [p["stand_weight"] for p in curve], color="tab:gray", alpha=0.6)
+    twin.set_ylabel("standing share of the reward", color="tab:gray")
+    ax1.legend(loc="upper left", fontsize=8)
+    ax2.plot(steps, [p["mean_seconds"] for p in curve], "o-", color="tab:green")
+    ax2.set(xlabel="environment steps", ylabel="seconds up (of 10)", ylim=(0, 10.5), title="staying up")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
