@@ -21,6 +21,7 @@ import argparse
 import dataclasses
 import datetime
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -32,6 +33,7 @@ from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD
 
 torch.set_num_threads(1)
 RESULTS = Path(__file__).resolve().parent / "results"
+VALIDATION_SEED, TEST_SEED = 2000, 1000  # the curve picks the kept policy on one set, the final test uses another
 
 # Each variant: the reward settings (RewardConfig fields) and why.
 LINEAR = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocity=2.0, stand_weight_end=0.2)
@@ -44,12 +46,16 @@ VARIANTS = {
     "linear": (LINEAR, None, None,
                "linear (tent) velocity kernel of slope 1 per m/s, velocity scale 2 (57% of the walking group)"),
     "assist50": (LINEAR, dict(force=50.0), None, "linear, plus a helping hand of at most 50 N, gone at 70% of training"),
+    "assist50_fade05": (LINEAR, dict(force=50.0, fade=0.5), None,
+                        "as assist50, with the hand gone at half of training instead of 70%"),
     "assist100": (LINEAR, dict(force=100.0), None,
                   "linear, plus a helping hand of at most 100 N, gone at 70% of training"),
     "clock": (LINEAR, None, dict(period_s=0.8, weight=0.5),
               "linear, plus a gait clock (period 0.8 s) and its swing/stance reward at weight 0.5"),
     "clock_stand": (dict(LINEAR, stand_weight_start=0.5), None, dict(period_s=0.8, weight=0.5),
                     "as clock, with the standing share starting at 0.5 instead of the source's 0.8"),
+    "reference": (LINEAR, None, dict(period_s=0.8, weight=0.3, reference=dict(lift=0.3, sweep=0.15)),
+                  "linear, plus a gait clock whose stepping gait plays under the policy (its action corrects it)"),
     "assist_clock": (dict(LINEAR, stand_weight_start=0.5), dict(force=50.0), dict(period_s=0.8, weight=0.5),
                      "clock_stand plus the 50 N helping hand of assist50"),
 }
@@ -62,6 +68,9 @@ def main() -> None:
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/")
+    parser.add_argument("--promote", action="store_true",
+                        help="do not train: copy this finished run's best policy to the course's walking checkpoint "
+                             "(the row's WALK_* settings must be this variant's)")
     args = parser.parse_args()
 
     reward, assist, clock, why = VARIANTS[args.variant]
@@ -70,25 +79,31 @@ def main() -> None:
     full = args.variant == "row" and steps == row.total_steps and args.seed == 0
     exp = row if full else walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
     # The registered row at its full budget makes the course's checkpoint; a probe keeps its files in runs/.
-    checkpoint = exp.checkpoint if full else Path("runs") / f"humanoid_walk_{args.variant}_s{args.seed}.pt"
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
-    out = RESULTS / f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}.json"
+    label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
+    checkpoint = exp.checkpoint if full else Path("runs") / f"{label}.pt"
+    out = RESULTS / f"{label}.json"
+    best_path = Path("runs") / f"{label}_best.pt"
+    if args.promote:
+        return promote(exp, row, out, best_path)
 
     test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
     start = time.perf_counter()
     result = dict(
         benchmark="humanoid_walk", variant=args.variant, why=why, reward=dataclasses.asdict(
             exp.env_kwargs["reward"]), assist=assist, clock=clock, steps=steps, seed=args.seed, eval_every=args.eval_every,
-        test="deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds 1000-1002",
+        curve_test=f"validation: deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds "
+                   f"{VALIDATION_SEED}-{VALIDATION_SEED + 2}; the best of these (walked, then mean speed) is kept",
+        final_test_protocol=f"the kept policy and the last one, 10 held-out episodes, seeds {TEST_SEED}-{TEST_SEED + 9}",
         machine=experiments.machine(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         curve=[])
-    next_eval = [0]
+    next_eval, best = [0], [None]
 
     def evaluate(agent) -> None:
         if agent.step < next_eval[0] and agent.step < steps:
             return
         next_eval[0] = agent.step + args.eval_every
-        walk = measure_walking(agent.policy(), test_env)
+        walk = measure_walking(agent.policy(), test_env, seed=VALIDATION_SEED)
         progress = min(1.0, agent.step / steps)
         cfg = exp.env_kwargs["reward"]
         result["curve"].append(dict(
@@ -98,17 +113,41 @@ def main() -> None:
             mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
             episodes=walk["episodes"]))
         result["machine"]["load_average_now"] = experiments.machine()["load_average"]
+        score = (walk["walked"], walk["mean_seconds"] >= 10.0, walk["mean_speed"])
+        if best[0] is None or score > best[0]:  # keep the best policy seen on the validation seeds
+            best[0] = score
+            agent.save(best_path.with_suffix(".full.pt"))
+            experiments.export_policy(best_path.with_suffix(".full.pt"), best_path)
+            result["best"] = dict(step=agent.step, path=str(best_path), validation=walk)
         out.write_text(json.dumps(result, indent=2))
         print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.2f}", flush=True)
 
     _, record = experiments.train(exp, total_steps=steps, seed=args.seed, checkpoint=checkpoint, resume=args.resume,
                                   callback=evaluate, checkpoint_every=args.eval_every)
-    evaluate_final = measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10)
-    result.update(wall_clock_s=record["wall_clock_s"], checkpoint=str(checkpoint), final_test=evaluate_final)
+    result.update(wall_clock_s=record["wall_clock_s"], checkpoint=str(checkpoint),
+                  final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
+                  last_policy_test=measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10,
+                                                   seed=TEST_SEED))
     out.write_text(json.dumps(result, indent=2))
     plot(result, out.with_suffix(".png"))
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
+
+
+def promote(exp, row, out: Path, best_path: Path) -> None:
+    """The course's walking checkpoint is the kept policy of a finished run of the row's recipe."""
+    result = json.loads(out.read_text())
+    if (exp.env_kwargs["reward"] != row.env_kwargs["reward"] or result["steps"] != row.total_steps
+            or [repr(w) for w in exp.wrappers] != [repr(w) for w in row.wrappers]):
+        raise SystemExit(f"{out.name} is not the registered walking row's recipe; set WALK_* to it first")
+    shutil.copyfile(best_path, row.checkpoint)
+    record = {"experiment": row.name, "env_id": row.env_id, "env_kwargs": row.env_kwargs, "algo": row.algo,
+              "task": row.task, "total_steps": result["steps"], "seed": result["seed"],
+              "wall_clock_s": result["wall_clock_s"], "kept_at_step": result["best"]["step"],
+              "selection": result["curve_test"], "final_test": result["final_test"], "machine": result["machine"],
+              "date": result["date"], "made_by": f"benchmarks/humanoid_walk.py ({out.name})", "notes": row.notes}
+    experiments.write_record(row.checkpoint, record)
+    print(f"{best_path} -> {row.checkpoint}")
 
 
 def plot(result: dict, path: Path) -> None:

@@ -280,3 +280,31 @@ def test_assist_force_pushes_forward_then_withdraws():
     assert x_helped > x_alone + 0.05
     with pytest.raises(ValueError, match="command"):
         AssistForce(gym.make("course_lib/Stewart-v0"), body="world")
+
+
+def test_gait_reference_plays_a_stepping_gait_under_the_policy():
+    from course_lib.envs.wrappers import GaitClock
+
+    env = GaitClock(gym.make("course_lib/HumanoidWalk-v0"), reference=dict(lift=0.3, sweep=0.15))
+    base = env.unwrapped
+    env.reset(seed=0)
+    j = {n: i for i, n in enumerate(base.joint_names)}
+    # A quarter into the cycle the left knee is lifted fully and the right leg stands straight.
+    quarter = base.stepping_offsets(0.25, lift=0.3, sweep=0.15)
+    assert quarter[j["left_knee"]] == pytest.approx(0.3) and quarter[j["right_knee"]] == 0.0
+    # Half a cycle later the legs swap roles; the soles stay level (hip + knee + ankle = 0).
+    three_quarters = base.stepping_offsets(0.75, lift=0.3, sweep=0.15)
+    assert three_quarters[j["right_knee"]] == pytest.approx(0.3)
+    for side in ("left", "right"):
+        assert sum(quarter[j[f"{side}_{n}"]] for n in ("hip_pitch", "knee", "ankle_pitch")) == pytest.approx(0.0)
+    for _ in range(10):
+        env.step(np.zeros(18, np.float32))
+    # The zero action now commands the gait, not the standing pose.
+    assert np.abs(base.action_to_targets(np.zeros(18)) - base.standing_pose).max() > 0.05
+    env.reset(seed=0)
+    assert np.abs(base.reference_offset - base.stepping_offsets(0.0, lift=0.3, sweep=0.15)).max() < 1e-12
+    plain = gym.make("course_lib/HumanoidWalk-v0").unwrapped
+    plain.reset(seed=0)
+    assert not plain.reference_offset.any()  # without a clock the robot stands as before
+    with pytest.raises(ValueError, match="stepping_offsets"):
+        GaitClock(gym.make("course_lib/Stewart-v0"), reference=dict(lift=0.3))

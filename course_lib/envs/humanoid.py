@@ -180,11 +180,15 @@ class HumanoidEnv(gym.Env):
         self.command = 0.0
         self.prev_action = np.zeros(n)
         self.steps = 0
+        # Added to the standing pose before the action: a gait reference (``GaitClock``) moves it
+        # every step; the pose term then measures the distance to it. Zero: plain standing.
+        self.reference_offset = np.zeros(n)
+        self._leg = {name: i for i, name in enumerate(self.joint_names)}
 
     # -- the action mapping -----------------------------------------------------------
     def action_to_targets(self, action) -> np.ndarray:
         """Joint targets (rad) that an action in [-1, 1]^18 commands."""
-        return np.clip(self.standing_pose + self.config.action_scale * np.asarray(action, dtype=np.float64),
+        return np.clip(self.standing_pose + self.reference_offset + self.config.action_scale * np.asarray(action, dtype=np.float64),
                        self.joint_low, self.joint_high)
 
     def targets_to_action(self, targets) -> np.ndarray:
@@ -192,7 +196,27 @@ class HumanoidEnv(gym.Env):
         targets = np.asarray(targets, dtype=np.float64)
         if targets.shape != (self.n_joints,):
             raise ValueError(f"joint targets must have shape ({self.n_joints},), got {targets.shape}")
-        return np.clip((targets - self.standing_pose) / self.config.action_scale, -1.0, 1.0).astype(np.float32)
+        return np.clip((targets - self.standing_pose - self.reference_offset) / self.config.action_scale,
+                       -1.0, 1.0).astype(np.float32)
+
+    def stepping_offsets(self, phase: float, lift: float = 0.3, sweep: float = 0.15) -> np.ndarray:
+        """Joint offsets (rad) of a simple stepping gait at ``phase`` in [0, 1): the left leg swings
+        in the first half, the right in the second. A swinging leg bends its knee by up to
+        ``lift`` and swings its hip from ``sweep`` behind to ``sweep`` in front; the standing leg's
+        hip sweeps back, which moves the body forward over it; each ankle keeps its sole level.
+        Open loop, it falls within about 2 s: balance is left to the policy on top."""
+        off = np.zeros(self.n_joints)
+        for side, start in (("left", 0.0), ("right", 0.5)):
+            s = (phase - start) % 1.0
+            if s < 0.5:  # swing
+                knee = lift * math.sin(2.0 * math.pi * s)
+                hip = -0.5 * knee + sweep * math.cos(2.0 * math.pi * s)
+            else:  # stance
+                knee, hip = 0.0, -sweep * math.cos(2.0 * math.pi * (s - 0.5))
+            off[self._leg[f"{side}_hip_pitch"]] = hip
+            off[self._leg[f"{side}_knee"]] = knee
+            off[self._leg[f"{side}_ankle_pitch"]] = -(hip + knee)
+        return off
 
     def set_stand_weight(self, weight: float) -> None:
         """Set the curriculum weight: the share of the standing terms in the reward."""
@@ -242,6 +266,7 @@ class HumanoidEnv(gym.Env):
             d.qpos[7:] = np.clip(d.qpos[7:] + self.np_random.uniform(-noise, noise, self.n_joints),
                                  self.joint_low, self.joint_high)
         d.ctrl[:] = self.standing_pose
+        self.reference_offset = np.zeros(self.n_joints)
         mujoco.mj_forward(m, d)
 
         if "command" in options:
@@ -295,7 +320,7 @@ class HumanoidEnv(gym.Env):
         a = self._check_action(action)
         cfg, m, d, rc = self.config, self.model, self.data, self.config.reward
         # The PD loop lives in the actuators: we only set the targets (clipped to the joint ranges).
-        targets = self.standing_pose + cfg.action_scale * a
+        targets = self.standing_pose + self.reference_offset + cfg.action_scale * a
         d.ctrl[:] = np.minimum(np.maximum(targets, self.joint_low, out=targets), self.joint_high, out=targets)
         if self._push_every:
             self._push()
@@ -316,7 +341,7 @@ class HumanoidEnv(gym.Env):
         joint_pos = d.qpos[7:]
 
         terms = {
-            "pose": rw.pose_reward(joint_pos, self.standing_pose, rc.pose_sigma),
+            "pose": rw.pose_reward(joint_pos, self.standing_pose + self.reference_offset, rc.pose_sigma),
             "upright": rw.upright_reward(gravity, rc.upright_sigma),
             "alive": rw.alive_reward(fallen),
             "forward_velocity": rw.forward_velocity_reward(velocity, self.command, rc.velocity_sigma,

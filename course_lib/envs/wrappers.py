@@ -597,14 +597,23 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
     then stepping. The path from standing to stepping is paid all along, which a forward
     velocity term alone does not do (chapter 09). Needs an env whose ``info`` has
     ``foot_forces`` (N) and ``foot_speeds`` (m/s), left first, and a ``weight`` (N) and ``dt``.
+
+    ``reference`` (e.g. ``dict(lift=0.3, sweep=0.15)``): also play a stepping gait under the
+    policy (the humanoid's ``stepping_offsets`` at the clock's phase, set as its
+    ``reference_offset``), so the policy's action is a correction on top of a gait, not the
+    whole gait (a "trajectory generator" as in Iscen et al., 2018). The humanoid's pose term
+    then rewards staying near the gait's pose instead of the standing pose.
     """
 
     def __init__(self, env, period_s: float = 0.8, weight: float = 0.5, force_sigma: float = 0.2,
-                 speed_sigma: float = 0.3):
+                 speed_sigma: float = 0.3, reference: dict | None = None):
         RecordConstructorArgs.__init__(self, period_s=period_s, weight=weight, force_sigma=force_sigma,
-                                       speed_sigma=speed_sigma)
+                                       speed_sigma=speed_sigma, reference=reference)
         super().__init__(env)
         base = env.unwrapped
+        if reference is not None and not hasattr(base, "stepping_offsets"):
+            raise ValueError(f"GaitClock(reference=...) needs an env with stepping_offsets, got {type(base).__name__}")
+        self.reference = None if reference is None else dict(reference)
         if not (hasattr(base, "weight") and hasattr(base, "dt")):
             raise ValueError(f"GaitClock needs a legged env with .weight (N) and .dt (s), got {type(base).__name__}")
         if not (period_s > 0 and weight >= 0 and force_sigma > 0 and speed_sigma > 0):
@@ -632,13 +641,20 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
                   for force, speed, swing in zip(foot_forces, foot_speeds, swinging)]
         return float(np.mean(scores))
 
+    def _set_reference(self) -> None:
+        if self.reference is not None:
+            base = self.env.unwrapped
+            base.reference_offset = base.stepping_offsets(self.phase, **self.reference)
+
     def reset(self, **kwargs):
         self.steps = 0
         obs, info = self.env.reset(**kwargs)
+        self._set_reference()
         return self._clock(obs), info
 
     def step(self, action):
         phase = self.phase  # the half of the cycle this action is meant for
+        self._set_reference()
         obs, reward, terminated, truncated, info = self.env.step(action)
         self.steps += 1
         gait = 0.0 if terminated else self.gait_reward(info["foot_forces"], info["foot_speeds"], phase)

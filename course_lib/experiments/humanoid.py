@@ -45,6 +45,7 @@ WALK_REWARD = dict(velocity_sigma=0.25, stand_weight_end=0.2)
 WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock)
 WALK_ASSIST = None  # AssistForce settings of the walking row (None: no helping hand)
 WALK_STEPS = 3_000_000
+OFF_POLICY_WALK_STEPS = 50_000  # SAC and TD3: as on the standing task (one update per step)
 NUM_ENVS = 4
 
 # Pushes while training standing and while evaluating it (see the module docstring).
@@ -108,6 +109,14 @@ def humanoid_rows() -> list[Experiment]:
             robot="humanoid", algo="td3", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy), total_steps=50_000,
             notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC."),
+        walk_row(algo="sac", total_steps=OFF_POLICY_WALK_STEPS,
+                 config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
+                 notes="The standing SAC row's settings on the walking row's reward, helping hand and clock; 5e4 "
+                       "steps, the curriculum compressed into them."),
+        walk_row(algo="td3", total_steps=OFF_POLICY_WALK_STEPS,
+                 config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
+                 notes="The standing TD3 row's settings on the walking row's reward, helping hand and clock; 5e4 "
+                       "steps, the curriculum compressed into them."),
         Experiment(
             robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
