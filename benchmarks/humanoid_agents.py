@@ -11,7 +11,9 @@ checkpoint's training log. Target: at least 95% of episodes survive.
 
 ``matrix``: every humanoid standing checkpoint present (``humanoid_<algo>_stand.pt``: PPO,
 SAC, TD3, DQN through action discretisation), evaluated the same way on 20 episodes, with
-the training budget and wall-clock from each checkpoint's record.
+the training budget and wall-clock from each checkpoint's record; and every walking
+checkpoint (``humanoid_<algo>_walk.pt``: PPO, SAC, TD3) on the walking test of
+``benchmarks/humanoid_walk.py`` (10 held-out episodes at a 0.5 m/s command).
 
 ``ablations``: what each standing reward term holds in place. Training from scratch four
 times (full reward, and one term's scale set to 0) to the point where the full reward stands
@@ -49,7 +51,7 @@ from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.pd_stand import PDStandController
 from course_lib.envs.humanoid_rewards import RewardConfig
-from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES
+from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES, measure_walking, walk_row
 
 torch.set_num_threads(1)
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -216,7 +218,26 @@ def matrix(episodes):
         print(algo, rows[algo], flush=True)
     pd = PDStandController(gym.make(ENV_ID)).act
     rows["pd_stand"] = summarize(standing_episodes(pd, episodes))
-    results = {"benchmark": "humanoid_matrix", "env_id": ENV_ID,
+    # Walking: every walking checkpoint on the same held-out test as benchmarks/humanoid_walk.py
+    # (10 s at a 0.5 m/s command, no helping hand).
+    walking, test_env = {}, walk_row(assist={}).make_env()
+    for algo in ("ppo", "sac", "td3"):
+        exp = experiments.get("humanoid", algo, "walk")
+        if not exp.checkpoint.exists():
+            walking[algo] = {"missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} "
+                                        "--task walk (PPO: benchmarks/humanoid_walk.py)"}
+            continue
+        record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
+        result = measure_walking(load_policy(exp.checkpoint, test_env), test_env, episodes=10, seed=EVAL_SEED)
+        walking[algo] = {**{k: result[k] for k in ("mean_seconds", "mean_speed", "walked")},
+                         "train_steps": record.get("total_steps"), "train_wall_s": record.get("wall_clock_s"),
+                         "notes": exp.notes}
+        print(algo, "walk", walking[algo], flush=True)
+    walking["pd_stand"] = {k: v for k, v in measure_walking(PDStandController(test_env).act, test_env, episodes=10,
+                                                            seed=EVAL_SEED).items() if k != "episodes"}
+    results = {"benchmark": "humanoid_matrix", "env_id": ENV_ID, "walking": walking,
+               "walking_test": "10 episodes of 10 s at a 0.5 m/s command, seeds from 1000, no helping hand; walked = "
+                               "up for 10 s at a mean speed of at least 0.5 m/s",
                "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES}, "rows": rows,
                "eval_wall_s": round(time.time() - start, 1), "machine": machine(load_before)}

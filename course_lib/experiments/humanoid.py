@@ -37,13 +37,17 @@ WALK_ID = "course_lib/HumanoidWalk-v0"
 RANDOMIZATION = RandomizationConfig(push_force=0.0)
 RATE_PENALTY = 0.05
 
-# Walking: the env's reward with a sharper velocity kernel. With the defaults (sigma 0.5 m/s, the
-# curriculum ending at a 30% standing share) a robot that stands still at a 0.5 m/s command keeps
-# 82% of the best reward (chapter 09 measures it); sigma 0.25 leaves it exp(-4) = 2% of the
-# velocity term, and the curriculum ends at 20% standing. Course's choices, not yet tuned by a run.
-WALK_REWARD = dict(velocity_sigma=0.25, stand_weight_end=0.2)
-WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock)
-WALK_ASSIST = None  # AssistForce settings of the walking row (None: no helping hand)
+# Walking (benchmarks/humanoid_walk.py measured each choice, one run per variant):
+# - the reward: a linear ("tent") velocity kernel of slope 1 per m/s, so that every cm/s from a standstill
+#   pays the same (a gaussian of sigma 0.25 gives a robot at rest 2% of the term and almost no slope),
+#   the velocity scale 2 (57% of the walking group), and the curriculum from the source's 80% standing
+#   share down to 20%;
+# - a helping hand (AssistForce): up to 50 N forward on the torso while the robot is slower than its
+#   command, withdrawn linearly and gone at half of training. Without it, every run stood still
+#   (0.1 m/s or less); the reward alone does not pay the way through the first stumbles.
+WALK_REWARD = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocity=2.0, stand_weight_end=0.2)
+WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock; the clock probes did not help)
+WALK_ASSIST = dict(force=50.0, fade=0.5)  # AssistForce settings of the walking row
 WALK_STEPS = 3_000_000
 OFF_POLICY_WALK_STEPS = 50_000  # SAC and TD3: as on the standing task (one update per step)
 NUM_ENVS = 4
@@ -76,7 +80,9 @@ def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: st
         env_kwargs=dict(reward=RewardConfig(**(WALK_REWARD if reward is None else reward))),
         wrappers=wrappers + (functools.partial(ProgressCurriculum, steps=max(1, total_steps // num_envs)),),
         notes=notes or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
-                       "(ProgressCurriculum); sharper velocity kernel (WALK_REWARD). Not trained yet.")
+                       "(ProgressCurriculum); linear velocity kernel, velocity scale 2 (WALK_REWARD); a helping hand "
+                       "of up to 50 N, gone at half of the run (WALK_ASSIST). The kept policy is the best of the "
+                       "run on validation seeds (benchmarks/humanoid_walk.py).")
 
 
 def humanoid_rows() -> list[Experiment]:
