@@ -60,6 +60,23 @@ def test_sil_memory_keeps_raw_observations_under_normalisation():
     assert np.abs(stored).max() > 0.5
 
 
+def test_sil_options_change_what_the_sil_step_moves():
+    def sil_step(**options):
+        agent = PPO("Pendulum-v1", PPOConfig(n_steps=100, num_minibatches=2, num_epochs=1, actor_hidden=(16,),
+                                             critic_hidden=(16,), sil=SILConfig(min_size=200, updates_per_rollout=2,
+                                                                                batch_size=16, **options)))
+        agent.learn(STEPS, progress=False)  # the memory fills
+        before = {k: v.detach().clone() for k, v in agent.actor.named_parameters()}
+        agent.sil.update()  # one SIL stage on its own
+        return {k: not torch.equal(before[k], v) for k, v in agent.actor.named_parameters()}
+
+    assert all(sil_step().values())  # the source's SIL moves the mean network and the std
+    mean_only = sil_step(imitate_std=False)
+    assert mean_only["log_std"] is False and all(v for k, v in mean_only.items() if k != "log_std")
+    # With the weight decayed to 0 (training is over: step == total_steps), SIL leaves the policy alone.
+    assert not any(sil_step(weight_schedule="linear").values())
+
+
 def test_seeding_does_not_touch_the_global_torch_rng():
     torch.manual_seed(123)
     expected = torch.rand(3)
