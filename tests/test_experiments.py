@@ -72,9 +72,31 @@ def test_walking_measure_reports_a_standing_robot_as_not_walking():
 
     from course_lib.experiments.humanoid import measure_walking, walk_row
 
-    env = walk_row(total_steps=1000).make_env()
+    env = walk_row(total_steps=1000, assist={}).make_env()  # the walking test: no helping hand
     result = measure_walking(lambda obs: np.zeros(18, np.float32), env, episodes=1)
     env.close()
     ep = result["episodes"][0]
     assert ep["seconds"] == pytest.approx(10.0) and abs(ep["distance_m"]) < 0.1  # the PD stand stays put
     assert result["walked"] == 0.0 and result["command"] == 0.5
+
+
+def test_resume_continues_a_step_counted_curriculum(tmp_path):
+    import functools
+
+    import gymnasium as gym
+
+    from course_lib.envs.wrappers import ProgressCurriculum
+
+    class Curriculum(gym.Wrapper):
+        def set_curriculum_progress(self, progress):
+            self.progress_seen = progress
+
+    exp = experiments.Experiment(robot="cartpole", algo="ppo", task="curriculum", env_id="CartPole-v1",
+                                 config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=1),
+                                 wrappers=(Curriculum, functools.partial(ProgressCurriculum, steps=1024)),
+                                 total_steps=1024)
+    path = tmp_path / "curriculum.pt"
+    experiments.train(exp, total_steps=512, checkpoint=path, progress=False)
+    agent, _ = experiments.train(exp, total_steps=768, checkpoint=path, resume=True, progress=False)
+    curriculum = agent.envs.envs[0].get_wrapper_attr("resume_at").__self__
+    assert curriculum.played == 768  # 512 before the interruption + 256 after, not 256 from a restart

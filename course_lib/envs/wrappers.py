@@ -554,7 +554,7 @@ class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
     ``set_curriculum_progress`` of the wrapped env (or of a curriculum wrapper inside it).
 
     Each env copy counts its own steps: with ``num_envs`` copies, pass ``steps = total / num_envs``.
-    (A resumed training run starts counting again from 0.)
+    A resumed training run sets the count back with :meth:`resume_at` (``experiments.train`` does).
     """
 
     def __init__(self, env, steps: int):
@@ -571,6 +571,12 @@ class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
     @property
     def progress(self) -> float:
         return min(1.0, self.played / self.steps)
+
+    def resume_at(self, played: int) -> None:
+        """Continue the curriculum from ``played`` steps of this env copy (a resumed run)."""
+        if played < 0:
+            raise ValueError(f"played must be >= 0, got {played}")
+        self.played = int(played)
 
     def reset(self, **kwargs):
         self._setter(self.progress)

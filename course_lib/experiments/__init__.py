@@ -154,9 +154,14 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
         run_path = exp.run_checkpoint
     run_path.parent.mkdir(parents=True, exist_ok=True)
     agent = exp.agent_class()(exp.make_env, config)
+    if resume and run_path.exists():
+        # Load here rather than in learn(): a curriculum counted by the env copies (ProgressCurriculum)
+        # must continue where the run stopped, not start over with the helping hand at full force.
+        agent.load_state(run_path)
+        _resume_curricula(agent)
     start = time.perf_counter()
     log = agent.learn(steps, callback=callback, checkpoint=run_path,
-                      checkpoint_every=checkpoint_every or max(steps // 10, 1), resume=resume, progress=progress)
+                      checkpoint_every=checkpoint_every or max(steps // 10, 1), progress=progress)
     export_policy(run_path, path)
     record = {
         "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
@@ -174,6 +179,16 @@ def _jsonable(value):
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {"type": type(value).__name__, **dataclasses.asdict(value)}
     return float(value)
+
+
+def _resume_curricula(agent) -> None:
+    """Tell every ProgressCurriculum in the agent's env copies how far the run had got."""
+    for env in agent.envs.envs:
+        try:
+            resume_at = env.get_wrapper_attr("resume_at")
+        except AttributeError:
+            continue  # no step-counted curriculum in this env
+        resume_at(agent.step // agent.num_envs)
 
 
 def write_record(checkpoint: os.PathLike, record: dict) -> Path:

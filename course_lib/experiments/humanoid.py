@@ -12,6 +12,12 @@ of ``benchmarks/humanoid_baselines.py``'s table that the PD stand fails (it surv
 of 10 s episodes); training pushes are 20% harder, so the evaluation is inside the range
 the policy saw.
 
+**Walking** (:func:`walk_row`) starts from the source's reward curriculum (standing share 0.8,
+lowered to 0.2) and adds what ``benchmarks/humanoid_walk.py`` found it needs: a velocity term
+that pays from a standstill (linear kernel) and a helping hand (``AssistForce``) that pushes the
+robot forward while it is slower than its command and is gone at half of training. The kept
+policy is the run's best on validation seeds, tested on others; SAC and TD3 get the same env.
+
 Two choices beyond the source, both for the shared 2-core machine: ``log_std_init = -1``
 (action std 0.37: at std 1 the robot falls within 1.4 s and the first rollouts are all
 falls, see ``benchmarks/humanoid_stand_ppo_probe.py``) and the rollout size (4 envs x 512
