@@ -21,7 +21,10 @@ one (50 maps). The variants add, in order:
 8. ``PPO+SIL, mean-only imitation``: SIL moves the policy's mean only (``SILConfig.imitate_std``
    False): a test of whether SIL's pull on the action spread is what undoes the mean action;
 9. ``PPO+SIL, SIL weight to 0``: the SIL loss weighted by 1 - progress
-   (``SILConfig.weight_schedule="linear"``): SIL for the fast start, plain PPO to finish.
+   (``SILConfig.weight_schedule="linear"``): SIL for the fast start, plain PPO to finish;
+10. ``PPO+SIL, successful episodes only``: the memory keeps only episodes that reached the goal
+   (``SILConfig.successful_only``): in variants 8 and 9 the contacts per episode climb as the
+   mean action fails, so SIL may be imitating the fast early steps of episodes that then crashed.
 
     python benchmarks/mobile_tuning.py                    # all variants, 1M steps each (about 30 min)
     python benchmarks/mobile_tuning.py --variants 4 5     # some of them
@@ -61,6 +64,7 @@ VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action 
     "7 PPO+SIL, linear lr decay": (SOFT, {"sil": SILConfig(), "lr_schedule": "linear"}, 1.0, True),
     "8 PPO+SIL, mean-only imitation": (SOFT, {"sil": SILConfig(imitate_std=False)}, 1.0, True),
     "9 PPO+SIL, SIL weight to 0": (SOFT, {"sil": SILConfig(weight_schedule="linear")}, 1.0, True),
+    "10 PPO+SIL, successful episodes only": (SOFT, {"sil": SILConfig(successful_only=True)}, 1.0, True),
 }
 
 

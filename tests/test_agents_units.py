@@ -125,6 +125,15 @@ def test_sil_buffer_stores_discounted_returns_of_finished_episodes_only():
     np.testing.assert_allclose(buf.returns[2:5], [3 + 0.5 * 4 + 0.25 * 8, 4 + 0.5 * 8, 8])
 
 
+def test_sil_buffer_can_keep_only_chosen_episodes():
+    buf = SILBuffer(100, 0.5, (1,), (), np.int64)
+    obs = np.arange(4, dtype=np.float32).reshape(4, 1, 1)
+    ends, keep = col([0, 1, 0, 1]), col([0, 0, 0, 1]).astype(bool)  # two episodes; only the second succeeded
+    buf.add_rollout(obs, np.zeros((4, 1), np.int64), col([1, 2, 3, 4]), ends, keep)
+    assert buf.size == 2 and buf.obs[:2, 0].tolist() == [2.0, 3.0]
+    np.testing.assert_allclose(buf.returns[:2], [3 + 0.5 * 4, 4])
+
+
 # ----------------------------------------------------------------------------- SAC squashing
 def test_squashed_log_prob_matches_change_of_variables():
     torch.manual_seed(0)

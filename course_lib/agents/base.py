@@ -150,6 +150,7 @@ class Agent:
         self._losses: dict[str, list] = defaultdict(list)
         self._ep_return = np.zeros(self.num_envs)
         self._ep_length = np.zeros(self.num_envs, int)
+        self.last_success = np.zeros(self.num_envs, bool)  # did each env's last finished episode succeed?
         self._last_checkpoint: tuple[str, int] | None = None
         self.networks: dict[str, torch.nn.Module] = {}
         self.optimizers: dict[str, torch.optim.Optimizer] = {}
@@ -228,7 +229,9 @@ class Agent:
             final_info = infos.get("final_info", {})
             for i in np.flatnonzero(done):
                 final[i] = infos["final_obs"][i]
-                self.log.add_episode(self.step, self._ep_return[i], self._ep_length[i], _success(final_info, i))
+                success = _success(final_info, i)
+                self.last_success[i] = bool(success)
+                self.log.add_episode(self.step, self._ep_return[i], self._ep_length[i], success)
                 self._ep_return[i], self._ep_length[i] = 0.0, 0
         if self.obs_rms is not None:
             self.obs_rms.update(obs)

@@ -129,7 +129,8 @@ class SILBuffer:
         self.capacity, self.gamma, self.pos, self.size = capacity, gamma, 0, 0
         self.pending: dict[int, list] = {}
 
-    def add_rollout(self, obs, actions, rewards, ends) -> None:
+    def add_rollout(self, obs, actions, rewards, ends, keep=None) -> None:
+        """``keep[t, i]`` (optional): store the episode that ends at (t, i) only if True."""
         for i in range(obs.shape[1]):
             start = 0
             for t in list(np.flatnonzero(ends[:, i])) + [None]:
@@ -137,7 +138,9 @@ class SILBuffer:
                 piece = (obs[start:stop, i], actions[start:stop, i], rewards[start:stop, i])
                 self.pending.setdefault(i, []).append(piece)
                 if t is not None:
-                    self._store(*(np.concatenate(parts) for parts in zip(*self.pending.pop(i))))
+                    episode = [np.concatenate(parts) for parts in zip(*self.pending.pop(i))]
+                    if keep is None or keep[t, i]:
+                        self._store(*episode)
                 start = stop
 
     def _store(self, obs, actions, rewards) -> None:

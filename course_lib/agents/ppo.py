@@ -154,6 +154,7 @@ class PPO(Agent):
         c, buf = self.config, self.buffer
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
         raw = np.empty((c.n_steps, *self.raw_obs.shape), np.float32) if self.sil is not None else None
+        successes = np.zeros((c.n_steps, c.num_envs), bool)  # SIL: which episode ends were successes
         for t in range(c.n_steps):
             if raw is not None:
                 raw[t] = self.raw_obs  # SIL keeps raw observations: its memory outlives the normaliser's stats
@@ -162,6 +163,8 @@ class PPO(Agent):
                 action = self.actor.act(torch.from_numpy(obs), generator=self.generator).numpy()
             _, rewards, terminated, truncated, final_obs = self.env_step(action)
             buf.add(t, obs, action, rewards, terminated, truncated, self.normalize(final_obs))
+            if raw is not None:
+                successes[t] = self.last_success & (terminated | truncated)
 
         # 2. Old log-probabilities, values, and GAE advantages of the whole rollout.
         obs, actions = buf.flat(buf.obs, buf.actions)
@@ -208,7 +211,7 @@ class PPO(Agent):
 
         # 4. Self-imitation (if configured): extra updates on the best past episodes.
         if self.sil is not None:
-            self.sil.add_rollout(raw, buf.actions, buf.rewards, buf.ends)
+            self.sil.add_rollout(raw, buf.actions, buf.rewards, buf.ends, successes)
             self.sil.update()
 
     def extra_state(self, include_buffer: bool) -> dict:

@@ -21,7 +21,9 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
 
 - ``imitate_std=False``: the imitation loss moves the mean only; the action spread stays PPO's;
 - ``weight_schedule="linear"``: the SIL loss weight falls from 1 to 0 over training, so SIL
-  speeds up the start and plain PPO finishes.
+  speeds up the start and plain PPO finishes;
+- ``successful_only=True``: the memory keeps only episodes that reached the goal, so the
+  early steps of an episode that ended in a crash are never imitated, however well they paid.
 """
 from __future__ import annotations
 
@@ -55,6 +57,8 @@ class SILConfig:
     imitate_std: bool = True
     # "linear": the SIL loss is weighted by 1 - progress (1 at the start, 0 at total_steps).
     weight_schedule: str = "constant"
+    # True: remember only episodes that reached the goal (info["is_success"] or info["success"]).
+    successful_only: bool = False
 
     def validate(self) -> None:
         for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
@@ -99,9 +103,11 @@ class SelfImitation:
         self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
                                 agent.action_shape, agent.action_dtype)
 
-    def add_rollout(self, raw_obs, actions, rewards, ends) -> None:
-        """One rollout, with the *raw* observations (they are normalised when sampled)."""
-        self.buffer.add_rollout(raw_obs, actions, rewards, ends)
+    def add_rollout(self, raw_obs, actions, rewards, ends, successes=None) -> None:
+        """One rollout, with the *raw* observations (they are normalised when sampled);
+        ``successes[t, i]``: the episode that ended at (t, i) reached its goal."""
+        self.buffer.add_rollout(raw_obs, actions, rewards, ends,
+                                successes if self.config.successful_only else None)
 
     def update(self) -> None:
         c, agent = self.config, self.agent
