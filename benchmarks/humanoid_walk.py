@@ -12,8 +12,9 @@ from 1000, :func:`measure_walking`): the learning curve across the curriculum. T
 file is rewritten after every evaluation, so an interrupted run keeps its curve.
 
     python benchmarks/humanoid_walk.py linear --steps 600000     # a probe -> results/humanoid_walk_linear_600k.json
-    python benchmarks/humanoid_walk.py row                       # the registered row, its full budget,
-                                                                 # -> course_lib/checkpoints/humanoid_ppo_walk.pt
+    python benchmarks/humanoid_walk.py row                       # the registered row, its full budget; its kept
+                                                                 # policy -> course_lib/checkpoints/humanoid_ppo_walk.pt
+    python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --promote   # how the course's file was made
 """
 from __future__ import annotations
 
@@ -81,7 +82,7 @@ def main() -> None:
     # The registered row at its full budget makes the course's checkpoint; a probe keeps its files in runs/.
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
-    checkpoint = exp.checkpoint if full else Path("runs") / f"{label}.pt"
+    checkpoint = Path("runs") / f"{label}.pt"  # the last policy; the kept one goes to best_path
     out = RESULTS / f"{label}.json"
     best_path = Path("runs") / f"{label}_best.pt"
     if args.promote:
@@ -132,6 +133,8 @@ def main() -> None:
     out.write_text(json.dumps(result, indent=2))
     plot(result, out.with_suffix(".png"))
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
+    if full:  # the registered row at its budget: its kept policy becomes the course's checkpoint
+        promote(exp, row, out, best_path)
 
 
 def promote(exp, row, out: Path, best_path: Path) -> None:

@@ -87,8 +87,9 @@ def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: st
         wrappers=wrappers + (functools.partial(ProgressCurriculum, steps=max(1, total_steps // num_envs)),),
         notes=notes or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
                        "(ProgressCurriculum); linear velocity kernel, velocity scale 2 (WALK_REWARD); a helping hand "
-                       "of up to 50 N, gone at half of the run (WALK_ASSIST). The kept policy is the best of the "
-                       "run on validation seeds (benchmarks/humanoid_walk.py).")
+                       "of up to 50 N, gone at half of the run (WALK_ASSIST). The course's checkpoint is the run's "
+                       "best policy on validation seeds: train it with `python benchmarks/humanoid_walk.py row`; "
+                       "`python -m course_lib train` keeps the last policy, which walked less in our run.")
 
 
 def humanoid_rows() -> list[Experiment]:
