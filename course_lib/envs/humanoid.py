@@ -188,7 +188,8 @@ class HumanoidEnv(gym.Env):
     # -- the action mapping -----------------------------------------------------------
     def action_to_targets(self, action) -> np.ndarray:
         """Joint targets (rad) that an action in [-1, 1]^18 commands."""
-        return np.clip(self.standing_pose + self.reference_offset + self.config.action_scale * np.asarray(action, dtype=np.float64),
+        action = np.asarray(action, dtype=np.float64)
+        return np.clip(self.standing_pose + self.reference_offset + self.config.action_scale * action,
                        self.joint_low, self.joint_high)
 
     def targets_to_action(self, targets) -> np.ndarray:

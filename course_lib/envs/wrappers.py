@@ -678,6 +678,8 @@ class AssistForce(gym.Wrapper, RecordConstructorArgs):
     it must step to stay up, and the velocity reward pays from the first episode; as the hand
     withdraws, the policy takes over the propulsion. Progress comes from
     ``set_curriculum_progress`` (``ProgressCurriculum``), which is passed on to the wrapped env.
+    It owns the forward component of ``body``'s applied force: do not combine it with other
+    pushes on the same body (the humanoid's own ``push_*`` settings or ``RandomPushes``).
     """
 
     def __init__(self, env, body: str = "torso", force: float = 50.0, gain: float = 200.0, fade: float = 0.7):
