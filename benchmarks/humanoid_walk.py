@@ -15,6 +15,7 @@ file is rewritten after every evaluation, so an interrupted run keeps its curve.
     python benchmarks/humanoid_walk.py row                       # the registered row, its full budget; its kept
                                                                  # policy -> course_lib/checkpoints/humanoid_ppo_walk.pt
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --promote   # how the course's file was made
+    python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --commands  # its kept policy at 0.3/0.5/0.8 m/s
 """
 from __future__ import annotations
 
@@ -72,6 +73,8 @@ def main() -> None:
     parser.add_argument("--promote", action="store_true",
                         help="do not train: copy this finished run's best policy to the course's walking checkpoint "
                              "(the row's WALK_* settings must be this variant's)")
+    parser.add_argument("--commands", action="store_true",
+                        help="do not train: test this finished run's kept policy at several commanded speeds")
     args = parser.parse_args()
 
     reward, assist, clock, why = VARIANTS[args.variant]
@@ -87,6 +90,8 @@ def main() -> None:
     best_path = Path("runs") / f"{label}_best.pt"
     if args.promote:
         return promote(exp, row, out, best_path)
+    if args.commands:
+        return test_commands(walk_row(reward, steps, assist={}, clock=clock).make_env(), out, best_path)
 
     test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
     start = time.perf_counter()
@@ -135,6 +140,19 @@ def main() -> None:
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
     if full:  # the registered row at its budget: its kept policy becomes the course's checkpoint
         promote(exp, row, out, best_path)
+
+
+def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> None:
+    """The kept policy at the slowest, middle and fastest commands of training (0.3-0.8 m/s)."""
+    result = json.loads(out.read_text())
+    policy = load_policy(best_path, env)
+    result["commands_test"] = {}
+    for command in commands:
+        walk = measure_walking(policy, env, episodes=10, seed=TEST_SEED, command=command)
+        result["commands_test"][str(command)] = {k: walk[k] for k in ("mean_seconds", "mean_speed", "walked")}
+        print(f"command {command} m/s: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
+              f"walked {walk['walked']:.1f}")
+    out.write_text(json.dumps(result, indent=2))
 
 
 def promote(exp, row, out: Path, best_path: Path) -> None:
