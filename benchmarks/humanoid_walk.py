@@ -50,6 +50,8 @@ VARIANTS = {
     "assist50": (LINEAR, dict(force=50.0), None, "linear, plus a helping hand of at most 50 N, gone at 70% of training"),
     "assist50_fade05": (LINEAR, dict(force=50.0, fade=0.5), None,
                         "as assist50, with the hand gone at half of training instead of 70%"),
+    "assist50_fade05_end04": (dict(LINEAR, stand_weight_end=0.4), dict(force=50.0, fade=0.5), None,
+                              "as assist50_fade05, with the curriculum ending at a standing share of 0.4 (not 0.2)"),
     "assist100": (LINEAR, dict(force=100.0), None,
                   "linear, plus a helping hand of at most 100 N, gone at 70% of training"),
     "clock": (LINEAR, None, dict(period_s=0.8, weight=0.5),

@@ -124,11 +124,11 @@ def humanoid_rows() -> list[Experiment]:
             notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC."),
         walk_row(algo="sac", total_steps=OFF_POLICY_WALK_STEPS,
                  config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
-                 notes="The standing SAC row's settings on the walking row's reward, helping hand and clock; 5e4 "
+                 notes="The standing SAC row's settings on the walking row's reward and helping hand; 5e4 "
                        "steps, the curriculum compressed into them."),
         walk_row(algo="td3", total_steps=OFF_POLICY_WALK_STEPS,
                  config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
-                 notes="The standing TD3 row's settings on the walking row's reward, helping hand and clock; 5e4 "
+                 notes="The standing TD3 row's settings on the walking row's reward and helping hand; 5e4 "
                        "steps, the curriculum compressed into them."),
         Experiment(
             robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
