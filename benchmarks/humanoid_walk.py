@@ -84,7 +84,7 @@ def main() -> None:
     steps = args.steps or row.total_steps
     full = args.variant == "row" and steps == row.total_steps and args.seed == 0
     exp = row if full else walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
-    # The registered row at its full budget makes the course's checkpoint; a probe keeps its files in runs/.
+    # Every run keeps its files in runs/; the registered row at its full budget then promotes its kept policy.
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
     checkpoint = Path("runs") / f"{label}.pt"  # the last policy; the kept one goes to best_path
@@ -106,6 +106,12 @@ def main() -> None:
         machine=experiments.machine(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         curve=[])
     next_eval, best = [0], [None]
+    if args.resume and out.exists():  # carry on the interrupted run's curve and its kept policy
+        previous = json.loads(out.read_text())
+        result.update(curve=previous["curve"], best=previous.get("best"))
+        if result["best"]:
+            v = result["best"]["validation"]
+            best[0] = (v["walked"], v["mean_seconds"] >= 10.0, v["mean_speed"])
 
     def evaluate(agent) -> None:
         if agent.step < next_eval[0] and agent.step < steps:
