@@ -31,6 +31,7 @@ import torch
 
 from course_lib import experiments
 from course_lib.agents import load_policy
+from course_lib.envs import humanoid_rewards as rw
 from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, measure_walking, walk_row
 
 torch.set_num_threads(1)
@@ -119,10 +120,9 @@ def main() -> None:
         next_eval[0] = agent.step + args.eval_every
         walk = measure_walking(agent.policy(), test_env, seed=VALIDATION_SEED)
         progress = min(1.0, agent.step / steps)
-        cfg = exp.env_kwargs["reward"]
         result["curve"].append(dict(
             step=agent.step, wall_clock_s=time.perf_counter() - start,
-            stand_weight=cfg.stand_weight_start + progress * (cfg.stand_weight_end - cfg.stand_weight_start),
+            stand_weight=rw.curriculum_stand_weight(progress, exp.env_kwargs["reward"]),
             recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
             mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
             episodes=walk["episodes"]))

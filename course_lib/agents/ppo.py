@@ -154,7 +154,8 @@ class PPO(Agent):
         c, buf = self.config, self.buffer
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
         raw = np.empty((c.n_steps, *self.raw_obs.shape), np.float32) if self.sil is not None else None
-        successes = np.zeros((c.n_steps, c.num_envs), bool)  # SIL: which episode ends were successes
+        # SIL only: which episode ends were successes.
+        successes = np.zeros((c.n_steps, c.num_envs), bool) if raw is not None else None
         for t in range(c.n_steps):
             if raw is not None:
                 raw[t] = self.raw_obs  # SIL keeps raw observations: its memory outlives the normaliser's stats
