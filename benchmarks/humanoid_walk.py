@@ -13,7 +13,7 @@ file is rewritten after every evaluation, so an interrupted run keeps its curve.
 
     python benchmarks/humanoid_walk.py linear --steps 600000     # a probe -> results/humanoid_walk_linear_600k.json
     python benchmarks/humanoid_walk.py row                       # the registered row, its full budget; its kept
-                                                                 # policy -> course_lib/checkpoints/humanoid_ppo_walk.pt
+                                                                 # policy is promoted to course_lib/checkpoints/humanoid_ppo_walk.pt
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --promote   # how the course's file was made
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --commands  # its kept policy at 0.3/0.5/0.8 m/s
 """
@@ -23,7 +23,6 @@ import argparse
 import dataclasses
 import datetime
 import json
-import shutil
 import time
 from pathlib import Path
 
@@ -72,7 +71,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="training budget (default: the row's)")
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/")
+    parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/<label>/")
     parser.add_argument("--promote", action="store_true",
                         help="do not train: copy this finished run's best policy to the course's walking checkpoint "
                              "(the row's WALK_* settings must be this variant's)")
@@ -85,12 +84,15 @@ def main() -> None:
     steps = args.steps or row.total_steps
     full = args.variant == "row" and steps == row.total_steps and args.seed == 0
     exp = row if full else walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
-    # Every run keeps its files in runs/; the registered row at its full budget then promotes its kept policy.
+    # Every run keeps its files in runs/<label>/ (the last policy) and runs/<label>/kept/ (the kept one, in a
+    # run folder of its own so that experiments.promote can take it); the registered row at its full budget
+    # then promotes its kept policy.
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
-    checkpoint = Path("runs") / f"{label}.pt"  # the last policy; the kept one goes to best_path
+    run_dir = experiments.runs_dir() / label
+    checkpoint = run_dir / experiments.POLICY_FILE  # the last policy
     out = RESULTS / f"{label}.json"
-    best_path = Path("runs") / f"{label}_best.pt"
+    best_path = run_dir / "kept" / experiments.POLICY_FILE
     if args.promote:
         return promote(exp, row, out, best_path)
     if args.commands:
@@ -130,14 +132,14 @@ def main() -> None:
         score = (walk["walked"], walk["mean_seconds"] >= 10.0, walk["mean_speed"])
         if best[0] is None or score > best[0]:  # keep the best policy seen on the validation seeds
             best[0] = score
-            agent.save(best_path.with_suffix(".full.pt"))
-            experiments.export_policy(best_path.with_suffix(".full.pt"), best_path)
+            agent.save(best_path.with_name(experiments.RUN_FILE))
+            experiments.export_policy(best_path.with_name(experiments.RUN_FILE), best_path)
             result["best"] = dict(step=agent.step, path=str(best_path), validation=walk)
         out.write_text(json.dumps(result, indent=2))
         print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.2f}", flush=True)
 
-    _, record = experiments.train(exp, total_steps=steps, seed=args.seed, checkpoint=checkpoint, resume=args.resume,
+    _, record = experiments.train(exp, total_steps=steps, seed=args.seed, run_dir=run_dir, resume=args.resume,
                                   callback=evaluate, checkpoint_every=args.eval_every)
     result.update(wall_clock_s=record["wall_clock_s"], checkpoint=str(checkpoint),
                   final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
@@ -169,14 +171,13 @@ def promote(exp, row, out: Path, best_path: Path) -> None:
     if (exp.env_kwargs["reward"] != row.env_kwargs["reward"] or result["steps"] != row.total_steps
             or [repr(w) for w in exp.wrappers] != [repr(w) for w in row.wrappers]):
         raise SystemExit(f"{out.name} is not the registered walking row's recipe; set WALK_* to it first")
-    shutil.copyfile(best_path, row.checkpoint)
     record = {"experiment": row.name, "env_id": row.env_id, "env_kwargs": row.env_kwargs, "algo": row.algo,
               "task": row.task, "total_steps": result["steps"], "seed": result["seed"],
               "wall_clock_s": result["wall_clock_s"], "kept_at_step": result["best"]["step"],
               "selection": result["curve_test"], "final_test": result["final_test"], "machine": result["machine"],
               "date": result["date"], "made_by": f"benchmarks/humanoid_walk.py ({out.name})", "notes": row.notes}
-    experiments.write_record(row.checkpoint, record)
-    print(f"{best_path} -> {row.checkpoint}")
+    experiments.write_record(best_path, record)  # the kept policy's own record, which promote copies with it
+    experiments.promote(row, best_path.parent)
 
 
 def plot(result: dict, path: Path) -> None:

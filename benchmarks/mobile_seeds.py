@@ -9,8 +9,8 @@ Each run trains a registered row (``course_lib/experiments/mobile.py``) with one
 ``--eval-every`` steps, measures the deterministic policy's success on the 100 held-out test maps
 (episode i on test map i). Wall-clock counts training only (the evaluations are subtracted).
 Rows: ``ppo`` (SIL updates 0), ``ppo_sil`` (10, the source's), ``ppo_sil20`` (20, Figure 3's
-right point). The runs of seed 0 are exported as the course's pretrained checkpoints
-``course_lib/checkpoints/mobilenav_<algo>.pt`` (``--no-export`` keeps them).
+right point). Each run keeps its folder under ``runs/mobile_seeds/``; with ``--promote`` the runs
+of seed 0 become the course's pretrained checkpoints ``course_lib/checkpoints/mobilenav_<algo>.pt``.
 
 Results are saved after every run and a rerun skips runs already done with the same budget, so
 an interrupted benchmark resumes::
@@ -27,7 +27,6 @@ import argparse
 import dataclasses
 import datetime
 import json
-import shutil
 import time
 from pathlib import Path
 
@@ -40,7 +39,7 @@ from course_lib.experiments.mobile import test_map_options
 from course_lib.viz.curves import mean_band
 
 RESULTS = Path(__file__).resolve().parent / "results"
-RUNS = Path("runs") / "mobile_seeds"
+RUNS = experiments.runs_dir() / "mobile_seeds"
 SUCCESS_TARGET = 0.8  # Table 3: "steps to 80% success"
 SIL_UPDATES = {"ppo": 0, "ppo_sil": 10, "ppo_sil20": 20}
 SOURCE_TABLE_3 = {"PPO": {"steps": 1_200_000, "minutes": 45}, "PPO+SIL": {"steps": 1_000_000, "minutes": 60}}
@@ -81,14 +80,13 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, eval_episodes: in
             evaluate_now(agent)
             clock["next"] += eval_every
 
-    RUNS.mkdir(parents=True, exist_ok=True)
-    policy_file = RUNS / f"mobilenav_{name}_s{seed}.pt"
-    agent, record = experiments.train(exp, total_steps=steps, seed=seed, checkpoint=policy_file, callback=callback,
+    run_dir = RUNS / f"mobilenav_{name}_s{seed}"
+    agent, record = experiments.train(exp, total_steps=steps, seed=seed, run_dir=run_dir, callback=callback,
                                       progress=False)
     if not curve["steps"] or curve["steps"][-1] != agent.step:
         evaluate_now(agent)
     eval_env.close()
-    curve["policy_file"] = str(policy_file)
+    curve["run_dir"] = str(run_dir)
     return curve
 
 
@@ -160,7 +158,8 @@ def main():
     parser.add_argument("--steps", type=int, default=None, help="training steps per run (default: the row's)")
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--eval-episodes", type=int, default=100)
-    parser.add_argument("--no-export", action="store_true", help="do not copy seed 0 to course_lib/checkpoints")
+    parser.add_argument("--promote", action="store_true",
+                        help="make the seed-0 runs of ppo and ppo_sil the course's checkpoints")
     args = parser.parse_args()
     torch.set_num_threads(1)
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -198,11 +197,8 @@ def main():
             summarise(out)
             path.write_text(json.dumps(out, indent=1))
             plot(out)
-            if seed == 0 and name in ("ppo", "ppo_sil") and not args.no_export:
-                target = experiments.get("mobilenav", name).checkpoint
-                shutil.copy(curve["policy_file"], target)
-                shutil.copy(Path(curve["policy_file"]).with_suffix(".json"), target.with_suffix(".json"))
-                print(f"  exported {target}")
+            if seed == 0 and name in ("ppo", "ppo_sil") and args.promote:
+                experiments.promote(experiments.get("mobilenav", name), curve["run_dir"])
     for name, t in out.get("table_3", {}).items():
         print(f"{name:10s} reached {SUCCESS_TARGET:.0%} in {t['reached']}/{t['runs']} runs; steps {t['steps_to_80']}; "
               f"final held-out success {t['final_test_success']}")

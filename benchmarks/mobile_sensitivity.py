@@ -57,9 +57,8 @@ def q_star_point(q_star: float) -> tuple[float, float]:
 def tau_point(tau: float, steps: int, seed: int) -> float:
     exp = experiments.get("mobilenav", "ppo")
     exp = dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, "tau": tau})
-    out = Path("runs") / "mobile_sensitivity" / f"ppo_tau{tau}_s{seed}.pt"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    agent, _ = experiments.train(exp, total_steps=steps, seed=seed, checkpoint=out, progress=False)
+    out = experiments.runs_dir() / "mobile_sensitivity" / f"ppo_tau{tau}_s{seed}"
+    agent, _ = experiments.train(exp, total_steps=steps, seed=seed, run_dir=out, progress=False)
     env = exp.make_env()
     r = course_lib.evaluate(agent.policy(), env, episodes=EPISODES, seed=0, progress=False,
                             reset_options=test_map_options)

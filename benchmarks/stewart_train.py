@@ -1,10 +1,11 @@
 """Train one Stewart row of the experiment matrix, with a tracking-error curve on the side.
 
-    python benchmarks/stewart_train.py sac            # the row's full budget
+    python benchmarks/stewart_train.py sac --promote  # the row's full budget, then the course's checkpoint
     python benchmarks/stewart_train.py td3 --steps 20000 --resume
 
-It is ``experiments.train`` (full checkpoint under ``runs/``, policy-only export to
-``course_lib/checkpoints/stewart_<algo>.pt`` with its ``.json`` record) plus a callback
+It is ``experiments.train`` (the run under ``runs/stewart_<algo>/``: full checkpoint, policy-only
+export and its ``.json`` record; ``--promote`` then makes it the course's
+``course_lib/checkpoints/stewart_<algo>.pt``) plus a callback
 that, every ``--eval-every`` steps, runs the current deterministic policy on a few
 circle episodes with held-out seeds and writes their RMS position error to
 ``benchmarks/results/stewart_<algo>_progress.json``: the learning curve in millimetres
@@ -33,6 +34,7 @@ def main(argv=None) -> int:
     p.add_argument("--eval-every", type=int, default=5000)
     p.add_argument("--eval-episodes", type=int, default=2)
     p.add_argument("--resume", action="store_true")
+    p.add_argument("--promote", action="store_true", help="make the finished run the course's checkpoint")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
 
@@ -68,6 +70,8 @@ def main(argv=None) -> int:
     _, record = experiments.train(exp, total_steps=args.steps, resume=args.resume, callback=callback, progress=False,
                                   checkpoint_every=10_000)
     print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
+    if args.promote:
+        experiments.promote(exp)
     return 0
 
 

@@ -117,7 +117,8 @@ def training_curve(log: TrainingLog) -> dict:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train", action="store_true", help="train the rows whose checkpoint is missing")
+    parser.add_argument("--train", action="store_true",
+                        help="train the rows whose course checkpoint is missing, and promote them to it")
     args = parser.parse_args()
     torch.set_num_threads(1)
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -133,7 +134,8 @@ def main():
             if not args.train:
                 print(f"skipping {exp.name}: no checkpoint (run with --train)")
                 continue
-            experiments.train(exp)
+            experiments.train(exp)  # into runs/<name>/ ...
+            experiments.promote(exp)  # ... then, explicitly, the course's checkpoint (it was missing)
         env_of[exp.name] = envs[exp.env_id]
         policies[exp.name] = load_policy(exp.checkpoint, env_of[exp.name])
         records[exp.name] = json.loads(exp.checkpoint.with_suffix(".json").read_text())

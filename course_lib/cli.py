@@ -3,9 +3,14 @@
 - ``demo``: a short, visible piece of the course for a machine without a browser.
 - ``release``: regenerate the student release ``exercises/`` from ``solutions/`` (nbgrader).
 - ``list``: the robot x algorithm experiments that can be trained.
-- ``train --robot R --algo A [--task T]``: train one experiment, with a progress bar and
-  periodic checkpoints (``--resume`` continues an interrupted run).
+- ``train --robot R --algo A [--task T] [--out DIR]``: train one experiment into ``runs/<name>/``
+  (or ``DIR``), with a progress bar and periodic checkpoints (``--resume`` continues an
+  interrupted run). The course's shipped checkpoints are never touched.
+- ``promote --robot R --algo A [--task T] [--run-dir DIR]``: make a finished run the course's
+  checkpoint (``course_lib/checkpoints/``), saying what it replaces.
 - ``evaluate --robot R --algo A [--task T]``: evaluate its checkpoint with the course's protocol.
+
+An unknown robot, algorithm or task is a one-line error naming the known ones (exit code 2).
 """
 from __future__ import annotations
 
@@ -137,31 +142,85 @@ def list_experiments(args) -> int:
     return 0
 
 
+class UsageError(Exception):
+    """A command line that names something that does not exist: printed on one line, exit code 2."""
+
+
+def _experiment(args):
+    """The experiment the command line names, or a UsageError naming the known robots, algorithms or tasks."""
+    from course_lib import experiments
+
+    rows = experiments.all_experiments()
+    robots = sorted({e.robot for e in rows})
+    if args.robot not in robots:
+        raise UsageError(f"unknown robot {args.robot!r}; known robots: {', '.join(robots)}")
+    algos = sorted({e.algo for e in rows if e.robot == args.robot})
+    if args.algo not in algos:
+        raise UsageError(f"unknown algorithm {args.algo!r} for robot {args.robot!r}; known: {', '.join(algos)}")
+    tasks = sorted((e.task or "") for e in rows if e.robot == args.robot and e.algo == args.algo)
+    if (args.task or "") not in tasks:
+        known = ", ".join(repr(t) if t else "none (leave out --task)" for t in tasks)
+        raise UsageError(f"unknown task {args.task!r} for {args.robot} {args.algo}; known tasks: {known}")
+    return experiments.get(args.robot, args.algo, args.task)
+
+
 def train(args) -> int:
     from course_lib import experiments
 
-    exp = experiments.get(args.robot, args.algo, args.task)
-    _, record = experiments.train(exp, total_steps=args.steps, seed=args.seed, checkpoint=args.checkpoint,
-                                  resume=args.resume)
-    path = args.checkpoint or exp.checkpoint
-    print(f"trained {exp.name} for {record['total_steps']:,} steps in {record['wall_clock_s']:.0f} s; saved {path}")
+    exp = _experiment(args)
+    _, record = experiments.train(exp, total_steps=args.steps, seed=args.seed, run_dir=args.out, resume=args.resume)
+    folder = Path(args.out) if args.out else exp.run_dir
+    extra = "" if record["total_steps"] == record["requested_steps"] else \
+        f" (asked for {record['requested_steps']:,}; the last rollout is always finished)"
+    print(f"trained {exp.name} for {record['total_steps']:,} steps{extra} in {record['wall_clock_s']:.0f} s; "
+          f"saved {folder / experiments.POLICY_FILE} (policy), {folder / experiments.RUN_FILE} (resumable) and "
+          f"{folder / 'policy.json'} (record). The course's checkpoint is unchanged; to replace it: "
+          f"python -m course_lib promote --robot {exp.robot} --algo {exp.algo}"
+          + (f" --task {exp.task}" if exp.task else "") + (f" --run-dir {folder}" if args.out else ""))
+    return 0
+
+
+def promote(args) -> int:
+    from course_lib import experiments
+
+    exp = _experiment(args)
+    target = experiments.promote(exp, args.run_dir)
+    print(f"promoted to {target}")
     return 0
 
 
 def evaluate_cmd(args) -> int:
     from course_lib import experiments
 
-    exp = experiments.get(args.robot, args.algo, args.task)
+    exp = _experiment(args)
     result = experiments.evaluate_checkpoint(exp, args.checkpoint, episodes=args.episodes, seed=args.seed)
     print(result)
     return 0
 
 
-def _experiment_args(p, checkpoint_help: str) -> None:
+def _experiment_args(p) -> None:
     p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
     p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
     p.add_argument("--task", default=None, help="the variant: humanoid stand, walk, stand_dr or stand_smooth; stewart dr; underwater source or source_gamma (dqn)")
-    p.add_argument("--checkpoint", default=None, help=checkpoint_help)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not positive")
+    return value
+
+
+def _seed(text: str) -> int:
+    from course_lib.agents.base import check_seed
+
+    try:
+        return check_seed(int(text))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err) if text.lstrip("-").isdigit() else f"{text!r} is not a whole number")
 
 
 def main(argv=None) -> int:
@@ -179,19 +238,34 @@ def main(argv=None) -> int:
     p.set_defaults(func=release)
     p = sub.add_parser("list", help="the experiments that can be trained")
     p.set_defaults(func=list_experiments)
-    p = sub.add_parser("train", help="train one robot x algorithm experiment")
-    _experiment_args(p, "where to save (default: course_lib/checkpoints/<robot>_<algo>[_<task>].pt)")
-    p.add_argument("--steps", type=int, default=None, help="training budget (default: the experiment's)")
-    p.add_argument("--seed", type=int, default=None, help="seed (default: the experiment's)")
-    p.add_argument("--resume", action="store_true", help="continue from the checkpoint if it exists")
+    p = sub.add_parser("train", help="train one robot x algorithm experiment into runs/")
+    _experiment_args(p)
+    p.add_argument("--out", default=None, help="the run's folder (default: runs/<robot>_<algo>[_<task>], "
+                                               "or under $COURSE_RUNS_DIR)")
+    p.add_argument("--steps", type=_positive_int, default=None, help="training budget (default: the experiment's)")
+    p.add_argument("--seed", type=_seed, default=None, help="seed, 0 <= seed < 2**32 (default: the experiment's)")
+    p.add_argument("--resume", action="store_true", help="continue the run in its folder if it has a run.pt")
     p.set_defaults(func=train)
+    p = sub.add_parser("promote", help="make a finished run the course's shipped checkpoint")
+    _experiment_args(p)
+    p.add_argument("--run-dir", default=None, help="the run's folder (default: runs/<robot>_<algo>[_<task>])")
+    p.set_defaults(func=promote)
     p = sub.add_parser("evaluate", help="evaluate a trained experiment's checkpoint")
-    _experiment_args(p, "checkpoint to evaluate (default: the experiment's)")
+    _experiment_args(p)
+    p.add_argument("--checkpoint", default=None, help="policy file to evaluate (default: the course's checkpoint; "
+                                                       "a run's is runs/<name>/policy.pt)")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=1000, help="first evaluation seed (default 1000, unseen in training)")
     p.set_defaults(func=evaluate_cmd)
     args = parser.parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except UsageError as err:
+        print(f"{parser.prog} {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as err:  # a checkpoint or run that is not there yet; the message says how to make it
+        print(f"{parser.prog} {args.command}: error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -13,25 +13,79 @@ def tiny(tmp_path):
                                  config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=2),
                                  total_steps=1024, notes="test row")
     experiments.register(exp)
-    yield exp, tmp_path / "cartpole_ppo.pt"
+    yield exp, tmp_path / "cartpole_ppo"
     experiments._REGISTRY.pop(exp.name, None)
 
 
-def test_train_writes_checkpoint_and_record_then_evaluates(tiny):
-    exp, path = tiny
-    agent, record = experiments.train(exp, checkpoint=path, progress=False)
-    assert path.exists() and agent.step >= 1024
-    saved = json.loads(path.with_suffix(".json").read_text())
-    assert saved["total_steps"] == 1024 and saved["seed"] == 3 and saved["machine"]["cpu_count"]
-    result = experiments.evaluate_checkpoint(exp, path, episodes=3, progress=False)
+def test_train_writes_its_run_folder_then_evaluates(tiny):
+    exp, run_dir = tiny
+    agent, record = experiments.train(exp, run_dir=run_dir, progress=False)
+    assert {p.name for p in run_dir.iterdir()} == {"run.pt", "policy.pt", "policy.json"}
+    saved = json.loads((run_dir / "policy.json").read_text())
+    assert saved == json.loads(json.dumps(record))
+    assert saved["total_steps"] == agent.step == 1024 and saved["requested_steps"] == 1024
+    assert saved["seed"] == 3 and saved["machine"]["cpu_count"]
+    result = experiments.evaluate_checkpoint(exp, run_dir / "policy.pt", episodes=3, progress=False)
     assert result.episodes == 3 and result.mean_return > 0
 
 
+def test_record_counts_the_steps_trained_not_the_steps_asked(tiny):
+    exp, run_dir = tiny
+    agent, record = experiments.train(exp, total_steps=100, run_dir=run_dir, progress=False)
+    assert agent.step == 256  # PPO finishes its rollout of n_steps=256
+    assert record["total_steps"] == 256 and record["requested_steps"] == 100
+
+
+def test_default_run_dir_is_runs_under_the_cwd_or_the_env_variable(tiny, tmp_path, monkeypatch):
+    exp, _ = tiny
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("COURSE_RUNS_DIR", raising=False)
+    assert exp.run_dir == experiments.RUNS_DIR / "cartpole_ppo"
+    experiments.train(exp, total_steps=256, progress=False)
+    assert (tmp_path / "runs" / "cartpole_ppo" / "policy.pt").exists()
+    monkeypatch.setenv("COURSE_RUNS_DIR", str(tmp_path / "elsewhere"))
+    assert exp.run_checkpoint == tmp_path / "elsewhere" / "cartpole_ppo" / "run.pt"
+
+
+def test_training_refuses_to_write_into_the_course_checkpoints(tiny):
+    exp, _ = tiny
+    with pytest.raises(ValueError, match="inside the course's checkpoints.*experiments.promote"):
+        experiments.train(exp, total_steps=256, run_dir=experiments.CHECKPOINT_DIR / "mine", progress=False)
+    assert not (experiments.CHECKPOINT_DIR / "mine").exists()
+
+
+def test_promote_copies_the_run_and_replaces_the_old_record(tiny, tmp_path, monkeypatch, capsys):
+    exp, run_dir = tiny
+    monkeypatch.setattr(experiments, "CHECKPOINT_DIR", tmp_path / "shipped")
+    with pytest.raises(FileNotFoundError, match="no policy.pt in .*train the run first"):
+        experiments.promote(exp, run_dir)
+    experiments.train(exp, total_steps=256, run_dir=run_dir, progress=False)
+    exp.checkpoint.parent.mkdir()
+    exp.checkpoint.with_suffix(".json").write_text(json.dumps({"total_steps": 600000, "seed": 0, "old_only": 1}))
+    target = experiments.promote(exp, run_dir)
+    assert target == exp.checkpoint and target.read_bytes() == (run_dir / "policy.pt").read_bytes()
+    record = json.loads(target.with_suffix(".json").read_text())
+    assert "old_only" not in record and record["total_steps"] == 256 and record["promoted_from"] == str(run_dir)
+    assert "replacing cartpole_ppo.pt (600000 steps, seed 0" in capsys.readouterr().out
+    assert target.stat().st_mode & 0o777 == 0o644
+
+
+def test_promote_refuses_a_run_of_another_experiment(tiny, tmp_path, monkeypatch):
+    exp, run_dir = tiny
+    monkeypatch.setattr(experiments, "CHECKPOINT_DIR", tmp_path / "shipped")
+    experiments.train(exp, total_steps=256, run_dir=run_dir, progress=False)
+    other = experiments.Experiment(robot="cartpole", algo="ppo", task="other", env_id="CartPole-v1",
+                                   config=exp.config, total_steps=256)
+    with pytest.raises(ValueError, match="holds a run of 'cartpole_ppo'.*not of 'cartpole_ppo_other'"):
+        experiments.promote(other, run_dir)
+    assert not other.checkpoint.exists()
+
+
 def test_resume_continues_the_step_count(tiny):
-    exp, path = tiny
-    experiments.train(exp, total_steps=512, checkpoint=path, progress=False)
-    agent, _ = experiments.train(exp, total_steps=1024, checkpoint=path, resume=True, progress=False)
-    assert agent.step == 1024
+    exp, run_dir = tiny
+    experiments.train(exp, total_steps=512, run_dir=run_dir, progress=False)
+    agent, record = experiments.train(exp, total_steps=1024, run_dir=run_dir, resume=True, progress=False)
+    assert agent.step == 1024 and record["total_steps"] == 1024
 
 
 def test_unknown_experiment_is_named():
@@ -50,9 +104,9 @@ def test_missing_checkpoint_says_how_to_make_it(tiny, tmp_path):
 def test_exported_policy_is_small_and_loads(tiny):
     from course_lib.agents import load_policy
 
-    exp, path = tiny
-    experiments.train(exp, total_steps=256, checkpoint=path, progress=False)
-    full = path.with_name(path.stem + ".run.pt")
+    exp, run_dir = tiny
+    experiments.train(exp, total_steps=256, run_dir=run_dir, progress=False)
+    path, full = run_dir / "policy.pt", run_dir / "run.pt"
     assert full.exists() and path.stat().st_size < full.stat().st_size
     policy = load_policy(path, exp.make_env())
     assert policy.act(exp.make_env().reset(seed=0)[0]) in (0, 1)
@@ -95,8 +149,8 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
                                  config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=1),
                                  wrappers=(Curriculum, functools.partial(ProgressCurriculum, steps=1024)),
                                  total_steps=1024)
-    path = tmp_path / "curriculum.pt"
-    experiments.train(exp, total_steps=512, checkpoint=path, progress=False)
-    agent, _ = experiments.train(exp, total_steps=768, checkpoint=path, resume=True, progress=False)
+    path = tmp_path / "curriculum"
+    experiments.train(exp, total_steps=512, run_dir=path, progress=False)
+    agent, _ = experiments.train(exp, total_steps=768, run_dir=path, resume=True, progress=False)
     curriculum = agent.envs.envs[0].get_wrapper_attr("resume_at").__self__
     assert curriculum.played == 768  # 512 before the interruption + 256 after, not 256 from a restart

@@ -40,6 +40,18 @@ class TrainingDiverged(FloatingPointError):
 
 
 # ----------------------------------------------------------------------------- configs
+SEED_RANGE = 2**32  # numpy's and torch's generators both take any seed in [0, 2**32)
+
+
+def check_seed(seed) -> int:
+    """``seed`` as a plain int (numpy integers are fine), or a ValueError saying what a seed must be."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed {seed!r} must be a whole number (an int or numpy integer), not {type(seed).__name__}")
+    if not 0 <= int(seed) < SEED_RANGE:
+        raise ValueError(f"seed {seed!r} is out of range: it must satisfy 0 <= seed < 2**32")
+    return int(seed)
+
+
 @dataclasses.dataclass
 class AgentConfig:
     """Settings every agent has. Algorithm configs extend it."""

@@ -12,10 +12,13 @@ budget. Each robot's module (``underwater.py``, ``mobile.py``, ``stewart.py``,
 
 or ``python -m course_lib train --robot underwater --algo ppo``.
 
-Training keeps its full, resumable checkpoint (networks, optimisers, replay memory) under
-``runs/`` (not committed); the small policy-only file that the notebooks load is exported to
-``course_lib/checkpoints/<robot>_<algo>[_<task>].pt``, with beside it a ``.json`` record of
-the run that made it (machine, budget, seed, wall-clock, evaluation).
+Training never writes to the course's files. A run lives in its own folder, ``runs/<name>/``
+(relative to where training runs, or under ``$COURSE_RUNS_DIR``; not committed), or one the
+user names: ``run.pt`` (the full, resumable checkpoint: networks, optimisers, replay memory),
+``policy.pt`` (the small policy-only export that ``load_policy`` reads) and ``policy.json``
+(the record of the run: machine, budget, steps trained, seed, wall-clock). The shipped
+``course_lib/checkpoints/<robot>_<algo>[_<task>].pt`` that the notebooks load changes only
+through :func:`promote`, an explicit step (``python -m course_lib promote ...``).
 """
 from __future__ import annotations
 
@@ -24,18 +27,21 @@ import importlib
 import json
 import os
 import platform
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
-RUNS_DIR = Path("runs")  # full training checkpoints, relative to where training runs
+RUNS_DIR = Path("runs")  # training runs, relative to where training runs (unless $COURSE_RUNS_DIR is set)
 ALGOS = ("dqn", "ppo", "ppo_sil", "sac", "td3")
 ROBOT_MODULES = ("underwater", "mobile", "stewart", "humanoid")
+RUN_FILE, POLICY_FILE = "run.pt", "policy.pt"  # inside a run folder, beside POLICY_FILE's .json record
 
 
 @dataclasses.dataclass
@@ -73,9 +79,19 @@ class Experiment:
         return CHECKPOINT_DIR / f"{self.name}.pt"
 
     @property
+    def run_dir(self) -> Path:
+        """Where ``train`` keeps this row's run by default: ``runs/<name>`` (or under ``$COURSE_RUNS_DIR``)."""
+        return runs_dir() / self.name
+
+    @property
     def run_checkpoint(self) -> Path:
-        """The full, resumable training checkpoint."""
-        return RUNS_DIR / f"{self.name}.pt"
+        """The full, resumable checkpoint of the default run."""
+        return self.run_dir / RUN_FILE
+
+
+def runs_dir() -> Path:
+    """The folder that holds training runs: ``$COURSE_RUNS_DIR`` if set, else ``runs/`` under the cwd."""
+    return Path(os.environ.get("COURSE_RUNS_DIR") or RUNS_DIR)
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -132,27 +148,29 @@ def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
     return Path(out)
 
 
-def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, checkpoint: os.PathLike | None = None,
-          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback=None,
-          run_checkpoint: os.PathLike | None = None):
-    """Train ``exp`` (its full budget unless ``total_steps`` is given) and export its policy.
+def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, run_dir: os.PathLike | None = None,
+          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback=None):
+    """Train ``exp`` (its full budget unless ``total_steps`` is given) in the folder ``run_dir``
+    (default ``runs/<name>``, see :func:`runs_dir`). Returns ``(agent, record)``.
 
-    The full checkpoint (``run_checkpoint``, default ``runs/<name>.pt``) is saved every
-    ``checkpoint_every`` steps (default: a tenth of the budget), so an interrupted run resumes
-    with ``resume=True``. The policy-only file goes to ``checkpoint`` (default
-    ``course_lib/checkpoints/<name>.pt``) with ``<checkpoint>.json``, the record of the run.
-    Returns ``(agent, record)``.
+    The full checkpoint ``run_dir/run.pt`` is saved every ``checkpoint_every`` steps (default: a
+    tenth of the budget) and at the end, so an interrupted run continues with ``resume=True``;
+    the policy-only ``run_dir/policy.pt`` and its record ``run_dir/policy.json`` are written at
+    the end. The record's ``total_steps`` is the steps actually trained (an agent finishes its
+    last rollout, so it may exceed ``requested_steps``). The course's shipped checkpoint is
+    left alone: :func:`promote` copies a finished run there.
     """
-    steps = exp.total_steps if total_steps is None else int(total_steps)
+    steps = exp.total_steps if total_steps is None else total_steps
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise ValueError(f"total_steps must be a positive integer, got {steps!r}")
+    steps = int(steps)
     config = exp.config if seed is None else dataclasses.replace(exp.config, seed=seed)
-    path = Path(checkpoint) if checkpoint is not None else exp.checkpoint
-    if run_checkpoint is not None:
-        run_path = Path(run_checkpoint)
-    elif checkpoint is not None:  # keep the full checkpoint beside a custom policy file
-        run_path = path.with_name(path.stem + ".run.pt")
-    else:
-        run_path = exp.run_checkpoint
-    run_path.parent.mkdir(parents=True, exist_ok=True)
+    folder = Path(run_dir) if run_dir is not None else exp.run_dir
+    if _inside(folder, CHECKPOINT_DIR):
+        raise ValueError(f"run_dir {str(folder)!r} is inside the course's checkpoints ({CHECKPOINT_DIR}); train "
+                         "elsewhere and use experiments.promote to replace a shipped checkpoint")
+    folder.mkdir(parents=True, exist_ok=True)
+    run_path, policy_path = folder / RUN_FILE, folder / POLICY_FILE
     agent = exp.agent_class()(exp.make_env, config)
     if resume and run_path.exists():
         # Load here rather than in learn(): a curriculum counted by the env copies (ProgressCurriculum)
@@ -162,15 +180,56 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
     start = time.perf_counter()
     log = agent.learn(steps, callback=callback, checkpoint=run_path,
                       checkpoint_every=checkpoint_every or max(steps // 10, 1), progress=progress)
-    export_policy(run_path, path)
+    export_policy(run_path, policy_path)
     record = {
         "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
-        "task": exp.task, "total_steps": steps, "seed": config.seed, "wall_clock_s": time.perf_counter() - start,
-        "episodes": len(log), "final_recent_return": float(log.recent_return()) if len(log) else None,
+        "task": exp.task, "total_steps": int(agent.step), "requested_steps": steps, "seed": config.seed,
+        "wall_clock_s": time.perf_counter() - start, "episodes": len(log),
+        "final_recent_return": float(log.recent_return()) if len(log) else None,
         "machine": machine(), "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "notes": exp.notes,
     }
-    write_record(path, record)
+    write_record(policy_path, record)
     return agent, record
+
+
+def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
+    """Make a finished run the course's checkpoint of ``exp``: copy ``run_dir/policy.pt`` and its
+    record to ``exp.checkpoint`` (``course_lib/checkpoints/<name>.pt`` and ``.json``).
+
+    The only way the shipped checkpoints change. The old record is replaced, not merged, and
+    what was replaced is printed (its steps, seed and date). Returns the new checkpoint's path.
+    """
+    from course_lib.agents.checkpoint import read_checkpoint
+
+    folder = Path(run_dir) if run_dir is not None else exp.run_dir
+    source, record_file = folder / POLICY_FILE, (folder / POLICY_FILE).with_suffix(".json")
+    for f in (source, record_file):
+        if not f.exists():
+            raise FileNotFoundError(f"no {f.name} in {folder}: train the run first (python -m course_lib train "
+                                    f"--robot {exp.robot} --algo {exp.algo}{f' --task {exp.task}' if exp.task else ''})")
+    data, record = read_checkpoint(source), json.loads(record_file.read_text())
+    if data["algo"] != exp.agent_class().algo or record.get("experiment") != exp.name:
+        raise ValueError(f"{folder} holds a run of {record.get('experiment')!r} ({data['algo']}), not of {exp.name!r}")
+    target = exp.checkpoint
+    old = target.with_suffix(".json")
+    if old.exists():
+        was = json.loads(old.read_text())
+        print(f"promote: replacing {target.name} ({was.get('total_steps')} steps, seed {was.get('seed')}, "
+              f"{was.get('date')}) with {source} ({record.get('total_steps')} steps, seed {record.get('seed')})")
+    else:
+        print(f"promote: {source} -> {target} (new)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".tmp-promote-{target.name}")
+    shutil.copyfile(source, tmp)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, target)
+    write_record(target, {**record, "promoted_from": str(folder)})
+    return target
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    path, folder = path.resolve(), folder.resolve()
+    return path == folder or folder in path.parents
 
 
 def _jsonable(value):
@@ -192,11 +251,11 @@ def _resume_curricula(agent) -> None:
 
 
 def write_record(checkpoint: os.PathLike, record: dict) -> Path:
+    """Write ``record`` as the ``.json`` beside ``checkpoint``, replacing any record there (a record
+    describes one run: merging an old one would mix two runs' figures)."""
     out = Path(checkpoint).with_suffix(".json")
-    old = json.loads(out.read_text()) if out.exists() else {}
-    old.update(record)
     tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(old, indent=2, default=_jsonable))
+    tmp.write_text(json.dumps(record, indent=2, default=_jsonable))
     os.replace(tmp, out)
     return out
 
