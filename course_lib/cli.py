@@ -215,7 +215,7 @@ def _positive_int(text: str) -> int:
 
 
 def _seed(text: str) -> int:
-    from course_lib.agents.base import check_seed
+    from course_lib.seeds import check_seed
 
     try:
         return check_seed(int(text))

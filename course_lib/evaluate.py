@@ -56,6 +56,8 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
+from course_lib.seeds import check_seed
+
 # info keys with a fixed meaning in the protocol; every other numeric key is an "extra".
 SUCCESS_KEY = "success"
 COLLISION_KEYS = ("collision", "crashed")
@@ -214,6 +216,8 @@ def evaluate(
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     if max_steps is not None and max_steps < 1:
         raise ValueError(f"max_steps must be positive or None, got {max_steps!r}")
+    seed = check_seed(seed)
+    check_seed(seed + episodes - 1, name=f"the last episode's seed (seed + episodes - 1 = {seed} + {episodes} - 1)")
     owns_env = isinstance(env, str)
     if owns_env:
         env_id, env = env, gym.make(env, **(env_kwargs or {}))

@@ -155,13 +155,60 @@ def test_continuous_agents_respect_a_non_symmetric_box(name):
     (lambda: SACConfig(tau=0.0), "tau"),
     (lambda: TD3Config(policy_delay=0), "policy_delay"),
     (lambda: TD3Config(hidden=(0, 64)), "hidden"),
+    (lambda: PPOConfig(num_minibatches=2.5), r"PPOConfig.num_minibatches = 2.5 is invalid: it must be an integer"),
+    (lambda: PPOConfig(n_steps="64"), r"PPOConfig.n_steps = '64' is invalid: it must be an integer"),
+    (lambda: PPOConfig(actor_hidden=(64.5,)), r"actor_hidden = \(64.5,\) is invalid: it must be a tuple of integers"),
+    (lambda: PPOConfig(normalize_obs=1), r"normalize_obs = 1 is invalid: it must be True or False"),
+    (lambda: PPOConfig(learning_rate="fast"), r"learning_rate = 'fast' is invalid: it must be a number"),
+    (lambda: PPOConfig(adaptive_lr_bounds=(1e-5,)), r"adaptive_lr_bounds .* a tuple of 2"),
+    (lambda: PPOConfig(sil=SILConfig(capacity=1e5)), r"SILConfig.capacity = 100000.0 is invalid: it must be an integer"),
+    (lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)), r"batch_size = 256 .* capacity = 100"),
+    (lambda: DQNConfig(batch_size=512, buffer_size=100), r"DQNConfig.batch_size = 512 .* buffer_size = 100"),
+    (lambda: SACConfig(batch_size=512, buffer_size=100), r"SACConfig.batch_size = 512 .* buffer_size = 100"),
+    (lambda: TD3Config(batch_size=512, buffer_size=100), r"TD3Config.batch_size = 512 .* buffer_size = 100"),
+    (lambda: TD3Config(train_freq=True), r"train_freq = True is invalid: it must be an integer"),
 ])
-def test_invalid_configs_are_refused_by_name(config, field):
-    cfg = config()
-    cls = {PPOConfig: PPO, DQNConfig: DQN, SACConfig: SAC, TD3Config: TD3}[type(cfg)]
-    env = "CartPole-v1" if cls in (PPO, DQN) else "Pendulum-v1"
+def test_invalid_configs_are_refused_by_name_at_construction(config, field):
     with pytest.raises(ValueError, match=field):
-        cls(env, cfg)
+        config()
+
+
+@pytest.mark.parametrize("config", [lambda: PPOConfig(n_steps=64, num_minibatches=2),
+                                    lambda: DQNConfig(batch_size=16, buffer_size=100)])
+def test_a_field_changed_after_construction_is_still_checked_by_the_agent(config):
+    cfg = config()
+    cfg.gamma = 2.0
+    cls = PPO if isinstance(cfg, PPOConfig) else DQN
+    with pytest.raises(ValueError, match="gamma"):
+        cls("CartPole-v1", cfg)
+
+
+@pytest.mark.parametrize("seed, message", [
+    (-1, r"seed -1 is out of range: it must satisfy 0 <= seed < 2\*\*32"),
+    (2**70, "out of range"), (2**32, "out of range"),
+    ("a", "PPOConfig.seed = 'a' is invalid: it must be an integer"),
+    (True, "seed = True is invalid"), (1.5, "seed = 1.5 is invalid"), (None, "seed = None is invalid"),
+])
+def test_bad_seeds_are_refused_by_name(seed, message):
+    with pytest.raises(ValueError, match=message):
+        PPOConfig(seed=seed)
+
+
+def test_numpy_integers_are_accepted_and_stored_as_python_ints():
+    cfg = PPOConfig(seed=np.int64(3), n_steps=np.int32(64), num_minibatches=np.uint8(2), actor_hidden=[np.int64(8)],
+                    learning_rate=np.float32(0.5), normalize_obs=np.bool_(True))
+    assert (cfg.seed, cfg.n_steps, cfg.num_minibatches, cfg.actor_hidden) == (3, 64, 2, (8,))
+    assert all(type(v) in (int, float, bool) for v in (cfg.seed, cfg.n_steps, cfg.learning_rate, cfg.normalize_obs))
+    with_numpy = PPO("CartPole-v1", cfg).learn(64, progress=False)
+    with_ints = PPO("CartPole-v1", PPOConfig(seed=3, n_steps=64, num_minibatches=2, actor_hidden=(8,),
+                                             learning_rate=float(np.float32(0.5)), normalize_obs=True)).learn(64, progress=False)
+    assert with_numpy.to_dict() == with_ints.to_dict()  # same seed, same result, whatever the integer type
+    assert DQNConfig(seed=np.int64(2**32 - 1)).seed == 2**32 - 1
+
+
+def test_total_steps_must_not_be_a_bool():
+    with pytest.raises(ValueError, match="total_steps"):
+        make("DQN").learn(True)
 
 
 def test_wrong_action_space_is_refused_with_what_to_use():

@@ -89,6 +89,20 @@ def test_same_seed_same_result_and_seeds_differ_per_episode():
     assert len(set(a.lengths)) > 1  # episodes are not copies of one another
 
 
+@pytest.mark.parametrize("seed, message", [(-1, "seed -1 is out of range"), ("a", "seed 'a' must be a whole number"),
+                                           (2**70, "out of range"), (1.5, "must be a whole number"),
+                                           (2**32 - 1, "the last episode's seed")])
+def test_bad_seeds_are_refused_before_any_episode(seed, message):
+    with pytest.raises(ValueError, match=message):
+        evaluate(lambda obs: 0, Counter(), episodes=2, seed=seed, progress=False)
+
+
+def test_numpy_seed_gives_the_same_result_as_an_int():
+    a = evaluate(lambda obs: 0, "course_lib/GridWorld-v0", episodes=2, seed=np.int64(5), progress=False)
+    b = evaluate(lambda obs: 0, "course_lib/GridWorld-v0", episodes=2, seed=5, progress=False)
+    assert a.returns == b.returns and a.seed == 5 and type(a.seed) is int
+
+
 def test_collision_events_extras_and_info_channel():
     seen = []
 

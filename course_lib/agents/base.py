@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import types
+import typing
 from collections import defaultdict
 
 import gymnasium as gym
@@ -33,6 +35,7 @@ from course_lib.agents.checkpoint import (FORMAT, check_compatible, now, read_ch
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap, Policy
+from course_lib.seeds import check_seed
 
 
 class TrainingDiverged(FloatingPointError):
@@ -40,17 +43,64 @@ class TrainingDiverged(FloatingPointError):
 
 
 # ----------------------------------------------------------------------------- configs
-SEED_RANGE = 2**32  # numpy's and torch's generators both take any seed in [0, 2**32)
+def check_field_types(config) -> None:
+    """Check every field of a config dataclass against its annotation, one rule for all configs:
+    ``int`` takes Python or numpy integers (not bools, not 2.5), ``float`` any real number, ``bool``
+    only True/False, ``tuple[int, ...]`` a tuple or list of such, ``X | None`` also None. Numpy
+    scalars and lists are stored back as plain Python values (so the config saves as JSON).
+    Raises a ValueError naming the field, its value and the type it needs."""
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        ok, clean = _conform(value, hints[f.name])
+        if not ok:
+            raise ValueError(f"{type(config).__name__}.{f.name} = {value!r} is invalid: it must be "
+                             f"{_describe(hints[f.name])}")
+        setattr(config, f.name, clean)
 
 
-def check_seed(seed) -> int:
-    """``seed`` as a plain int (numpy integers are fine), or a ValueError saying what a seed must be."""
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed {seed!r} must be a whole number (an int or numpy integer), not {type(seed).__name__}")
-    if not 0 <= int(seed) < SEED_RANGE:
-        raise ValueError(f"seed {seed!r} is out of range: it must satisfy 0 <= seed < 2**32")
-    return int(seed)
+def _conform(value, hint) -> tuple[bool, object]:
+    """(does ``value`` fit the annotation ``hint``, the value as stored)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return type(None) in args, None
+        for arg in args:
+            ok, clean = _conform(value, arg)
+            if arg is not type(None) and ok:
+                return True, clean
+        return False, value
+    if origin is tuple:
+        if not isinstance(value, (tuple, list)) or (args[-1] is not Ellipsis and len(value) != len(args)):
+            return False, value
+        items = [_conform(v, args[0] if args[-1] is Ellipsis else a) for v, a in zip(value, args * len(value))]
+        return all(ok for ok, _ in items), tuple(clean for _, clean in items)
+    if hint is bool:
+        return isinstance(value, (bool, np.bool_)), bool(value) if isinstance(value, (bool, np.bool_)) else value
+    if isinstance(value, (bool, np.bool_)):
+        return hint is object, value  # True is an int to Python, never a number of steps here
+    if hint is int:
+        return isinstance(value, (int, np.integer)), int(value) if isinstance(value, (int, np.integer)) else value
+    if hint is float:
+        real = isinstance(value, (int, float, np.integer, np.floating))
+        return real, float(value) if real else value
+    if hint is str:
+        return isinstance(value, str), value
+    if isinstance(hint, type):
+        return isinstance(value, hint), value
+    return True, value  # an annotation the rule does not know: not checked
 
+
+def _describe(hint) -> str:
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join("None" if a is type(None) else _describe(a) for a in args)
+    if origin is tuple:
+        if args[-1] is Ellipsis:
+            return f"a tuple of {_describe(args[0]).split(' ', 1)[1]}s"
+        return f"a tuple of {len(args)} ({', '.join(_describe(a) for a in args)})"
+    return {int: "an integer", float: "a number", bool: "True or False", str: "a string"}.get(
+        hint, f"a {getattr(hint, '__name__', hint)}")
 
 @dataclasses.dataclass
 class AgentConfig:
@@ -64,12 +114,21 @@ class AgentConfig:
     # of robot control, and much faster on a busy machine; None leaves torch's setting alone.
     torch_threads: int | None = 1
 
+    def __post_init__(self):
+        self.validate()  # a bad setting fails where it is written, not later in training
+
     def validate(self) -> None:
-        """Raise ValueError naming the first invalid field and what to change."""
+        """Raise ValueError naming the first invalid field and what to change (the Agent calls it
+        again, in case a field was changed after construction)."""
+        check_field_types(self)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, float) and not np.isfinite(value):
                 self._fail(f.name, "must be a finite number")
+        try:
+            check_seed(self.seed)
+        except ValueError as err:
+            raise ValueError(f"{type(self).__name__}.seed: {err}") from None
         self._require("num_envs", self.num_envs >= 1, "must be at least 1")
         self._require("obs_clip", self.obs_clip > 0, "must be positive")
         self._require("torch_threads", self.torch_threads is None or self.torch_threads >= 1, "must be None or >= 1")
@@ -262,7 +321,7 @@ class Agent:
         - ``resume=True``: first load ``checkpoint`` if it exists (same env and config),
           continuing its step count, optimiser state, normaliser and log.
         """
-        if not isinstance(total_steps, (int, np.integer)) or total_steps < 0:
+        if isinstance(total_steps, bool) or not isinstance(total_steps, (int, np.integer)) or total_steps < 0:
             raise ValueError(f"total_steps must be a non-negative integer, got {total_steps!r}")
         if checkpoint_every is not None and (checkpoint is None or checkpoint_every <= 0):
             raise ValueError("checkpoint_every needs a checkpoint path and a positive number of steps")
@@ -397,6 +456,8 @@ class OffPolicyConfig(AgentConfig):
     def validate(self) -> None:
         super().validate()
         self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps")
+        self._require("batch_size", self.batch_size <= self.buffer_size,
+                      f"must not exceed buffer_size = {self.buffer_size} (a batch is drawn from the replay memory)")
         self._require("learning_starts", self.learning_starts >= 0, "must be >= 0")
         self._require("gamma", 0.0 <= self.gamma <= 1.0, "must lie in [0, 1]")
 

@@ -58,6 +58,7 @@ class PPOConfig(AgentConfig):
     def __post_init__(self):
         if isinstance(self.sil, dict):  # read back from a checkpoint
             self.sil = SILConfig(**self.sil)
+        super().__post_init__()
 
     def validate(self) -> None:
         super().validate()

@@ -31,6 +31,7 @@ import dataclasses
 
 import torch
 
+from course_lib.agents.base import check_field_types
 from course_lib.agents.buffers import SILBuffer
 from course_lib.agents.networks import clip_grad_norm
 
@@ -60,7 +61,14 @@ class SILConfig:
     # True: remember only episodes that reached the goal (info["is_success"] or info["success"]).
     successful_only: bool = False
 
+    def __post_init__(self):
+        self.validate()
+
     def validate(self) -> None:
+        check_field_types(self)
+        if self.batch_size > self.capacity:
+            raise ValueError(f"SILConfig.batch_size = {self.batch_size!r} is invalid: it must not exceed capacity = "
+                             f"{self.capacity} (a batch is drawn from the SIL buffer)")
         for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
                      "max_grad_norm"):
             if not getattr(self, name) > 0:
