@@ -310,6 +310,92 @@ def test_a_kill_during_save_leaves_the_previous_checkpoint_whole(tmp_path, monke
     assert os.listdir(tmp_path) == ["run.pt"]  # no temporary file left behind
 
 
+KILLED_SAVE = """
+import os, sys, time
+import torch
+from course_lib.agents import checkpoint as ckpt
+
+def stuck_save(data, f):  # write half a file, say so, then hang until killed
+    f.write(b"half a checkpoint")
+    f.flush()
+    print("writing", flush=True)
+    time.sleep(600)
+
+ckpt.torch.save = stuck_save
+ckpt.write_checkpoint({"format": ckpt.FORMAT}, sys.argv[1])
+"""
+
+
+def test_a_save_killed_midway_leaves_a_temp_that_the_next_save_removes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    path = tmp_path / "run.pt"
+    proc = subprocess.Popen([sys.executable, "-c", KILLED_SAVE, str(path)], stdout=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    try:
+        assert proc.stdout.readline().strip() == "writing"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    left = ckpt_module.temp_files(path)
+    assert len(left) == 1 and not path.exists()  # what a kill leaves: one temp, no checkpoint
+    young = tmp_path / ".tmp-run.pt-inprogress.pt"  # another process's save, still being written
+    young.write_bytes(b"in progress")
+    other = tmp_path / ".tmp-other.pt-old.pt"  # a stale temp of another target: not this save's business
+    other.write_bytes(b"old")
+    an_hour_ago = os.path.getmtime(left[0]) - 3600
+    os.utime(left[0], (an_hour_ago, an_hour_ago))
+    os.utime(other, (an_hour_ago, an_hour_ago))
+    agent = make("PPO")
+    agent.save(path)
+    assert not os.path.exists(left[0]) and young.exists() and other.exists()
+    assert load_policy(path).metadata["step"] == 0
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_checkpoints_get_the_usual_file_mode(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        make("DQN").save(tmp_path / "run.pt")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "run.pt").stat().st_mode & 0o777 == mode  # 0644 by default: readable by others
+
+
+@pytest.mark.parametrize("poison", [float("nan"), float("inf")])
+@pytest.mark.parametrize("where", ["actor", "obs_rms"])
+def test_non_finite_weights_are_refused_at_load_naming_tensor_and_file(tmp_path, where, poison):
+    agent = make("PPO", normalize_obs=True)
+    path = tmp_path / "poisoned.pt"
+    agent.save(path)
+    data = torch.load(path, weights_only=True)
+    if where == "actor":
+        name = next(iter(data["actor"]))
+        data["actor"][name][0] = poison
+        data["state"]["networks"]["actor"][name][0] = poison
+        expected = (f"actor.{name}", f"networks.actor.{name}")
+    else:
+        data["obs_rms"]["mean"][1] = poison
+        expected = ("obs_rms.mean", "obs_rms.mean")
+    torch.save(data, path)
+    with pytest.raises(ValueError, match=rf"'{path}' holds NaN or infinite values in {expected[0]}"):
+        load_policy(path)
+    with pytest.raises(ValueError, match=rf"'{path}' holds NaN or infinite values in {expected[1]}"):
+        make("PPO", normalize_obs=True).load_state(path)
+
+
+def test_a_policy_export_cannot_be_resumed_and_says_why(tmp_path):
+    from course_lib.experiments import export_policy
+
+    agent = make("PPO")
+    agent.save(tmp_path / "run.pt")
+    export_policy(tmp_path / "run.pt", tmp_path / "policy.pt")
+    with pytest.raises(ValueError, match="policy-only export .* resume from the run's full checkpoint"):
+        make("PPO").load_state(tmp_path / "policy.pt")
+
+
 # ----------------------------------------------------------------------------- resume
 class Killed(Exception):
     pass

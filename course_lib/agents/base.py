@@ -30,8 +30,8 @@ import torch
 from tqdm.auto import tqdm
 
 from course_lib.agents.buffers import ReplayBuffer
-from course_lib.agents.checkpoint import (FORMAT, check_compatible, now, read_checkpoint, space_to_dict,
-                                          versions, write_checkpoint)
+from course_lib.agents.checkpoint import (FORMAT, check_compatible, check_finite, now, read_checkpoint,
+                                          space_to_dict, versions, write_checkpoint)
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap, Policy
@@ -414,6 +414,12 @@ class Agent:
             raise ValueError(f"checkpoint {path!r} was trained with a different config (fields {diff}); "
                              f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
         state = data["state"]
+        if state is None:
+            raise ValueError(f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and cannot be "
+                             "resumed; resume from the run's full checkpoint (run.pt), or act with load_policy")
+        check_finite(state["networks"], path, "networks")
+        if data.get("obs_rms") is not None:
+            check_finite(data["obs_rms"], path, "obs_rms")
         for k, m in self.networks.items():
             m.load_state_dict(state["networks"][k])
         for k, o in self.optimizers.items():

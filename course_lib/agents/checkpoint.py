@@ -9,21 +9,31 @@ so it loads with ``torch.load(weights_only=True)`` and no pickled code runs. It 
 - ``state``: every network's and optimiser's state, the random generators, the training
   log, and optionally the replay memory, all that ``learn`` needs to resume.
 
-Writes are atomic: the file is written beside the target and renamed over it, so a kill
-during a save leaves the previous checkpoint whole.
+Writes are atomic: the file is written beside the target (``.tmp-<name>-<random>.pt``) and
+renamed over it, so a kill during a save leaves the previous checkpoint whole. The next save of
+the same target removes such leftovers once they are a minute old (a younger one may be another
+process's save in progress). Files are written with the usual permissions (0644 under the
+default umask, readable by others), not ``mkstemp``'s private 0600.
+
+Loading refuses a file whose weights or normaliser statistics hold NaN or infinity, naming the
+tensor and the file.
 """
 from __future__ import annotations
 
 import datetime as _dt
+import glob
+import math
 import os
 import platform
 import tempfile
+import time
 
 import gymnasium as gym
 import numpy as np
 import torch
 
 FORMAT = "course_lib.agents/1"
+STALE_TEMP_S = 60.0  # a temporary file of a save this much older than now was left by a killed save
 
 
 def space_to_dict(space: gym.Space) -> dict:
@@ -59,17 +69,65 @@ def write_checkpoint(data: dict, path) -> None:
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".pt", dir=folder)
+    remove_stale_temps(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".tmp-{os.path.basename(path)}-", suffix=".pt", dir=folder)
     try:
         with os.fdopen(fd, "wb") as f:
             torch.save(data, f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # what open() would have given; mkstemp makes it 0600
         os.replace(tmp, path)  # atomic on POSIX and Windows
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+def temp_files(path) -> list[str]:
+    """The temporary files a save of ``path`` writes (or a killed save left)."""
+    path = os.fspath(path)
+    folder, name = os.path.dirname(os.path.abspath(path)), os.path.basename(path)
+    return glob.glob(os.path.join(glob.escape(folder), f".tmp-{glob.escape(name)}-*.pt"))
+
+
+def remove_stale_temps(path, older_than_s: float = STALE_TEMP_S) -> list[str]:
+    """Remove the temporary files of ``path`` that killed saves left (last written over
+    ``older_than_s`` ago). Returns the removed paths."""
+    removed, now_s = [], time.time()
+    for tmp in temp_files(path):
+        try:
+            if now_s - os.path.getmtime(tmp) > older_than_s:
+                os.remove(tmp)
+                removed.append(tmp)
+        except FileNotFoundError:  # another process cleaned it up first
+            pass
+    return removed
+
+
+def _umask() -> int:
+    mask = os.umask(0)  # the only way to read it is to set it: put it straight back
+    os.umask(mask)
+    return mask
+
+
+def check_finite(tensors: dict, path, where: str) -> None:
+    """Refuse NaN or infinity anywhere in ``tensors`` (a state dict: tensors, numbers, lists,
+    nested dicts), naming the first bad entry ``where.<key>`` and the file."""
+    for key, value in tensors.items():
+        name = f"{where}.{key}"
+        if isinstance(value, dict):
+            check_finite(value, path, name)
+            continue
+        if isinstance(value, torch.Tensor):
+            bad = value.is_floating_point() and not bool(torch.isfinite(value).all())
+        elif isinstance(value, (float, list, np.ndarray)):
+            bad = not bool(np.all(np.isfinite(np.asarray(value, dtype=np.float64))))
+        else:
+            bad = isinstance(value, (int, np.number)) and not math.isfinite(value)
+        if bad:
+            raise ValueError(f"checkpoint {os.fspath(path)!r} holds NaN or infinite values in {name}; "
+                             "it cannot be used (the run that wrote it had diverged, or the file was altered)")
 
 
 def read_checkpoint(path) -> dict:

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from course_lib.agents.checkpoint import check_compatible, read_checkpoint, space_from_dict
+from course_lib.agents.checkpoint import check_compatible, check_finite, read_checkpoint, space_from_dict
 from course_lib.agents.normalizers import RunningMeanStd
 
 # Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
@@ -97,6 +97,9 @@ def load_policy(path, env: gym.Env | str | None = None) -> Policy:
         env_obj = gym.make(env) if isinstance(env, str) else env
         check_compatible(data, env_obj.observation_space, env_obj.action_space,
                          getattr(env_obj.spec, "id", type(env_obj).__name__), path)
+    check_finite(data["actor"], path, "actor")
+    if data.get("obs_rms") is not None:
+        check_finite(data["obs_rms"], path, "obs_rms")
     cls = agent_class(data["algo"])
     config = cls.Config.from_dict(data["config"])
     actor = cls.make_actor(config, obs_space, act_space)

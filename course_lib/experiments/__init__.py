@@ -220,8 +220,7 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
         print(f"promote: {source} -> {target} (new)")
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".tmp-promote-{target.name}")
-    shutil.copyfile(source, tmp)
-    os.chmod(tmp, 0o644)
+    shutil.copyfile(source, tmp)  # a new file: the usual mode (0644 under the default umask)
     os.replace(tmp, target)
     write_record(target, {**record, "promoted_from": str(folder)})
     return target
