@@ -252,7 +252,8 @@ def main():
 
     # 4. the safety layer on the Stewart platform, with a random policy
     safety = {}
-    for label, outer in (("random policy", ()), ("random policy + safety layer", (stewart_safety_layer,))):
+    guard = functools.partial(stewart_safety_layer, fallback=IKPDController)
+    for label, outer in (("random policy", ()), ("random policy + safety layer", (guard,))):
         make = env_factory(STEWART, dict(STEWART_KWARGS), [], outer)
         safety[label] = summary(run_episodes(make, lambda env: Random(env), n_s), s_dt)
         print(f"safety {label:30s} ended early {1 - safety[label]['survived']:.0%}", flush=True)

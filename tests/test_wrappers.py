@@ -187,6 +187,8 @@ def test_curriculum_promotes_a_good_controller():
 
 
 def test_safety_layer_saves_a_random_policy():
+    from course_lib.controllers.ik_pd import IKPDController
+
     def steps(env):
         rng = np.random.default_rng(0)
         env.reset(seed=0)
@@ -197,12 +199,14 @@ def test_safety_layer_saves_a_random_policy():
         return t + 1, info
 
     unguarded, _ = steps(gym.make("course_lib/Stewart-v0", max_episode_steps=300))
-    guarded_env = stewart_safety_layer(gym.make("course_lib/Stewart-v0", max_episode_steps=300))
+    guarded_env = stewart_safety_layer(gym.make("course_lib/Stewart-v0", max_episode_steps=300), IKPDController)
     guarded, info = steps(guarded_env)
     assert unguarded < 300 and guarded == 300  # the random policy alone falls out of the workspace
     assert guarded_env.overrides > 0 and "safety_override" in info
     with pytest.raises(ValueError, match="both"):
         SafetyLayer(stewart(), monitor=stewart_near_limits())
+    with pytest.raises(TypeError, match="IKPDController"):
+        stewart_safety_layer(stewart(), None)  # the fallback is passed in: the envs never import controllers
     with pytest.raises(ValueError, match="finite"):
         guarded_env.step(np.full(6, np.nan))
 

@@ -1,0 +1,155 @@
+"""Wrappers on the commands: a discrete menu for a continuous robot, smoothing, a rate penalty, a delay.
+
+- ``DiscretizeAction``: a continuous robot for a discrete agent (DQN), as a fixed menu of actions.
+- ``ActionLowPass``: a first-order low-pass filter on the commands (smooth motors).
+- ``ActionRatePenalty``: a reward penalty on the change of action per step.
+- ``ActionDelay``: the command reaches the actuators 1..k steps late, as over a real bus.
+"""
+from __future__ import annotations
+
+import itertools
+from collections import deque
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import RecordConstructorArgs
+
+from course_lib.envs.wrappers._checks import check_box
+
+
+class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
+    """Turn a Box action space into ``Discrete(n)``: action ``i`` is the i-th vector of a menu.
+
+    - ``mode="grid"``: every combination of ``bins`` evenly spaced values per dimension
+      (``bins ** dims`` actions; fine for a few dimensions).
+    - ``mode="axes"``: the centre of the box, plus one dimension at a time pushed to each of
+      its ``bins - 1`` other levels (``1 + dims * (bins - 1)`` actions; scales to a humanoid,
+      but can only move one joint at a time, which is why DQN is a poor fit there).
+    """
+
+    def __init__(self, env, bins: int = 3, mode: str = "grid", max_actions: int = 4096):
+        RecordConstructorArgs.__init__(self, bins=bins, mode=mode, max_actions=max_actions)
+        super().__init__(env)
+        check_box(env, "DiscretizeAction")
+        if bins < 2:
+            raise ValueError(f"bins must be at least 2, got {bins}")
+        low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+            raise ValueError("DiscretizeAction needs a bounded action space")
+        levels = np.linspace(low, high, bins)  # (bins, dims)
+        dims = low.shape[0]
+        if mode == "grid":
+            count = bins ** dims
+            if count > max_actions:
+                raise ValueError(f"a grid of {bins} bins over {dims} dimensions is {count} actions "
+                                 f"(more than max_actions={max_actions}); use mode='axes' or fewer bins")
+            menu = np.array(list(itertools.product(*[levels[:, d] for d in range(dims)])))
+        elif mode == "axes":
+            centre = (low + high) / 2
+            menu = [centre]
+            for d in range(dims):
+                for level in levels[:, d]:
+                    if not np.isclose(level, centre[d]):
+                        a = centre.copy()
+                        a[d] = level
+                        menu.append(a)
+            menu = np.array(menu)
+        else:
+            raise ValueError(f"mode must be 'grid' or 'axes', got {mode!r}")
+        self.menu = menu.astype(env.action_space.dtype)
+        self.action_space = spaces.Discrete(len(self.menu))
+
+    def action(self, action):
+        try:
+            index = int(action)
+        except (TypeError, ValueError):
+            raise ValueError(f"discretised action must be an integer index, got {action!r}") from None
+        if not 0 <= index < len(self.menu) or index != action:
+            raise ValueError(f"discretised action must be an integer in 0..{len(self.menu) - 1}, got {action!r}")
+        return self.menu[index]
+
+
+class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
+    """a_sent = alpha * a_sent_prev + (1 - alpha) * a_policy: alpha 0 is no filter, near 1 is sluggish.
+
+    The source (001, 7.3) writes the same filter with its alpha on the *new* action,
+    ``a_applied = alpha_src * a_policy + (1 - alpha_src) * a_prev``: ``alpha = 1 - alpha_src``.
+    """
+
+    def __init__(self, env, alpha: float = 0.5):
+        RecordConstructorArgs.__init__(self, alpha=alpha)
+        super().__init__(env)
+        check_box(env, "ActionLowPass")
+        if not 0.0 <= alpha < 1.0:
+            raise ValueError(f"alpha must be in [0, 1), got {alpha}")
+        self.alpha = alpha
+        self._previous = None
+
+    def reset(self, **kwargs):
+        self._previous = None
+        return self.env.reset(**kwargs)
+
+    def action(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        if self._previous is None:
+            self._previous = action
+        self._previous = self.alpha * self._previous + (1.0 - self.alpha) * action
+        return self._previous.astype(self.env.action_space.dtype)
+
+
+class ActionRatePenalty(gym.Wrapper, RecordConstructorArgs):
+    """reward -= weight * |a_t - a_{t-1}|^2, and ``info["action_rate"]`` = |a_t - a_{t-1}|."""
+
+    def __init__(self, env, weight: float = 0.1):
+        RecordConstructorArgs.__init__(self, weight=weight)
+        super().__init__(env)
+        check_box(env, "ActionRatePenalty")
+        if weight < 0:
+            raise ValueError(f"weight must be non-negative, got {weight}")
+        self.weight = weight
+        self._previous = None
+
+    def reset(self, **kwargs):
+        self._previous = None
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        change = np.zeros_like(action) if self._previous is None else action - self._previous
+        self._previous = action
+        obs, reward, terminated, truncated, info = self.env.step(action.astype(self.env.action_space.dtype))
+        rate = float(np.linalg.norm(change))
+        info = dict(info, action_rate=rate)
+        return obs, reward - self.weight * rate ** 2, terminated, truncated, info
+
+
+class ActionDelay(gym.Wrapper, RecordConstructorArgs):
+    """The robot receives each command ``delay`` steps late; with ``delay=(lo, hi)`` the delay
+    is drawn per episode. Until the first command arrives, the robot gets ``hold_action``
+    (default: the centre of the action space)."""
+
+    def __init__(self, env, delay=1, hold_action=None):
+        RecordConstructorArgs.__init__(self, delay=delay, hold_action=hold_action)
+        super().__init__(env)
+        lo, hi = (delay, delay) if np.isscalar(delay) else delay
+        if not 0 <= lo <= hi:
+            raise ValueError(f"delay must be a non-negative step count or a (min, max) pair, got {delay}")
+        self.delay_range = (int(lo), int(hi))
+        space = env.action_space
+        if hold_action is None:
+            hold_action = (space.low + space.high) / 2 if isinstance(space, spaces.Box) else 0
+        self.hold_action = hold_action
+        self.delay = int(lo)
+        self._queue = deque()
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        lo, hi = self.delay_range
+        self.delay = int(self.env.unwrapped.np_random.integers(lo, hi + 1))
+        self._queue = deque([self.hold_action] * self.delay)
+        return obs, dict(info, action_delay=self.delay)
+
+    def step(self, action):
+        self._queue.append(action)
+        return self.env.step(self._queue.popleft())
