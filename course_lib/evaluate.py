@@ -192,6 +192,13 @@ def _collided(info: Mapping) -> bool:
     return any(bool(info.get(k, False)) for k in COLLISION_KEYS)
 
 
+def _knows_env(policy, env_id: str) -> bool:
+    """Can ``policy`` build ``env_id`` with its own wrappers (a loaded or live trained policy)?"""
+    meta = getattr(policy, "metadata", None)
+    return (callable(getattr(policy, "make_env", None)) and isinstance(meta, dict) and meta.get("env_id") == env_id
+            and meta.get("wrappers") is not None and meta.get("env_kwargs") is not None)
+
+
 def evaluate(
     policy,
     env: str | gym.Env,
@@ -207,7 +214,11 @@ def evaluate(
     """Run ``episodes`` seeded episodes of ``policy`` on ``env`` and return an :class:`EvalResult`.
 
     ``env`` is an env id (made with ``gym.make(env, **env_kwargs)`` and closed at the end)
-    or an env instance (used as it is and left open). ``reset_options`` is passed to
+    or an env instance (used as it is and left open). A trained policy given its own env id
+    gets the env with the wrappers it needs to act (``policy.make_env(interface_only=True)``:
+    e.g. ``PreviousAction``, ``DiscretizeAction``; not the training-only reward shaping, so the
+    returns are the env's own); given an env whose spaces are not its own, it says which of
+    its training wrappers the env lacks. ``reset_options`` is passed to
     ``reset``: one dict for all episodes, a list with one dict per episode, or a function
     ``i -> dict`` (e.g. ``lambda i: {"map_set": "test", "map_index": i}``). ``max_steps``
     is a safety cap for envs without a time limit (``None``: no cap).
@@ -220,12 +231,23 @@ def evaluate(
     check_seed(seed + episodes - 1, name=f"the last episode's seed (seed + episodes - 1 = {seed} + {episodes} - 1)")
     owns_env = isinstance(env, str)
     if owns_env:
-        env_id, env = env, gym.make(env, **(env_kwargs or {}))
+        env_id = env
+        if _knows_env(policy, env_id):  # its own env id: with the wrappers it needs to act
+            env = policy.make_env(interface_only=True, **(env_kwargs or {}))
+        else:
+            env = gym.make(env, **(env_kwargs or {}))
     else:
         if env_kwargs:
             raise ValueError("env_kwargs only applies when env is an id string; configure the instance instead")
         spec = getattr(env, "spec", None)
         env_id = spec.id if spec is not None else type(env.unwrapped).__name__
+    if callable(getattr(policy, "check_env", None)):
+        try:
+            policy.check_env(env)  # a trained policy: the env must have its spaces (it says which wrappers lack)
+        except ValueError:
+            if owns_env:
+                env.close()
+            raise
     actor = make_actor(policy, deterministic)
     name = name or type(policy).__name__
 

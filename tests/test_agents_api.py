@@ -310,6 +310,58 @@ def test_a_kill_during_save_leaves_the_previous_checkpoint_whole(tmp_path, monke
     assert os.listdir(tmp_path) == ["run.pt"]  # no temporary file left behind
 
 
+def test_a_saved_policy_rebuilds_its_wrapped_env(tmp_path):
+    from course_lib.envs.wrappers import DiscretizeAction, ScaleReward
+    from course_lib.envs.wrappers.stack import wrapper_stack
+
+    def make_env():
+        return DiscretizeAction(ScaleReward(gym.make("Pendulum-v1", g=9.0), scale=0.5), bins=5)
+
+    agent = DQN(make_env, DQNConfig(hidden=(16,), learning_starts=10, batch_size=8))
+    agent.learn(50, progress=False)
+    agent.save(tmp_path / "run.pt")
+    policy = load_policy(tmp_path / "run.pt")
+    assert [w["name"] for w in policy.wrappers] == ["ScaleReward", "DiscretizeAction"]
+    assert [w["interface"] for w in policy.wrappers] == [False, True]  # only the menu changes a space
+    env = policy.make_env()
+    assert wrapper_stack(env) == wrapper_stack(make_env()) and env.unwrapped.g == 9.0
+    assert env.get_wrapper_attr("scale") == 0.5 and env.action_space == agent.action_space
+    assert policy.make_env(g=3.0).unwrapped.g == 3.0  # env settings can be overridden
+    assert [w["name"] for w in wrapper_stack(policy.make_env(interface_only=True))] == ["DiscretizeAction"]
+    # evaluate on the bare env id: the menu is applied, the training-only reward scale is not
+    on_id = course_lib.evaluate(policy, "Pendulum-v1", episodes=2, progress=False)
+    by_hand = course_lib.evaluate(policy, DiscretizeAction(gym.make("Pendulum-v1", g=9.0), bins=5), episodes=2,
+                                  progress=False)
+    assert on_id.returns == by_hand.returns
+    with pytest.raises(ValueError, match="missing: DiscretizeAction"):
+        course_lib.evaluate(policy, gym.make("Pendulum-v1"), episodes=1, progress=False)
+    assert agent.policy().wrappers == policy.wrappers  # the live policy knows its env too
+
+
+def test_an_unrecordable_wrapper_is_named_when_its_env_cannot_be_rebuilt(tmp_path):
+    class Mine(gym.Wrapper):  # no RecordConstructorArgs, not in course_lib.envs.wrappers
+        pass
+
+    PPO(lambda: Mine(gym.make("CartPole-v1")), PPOConfig(n_steps=64, num_minibatches=2)).save(tmp_path / "run.pt")
+    policy = load_policy(tmp_path / "run.pt")
+    assert policy.wrappers == [{"name": "Mine", "kwargs": None, "interface": False}]
+    with pytest.raises(ValueError, match=r"cannot rebuild the wrappers \['Mine'\] of 'CartPole-v1'"):
+        policy.make_env()
+    assert course_lib.evaluate(policy, "CartPole-v1", episodes=1, progress=False).episodes == 1  # spaces unchanged
+
+
+def test_a_file_saved_before_wrappers_were_recorded_still_loads_and_says_what_it_lacks(tmp_path):
+    path = tmp_path / "old.pt"
+    make("PPO").save(path)
+    data = torch.load(path, weights_only=True)
+    del data["wrappers"], data["env_kwargs"]
+    torch.save(data, path)
+    policy = load_policy(path)
+    with pytest.raises(ValueError, match="does not know its wrappers"):
+        policy.make_env()
+    assert course_lib.evaluate(policy, "CartPole-v1", episodes=1, progress=False).episodes == 1
+
+
 KILLED_SAVE = """
 import os, sys, time
 import torch

@@ -312,3 +312,29 @@ def test_gait_reference_plays_a_stepping_gait_under_the_policy():
     assert not plain.reference_offset.any()  # without a clock the robot stands as before
     with pytest.raises(ValueError, match="stepping_offsets"):
         GaitClock(gym.make("course_lib/Stewart-v0"), reference=dict(lift=0.3))
+
+
+def test_every_exported_wrapper_can_be_recorded_in_a_checkpoint():
+    # A policy file names its wrappers by class name in course_lib.envs.wrappers with their
+    # RecordConstructorArgs; a wrapper that is not recordable would make a policy that cannot rebuild its env.
+    from gymnasium.utils import RecordConstructorArgs
+
+    from course_lib.envs import wrappers
+
+    classes = {n: getattr(wrappers, n) for n in wrappers.__all__}
+    classes = {n: c for n, c in classes.items() if isinstance(c, type) and issubclass(c, gym.Wrapper)}
+    assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} <= set(classes)
+    not_recordable = sorted(n for n, c in classes.items() if not issubclass(c, RecordConstructorArgs))
+    assert not_recordable == ["ActionRecorder"]  # a measuring tool, never part of a training stack
+
+
+def test_stack_round_trip_keeps_tuples_and_config_dataclasses():
+    from course_lib.envs.wrappers import STEWART_STAGES
+    from course_lib.envs.wrappers.stack import decode, encode
+
+    value = {"stages": STEWART_STAGES, "delay": (1, 3), "noise": np.float32(0.5), "names": ["a"], "none": None}
+    plain = encode(value)
+    assert plain["delay"] == {"__tuple__": [1, 3]} and plain["noise"] == 0.5
+    assert decode(plain) == {**value, "noise": 0.5}
+    with pytest.raises(TypeError, match="function is not plain data"):
+        encode(lambda r: r)

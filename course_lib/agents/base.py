@@ -35,6 +35,7 @@ from course_lib.agents.checkpoint import (FORMAT, check_compatible, check_finite
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap, Policy
+from course_lib.envs.wrappers.stack import env_settings, wrapper_stack
 from course_lib.seeds import check_seed
 
 
@@ -374,13 +375,18 @@ class Agent:
         """The current acting network as a ``Policy`` (it shares the live weights and normaliser)."""
         if getattr(self, "_policy", None) is None:
             self._policy = Policy(self.actor, self.observation_space, self.action_space, self.obs_rms,
-                                  {"algo": self.algo, "env_id": self.env_id}, self.config.seed)
+                                  {"algo": self.algo, "env_id": self.env_id, **self.env_record()}, self.config.seed)
         self._policy.metadata["step"] = self.step
         return self._policy
 
     def act(self, obs, deterministic: bool = False):
         """An environment action for one observation (or a batch), as the env gives it."""
         return self.policy().act(obs, deterministic)
+
+    def env_record(self) -> dict:
+        """The settings and wrapper stack of the env copies (what ``policy.make_env()`` rebuilds)."""
+        env = self.envs.envs[0]
+        return {"env_kwargs": env_settings(env)[1], "wrappers": wrapper_stack(env)}
 
     def save(self, path, include_buffer: bool = False) -> None:
         """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
@@ -389,6 +395,7 @@ class Agent:
             "observation_space": space_to_dict(self.observation_space),
             "action_space": space_to_dict(self.action_space),
             "config": self.config.to_dict(), "step": self.step, "versions": versions(), "saved_at": now(),
+            **self.env_record(),
             "actor": self.actor.state_dict(),
             "obs_rms": None if self.obs_rms is None else self.obs_rms.state_dict(),
             "log": self.log.to_dict(),
@@ -407,7 +414,7 @@ class Agent:
         data = read_checkpoint(path)
         if data["algo"] != self.algo:
             raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent, not {self.algo}")
-        check_compatible(data, self.observation_space, self.action_space, self.env_id, path)
+        check_compatible(data, self.observation_space, self.action_space, self.env_id, path, env=self.envs.envs[0])
         mine = self.config.to_dict()
         diff = sorted(k for k in set(mine) | set(data["config"]) if mine.get(k) != data["config"].get(k))
         if diff:

@@ -5,6 +5,9 @@ so it loads with ``torch.load(weights_only=True)`` and no pickled code runs. It 
 
 - ``format``, ``algo``, ``env_id``, ``observation_space``, ``action_space`` (as dicts),
   ``config`` (the agent's config as a dict), ``step``, ``versions``, ``saved_at``;
+- ``env_kwargs`` and ``wrappers``: the settings the env was made with and the wrappers put on
+  it (:mod:`course_lib.envs.wrappers.stack`), so that ``load_policy(path).make_env()`` builds
+  the env the policy knows (files written before these were recorded lack them);
 - ``actor``: the acting network's weights, all ``load_policy`` needs with ``obs_rms``;
 - ``state``: every network's and optimiser's state, the random generators, the training
   log, and optionally the replay memory, all that ``learn`` needs to resume.
@@ -145,12 +148,31 @@ def read_checkpoint(path) -> dict:
     return data
 
 
-def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path="") -> None:
-    """Refuse a checkpoint made for spaces other than the given environment's."""
+def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path="",
+                     env: gym.Env | None = None) -> None:
+    """Refuse a checkpoint made for spaces other than the given environment's. With ``env`` and a
+    checkpoint that records its wrappers, the message says which wrappers the env lacks."""
     for name, space in (("observation", observation_space), ("action", action_space)):
         saved, here = data[f"{name}_space"], space_to_dict(space)
         if saved != here:
+            mine, theirs = _short(space_from_dict(saved)), _short(space)
+            if mine == theirs:  # same shape and dtype: the bounds differ, show them
+                mine, theirs = str(space_from_dict(saved)), str(space)
+            where = f"checkpoint {os.fspath(path)!r}" if path else "this policy"
+            wrappers = ""
+            if env is not None and data.get("wrappers") is not None:
+                from course_lib.envs.wrappers.stack import stack_difference
+
+                wrappers = f": {stack_difference(data['wrappers'], env)}"
             raise ValueError(
-                f"checkpoint {path!r} was made for env {data['env_id']!r} whose {name} space is "
-                f"{space_from_dict(saved)}, but this env ({env_id!r}) has {name} space {space}; "
-                "load it with the environment it was trained on")
+                f"{where} was made for env {data['env_id']!r} whose {name} space is "
+                f"{mine}, but this env ({env_id!r}) has {name} space {theirs}{wrappers}. "
+                "Load it with the environment it was trained on: policy.make_env() builds it, and "
+                "course_lib.evaluate(policy, env_id) does so when given the bare env id")
+
+
+def _short(space: gym.Space) -> str:
+    """A space in a few words: ``Box(12,) float32`` or ``Discrete(9)`` (bounds left out)."""
+    if isinstance(space, gym.spaces.Box):
+        return f"Box{space.shape} {space.dtype}"
+    return str(space)

@@ -10,12 +10,14 @@ Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the 
 from __future__ import annotations
 
 import importlib
+import os
 
 import gymnasium as gym
 import numpy as np
 import torch
 
-from course_lib.agents.checkpoint import check_compatible, check_finite, read_checkpoint, space_from_dict
+from course_lib.agents.checkpoint import (check_compatible, check_finite, read_checkpoint, space_from_dict,
+                                          space_to_dict)
 from course_lib.agents.normalizers import RunningMeanStd
 
 # Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
@@ -83,6 +85,35 @@ class Policy:
 
     __call__ = act
 
+    @property
+    def env_id(self) -> str | None:
+        return self.metadata.get("env_id")
+
+    @property
+    def wrappers(self) -> list[dict] | None:
+        """The wrapper stack it was trained with, innermost first (None: not recorded)."""
+        return self.metadata.get("wrappers")
+
+    def make_env(self, interface_only: bool = False, **env_kwargs) -> gym.Env:
+        """The env this policy was trained in: its env id and settings (``env_kwargs`` override
+        them) under its wrapper stack; ``interface_only``: only the wrappers that change the
+        observation or action space (no reward shaping, curricula or perturbations)."""
+        from course_lib.envs.wrappers.stack import build_env
+
+        if self.wrappers is None or self.metadata.get("env_kwargs") is None:
+            raise ValueError(f"{self!r} does not know its wrappers or env settings (its file was saved before "
+                             "checkpoints recorded them); build its env by hand, e.g. with its experiment's make_env()")
+        return build_env(self.env_id, self.metadata["env_kwargs"], self.wrappers, interface_only, **env_kwargs)
+
+    def check_env(self, env: gym.Env) -> None:
+        """Refuse an env whose observation or action space is not this policy's, saying which of
+        its training wrappers the env lacks."""
+        spec = getattr(env, "spec", None)
+        data = {"observation_space": space_to_dict(self.observation_space),
+                "action_space": space_to_dict(self.action_space), "env_id": self.env_id, "wrappers": self.wrappers}
+        check_compatible(data, env.observation_space, env.action_space,
+                         spec.id if spec is not None else type(env.unwrapped).__name__, env=env)
+
     def __repr__(self) -> str:
         m = self.metadata
         return f"Policy({m.get('algo', '?')} for {m.get('env_id', '?')}, trained {m.get('step', '?')} steps)"
@@ -94,9 +125,16 @@ def load_policy(path, env: gym.Env | str | None = None) -> Policy:
     data = read_checkpoint(path)
     obs_space, act_space = space_from_dict(data["observation_space"]), space_from_dict(data["action_space"])
     if env is not None:
-        env_obj = gym.make(env) if isinstance(env, str) else env
+        if isinstance(env, str) and env == data["env_id"] and data.get("wrappers") is not None:
+            from course_lib.envs.wrappers.stack import build_env
+
+            env_obj = build_env(env, data.get("env_kwargs") or {}, data["wrappers"], interface_only=True)
+        else:
+            env_obj = gym.make(env) if isinstance(env, str) else env
         check_compatible(data, env_obj.observation_space, env_obj.action_space,
-                         getattr(env_obj.spec, "id", type(env_obj).__name__), path)
+                         getattr(env_obj.spec, "id", type(env_obj).__name__), path, env=env_obj)
+        if isinstance(env, str):
+            env_obj.close()
     check_finite(data["actor"], path, "actor")
     if data.get("obs_rms") is not None:
         check_finite(data["obs_rms"], path, "obs_rms")
@@ -110,4 +148,5 @@ def load_policy(path, env: gym.Env | str | None = None) -> Policy:
         obs_rms = RunningMeanStd(obs_space.shape)
         obs_rms.load_state_dict(data["obs_rms"])
     meta = {k: data[k] for k in ("algo", "env_id", "step", "versions", "saved_at")}
+    meta.update(env_kwargs=data.get("env_kwargs"), wrappers=data.get("wrappers"), path=os.fspath(path))
     return Policy(actor, obs_space, act_space, obs_rms, meta, seed=config.seed)

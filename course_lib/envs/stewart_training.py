@@ -1,5 +1,7 @@
 """The Stewart platform's training and deployment wrappers.
 
+- ``PrecisionReward``: the bounded, positive tracking term every Stewart row adds to the
+  source's reward (why: ``course_lib/experiments/stewart.py``).
 - ``TrajectoryCurriculum``: the platform's three phases (source 001, 7.4): hold a point, a slow
   trajectory, full speed with noise (``CurriculumStage``, ``STEWART_STAGES``).
 - ``stewart_near_limits``: a monitor that says when the platform is close to its workspace limits.
@@ -11,6 +13,7 @@ module does not import MuJoCo: importing the wrappers stays light.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -19,6 +22,44 @@ import numpy as np
 from gymnasium.utils import RecordConstructorArgs
 
 from course_lib.envs.wrappers.safety import SafetyLayer
+
+
+PRECISION_WEIGHT = 5.0  # as large as the source's bonus (Fig. 2: "+5 if ||e|| < 0.01")
+PRECISION_SCALE = 0.005  # m: the slope is steepest around 5 mm, the chapter's target
+WIDE_WEIGHT = 5.0  # the same size again, for a term that reaches across the workspace ...
+WIDE_SCALE = 0.03  # m: ... falling to a third at 3 cm (the workspace radius is 10 cm)
+
+
+class PrecisionReward(gym.Wrapper, RecordConstructorArgs):
+    """Add a bounded, positive tracking reward to the source's:
+    ``wide_weight * exp(-|e| / wide_scale) + fine_weight * exp(-(|e| / fine_scale)^2)``,
+    with ``|e|`` the position error (``info["position_error"]``, m).
+
+    The wide term has a slope out to the workspace edge (the source's own dense term is
+    too small to be felt beyond the +5 bonus ball: 2 cm costs 0.004 per step); the fine
+    term is steepest at a few millimetres, where the chapter's 5 mm aim lies. Being
+    positive, neither makes ending the episode attractive.
+    """
+
+    def __init__(self, env, wide_weight: float = WIDE_WEIGHT, wide_scale: float = WIDE_SCALE,
+                 fine_weight: float = PRECISION_WEIGHT, fine_scale: float = PRECISION_SCALE):
+        for name, value in (("wide_weight", wide_weight), ("fine_weight", fine_weight)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"PrecisionReward {name} must be a finite number >= 0, got {value!r}")
+        for name, value in (("wide_scale", wide_scale), ("fine_scale", fine_scale)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"PrecisionReward {name} must be a positive length in m, got {value!r}")
+        RecordConstructorArgs.__init__(self, wide_weight=wide_weight, wide_scale=wide_scale, fine_weight=fine_weight,
+                                       fine_scale=fine_scale)
+        super().__init__(env)
+        self.wide_weight, self.wide_scale = float(wide_weight), float(wide_scale)
+        self.fine_weight, self.fine_scale = float(fine_weight), float(fine_scale)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        e = info["position_error"]
+        shaped = self.wide_weight * math.exp(-e / self.wide_scale) + self.fine_weight * math.exp(-(e / self.fine_scale) ** 2)
+        return obs, reward + shaped, terminated, truncated, info
 
 
 @dataclass(frozen=True)

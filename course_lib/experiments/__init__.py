@@ -53,7 +53,9 @@ class Experiment:
     total_steps: int  # the full training budget of the benchmark
     task: str | None = None  # e.g. "stand" / "walk" for the humanoid
     env_kwargs: dict = dataclasses.field(default_factory=dict)
-    wrappers: tuple[Callable[[gym.Env], gym.Env], ...] = ()  # applied in order to the made env
+    # Applied in order to the made env: wrapper classes of course_lib.envs.wrappers (or partials of them, or
+    # functions that return them), never lambdas, so that a checkpoint records them and policy.make_env() rebuilds them.
+    wrappers: tuple[Callable[[gym.Env], gym.Env], ...] = ()
     eval_options: Callable[[int], dict] | dict | None = None  # reset options per evaluation episode
     notes: str = ""  # why this config: what was tuned and why
 
@@ -183,7 +185,8 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
     export_policy(run_path, policy_path)
     record = {
         "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
-        "task": exp.task, "total_steps": int(agent.step), "requested_steps": steps, "seed": config.seed,
+        "task": exp.task, "wrappers": agent.env_record()["wrappers"], "total_steps": int(agent.step),
+        "requested_steps": steps, "seed": config.seed,
         "wall_clock_s": time.perf_counter() - start, "episodes": len(log),
         "final_recent_return": float(log.recent_return()) if len(log) else None,
         "machine": machine(), "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "notes": exp.notes,

@@ -36,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.envs.wrappers import ScaleReward
 from course_lib.experiments import Experiment, get, register
 
 ENV_ID = "course_lib/Underwater-v0"
@@ -44,13 +45,12 @@ REWARD_SCALE = 0.01  # course choice: returns of hundreds -> a few units (see th
 
 
 def scale_reward(env: gym.Env, scale: float = REWARD_SCALE) -> gym.Env:
-    """The env with every reward multiplied by ``scale`` (training only)."""
-    if not scale > 0:
-        raise ValueError(f"reward scale must be positive, got {scale!r}")
-    return gym.wrappers.TransformReward(env, lambda r: scale * r)
+    """The env with every reward multiplied by ``scale`` (training only): :class:`ScaleReward`."""
+    return ScaleReward(env, scale)
 
 
-SCALED = (functools.partial(scale_reward, scale=REWARD_SCALE),)
+# A named, recordable wrapper (not a lambda), so that the checkpoints record it.
+SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
 
 def ppo_config(**overrides) -> PPOConfig:

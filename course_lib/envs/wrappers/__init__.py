@@ -10,13 +10,16 @@
 - :mod:`.recording`: ``ActionRecorder`` (the actions that reach the robot, to measure smoothness).
 - :mod:`.curriculum`: ``ProgressCurriculum`` (curriculum progress from the steps played).
 - :mod:`.safety`: ``SafetyLayer`` (a force limit and a fallback controller near the limits).
+- :mod:`.rewards`: ``ScaleReward`` (every reward times a constant, for training).
+- :mod:`.stack`: the wrapper stack of an env as plain data (``wrapper_stack``) and the env built
+  again from it (``build_env``): what a checkpoint records so that a policy knows its env.
 
 Robot-only wrappers live beside their robot and are re-exported here, so that
 ``from course_lib.envs.wrappers import X`` finds every wrapper by its class name (checkpoint
 records name their wrappers that way):
 
 - :mod:`course_lib.envs.stewart_training`: ``TrajectoryCurriculum`` (``CurriculumStage``,
-  ``STEWART_STAGES``), ``stewart_near_limits``, ``stewart_safety_layer``.
+  ``STEWART_STAGES``), ``PrecisionReward``, ``stewart_near_limits``, ``stewart_safety_layer``.
 - :mod:`course_lib.envs.humanoid_gait`: ``GaitClock``, ``AssistForce``.
 
 Each wrapper draws its randomness from the wrapped env's seeded generator, so
@@ -32,6 +35,7 @@ from course_lib.envs.wrappers.observation import (ObservationNoise, ObservationN
 from course_lib.envs.wrappers.perturbations import (DomainRandomization, FixedPerturbation, RandomizationConfig,
                                                     RandomPushes, domain_randomized)
 from course_lib.envs.wrappers.recording import ActionRecorder
+from course_lib.envs.wrappers.rewards import ScaleReward
 from course_lib.envs.wrappers.safety import SafetyLayer
 
 # The robot-only wrappers, loaded on first use (PEP 562): their modules import this package, so
@@ -39,7 +43,7 @@ from course_lib.envs.wrappers.safety import SafetyLayer
 _ROBOT_WRAPPERS = {
     "AssistForce": "course_lib.envs.humanoid_gait", "GaitClock": "course_lib.envs.humanoid_gait",
     "CurriculumStage": "course_lib.envs.stewart_training", "STEWART_STAGES": "course_lib.envs.stewart_training",
-    "TrajectoryCurriculum": "course_lib.envs.stewart_training",
+    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_training",
     "stewart_near_limits": "course_lib.envs.stewart_training",
     "stewart_safety_layer": "course_lib.envs.stewart_training",
 }
@@ -60,7 +64,8 @@ def __dir__():
 __all__ = [
     "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "CurriculumStage",
     "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock", "ObservationNoise",
-    "ObservationNormalization", "PreviousAction", "ProgressCurriculum", "RandomPushes", "RandomizationConfig",
-    "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "TrajectoryCurriculum", "domain_randomized",
+    "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "RandomPushes",
+    "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "ScaleReward", "TrajectoryCurriculum",
+    "domain_randomized",
     "stewart_near_limits", "stewart_safety_layer",
 ]
