@@ -270,9 +270,10 @@ def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, 
 
     path = Path(checkpoint) if checkpoint is not None else exp.checkpoint
     if not path.exists():
-        raise FileNotFoundError(f"no checkpoint at {path}; train it first: "
-                                f"python -m course_lib train --robot {exp.robot} --algo {exp.algo}"
-                                + (f" --task {exp.task}" if exp.task else ""))
+        names = f"--robot {exp.robot} --algo {exp.algo}" + (f" --task {exp.task}" if exp.task else "")
+        raise FileNotFoundError(f"no checkpoint at {path}; train it first: python -m course_lib train {names} "
+                                f"(then evaluate runs/{exp.name}/policy.pt, or make it the course's checkpoint with "
+                                f"python -m course_lib promote {names})")
     env = exp.make_env()
     try:
         policy = load_policy(path, env)

@@ -97,6 +97,10 @@ def describe(stack: list[dict]) -> str:
     return " -> ".join(names(stack)) if stack else "no wrappers"
 
 
+def _with(stack: list[dict]) -> str:
+    return f"the wrappers {describe(stack)}" if stack else "no wrappers"
+
+
 def stack_difference(expected: list[dict], env: gym.Env) -> str:
     """What ``env``'s wrappers lack (and have extra) against ``expected``, in words: first the
     wrappers that change the spaces (the policy cannot act without them), then the others."""
@@ -105,7 +109,7 @@ def stack_difference(expected: list[dict], env: gym.Env) -> str:
     missing = [w["name"] for w in expected if w["name"] not in have and w.get("interface", True)]
     training = [w["name"] for w in expected if w["name"] not in have and not w.get("interface", True)]
     extra = [n for n in have if n not in names(expected)]
-    parts = [f"it was trained with the wrappers {describe(expected)}; this env has {describe(have_stack)}"]
+    parts = [f"it was trained with {_with(expected)}; this env has {describe(have_stack)}"]
     if missing:
         parts.append(f"missing: {', '.join(missing)}")
     if training:
