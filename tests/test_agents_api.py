@@ -161,8 +161,9 @@ def test_continuous_agents_respect_a_non_symmetric_box(name):
     (lambda: PPOConfig(normalize_obs=1), r"normalize_obs = 1 is invalid: it must be True or False"),
     (lambda: PPOConfig(learning_rate="fast"), r"learning_rate = 'fast' is invalid: it must be a number"),
     (lambda: PPOConfig(adaptive_lr_bounds=(1e-5,)), r"adaptive_lr_bounds .* a tuple of 2"),
-    (lambda: PPOConfig(sil=SILConfig(capacity=1e5)), r"SILConfig.capacity = 100000.0 is invalid: it must be an integer"),
-    (lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)), r"batch_size = 256 .* capacity = 100"),
+    (lambda: PPOConfig(sil=SILConfig(capacity=1e5)), r"SILConfig.capacity = 100000.0 is invalid: it must be an int"),
+    (lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)),
+     r"batch_size = 256 .* capacity = 100"),
     (lambda: DQNConfig(batch_size=512, buffer_size=100), r"DQNConfig.batch_size = 512 .* buffer_size = 100"),
     (lambda: SACConfig(batch_size=512, buffer_size=100), r"SACConfig.batch_size = 512 .* buffer_size = 100"),
     (lambda: TD3Config(batch_size=512, buffer_size=100), r"TD3Config.batch_size = 512 .* buffer_size = 100"),
@@ -201,7 +202,8 @@ def test_numpy_integers_are_accepted_and_stored_as_python_ints():
     assert all(type(v) in (int, float, bool) for v in (cfg.seed, cfg.n_steps, cfg.learning_rate, cfg.normalize_obs))
     with_numpy = PPO("CartPole-v1", cfg).learn(64, progress=False)
     with_ints = PPO("CartPole-v1", PPOConfig(seed=3, n_steps=64, num_minibatches=2, actor_hidden=(8,),
-                                             learning_rate=float(np.float32(0.5)), normalize_obs=True)).learn(64, progress=False)
+                                             learning_rate=float(np.float32(0.5)), normalize_obs=True))
+    with_ints = with_ints.learn(64, progress=False)
     assert with_numpy.to_dict() == with_ints.to_dict()  # same seed, same result, whatever the integer type
     assert DQNConfig(seed=np.int64(2**32 - 1)).seed == 2**32 - 1
 

@@ -44,7 +44,8 @@ def test_checkpoint_evaluates_on_its_own_env_id(path):
 
     policy = load_policy(path)
     record = json.loads(path.with_suffix(".json").read_text())
-    assert policy.wrappers is not None and [w["name"] for w in policy.wrappers] == [w["name"] for w in record["wrappers"]]
+    assert policy.wrappers is not None
+    assert [w["name"] for w in policy.wrappers] == [w["name"] for w in record["wrappers"]]
     result = course_lib.evaluate(policy, policy.env_id, episodes=1, max_steps=30, progress=False)
     assert result.episodes == 1 and 1 <= result.lengths[0] <= 30 and np.isfinite(result.mean_return)
     rows = {e.name: e for e in experiments.all_experiments()}
@@ -67,8 +68,9 @@ def test_the_issues_case_mobilenav_ppo_on_its_env_id_and_on_a_bare_env():
     result = course_lib.evaluate(policy, "course_lib/MobileNav-v0", episodes=1, max_steps=20, progress=False)
     assert result.env_id == "course_lib/MobileNav-v0" and result.episodes == 1
     bare = gym.make("course_lib/MobileNav-v0")
-    with pytest.raises(ValueError, match=r"Box\(12,\) float32, but this env .* Box\(10,\) float32: it was trained with "
-                                         r"the wrappers PreviousAction; this env has no wrappers; missing: PreviousAction"):
+    with pytest.raises(ValueError, match=r"Box\(12,\) float32, but this env .* Box\(10,\) float32: it was trained "
+                                         r"with the wrappers PreviousAction; this env has no wrappers; "
+                                         r"missing: PreviousAction"):
         course_lib.evaluate(policy, bare, episodes=1, progress=False)
     dqn = course_lib.load_policy(CHECKPOINT_DIR / "mobilenav_dqn.pt")
     from course_lib.envs.wrappers import PreviousAction

@@ -45,9 +45,11 @@ def test_train_defaults_to_runs_under_the_cwd(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--robot", "submarine", "--algo", "ppo"], "unknown robot 'submarine'; known robots: humanoid, mobilenav, stewart, underwater"),
+    (["--robot", "submarine", "--algo", "ppo"],
+     "unknown robot 'submarine'; known robots: humanoid, mobilenav, stewart, underwater"),
     (["--robot", "underwater", "--algo", "a2c"], "unknown algorithm 'a2c' for robot 'underwater'; known: dqn, ppo"),
-    (["--robot", "humanoid", "--algo", "ppo", "--task", "fly"], "unknown task 'fly' for humanoid ppo; known tasks: 'stand'"),
+    (["--robot", "humanoid", "--algo", "ppo", "--task", "fly"],
+     "unknown task 'fly' for humanoid ppo; known tasks: 'stand'"),
     (["--robot", "underwater", "--algo", "ppo", "--task", "stand"], "known tasks: none (leave out --task)"),
 ])
 @pytest.mark.parametrize("command", ["train", "evaluate", "promote"])

@@ -323,7 +323,8 @@ def test_every_exported_wrapper_can_be_recorded_in_a_checkpoint():
 
     classes = {n: getattr(wrappers, n) for n in wrappers.__all__}
     classes = {n: c for n, c in classes.items() if isinstance(c, type) and issubclass(c, gym.Wrapper)}
-    assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} <= set(classes)
+    assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} \
+        <= set(classes)
     not_recordable = sorted(n for n, c in classes.items() if not issubclass(c, RecordConstructorArgs))
     assert not_recordable == ["ActionRecorder"]  # a measuring tool, never part of a training stack
 

@@ -422,8 +422,8 @@ class Agent:
                              f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
         state = data["state"]
         if state is None:
-            raise ValueError(f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and cannot be "
-                             "resumed; resume from the run's full checkpoint (run.pt), or act with load_policy")
+            raise ValueError(f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and "
+                             "cannot be resumed; resume from the run's full checkpoint (run.pt), or act with load_policy")
         check_finite(state["networks"], path, "networks")
         if data.get("obs_rms") is not None:
             check_finite(data["obs_rms"], path, "obs_rms")

@@ -160,7 +160,8 @@ def check_compatible(data: dict, observation_space: gym.Space, action_space: gym
                 mine, theirs = str(space_from_dict(saved)), str(space)
             where = f"checkpoint {os.fspath(path)!r}" if path else "this policy"
             wrappers = ""
-            if env is not None and data.get("wrappers") is not None and env_id == data["env_id"]:  # same env, other wrappers
+            # the same env id with other wrappers: say which
+            if env is not None and data.get("wrappers") is not None and env_id == data["env_id"]:
                 from course_lib.envs.wrappers.stack import stack_difference
 
                 wrappers = f": {stack_difference(data['wrappers'], env)}"

@@ -208,8 +208,9 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
     source, record_file = folder / POLICY_FILE, (folder / POLICY_FILE).with_suffix(".json")
     for f in (source, record_file):
         if not f.exists():
-            raise FileNotFoundError(f"no {f.name} in {folder}: train the run first (python -m course_lib train "
-                                    f"--robot {exp.robot} --algo {exp.algo}{f' --task {exp.task}' if exp.task else ''})")
+            task = f" --task {exp.task}" if exp.task else ""
+            raise FileNotFoundError(f"no {f.name} in {folder}: train the run first "
+                                    f"(python -m course_lib train --robot {exp.robot} --algo {exp.algo}{task})")
     data, record = read_checkpoint(source), json.loads(record_file.read_text())
     if data["algo"] != exp.agent_class().algo or record.get("experiment") != exp.name:
         raise ValueError(f"{folder} holds a run of {record.get('experiment')!r} ({data['algo']}), not of {exp.name!r}")
