@@ -157,6 +157,12 @@ def evaluate_cmd(args) -> int:
     return 0
 
 
+def sweep_cmd(args) -> int:
+    from course_lib import sweep
+
+    return sweep.main(args)
+
+
 def _experiment_args(p, checkpoint_help: str) -> None:
     p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
     p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
@@ -190,6 +196,24 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=1000, help="first evaluation seed (default 1000, unseen in training)")
     p.set_defaults(func=evaluate_cmd)
+    p = sub.add_parser("sweep", help="train one experiment over seeds x settings, the trials in parallel on Ray")
+    p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
+    p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
+    p.add_argument("--task", default=None, help="the variant, as for train")
+    p.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,7 (default 0)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2",
+                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10,20)")
+    p.add_argument("--steps", type=int, default=None, help="training budget per trial (default: the experiment's)")
+    p.add_argument("--checkpoint-every", type=int, default=None, help="steps between checkpoints (default: a tenth)")
+    p.add_argument("--name", default=None, help="the sweep's name and folder under --root (default: the experiment's)")
+    p.add_argument("--root", default="runs/sweeps", help="where sweeps keep their trials (default: runs/sweeps)")
+    p.add_argument("--out", default=None, help="also write the result file here (default: only <root>/<name>/sweep.json)")
+    p.add_argument("--address", default=None, help="a Ray cluster: auto (on its head node) or ray://HOST:10001 "
+                                                   "(default: a local instance sized to this machine)")
+    p.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial (default 1)")
+    p.add_argument("--no-ray", action="store_true", help="run the trials one after another in this process")
+    p.add_argument("--metric", default="final_recent_return", help="the record field the progress view ranks by")
+    p.set_defaults(func=sweep_cmd)
     args = parser.parse_args(argv)
     return args.func(args)
 
