@@ -44,7 +44,7 @@ import numpy as np
 SWEEPS_DIR = Path("runs") / "sweeps"
 RESULT_FILE = "sweep.json"
 TRIAL_FILE = "trial.json"
-NOT_METRICS = {"seed"}  # numeric record fields that are not outcomes
+NOT_METRICS = {"seed", "requested_steps"}  # numeric record fields that are not outcomes
 
 
 class SweepError(ValueError):
@@ -505,19 +505,17 @@ class Progress:
 
 
 # ----------------------------------------------------------------------------- the command line
-def main(args) -> int:
-    """``python -m course_lib sweep ...`` (the arguments are defined in ``course_lib/cli.py``)."""
-    from course_lib import experiments
-
+def main(args, exp) -> int:
+    """``python -m course_lib sweep ...`` on the experiment it names (the arguments are defined in
+    ``course_lib/cli.py``)."""
     try:
-        exp = experiments.get(args.robot, args.algo, args.task)
         seeds = parse_seeds(args.seeds)
         settings = parse_settings(exp.config, args.set)
         result = run(exp, seeds, settings, name=args.name, steps=args.steps, root=args.root,
                      checkpoint_every=args.checkpoint_every, address=args.address,
                      cpus_per_trial=args.cpus_per_trial, use_ray=False if args.no_ray else None, out=args.out,
                      metric=args.metric)
-    except ValueError as err:  # SweepError and experiments.get's unknown-experiment error: one line
+    except SweepError as err:
         print(f"sweep: {err}", file=sys.stderr)
         return 2
     print(table(result, args.metric))

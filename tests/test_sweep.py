@@ -118,6 +118,7 @@ def test_a_trial_gives_the_same_record_and_weights_as_train(tiny, ray_2cpus, tmp
     (["--set", "num_epochs=ten"], "--set num_epochs=ten: expected int"),
     (["--set", "learning_rate=-1"], "learning_rate = -1.0 is invalid"),
     (["--seeds", "0-x"], "bad --seeds '0-x'"),
+    (["--robot", "nowhere"], "unknown robot 'nowhere'"),
 ])
 def test_a_bad_setting_is_one_line_before_any_trial_starts(args, expected, tmp_path, capsys):
     code = cli.main(["sweep", "--robot", "mobilenav", "--algo", "ppo", "--root", str(tmp_path), *args])
