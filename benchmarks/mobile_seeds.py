@@ -17,6 +17,8 @@ an interrupted benchmark resumes::
 
     python benchmarks/mobile_seeds.py                          # 5 seeds x (ppo, ppo_sil, ppo_sil20)
     python benchmarks/mobile_seeds.py --seeds 0 1 --rows ppo   # a subset
+    python benchmarks/mobile_seeds.py --sweep --rows ppo --seeds 0 1 2 --steps 200000 --eval-every 50000
+                                       # the seeds in parallel on Ray (course_lib.sweep), into mobile_seeds_sweep.json
 
 writes ``benchmarks/results/mobile_seeds.{json,png}`` (Figure 1, Table 3) and
 ``benchmarks/results/mobile_sil_updates.{json,png}`` (Figure 3).
@@ -34,7 +36,7 @@ import numpy as np
 import torch
 
 import course_lib
-from course_lib import experiments
+from course_lib import experiments, sweep
 from course_lib.experiments.mobile import test_map_options
 from course_lib.viz.curves import mean_band
 
@@ -90,6 +92,67 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, eval_episodes: in
     return curve
 
 
+class HeldOut:
+    """Sweep hooks (``course_lib.sweep``) that measure a trial as ``run_one`` does: every
+    ``eval_every`` steps, the deterministic policy's success on the held-out maps, with the
+    training wall-clock (evaluations left out). The curve is kept in the trial's folder
+    (``held_out.json``), so a resumed trial carries it on."""
+
+    def __init__(self, name: str, eval_every: int, episodes: int):
+        self.name, self.eval_every, self.episodes = name, eval_every, episodes
+
+    def start(self, trial, run_dir):
+        path = Path(run_dir) / "held_out.json"
+        self.curve = (json.loads(path.read_text()) if path.exists() else
+                      {"seed": trial["seed"], "steps": [], "wall_s": [], "test_success": [], "train_s": 0.0})
+        self.env, self.mark = row(self.name).make_env(), time.perf_counter()
+
+    def _evaluate(self, agent, run_dir):
+        t = time.perf_counter()
+        self.curve["train_s"] += t - self.mark
+        self.curve["steps"].append(int(agent.step))
+        self.curve["wall_s"].append(round(self.curve["train_s"], 1))
+        self.curve["test_success"].append(held_out_success(agent.policy(), self.env, self.episodes))
+        (Path(run_dir) / "held_out.json").write_text(json.dumps(self.curve))
+        print(f"  {self.name} seed {self.curve['seed']}: step {agent.step:>8d}  train {self.curve['wall_s'][-1]:6.0f} s"
+              f"  held-out success {self.curve['test_success'][-1]:.2f}", flush=True)
+        self.mark = time.perf_counter()
+
+    def callback(self, agent, trial, run_dir):
+        if agent.step >= (len(self.curve["steps"]) + 1) * self.eval_every:
+            self._evaluate(agent, run_dir)
+
+    def metrics(self, agent, trial, run_dir):
+        if not self.curve["steps"] or self.curve["steps"][-1] != agent.step:
+            self._evaluate(agent, run_dir)
+        self.env.close()
+        return {"final_test_success": self.curve["test_success"][-1], "curve": self.curve}
+
+
+def run_sweep(args, steps: int, path: Path, out: dict) -> None:
+    """Every row's seeds as one sweep each (in parallel on Ray where it is installed)."""
+    out["sweeps"] = {}
+    for name in args.rows:
+        result = sweep.run(row(name), args.seeds, steps=steps, name=f"mobile_seeds_{name}_{steps}",
+                           hooks=HeldOut(name, args.eval_every, args.eval_episodes), address=args.address,
+                           metric="final_test_success")
+        finished = [t for t in result["trials"] if t["status"] == "finished"]
+        out["curves"][name] = [{**t["record"]["curve"], "run_dir": t["run_dir"]} for t in finished]
+        out["sweeps"][name] = {k: result[k] for k in ("sweep", "scheduler", "wall_clock_s", "cpus_per_trial",
+                                                      "machine_at_start", "machine_at_end")}
+        out["sweeps"][name]["final_test_success"] = result["groups"]["default"]["metrics"]["final_test_success"]
+        failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
+        if failed:
+            print(f"{name}: trials {failed} did not finish; run the same command again to resume them")
+    out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    out["machine"] = {**experiments.machine(), "torch_threads": 1,
+                      "note": "2-core machine; other jobs may have shared it (see load_average)"}
+    out["seeds"] = {n: [c["seed"] for c in cs] for n, cs in out["curves"].items()}
+    summarise(out)
+    path.write_text(json.dumps(out, indent=1))
+    plot(out, path)
+
+
 def first_reaching(curve: dict, target: float):
     for step, wall, success in zip(curve["steps"], curve["wall_s"], curve["test_success"]):
         if success >= target:
@@ -113,7 +176,8 @@ def summarise(out: dict) -> None:
                                 "final_test_success": [c["test_success"][-1] for c in curves]}
 
 
-def plot(out: dict) -> None:
+def plot(out: dict, path: Path) -> None:
+    """Figure 1 beside ``path`` (same name, .png) and Figure 3 as ``mobile_sil_updates*.{json,png}``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -129,7 +193,8 @@ def plot(out: dict) -> None:
            title="Figure 1, measured: mean and 95% band over seeds")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_seeds.png", dpi=100)
+    fig.savefig(path.with_suffix(".png"), dpi=100)
+    sil_path = path.with_name(path.stem.replace("mobile_seeds", "mobile_sil_updates") + ".json")
 
     updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
                for n, curves in out["curves"].items()}
@@ -137,7 +202,7 @@ def plot(out: dict) -> None:
            "end of training against SIL updates per rollout", "date": out["date"], "machine": out["machine"],
            "budget": out["budget"], "updates": sorted(int(k) for k in updates), "runs": updates,
            "source": SOURCE_FIGURE_3}
-    (RESULTS / "mobile_sil_updates.json").write_text(json.dumps(sil, indent=1))
+    sil_path.write_text(json.dumps(sil, indent=1))
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for k in sil["updates"]:
         values = [r["test_success"] for r in updates[str(k)]]
@@ -148,7 +213,7 @@ def plot(out: dict) -> None:
            title="Figure 3, measured (dots: seeds)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_sil_updates.png", dpi=100)
+    fig.savefig(sil_path.with_suffix(".png"), dpi=100)
 
 
 def main():
@@ -160,10 +225,14 @@ def main():
     parser.add_argument("--eval-episodes", type=int, default=100)
     parser.add_argument("--promote", action="store_true",
                         help="make the seed-0 runs of ppo and ppo_sil the course's checkpoints")
+    parser.add_argument("--sweep", action="store_true", help="run each row's seeds through course_lib.sweep (Ray)")
+    parser.add_argument("--address", default=None, help="with --sweep: a Ray cluster (auto or ray://HOST:10001)")
+    parser.add_argument("--out", default=None, help="result file name in benchmarks/results (default: "
+                                                    "mobile_seeds.json, with --sweep mobile_seeds_sweep.json)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "mobile_seeds.json"
+    path = RESULTS / (args.out or ("mobile_seeds_sweep.json" if args.sweep else "mobile_seeds.json"))
     steps = args.steps or row("ppo").total_steps
     budget = {"total_steps": steps, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes, "seeds": args.seeds,
               "eval": "deterministic policy, episode i on held-out test map i"}
@@ -179,7 +248,9 @@ def main():
         exp = row(name)
         out["configs"][name] = {"env_kwargs": exp.env_kwargs, "config": exp.config.to_dict(), "notes": exp.notes,
                                 "wrappers": [getattr(w, "__name__", repr(w)) for w in exp.wrappers]}
-    for seed in args.seeds:  # seeds outermost: an interrupted benchmark has every row at the same seeds
+    if args.sweep:
+        run_sweep(args, steps, path, out)
+    for seed in ([] if args.sweep else args.seeds):  # seeds outermost: an interrupted run has every row's seeds
         for name in args.rows:
             done = [c for c in out["curves"].get(name, []) if c["seed"] == seed]
             if done:
@@ -196,7 +267,7 @@ def main():
             out["budget"]["seeds"] = sorted({s for seeds in out["seeds"].values() for s in seeds})
             summarise(out)
             path.write_text(json.dumps(out, indent=1))
-            plot(out)
+            plot(out, path)
             if seed == 0 and name in ("ppo", "ppo_sil") and args.promote:
                 experiments.promote(experiments.get("mobilenav", name), curve["run_dir"])
     for name, t in out.get("table_3", {}).items():

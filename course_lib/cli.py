@@ -269,12 +269,13 @@ def main(argv=None) -> int:
     p.add_argument("--task", default=None, help="the variant, as for train")
     p.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,7 (default 0)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2",
-                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10,20)")
+                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10)")
     p.add_argument("--steps", type=int, default=None, help="training budget per trial (default: the experiment's)")
     p.add_argument("--checkpoint-every", type=int, default=None, help="steps between checkpoints (default: a tenth)")
     p.add_argument("--name", default=None, help="the sweep's name and folder under --root (default: the experiment's)")
-    p.add_argument("--root", default="runs/sweeps", help="where sweeps keep their trials (default: runs/sweeps)")
-    p.add_argument("--out", default=None, help="also write the result file here (default: only <root>/<name>/sweep.json)")
+    p.add_argument("--root", default=None, help="where sweeps keep their trials (default: runs/sweeps, or "
+                                                "$COURSE_RUNS_DIR/sweeps)")
+    p.add_argument("--out", default=None, help="also write the result file here (default: <root>/<name>/sweep.json)")
     p.add_argument("--address", default=None, help="a Ray cluster: auto (on its head node) or ray://HOST:10001 "
                                                    "(default: a local instance sized to this machine)")
     p.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial (default 1)")

@@ -41,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 
-SWEEPS_DIR = Path("runs") / "sweeps"
 RESULT_FILE = "sweep.json"
 TRIAL_FILE = "trial.json"
 NOT_METRICS = {"seed", "requested_steps"}  # numeric record fields that are not outcomes
@@ -203,10 +202,11 @@ def run_trial(exp, trial: dict, run_dir: str, steps: int, checkpoint_every: int 
     """Train one trial: ``experiments.train`` with the trial's seed and settings, in ``run_dir``,
     resuming from its ``run.pt`` when an earlier attempt left one. Runs in a Ray worker or here.
 
-    ``hooks`` (optional, picklable) may have ``callback(agent, trial, run_dir)``, called after
-    every training iteration, and ``metrics(agent, trial, run_dir) -> dict``, whose numbers join
-    the trial's record (e.g. a held-out success rate); keep what they measure in ``run_dir`` so
-    that a resumed trial carries it on.
+    ``hooks`` (optional, picklable) may have ``start(trial, run_dir)``, called before training,
+    ``callback(agent, trial, run_dir)``, called after every training iteration, and
+    ``metrics(agent, trial, run_dir) -> dict``, whose numbers join the trial's record (e.g. a
+    held-out success rate); keep what they measure in ``run_dir`` so that a resumed trial
+    carries it on.
     """
     import torch
 
@@ -216,14 +216,16 @@ def run_trial(exp, trial: dict, run_dir: str, steps: int, checkpoint_every: int 
     torch.set_num_threads(cpus)  # parallel trials must not oversubscribe the CPUs
     try:
         run_dir = Path(run_dir)
-        resume = (run_dir / "run.pt").exists()
+        resume = (run_dir / experiments.RUN_FILE).exists()
         trial_exp = dataclasses.replace(exp, config=with_settings(exp.config, trial["settings"]))
         on_iteration = _combine(callback, getattr(hooks, "callback", None), trial, run_dir)
         started, start = time.time(), time.perf_counter()
+        if hasattr(hooks, "start"):
+            hooks.start(trial, run_dir)
         agent, _ = experiments.train(trial_exp, total_steps=steps, seed=trial["seed"], run_dir=run_dir,
                                      checkpoint_every=checkpoint_every, resume=resume, progress=False,
                                      callback=on_iteration)
-        record = json.loads((run_dir / "policy.json").read_text())  # the record as train wrote it
+        record = json.loads((run_dir / experiments.POLICY_FILE).with_suffix(".json").read_text())  # as train wrote it
         if hasattr(hooks, "metrics"):
             record.update(hooks.metrics(agent, trial, run_dir))
         result = {**trial, "status": "finished", "steps": steps, "resumed": resume, "run_dir": str(run_dir),
@@ -260,11 +262,12 @@ def _finished(trial_dir: Path, steps: int, previous: dict | None) -> dict | None
 
 # ----------------------------------------------------------------------------- the sweep
 def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, steps: int | None = None,
-        root: os.PathLike = SWEEPS_DIR, checkpoint_every: int | None = None, address: str | None = None,
+        root: os.PathLike | None = None, checkpoint_every: int | None = None, address: str | None = None,
         cpus_per_trial: int = 1, use_ray: bool | None = None, out: os.PathLike | None = None, metric: str =
         "final_recent_return", progress: bool = True, callback=None, hooks=None) -> dict:
     """Run every trial of ``seeds`` x ``settings`` (values already typed, see :func:`parse_settings`)
     and return the sweep's result (also written to ``<root>/<name>/sweep.json`` and to ``out``).
+    ``root`` defaults to ``runs/sweeps`` (under ``$COURSE_RUNS_DIR`` when that is set).
 
     ``use_ray``: None uses Ray when it is installed, False runs the trials here one after another.
     ``address``: None starts a local Ray instance sized to the machine (or uses the one this
@@ -277,6 +280,10 @@ def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, st
     grid = trials(seeds, settings)
     check(exp, grid, cpus_per_trial)
     name = name or exp.name
+    if root is None:
+        from course_lib.experiments import runs_dir
+
+        root = runs_dir() / "sweeps"
     sweep_dir = (Path(root) / name).resolve()
     result_path = sweep_dir / RESULT_FILE
     spec = {"sweep": name, "experiment": exp.name, "robot": exp.robot, "algo": exp.algo, "task": exp.task,
@@ -308,10 +315,10 @@ def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, st
             results[trial["name"]] = {**trial, "status": "pending", "run_dir": str(sweep_dir / trial["name"])}
     sweep_dir.mkdir(parents=True, exist_ok=True)
     scheduler = "sequential (in this process)" if ray is None else f"ray ({address or 'local instance'})"
-    summary = {**spec, "checkpoint_every": checkpoint_every, "cpus_per_trial": cpus_per_trial, "scheduler": scheduler,
-               "seeds": sorted({t["seed"] for t in results.values()}), "settings": {k: list(v) for k, v in
-                                                                                 (settings or {}).items()},
-               "machine_at_start": _machine()}
+    summary = {**spec, "sweep_dir": str(sweep_dir), "checkpoint_every": checkpoint_every,
+               "cpus_per_trial": cpus_per_trial, "scheduler": scheduler,
+               "seeds": sorted({t["seed"] for t in results.values()}),
+               "settings": {k: list(v) for k, v in (settings or {}).items()}, "machine_at_start": _machine()}
     view = Progress(name, len(grid), metric, progress)
     for t in grid:
         if t not in todo:
@@ -334,7 +341,7 @@ def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, st
         if ray is None:
             for trial in todo:
                 view.started(1)
-                results[trial["name"]] = _attempt(run_trial, exp, trial, str(sweep_dir / trial["name"]), **args)
+                results[trial["name"]] = _attempt(exp, trial, str(sweep_dir / trial["name"]), args)
                 view.finished(results[trial["name"]])
                 save()
         else:
@@ -342,18 +349,18 @@ def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, st
                 results[trial["name"]] = outcome
                 view.finished(outcome)
                 save()
-    finally:
+    finally:  # also when interrupted: the file keeps what finished
         view.close()
-    return save()
+        result = save()
+    return result
 
 
-def _attempt(fn, *args, **kwargs) -> dict:
-    """``fn`` (a trial), with a failure kept as the trial's outcome instead of ending the sweep."""
-    trial = args[1]
+def _attempt(exp, trial: dict, run_dir: str, args: dict) -> dict:
+    """One trial here, a failure kept as the trial's outcome instead of ending the sweep."""
     try:
-        return fn(*args, **kwargs)
+        return run_trial(exp, trial, run_dir, **args)
     except Exception as err:  # noqa: BLE001  (one trial's failure is reported; the others go on)
-        return _failed(trial, args[2], err)
+        return _failed(trial, run_dir, err)
 
 
 def _failed(trial: dict, run_dir: str, err: BaseException) -> dict:
@@ -371,12 +378,27 @@ def _import_ray():
     return ray
 
 
+def _start_ray(ray, address) -> None:
+    """Start (or join) Ray. A local instance takes the machine's CPUs; log_to_driver=False keeps the
+    progress view clean. Ray gives its processes 30 s to come up, which a busy machine can miss:
+    then it tries once more before giving up."""
+    for attempt in (1, 2):
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            return
+        except Exception as err:  # noqa: BLE001  (Ray raises a bare Exception on a startup timeout)
+            ray.shutdown()
+            if attempt == 2 or address is not None:
+                raise SweepError(f"Ray did not start ({str(err).splitlines()[0]}); --no-ray runs the trials here, "
+                                 "one after another") from None
+            print(f"Ray did not start ({str(err).splitlines()[0]}); trying once more", file=sys.stderr, flush=True)
+
+
 def _ray_map(ray, address, cpus_per_trial, exp, todo, sweep_dir, args, view):
     """Submit every trial as a Ray task of ``cpus_per_trial`` CPUs; yield (trial, outcome) as they end."""
     started_here = not ray.is_initialized()
     if started_here:
-        # A local instance takes the machine's CPUs; log_to_driver=False keeps the progress view clean.
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        _start_ray(ray, address)
     try:
         slots = max(int(ray.cluster_resources().get("CPU", 1) // cpus_per_trial), 1)
         task = ray.remote(num_cpus=cpus_per_trial, max_retries=0)(run_trial)
@@ -519,7 +541,7 @@ def main(args, exp) -> int:
         print(f"sweep: {err}", file=sys.stderr)
         return 2
     print(table(result, args.metric))
-    path = Path(args.root) / result["sweep"] / RESULT_FILE
+    path = Path(result["sweep_dir"]) / RESULT_FILE
     print(f"{len(result['trials'])} trials in {result['wall_clock_s']:.0f} s ({result['scheduler']}); wrote {path}"
           + (f" and {args.out}" if args.out else ""))
     failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
