@@ -29,6 +29,7 @@ import argparse
 import dataclasses
 import datetime
 import json
+import os
 import time
 from pathlib import Path
 
@@ -133,11 +134,12 @@ def run_sweep(args, steps: int, path: Path, out: dict) -> None:
     """Every row's seeds as one sweep each (in parallel on Ray where it is installed)."""
     out["sweeps"] = {}
     for name in args.rows:
-        result = sweep.run(row(name), args.seeds, steps=steps, name=f"mobile_seeds_{name}_{steps}",
+        label = f"mobile_seeds_{name}_{steps}_eval{args.eval_every}x{args.eval_episodes}"
+        result = sweep.run(row(name), args.seeds, steps=steps, name=label,
                            hooks=HeldOut(name, args.eval_every, args.eval_episodes), address=args.address,
                            metric="final_test_success")
         finished = [t for t in result["trials"] if t["status"] == "finished"]
-        out["curves"][name] = [{**t["record"]["curve"], "run_dir": t["run_dir"]} for t in finished]
+        out["curves"][name] = [{**t["record"]["curve"], "run_dir": os.path.relpath(t["run_dir"])} for t in finished]
         out["sweeps"][name] = {k: result[k] for k in ("sweep", "scheduler", "wall_clock_s", "cpus_per_trial",
                                                       "machine_at_start", "machine_at_end")}
         out["sweeps"][name]["final_test_success"] = result["groups"]["default"]["metrics"]["final_test_success"]
@@ -194,7 +196,9 @@ def plot(out: dict, path: Path) -> None:
     ax.legend()
     fig.tight_layout()
     fig.savefig(path.with_suffix(".png"), dpi=100)
-    sil_path = path.with_name(path.stem.replace("mobile_seeds", "mobile_sil_updates") + ".json")
+    sil_name = (path.stem.replace("mobile_seeds", "mobile_sil_updates") if "mobile_seeds" in path.stem
+                else path.stem + "_sil_updates")
+    sil_path = path.with_name(sil_name + ".json")
 
     updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
                for n, curves in out["curves"].items()}
