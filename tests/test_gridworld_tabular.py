@@ -49,6 +49,7 @@ def test_step_matches_model_statistically(slippery):
     slippery.reset(seed=0)
     hits = 0
     for i in range(2000):
+        slippery.reset()  # a new episode each time: reaching G ends one (same random stream, no seed)
         slippery.state = 1
         s2, *_ = slippery.step(1)
         hits += s2 == 2
@@ -59,7 +60,13 @@ def test_same_seed_same_trajectory():
     def run(seed):
         env = gym.make("course_lib/GridWorld-v0")
         env.reset(seed=seed)
-        return [env.step(i % 4)[0] for i in range(50)]
+        states = []
+        for i in range(50):  # up to the end of the episode: a step after it is refused
+            s, _, terminated, truncated, _ = env.step(i % 4)
+            states.append(s)
+            if terminated or truncated:
+                break
+        return states
 
     assert run(3) == run(3)
 
@@ -68,7 +75,7 @@ def test_same_seed_same_trajectory():
 def test_bad_actions_are_refused_by_name(bad):
     env = GridWorldEnv()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="GridWorld action"):
+    with pytest.raises(ValueError, match="GridWorld-v0 action"):
         env.step(bad)
 
 

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from course_lib.envs.mobile_nav import wrap_angle
+from course_lib.envs.base import wrap_angle
 
 STATE_SOURCES = ("odometry", "observation")
 

@@ -2,10 +2,17 @@
 
 Entry points are strings, so a robot's module (and its physics engine) is only
 imported when that robot is made with ``gym.make``.
+
+Every env keeps one contract (:mod:`course_lib.envs.base`). ``gym.make`` puts
+``EpisodeGuard`` outermost, in place of gymnasium's ``OrderEnforcing``: it also refuses a step
+after a truncation by gymnasium's ``TimeLimit`` (``gym.make(id, max_episode_steps=...)``),
+which the env itself cannot see.
 """
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import WrapperSpec, register, registry
+
+_GUARD = WrapperSpec(name="EpisodeGuard", entry_point="course_lib.envs.base:EpisodeGuard", kwargs={})
 
 _ENVS = {
     # id: (entry point, max_episode_steps or None when the env truncates itself)
@@ -21,6 +28,7 @@ _ENVS = {
 
 for _id, (_entry, _max_steps) in _ENVS.items():
     if _id not in registry:
-        register(id=_id, entry_point=_entry, max_episode_steps=_max_steps)
+        register(id=_id, entry_point=_entry, max_episode_steps=_max_steps, order_enforce=False,
+                 additional_wrappers=(_GUARD,))
 
 ENV_IDS = tuple(_ENVS)

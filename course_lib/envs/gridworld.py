@@ -18,9 +18,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+
+from course_lib.envs.base import CourseEnv, make_config
 
 # Action index -> (row change, column change), and the arrow used in printouts.
 ACTIONS = {0: (-1, 0), 1: (0, 1), 2: (1, 0), 3: (0, -1)}
@@ -62,14 +63,18 @@ class GridWorldConfig:
             raise ValueError(f"slip must be a probability in [0, 1], got {self.slip}")
 
 
-class GridWorldEnv(gym.Env):
-    """A slippery grid with a goal, traps and a step cost; observation is the cell index."""
+class GridWorldEnv(CourseEnv):
+    """A slippery grid with a goal, traps and a step cost; observation is the cell index.
+
+    It takes no reset options. Registered with a 100-step ``TimeLimit`` (``course_lib.envs``).
+    """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    env_name = "GridWorld-v0"
+    action_meaning = ", ".join(f"{i} {name}" for i, name in enumerate(ACTION_NAMES))
 
     def __init__(self, config: GridWorldConfig | None = None, render_mode: str | None = None, **overrides):
-        self.config = config or GridWorldConfig(**overrides)
-        self.config.validate()
+        self.config = make_config(GridWorldConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -128,20 +133,12 @@ class GridWorldEnv(gym.Env):
         return P, R
 
     # -- the gymnasium interface ------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
+    def _reset(self, options: dict):
         self.state = self.start_state
         return self.state, {"cell": self.cells[self.state]}
 
-    def step(self, action):
-        if isinstance(action, (float, np.floating)) and not float(action).is_integer():
-            raise ValueError(f"GridWorld action must be an integer in 0..3, got {action!r}")
-        try:
-            action = int(action)
-        except (TypeError, ValueError):
-            raise ValueError(f"GridWorld action must be an integer in 0..3, got {action!r}") from None
-        if not 0 <= action < self.n_actions:
-            raise ValueError(f"GridWorld action must be in 0..3 ({', '.join(ACTION_NAMES)}), got {action}")
+    def _step(self, action: int):
         outcomes = self.outcomes(self.state, action)
         probs = np.array([o[0] for o in outcomes])
         prob, s2, reward = outcomes[self.np_random.choice(len(outcomes), p=probs / probs.sum())]

@@ -60,15 +60,15 @@ Usage::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
 
 from course_lib.envs import humanoid_rewards as rw
+from course_lib.envs.base import CourseEnv, make_config
 
 MODEL_PATH = str(Path(__file__).parent / "assets" / "humanoid.xml")
 TASKS = ("stand", "walk")
@@ -122,20 +122,16 @@ class HumanoidConfig:
         self.reward.validate()
 
 
-class HumanoidEnv(gym.Env):
+class HumanoidEnv(CourseEnv):
     """Stand or walk forward with an 18-joint humanoid driven by PD position targets."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    env_name = "Humanoid-v0"
+    reset_options = ("command", "stand_weight")
+    action_meaning = "joint targets around the standing pose, scaled by action_scale"
 
     def __init__(self, config: HumanoidConfig | None = None, render_mode: str | None = None, **overrides):
-        if config is not None and overrides:
-            raise ValueError(f"pass either a HumanoidConfig or keyword overrides, not both: {sorted(overrides)}")
-        known = {f.name for f in fields(HumanoidConfig)}
-        unknown = set(overrides) - known
-        if unknown:
-            raise ValueError(f"unknown HumanoidConfig fields {sorted(unknown)}")
-        self.config = config or HumanoidConfig(**overrides)
-        self.config.validate()
+        self.config = make_config(HumanoidConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -253,12 +249,8 @@ class HumanoidEnv(gym.Env):
         ), dtype=np.float32)
 
     # -- the gymnasium interface ------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        options = options or {}
-        unknown = set(options) - {"command", "stand_weight"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; use 'command' or 'stand_weight'")
+    # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
+    def _reset(self, options: dict):
         cfg, m, d = self.config, self.model, self.data
         cfg.validate()  # the config may have been edited since the last episode (e.g. pushes)
         mujoco.mj_resetDataKeyframe(m, d, self._key)
@@ -291,20 +283,6 @@ class HumanoidEnv(gym.Env):
         info = {"command": self.command, "torso_height": float(d.qpos[2]), "stand_weight": self.stand_weight}
         return self._observation(gravity), info
 
-    def _check_action(self, action) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"humanoid action must be {self.n_joints} numbers in [-1, 1], got {action!r}") from None
-        if a.shape != (self.n_joints,):
-            raise ValueError(f"humanoid action must have shape ({self.n_joints},), got {a.shape}")
-        biggest = float(np.abs(a).max())  # NaN if any entry is NaN
-        if not biggest <= 1.0 + 1e-6:
-            if not math.isfinite(biggest):
-                raise ValueError(f"humanoid action contains NaN or inf: {a}")
-            raise ValueError(f"humanoid action must lie in [-1, 1], got max |a| = {biggest:.4g}")
-        return a
-
     def _push(self) -> None:
         """Start, hold or end a push on the torso (a horizontal force of fixed size)."""
         if self._push_left > 0:
@@ -317,8 +295,7 @@ class HumanoidEnv(gym.Env):
             self.data.xfrc_applied[self._torso, :3] = (f * math.cos(angle), f * math.sin(angle), 0.0)
             self._push_left = self._push_steps
 
-    def step(self, action):
-        a = self._check_action(action)
+    def _step(self, a: np.ndarray):
         cfg, m, d, rc = self.config, self.model, self.data, self.config.reward
         # The PD loop lives in the actuators: we only set the targets (clipped to the joint ranges).
         targets = self.standing_pose + self.reference_offset + cfg.action_scale * a
@@ -388,6 +365,8 @@ class HumanoidEnv(gym.Env):
 class HumanoidStandEnv(HumanoidEnv):
     """``course_lib/HumanoidStand-v0``: stay standing; the reward has the standing terms only."""
 
+    env_name = "HumanoidStand-v0"
+
     def __init__(self, config: HumanoidConfig | None = None, render_mode: str | None = None, **overrides):
         _set_task(config, overrides, "stand")
         super().__init__(config, render_mode, **overrides)
@@ -395,6 +374,8 @@ class HumanoidStandEnv(HumanoidEnv):
 
 class HumanoidWalkEnv(HumanoidEnv):
     """``course_lib/HumanoidWalk-v0``: walk forward at a commanded speed, standing terms at 80%."""
+
+    env_name = "HumanoidWalk-v0"
 
     def __init__(self, config: HumanoidConfig | None = None, render_mode: str | None = None, **overrides):
         _set_task(config, overrides, "walk")

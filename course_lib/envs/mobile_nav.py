@@ -64,13 +64,13 @@ map, drawable with ``nav_maps.plot_map``) and ``env.unwrapped.place_robot(x, y, 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
-import gymnasium as gym
 import numpy as np
 import pymunk
 from gymnasium import spaces
 
+from course_lib.envs.base import CourseEnv, make_config, wrap_angle
 from course_lib.envs.nav_maps import MAP_SETS, MapConfig, NavMap, box_distance, get_map, map_seed
 
 # Webots e-puck proximity sensor lookup table: (distance from the sensor in m, raw value).
@@ -83,11 +83,6 @@ EPUCK_IR_TABLE = (
 
 ROBOT_GROUP = 1  # pymunk ShapeFilter group of the robot: its own rays skip it
 ROBOT_TYPE, OBSTACLE_TYPE = 1, 2  # pymunk collision types
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap to [-pi, pi): ((angle + pi) mod 2 pi) - pi, as in the source (section 3.4)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass
@@ -152,20 +147,16 @@ class MobileNavConfig:
         self.maps.validate()
 
 
-class MobileNavEnv(gym.Env):
+class MobileNavEnv(CourseEnv):
     """Differential-drive robot, 8 IR rays, goal at [1.5, 0], seeded obstacle maps (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 16}
+    env_name = "MobileNav-v0"
+    reset_options = ("map_set", "map_index")
+    action_meaning = "wheel speeds [left, right], scaled by max_wheel_speed"
 
     def __init__(self, config: MobileNavConfig | None = None, render_mode: str | None = None, **overrides):
-        if config is not None and overrides:
-            raise ValueError("pass either a MobileNavConfig or keyword overrides, not both")
-        known = {f.name for f in fields(MobileNavConfig)}
-        unknown = set(overrides) - known
-        if unknown:
-            raise ValueError(f"unknown MobileNavConfig field(s) {sorted(unknown)}")
-        self.config = config or MobileNavConfig(**overrides)
-        self.config.validate()
+        self.config = make_config(MobileNavConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -262,13 +253,9 @@ class MobileNavEnv(gym.Env):
         }
 
     # -- the gymnasium interface ----------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
+    def _reset(self, options: dict):
         cfg = self.config
-        options = dict(options or {})
-        unknown = set(options) - {"map_set", "map_index"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; use 'map_set' and 'map_index'")
         map_set = options.get("map_set", cfg.map_set)
         if map_set not in MAP_SETS:
             raise ValueError(f"map_set must be one of {MAP_SETS}, got {map_set!r}")
@@ -306,20 +293,7 @@ class MobileNavEnv(gym.Env):
         self.space.reindex_shapes_for_body(self.body)
         return self._observe()
 
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f"MobileNav action must have shape (2,) [left, right], got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"MobileNav action must be finite, got {action!r}")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(f"MobileNav action must lie in [-1, 1]^2, got {action!r}")
-        return a
-
-    def step(self, action):
-        if self.space is None:
-            raise RuntimeError("call reset() before step()")
-        a = self._check_action(action)
+    def _step(self, a: np.ndarray):
         cfg = self.config
         w_max = cfg.max_wheel_speed
         w_left, w_right = np.clip(w_max * a, -w_max, w_max)  # source 3.1: clip(6.28 a)

@@ -45,11 +45,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from course_lib.envs.base import CourseEnv, make_config, wrap_angle
 from course_lib.envs.trajectories import TRAJECTORIES, TrajectoryConfig, make_trajectory
 
 SOURCE = "shared/seeds/001_b84bf64f9b2f86f0.txt"
@@ -214,15 +214,6 @@ def leg_vectors(position, rpy, base: np.ndarray, top: np.ndarray):
     return legs, lengths, legs / lengths[:, None], arms
 
 
-def wrap_angle(a):
-    """Angle(s) wrapped into [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 class LegStatics:
     """Statics of the closed chain: the leg forces that hold the robot still against gravity.
 
@@ -349,17 +340,17 @@ def build_mjcf(cfg: StewartConfig, spring_forces=None) -> str:
 # ---------------------------------------------------------------------------------------
 # The environment
 # ---------------------------------------------------------------------------------------
-class StewartEnv(gym.Env):
+class StewartEnv(CourseEnv):
     """Track a moving target pose with a 6-leg Stewart platform (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+    env_name = "Stewart-v0"
+    reset_options = ("trajectory",)
+    action_meaning = "one force command per leg, scaled by F_max"
 
     def __init__(self, config: StewartConfig | None = None, render_mode: str | None = None,
                  width: int = 480, height: int = 360, **overrides):
-        if config is not None and overrides:
-            raise ValueError(f"pass either a StewartConfig or keyword overrides, not both: {sorted(overrides)}")
-        self.config = cfg = config or StewartConfig(**overrides)
-        cfg.validate()
+        self.config = cfg = make_config(StewartConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode, self._size, self._renderer = render_mode, (height, width), None
@@ -443,13 +434,9 @@ class StewartEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
 
     # -- the gymnasium interface -------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
+    def _reset(self, options: dict):
         cfg = self.config
-        options = options or {}
-        unknown = set(options) - {"trajectory"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; Stewart accepts 'trajectory'")
         name = options.get("trajectory", cfg.trajectory)
         if name not in TRAJECTORIES:
             raise ValueError(f"unknown trajectory {name!r}; choose one of {TRAJECTORIES}")
@@ -485,7 +472,7 @@ class StewartEnv(gym.Env):
         raw[12:15] = target[:3]
         raw[12:15] -= raw[0:3]
         tr, tp, ty = target[3:].tolist()
-        err_ori = (_wrap(tr - rpy[0]), _wrap(tp - rpy[1]), _wrap(ty - rpy[2]))
+        err_ori = (wrap_angle(tr - rpy[0]), wrap_angle(tp - rpy[1]), wrap_angle(ty - rpy[2]))
         raw[15:18] = err_ori
         raw[18:24] = target
         e = raw[12:15]
@@ -494,18 +481,7 @@ class StewartEnv(gym.Env):
         self._rpy = rpy
         return (raw * self._inv_scale).astype(np.float32), e_pos, e_ori
 
-    def _check_action(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (6,):
-            raise ValueError(f"Stewart action must have shape (6,), one force command per leg, got shape {a.shape}")
-        if not all(-1.000001 <= v <= 1.000001 for v in a.tolist()):  # also false for NaN
-            if not np.isfinite(a).all():
-                raise ValueError(f"Stewart action contains NaN or infinity: {a}")
-            raise ValueError(f"Stewart action must lie in [-1, 1] (it is scaled by F_max), got {a}")
-        return a
-
-    def step(self, action):
-        a = self._check_action(action)
+    def _step(self, a: np.ndarray):
         cfg = self.config
         self.data.ctrl[:] = a
         mujoco.mj_step(self.model, self.data, nstep=cfg.frame_skip)

@@ -47,10 +47,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-import gymnasium as gym
 import numpy as np
 import pymunk
 from gymnasium import spaces
+
+from course_lib.envs.base import CourseEnv, make_config, wrap_angle
 
 ACTION_NAMES = ("nothing (free fall)", "right-side thruster", "bottom thruster", "left-side thruster")
 THRUSTERS = ("right", "bottom", "left")  # order of the continuous throttles
@@ -155,24 +156,16 @@ class UnderwaterConfig:
             raise ValueError("max_episode_steps and n_waypoints must be whole numbers")
 
 
-def _wrap(angle: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-class UnderwaterEnv(gym.Env):
+class UnderwaterEnv(CourseEnv):
     """The underwater thruster robot with the source's four discrete actions."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    env_name = "Underwater-v0"
+    reset_options = ("target_x", "current")
+    action_meaning = ", ".join(f"{i} {name}" for i, name in enumerate(ACTION_NAMES))
 
     def __init__(self, config: UnderwaterConfig | None = None, render_mode: str | None = None, **overrides):
-        if config is not None and overrides:
-            raise ValueError(f"pass either a config or keyword overrides, not both (got {sorted(overrides)})")
-        try:
-            self.config = config or UnderwaterConfig(**overrides)
-        except TypeError as err:  # an unknown keyword
-            raise ValueError(f"unknown UnderwaterConfig field: {err}") from None
-        self.config.validate()
+        self.config = make_config(UnderwaterConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -196,26 +189,9 @@ class UnderwaterEnv(gym.Env):
     def _make_action_space(self):
         return spaces.Discrete(4)
 
-    def _throttles(self, action) -> tuple[float, float, float]:
-        """Check a discrete action and return the throttles (right, bottom, left) it sets."""
-        if isinstance(action, np.ndarray):
-            if action.size != 1:
-                raise ValueError(f"Underwater action must be a single integer in 0..3, got an array of shape {action.shape}")
-            action = action.reshape(()).item()
-        if isinstance(action, (bool, np.bool_)):
-            raise ValueError(f"Underwater action must be an integer in 0..3, got the boolean {action!r}")
-        if isinstance(action, (float, np.floating)):
-            if math.isnan(action):
-                raise ValueError("Underwater action is NaN; expected an integer in 0..3")
-            if not float(action).is_integer():
-                raise ValueError(f"Underwater action must be an integer in 0..3, got {action!r}")
-        try:
-            index = int(action)
-        except (TypeError, ValueError):
-            raise ValueError(f"Underwater action must be an integer in 0..3, got {action!r}") from None
-        if not 0 <= index <= 3:
-            raise ValueError(f"Underwater action must be in 0..3 ({', '.join(ACTION_NAMES)}), got {index}")
-        return DISCRETE_THROTTLES[index]
+    def _throttles(self, action: int) -> tuple[float, float, float]:
+        """The throttles (right, bottom, left) that a checked discrete action sets."""
+        return DISCRETE_THROTTLES[action]
 
     # -- episode set-up ---------------------------------------------------------------
     def _reset_state(self):
@@ -247,10 +223,10 @@ class UnderwaterEnv(gym.Env):
         # Called inside space.step on first contact, before the contact is resolved.
         self.landed = True
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
+    def _reset(self, options: dict):
         """Start an episode. ``options={"target_x": 4.0, "current": (0.3, 0.0)}`` sets up a chosen
         scenario; the random draws happen either way, so a seed gives the same rest of the episode."""
-        super().reset(seed=seed)
         c = self.config
         self._reset_state()
         self._build_space()
@@ -264,7 +240,7 @@ class UnderwaterEnv(gym.Env):
         else:
             heading, strength = rng.uniform(-math.pi, math.pi), rng.uniform(0.0, c.current_max_speed)
             self.current = (strength * math.cos(heading), strength * math.sin(heading))
-        x_flag = self._apply_options(options or {}, x_flag)
+        x_flag = self._apply_options(options, x_flag)
         # The flag, and the point where the robot's centre rests when it lands on it.
         self.target = (x_flag, c.robot_height / 2)
         # Waypoints evenly spaced on the line from the drop point to the flag, scattered sideways.
@@ -284,9 +260,6 @@ class UnderwaterEnv(gym.Env):
     def _apply_options(self, options: dict, x_flag: float) -> float:
         """Override the drawn flag position and current from ``reset(options=...)``; returns the flag's x."""
         c = self.config
-        unknown = set(options) - {"target_x", "current"}
-        if unknown:
-            raise ValueError(f"unknown Underwater reset options {sorted(unknown)}; use 'target_x' and/or 'current'")
         if "target_x" in options:
             x_flag = float(options["target_x"])
             if not c.target_margin <= x_flag <= c.world_width - c.target_margin:
@@ -321,7 +294,7 @@ class UnderwaterEnv(gym.Env):
         """Snapshot the body once per step: pymunk attribute reads are the slow part of a step."""
         x, y = self.body.position
         vx, vy = self.body.velocity
-        self._state = (x, y, vx, vy, _wrap(self.body.angle))
+        self._state = (x, y, vx, vy, wrap_angle(self.body.angle))
 
     def _measure(self):
         """(distance to the flag, speed, |tilt|) of the robot at the last snapshot."""
@@ -332,9 +305,7 @@ class UnderwaterEnv(gym.Env):
         c = self.config
         return -(c.k_distance * distance + c.k_velocity * speed + c.k_tilt * tilt)
 
-    def step(self, action):
-        if self.space is None:
-            raise RuntimeError("call reset() before step()")
+    def _step(self, action):
         throttles = self._throttles(action)
         c = self.config
         self.throttles = throttles
@@ -429,20 +400,12 @@ class UnderwaterEnv(gym.Env):
 class UnderwaterContinuousEnv(UnderwaterEnv):
     """The same robot with three throttles ``[right, bottom, left]`` in [0, 1] (for SAC and TD3)."""
 
+    env_name = "UnderwaterContinuous-v0"
+    action_meaning = "throttles [right, bottom, left]"
+
     def _make_action_space(self):
         return spaces.Box(0.0, 1.0, shape=(3,), dtype=np.float32)
 
-    def _throttles(self, action) -> tuple[float, float, float]:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"UnderwaterContinuous action must be 3 throttles in [0, 1], got {action!r}") from None
-        if a.shape != (3,):
-            raise ValueError(f"UnderwaterContinuous action must have shape (3,) [right, bottom, left], got shape {a.shape}")
-        throttles = a.tolist()
-        if not all(math.isfinite(t) for t in throttles):
-            raise ValueError(f"UnderwaterContinuous action contains NaN or inf: {throttles}")
-        if min(throttles) < -1e-6 or max(throttles) > 1.0 + 1e-6:
-            raise ValueError(f"UnderwaterContinuous throttles must lie in [0, 1], got {throttles}")
-        right, bottom, left = (min(max(t, 0.0), 1.0) for t in throttles)  # absorb float32 round-off at the bounds
+    def _throttles(self, action: np.ndarray) -> tuple[float, float, float]:
+        right, bottom, left = action.tolist()  # checked: finite, in [0, 1]
         return right, bottom, left

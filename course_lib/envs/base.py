@@ -1,0 +1,246 @@
+"""What every course env shares: one contract for ``reset`` and ``step``, its config, ``wrap_angle``.
+
+The contract (``CourseEnv``, the base class of GridWorld, Underwater, MobileNav, Stewart and the
+humanoids):
+
+- **Episodes.** ``step()`` before the first ``reset()``, or after the episode ended
+  (terminated or truncated), raises a ``RuntimeError`` that names the env, before anything moves:
+  an extra step would otherwise run physics past the end (the Stewart platform's trajectory
+  runs out, the underwater robot's crash penalty is paid again). A truncation can also come from
+  gymnasium's ``TimeLimit`` outside the env (``gym.make(id, max_episode_steps=...)``), which the
+  env cannot see; ``EpisodeGuard``, put outside it at registration (in place of gymnasium's
+  ``OrderEnforcing``, so a made env has no extra layer), keeps the same contract there.
+  Gymnasium's vector envs reset a finished copy instead of stepping it, so they never trip it.
+- **Reset options.** An option the env does not know is refused with its name and the accepted
+  ones (``reset_options`` lists them), so a typo cannot silently change nothing.
+- **Actions.** Checked the same way everywhere (``check_action``), with an error that names the
+  env, the action space and what was received:
+
+  - a ``Discrete`` action must be an integer in range: a Python or numpy integer, a
+    one-element integer array, or a float with an integer value (``2.0``); a string (``'1'``),
+    a boolean, NaN or ``1.5`` is refused;
+  - a ``Box`` action must be numbers (not strings or booleans) of the space's shape, finite, and
+    inside the bounds. Out-of-range values are refused, not clipped: the course's agents clip
+    their Gaussian samples to the box themselves (``course_lib.agents.policy``), so an action
+    outside it is a bug upstream. Only float32 round-off (1e-6) past a bound is clipped back.
+
+Subclasses write ``_reset(options)`` (after the seeding) and ``_step(action)`` (with the checked
+action) instead of ``reset`` and ``step``. The checks cost well under a microsecond per step.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import RecordConstructorArgs
+
+_TWO_PI = 2.0 * math.pi
+BOUND_TOLERANCE = 1e-6  # float32 round-off allowed past a Box bound (clipped back)
+
+
+def wrap_angle(angle):
+    """Angle(s) in radians wrapped into [-pi, pi): a float for a number, an array for an array."""
+    if isinstance(angle, (int, float)):  # the envs call it every step: plain floats are fastest
+        return (angle + math.pi) % _TWO_PI - math.pi
+    return (np.asarray(angle, dtype=np.float64) + math.pi) % _TWO_PI - math.pi
+
+
+def make_config(config_class, config=None, overrides: dict | None = None):
+    """The config an env constructor was given: ``config`` itself, or ``config_class(**overrides)``.
+
+    Every env takes ``Env(config)`` or ``Env(field=value, ...)``; this is that rule, written once.
+    Both at once, a config of another class, or an unknown field is an error that names the
+    problem (an unknown field also gets the closest field names). The config is validated.
+    """
+    overrides = overrides or {}
+    name = config_class.__name__
+    if config is not None:
+        if overrides:
+            raise ValueError(f"pass either a {name} or keyword overrides, not both (got overrides {sorted(overrides)})")
+        if not isinstance(config, config_class):
+            raise TypeError(f"config must be a {name}, got {type(config).__name__}")
+    else:
+        known = [f.name for f in dataclasses.fields(config_class)]
+        unknown = sorted(set(overrides) - set(known))
+        if unknown:
+            hints = [f"{key!r} (did you mean {', '.join(map(repr, close))}?)" if close else repr(key)
+                     for key in unknown for close in [difflib.get_close_matches(key, known, n=2)]]
+            raise ValueError(f"unknown {name} field(s) {', '.join(hints)}; the fields are {', '.join(known)}")
+        config = config_class(**overrides)
+    config.validate()
+    return config
+
+
+def _number(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else f"{x:g}"
+
+
+def _received(action) -> str:
+    text = repr(action)
+    if len(text) > 80:
+        text = text[:77] + "..."
+    return f"{text} ({type(action).__name__})"
+
+
+def check_action(env_name: str, space: gym.Space, action, meaning: str = "", bounds=None):
+    """``action`` checked against ``space``: an ``int`` for a Discrete space, a float64 array for a Box.
+
+    Raises a ``ValueError`` that names the env, what the space expects and what was received.
+    ``meaning`` (e.g. ``"one force command per leg"``) is added to the message. ``bounds``: the
+    Box's ``uniform_bounds``, when the caller keeps them (computing them costs more than the check).
+    """
+    about = f" ({meaning})" if meaning else ""
+    if isinstance(space, spaces.Discrete):
+        lo, n = int(space.start), int(space.n)
+        expected = f"an integer in {lo}..{lo + n - 1}{about}"
+        value = action
+        if isinstance(value, np.ndarray):
+            if value.size != 1:
+                raise ValueError(f"{env_name} action must be a single integer, {expected}; "
+                                 f"got an array of shape {value.shape}")
+            value = value.reshape(()).item()
+        if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+            index = int(value)
+        elif isinstance(value, (float, np.floating)):
+            if math.isnan(value):
+                raise ValueError(f"{env_name} action is NaN; expected {expected}")
+            if not float(value).is_integer():
+                raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
+            index = int(value)
+        else:
+            raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
+        if not lo <= index < lo + n:
+            raise ValueError(f"{env_name} action must be {expected}, got {index} (out of range)")
+        return index
+    if isinstance(space, spaces.Box):
+        a = None if isinstance(action, (str, bytes)) else np.asarray(action)
+        if a is None or a.dtype.kind not in "iuf":
+            raise ValueError(f"{env_name} action must be numbers of shape {space.shape}{about}, "
+                             f"got {_received(action)}")
+        if a.shape != space.shape:
+            raise ValueError(f"{env_name} action must have shape {space.shape}{about}, got shape {a.shape}")
+        a = a.astype(np.float64)
+        low, high = bounds if bounds is not None else uniform_bounds(space)
+        if low is not None and all(low <= v <= high for v in a.ravel().tolist()):  # the common case, fast
+            return a
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{env_name} action contains NaN or inf (it must be finite): {a}")
+        lo_arr, hi_arr = space.low.astype(np.float64), space.high.astype(np.float64)
+        if np.all(a >= lo_arr - BOUND_TOLERANCE) and np.all(a <= hi_arr + BOUND_TOLERANCE):
+            return np.clip(a, lo_arr, hi_arr)  # round-off at a bound
+        where = f"[{_number(low)}, {_number(high)}]" if low is not None else f"[{space.low}, {space.high}]"
+        raise ValueError(f"{env_name} action must lie in {where}{about}, got {a}")
+    raise TypeError(f"{env_name}: check_action handles Discrete and Box action spaces, not {space}")
+
+
+def uniform_bounds(space: spaces.Box) -> tuple:
+    """(low, high) as floats when every dimension of the Box has the same bounds, else (None, None)."""
+    low, high = space.low, space.high
+    if low.size and np.all(low == low.flat[0]) and np.all(high == high.flat[0]):
+        return float(low.flat[0]), float(high.flat[0])
+    return None, None
+
+
+def _ended_error(env_name: str, how: str | None) -> RuntimeError:
+    if how is None:
+        return RuntimeError(f"{env_name}: step() called before reset(); call reset() first")
+    return RuntimeError(f"{env_name}: step() called after the episode ended ({how}); call reset() first")
+
+
+class CourseEnv(gym.Env):
+    """Base class of the course's envs: the contract of the module docstring, in one place.
+
+    A subclass sets ``env_name`` (its registered id without the namespace, for messages),
+    ``reset_options`` (the option names its ``_reset`` understands) and, optionally,
+    ``action_meaning`` (what an action is, for messages), and writes ``_reset`` and ``_step``.
+    """
+
+    env_name: str = "CourseEnv"
+    reset_options: tuple[str, ...] = ()
+    action_meaning: str = ""
+    _episode_end: str | None = None  # None while an episode runs, else "terminated" / "truncated"
+    _has_reset: bool = False
+    _checked_space = _bounds = None  # the action space and its bounds, kept for check_action
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        obs, info = self._reset(self.check_reset_options(options))
+        self._episode_end, self._has_reset = None, True
+        return obs, info
+
+    def step(self, action):
+        if self._episode_end is not None or not self._has_reset:
+            raise _ended_error(self.env_name, self._episode_end)
+        result = self._step(self._check_action(action))
+        if result[2] or result[3]:
+            self._episode_end = "terminated" if result[2] else "truncated"
+        return result
+
+    def check_reset_options(self, options) -> dict:
+        """``options`` as a dict, refused if it holds a name this env does not accept."""
+        if options is None:
+            return {}
+        if not isinstance(options, dict):
+            raise TypeError(f"{self.env_name}: reset options must be a dict, got {type(options).__name__}")
+        unknown = sorted(set(options) - set(self.reset_options))
+        if unknown:
+            accepted = ", ".join(map(repr, self.reset_options)) or "none"
+            raise ValueError(f"{self.env_name}: unknown reset options {unknown}; the reset options it accepts: "
+                             f"{accepted}")
+        return options
+
+    def _check_action(self, action):
+        space = self.action_space
+        if space is not self._checked_space:
+            self._checked_space = space
+            self._bounds = uniform_bounds(space) if isinstance(space, spaces.Box) else None
+        return check_action(self.env_name, space, action, self.action_meaning, self._bounds)
+
+    def _reset(self, options: dict):
+        raise NotImplementedError
+
+    def _step(self, action):
+        raise NotImplementedError
+
+
+class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
+    """The episode contract outside everything gymnasium puts around a made env (its ``TimeLimit``):
+    ``step()`` before ``reset()`` or after the episode ended raises, naming the env.
+
+    Registered for every course env in place of gymnasium's ``OrderEnforcing``, whose
+    step-before-reset check it includes (``has_reset`` too), so ``gym.make`` adds no layer.
+    """
+
+    def __init__(self, env: gym.Env):
+        RecordConstructorArgs.__init__(self)
+        super().__init__(env)
+        spec = env.spec
+        self._name = spec.id.split("/")[-1] if spec is not None else type(env.unwrapped).__name__
+        self._end: str | None = None
+        self._has_reset = False
+
+    @property
+    def has_reset(self) -> bool:
+        return self._has_reset
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        result = self.env.reset(seed=seed, options=options)
+        self._end, self._has_reset = None, True
+        return result
+
+    def step(self, action):
+        if self._end is not None or not self._has_reset:
+            raise _ended_error(self._name, self._end)
+        result = self.env.step(action)
+        if result[2] or result[3]:
+            self._end = "terminated" if result[2] else "truncated"
+        return result
+
+    def render(self):
+        if not self._has_reset:
+            raise gym.error.ResetNeeded(f"{self._name}: call reset() before render()")
+        return self.env.render()
