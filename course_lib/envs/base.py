@@ -25,7 +25,8 @@ humanoids):
     outside it is a bug upstream. Only float32 round-off (1e-6) past a bound is clipped back.
 
 Subclasses write ``_reset(options)`` (after the seeding) and ``_step(action)`` (with the checked
-action) instead of ``reset`` and ``step``. The checks cost well under a microsecond per step.
+action) instead of ``reset`` and ``step``. The checks cost about a microsecond a step or less, no more than
+the checks each env had before (measured on the five robots).
 """
 from __future__ import annotations
 
@@ -86,55 +87,92 @@ def _received(action) -> str:
     return f"{text} ({type(action).__name__})"
 
 
-def check_action(env_name: str, space: gym.Space, action, meaning: str = "", bounds=None):
-    """``action`` checked against ``space``: an ``int`` for a Discrete space, a float64 array for a Box.
+def action_check(env_name: str, space: gym.Space, meaning: str = ""):
+    """A function that checks one action against ``space`` and returns it as the env uses it:
+    an ``int`` for a Discrete space, a float64 array for a Box.
 
-    Raises a ``ValueError`` that names the env, what the space expects and what was received.
-    ``meaning`` (e.g. ``"one force command per leg"``) is added to the message. ``bounds``: the
-    Box's ``uniform_bounds``, when the caller keeps them (computing them costs more than the check).
+    Built once per action space, because the step loop calls it: the common case costs a few
+    comparisons, and the messages are only written for a bad action. They name the env, what the
+    space expects (``meaning``, e.g. ``"one force command per leg"``, says what an action is) and
+    what was received.
     """
     about = f" ({meaning})" if meaning else ""
     if isinstance(space, spaces.Discrete):
-        lo, n = int(space.start), int(space.n)
-        expected = f"an integer in {lo}..{lo + n - 1}{about}"
-        value = action
-        if isinstance(value, np.ndarray):
-            if value.size != 1:
-                raise ValueError(f"{env_name} action must be a single integer, {expected}; "
-                                 f"got an array of shape {value.shape}")
-            value = value.reshape(()).item()
-        if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
-            index = int(value)
-        elif isinstance(value, (float, np.floating)):
-            if math.isnan(value):
-                raise ValueError(f"{env_name} action is NaN; expected {expected}")
-            if not float(value).is_integer():
-                raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
-            index = int(value)
-        else:
-            raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
-        if not lo <= index < lo + n:
-            raise ValueError(f"{env_name} action must be {expected}, got {index} (out of range)")
-        return index
+        lo, hi = int(space.start), int(space.start) + int(space.n)
+        expected = f"an integer in {lo}..{hi - 1}{about}"
+
+        def check_discrete(action):
+            if isinstance(action, (int, np.integer)) and not isinstance(action, (bool, np.bool_)) and lo <= action < hi:
+                return int(action)
+            return _discrete_index(env_name, expected, lo, hi, action)
+
+        return check_discrete
     if isinstance(space, spaces.Box):
-        a = None if isinstance(action, (str, bytes)) else np.asarray(action)
-        if a is None or a.dtype.kind not in "iuf":
-            raise ValueError(f"{env_name} action must be numbers of shape {space.shape}{about}, "
-                             f"got {_received(action)}")
-        if a.shape != space.shape:
-            raise ValueError(f"{env_name} action must have shape {space.shape}{about}, got shape {a.shape}")
-        a = a.astype(np.float64)
-        low, high = bounds if bounds is not None else uniform_bounds(space)
-        if low is not None and all(low <= v <= high for v in a.ravel().tolist()):  # the common case, fast
-            return a
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{env_name} action contains NaN or inf (it must be finite): {a}")
-        lo_arr, hi_arr = space.low.astype(np.float64), space.high.astype(np.float64)
-        if np.all(a >= lo_arr - BOUND_TOLERANCE) and np.all(a <= hi_arr + BOUND_TOLERANCE):
-            return np.clip(a, lo_arr, hi_arr)  # round-off at a bound
-        where = f"[{_number(low)}, {_number(high)}]" if low is not None else f"[{space.low}, {space.high}]"
-        raise ValueError(f"{env_name} action must lie in {where}{about}, got {a}")
-    raise TypeError(f"{env_name}: check_action handles Discrete and Box action spaces, not {space}")
+        shape, flat = space.shape, len(space.shape) == 1
+        low, high = uniform_bounds(space)
+
+        def check_box(action):
+            a = np.asarray(action)
+            if a.dtype.kind in "iuf" and a.shape == shape:
+                if a.dtype is not _FLOAT64:
+                    a = a.astype(np.float64)
+                values = a.tolist() if flat else a.ravel().tolist()
+                total = sum(values)  # NaN if any value is NaN (min and max would not say)
+                if low is not None and total == total and min(values) >= low and max(values) <= high:
+                    return a
+            return _box_action(env_name, space, about, action)
+
+        return check_box
+    raise TypeError(f"{env_name}: actions are checked for Discrete and Box spaces, not {space}")
+
+
+def check_action(env_name: str, space: gym.Space, action, meaning: str = ""):
+    """One action checked against ``space`` (see ``action_check``, which a step loop should keep)."""
+    return action_check(env_name, space, meaning)(action)
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _discrete_index(env_name: str, expected: str, lo: int, hi: int, action) -> int:
+    """The slow path of a Discrete check: a one-element array, an integer-valued float, or an error."""
+    value = action
+    if isinstance(value, np.ndarray):
+        if value.size != 1:
+            raise ValueError(f"{env_name} action must be a single integer, {expected}; "
+                             f"got an array of shape {value.shape}")
+        value = value.reshape(()).item()
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        index = int(value)
+    elif isinstance(value, (float, np.floating)):
+        if math.isnan(value):
+            raise ValueError(f"{env_name} action is NaN; expected {expected}")
+        if not float(value).is_integer():
+            raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
+        index = int(value)
+    else:
+        raise ValueError(f"{env_name} action must be {expected}, got {_received(action)}")
+    if not lo <= index < hi:
+        raise ValueError(f"{env_name} action must be {expected}, got {index} (out of range)")
+    return index
+
+
+def _box_action(env_name: str, space: spaces.Box, about: str, action) -> np.ndarray:
+    """The slow path of a Box check: round-off past a bound is clipped back, anything else is an error."""
+    a = None if isinstance(action, (str, bytes)) else np.asarray(action)
+    if a is None or a.dtype.kind not in "iuf":
+        raise ValueError(f"{env_name} action must be numbers of shape {space.shape}{about}, got {_received(action)}")
+    if a.shape != space.shape:
+        raise ValueError(f"{env_name} action must have shape {space.shape}{about}, got shape {a.shape}")
+    a = a.astype(np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{env_name} action contains NaN or inf (it must be finite): {a}")
+    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+    if np.all(a >= low - BOUND_TOLERANCE) and np.all(a <= high + BOUND_TOLERANCE):
+        return np.clip(a, low, high)  # float32 round-off at a bound
+    lo, hi = uniform_bounds(space)
+    where = f"[{_number(lo)}, {_number(hi)}]" if lo is not None else f"[{space.low}, {space.high}]"
+    raise ValueError(f"{env_name} action must lie in {where}{about}, got {a}")
 
 
 def uniform_bounds(space: spaces.Box) -> tuple:
@@ -145,8 +183,11 @@ def uniform_bounds(space: spaces.Box) -> tuple:
     return None, None
 
 
-def _ended_error(env_name: str, how: str | None) -> RuntimeError:
-    if how is None:
+_BEFORE_RESET = "before reset"
+
+
+def _ended_error(env_name: str, how: str) -> RuntimeError:
+    if how == _BEFORE_RESET:
         return RuntimeError(f"{env_name}: step() called before reset(); call reset() first")
     return RuntimeError(f"{env_name}: step() called after the episode ended ({how}); call reset() first")
 
@@ -162,20 +203,22 @@ class CourseEnv(gym.Env):
     env_name: str = "CourseEnv"
     reset_options: tuple[str, ...] = ()
     action_meaning: str = ""
-    _episode_end: str | None = None  # None while an episode runs, else "terminated" / "truncated"
-    _has_reset: bool = False
-    _checked_space = _bounds = None  # the action space and its bounds, kept for check_action
+    _episode_end: str | None = _BEFORE_RESET  # None while an episode runs, else how it ended
+    _checked_space = None  # the action space that _action_check was built for
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         obs, info = self._reset(self.check_reset_options(options))
-        self._episode_end, self._has_reset = None, True
+        if self.action_space is not self._checked_space:
+            self._checked_space = self.action_space
+            self._action_check = action_check(self.env_name, self.action_space, self.action_meaning)
+        self._episode_end = None
         return obs, info
 
     def step(self, action):
-        if self._episode_end is not None or not self._has_reset:
+        if self._episode_end is not None:
             raise _ended_error(self.env_name, self._episode_end)
-        result = self._step(self._check_action(action))
+        result = self._step(self._action_check(action))
         if result[2] or result[3]:
             self._episode_end = "terminated" if result[2] else "truncated"
         return result
@@ -192,13 +235,6 @@ class CourseEnv(gym.Env):
             raise ValueError(f"{self.env_name}: unknown reset options {unknown}; the reset options it accepts: "
                              f"{accepted}")
         return options
-
-    def _check_action(self, action):
-        space = self.action_space
-        if space is not self._checked_space:
-            self._checked_space = space
-            self._bounds = uniform_bounds(space) if isinstance(space, spaces.Box) else None
-        return check_action(self.env_name, space, action, self.action_meaning, self._bounds)
 
     def _reset(self, options: dict):
         raise NotImplementedError
@@ -220,20 +256,19 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         super().__init__(env)
         spec = env.spec
         self._name = spec.id.split("/")[-1] if spec is not None else type(env.unwrapped).__name__
-        self._end: str | None = None
-        self._has_reset = False
+        self._end: str | None = _BEFORE_RESET
 
     @property
     def has_reset(self) -> bool:
-        return self._has_reset
+        return self._end != _BEFORE_RESET
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         result = self.env.reset(seed=seed, options=options)
-        self._end, self._has_reset = None, True
+        self._end = None
         return result
 
     def step(self, action):
-        if self._end is not None or not self._has_reset:
+        if self._end is not None:
             raise _ended_error(self._name, self._end)
         result = self.env.step(action)
         if result[2] or result[3]:
@@ -241,6 +276,6 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         return result
 
     def render(self):
-        if not self._has_reset:
+        if not self.has_reset:
             raise gym.error.ResetNeeded(f"{self._name}: call reset() before render()")
         return self.env.render()
