@@ -85,7 +85,7 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
 
     import gymnasium as gym
 
-    from course_lib.envs.wrappers import ProgressCurriculum
+    from course_lib.envs.wrappers import ProgressCurriculum, find_curricula
 
     class Curriculum(gym.Wrapper):
         def set_curriculum_progress(self, progress):
@@ -98,5 +98,5 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
     path = tmp_path / "curriculum.pt"
     experiments.train(exp, total_steps=512, checkpoint=path, progress=False)
     agent, _ = experiments.train(exp, total_steps=768, checkpoint=path, resume=True, progress=False)
-    curriculum = agent.envs.envs[0].get_wrapper_attr("resume_at").__self__
+    (curriculum,) = find_curricula(agent.envs.envs[0])
     assert curriculum.played == 768  # 512 before the interruption + 256 after, not 256 from a restart

@@ -15,6 +15,7 @@ from gymnasium import spaces
 from gymnasium.utils import RecordConstructorArgs
 
 from course_lib.envs.wrappers._checks import mujoco_parts
+from course_lib.envs.wrappers.curriculum import find_progress_follower
 
 
 class GaitClock(gym.Wrapper, RecordConstructorArgs):
@@ -126,15 +127,12 @@ class AssistForce(gym.Wrapper, RecordConstructorArgs):
             raise ValueError("AssistForce needs an env with a forward-velocity command (env.unwrapped.command)")
         self.force, self.gain, self.fade = float(force), float(gain), float(fade)
         self.scale = 1.0
-        try:
-            self._inner_progress = env.get_wrapper_attr("set_curriculum_progress")
-        except AttributeError:
-            self._inner_progress = None
+        self._inner = find_progress_follower(env)  # e.g. the humanoid's walking reward: it follows too
 
     def set_curriculum_progress(self, progress: float) -> None:
         self.scale = max(0.0, 1.0 - progress / self.fade)
-        if self._inner_progress is not None:
-            self._inner_progress(progress)
+        if self._inner is not None:
+            self._inner.set_curriculum_progress(progress)
 
     def step(self, action):
         base = self.env.unwrapped

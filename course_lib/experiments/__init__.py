@@ -182,13 +182,13 @@ def _jsonable(value):
 
 
 def _resume_curricula(agent) -> None:
-    """Tell every ProgressCurriculum in the agent's env copies how far the run had got."""
+    """Tell every step-counted curriculum (``Curriculum``, e.g. ProgressCurriculum) in the agent's
+    env copies how far the run had got."""
+    from course_lib.envs.wrappers import find_curricula
+
     for env in agent.envs.envs:
-        try:
-            resume_at = env.get_wrapper_attr("resume_at")
-        except AttributeError:
-            continue  # no step-counted curriculum in this env
-        resume_at(agent.step // agent.num_envs)
+        for curriculum in find_curricula(env):
+            curriculum.resume_at(agent.step // agent.num_envs)
 
 
 def write_record(checkpoint: os.PathLike, record: dict) -> Path:

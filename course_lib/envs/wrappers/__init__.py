@@ -8,7 +8,8 @@
 - :mod:`.perturbations`: ``DomainRandomization``, ``RandomPushes``, ``FixedPerturbation`` and the
   source's full recipe, ``RandomizationConfig`` / ``domain_randomized`` (7.5).
 - :mod:`.recording`: ``ActionRecorder`` (the actions that reach the robot, to measure smoothness).
-- :mod:`.curriculum`: ``ProgressCurriculum`` (curriculum progress from the steps played).
+- :mod:`.curriculum`: ``ProgressCurriculum`` (curriculum progress from the steps played), the
+  ``Curriculum`` and ``ProgressFollower`` protocols and ``find_curricula`` (typed, not by attribute name).
 - :mod:`.safety`: ``SafetyLayer`` (a force limit and a fallback controller near the limits).
 
 Robot-only wrappers live beside their robot and are re-exported here, so that
@@ -26,7 +27,8 @@ controllers or the experiments: the envs are the bottom layer.
 from __future__ import annotations
 
 from course_lib.envs.wrappers.actions import ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction
-from course_lib.envs.wrappers.curriculum import ProgressCurriculum
+from course_lib.envs.wrappers.curriculum import (Curriculum, ProgressCurriculum, ProgressFollower, env_chain,
+                                                 find_curricula, find_progress_follower)
 from course_lib.envs.wrappers.observation import (ObservationNoise, ObservationNormalization, PreviousAction,
                                                   RunningMeanStd)
 from course_lib.envs.wrappers.perturbations import (DomainRandomization, FixedPerturbation, RandomizationConfig,
@@ -58,9 +60,10 @@ def __dir__():
 
 
 __all__ = [
-    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "CurriculumStage",
-    "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock", "ObservationNoise",
-    "ObservationNormalization", "PreviousAction", "ProgressCurriculum", "RandomPushes", "RandomizationConfig",
-    "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "TrajectoryCurriculum", "domain_randomized",
+    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "Curriculum",
+    "CurriculumStage", "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock",
+    "ObservationNoise", "ObservationNormalization", "PreviousAction", "ProgressCurriculum", "ProgressFollower",
+    "RandomPushes", "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer",
+    "TrajectoryCurriculum", "domain_randomized", "env_chain", "find_curricula", "find_progress_follower",
     "stewart_near_limits", "stewart_safety_layer",
 ]
