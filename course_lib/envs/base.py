@@ -263,7 +263,11 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         return self._end != _BEFORE_RESET
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        result = self.env.reset(seed=seed, options=options)
+        try:
+            result = self.env.reset(seed=seed, options=options)
+        except Exception:
+            _rearm_passive_checker(self.env)
+            raise
         self._end = None
         return result
 
@@ -279,3 +283,14 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         if not self.has_reset:
             raise gym.error.ResetNeeded(f"{self._name}: call reset() before render()")
         return self.env.render()
+
+
+def _rearm_passive_checker(env: gym.Env) -> None:
+    """After a refused first reset (a bad option, say), let gymnasium's ``PassiveEnvChecker`` check
+    the next one: it marks its first reset as checked even when that reset raised, and its first
+    step then fails with a ``TypeError`` from inside gymnasium instead of stepping."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.PassiveEnvChecker) and not env.checked_step and env._previous_data is None:
+            env.checked_reset = False
+        env = env.env
+
