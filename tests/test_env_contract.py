@@ -97,7 +97,10 @@ def test_step_after_termination_is_refused_before_anything_moves(env_id):
 def test_step_after_truncation_is_refused(env_id, limit):
     if limit == "own" and OWN_SHORT_EPISODE[env_id] is None:
         pytest.skip("GridWorld's only limit is the TimeLimit of its registration")
-    env = gym.make(env_id, max_episode_steps=3) if limit == "time_limit" else gym.make(env_id, **OWN_SHORT_EPISODE[env_id])
+    if limit == "time_limit":
+        env = gym.make(env_id, max_episode_steps=3)  # gym.make gives max_episode_steps to gymnasium's TimeLimit
+    else:  # the bare env, built directly: its own limit, no wrapper around it
+        env = type(gym.make(env_id).unwrapped)(**OWN_SHORT_EPISODE[env_id])
     env.reset(seed=0)
     action = quiet_action(env_id, env.action_space)
     ends = [env.step(action)[2:4] for _ in range(3)]
@@ -144,8 +147,15 @@ def test_unknown_reset_options_are_refused_by_name(env_id):
         assert "accepts: none" in str(err.value)
     with pytest.raises(TypeError, match="dict"):
         env.reset(seed=0, options=["trajectory"])
+    with pytest.raises(RuntimeError, match="before reset"):  # no episode runs after a refused reset
+        env.step(quiet_action(env_id, env.action_space))
     env.reset(seed=0, options={})  # no options is fine, and the refused resets left nothing behind:
     env.step(quiet_action(env_id, env.action_space))  # (gymnasium's env checker used to fail here)
+    with pytest.raises(ValueError, match="no_such_option"):  # refused in the middle of an episode:
+        env.reset(options={"no_such_option": 1})
+    for layer in (env, env.unwrapped):  # the episode is over there too, until a reset succeeds
+        with pytest.raises(RuntimeError, match="before reset"):
+            layer.step(quiet_action(env_id, env.action_space))
 
 
 # -- (c) actions ----------------------------------------------------------------------------

@@ -7,6 +7,19 @@ Every env keeps one contract (:mod:`course_lib.envs.base`). ``gym.make`` puts
 ``EpisodeGuard`` outermost, in place of gymnasium's ``OrderEnforcing``: it also refuses a step
 after a truncation by gymnasium's ``TimeLimit`` (``gym.make(id, max_episode_steps=...)``),
 which the env itself cannot see.
+
+The modules:
+
+- ``base``: the contract (``CourseEnv``, ``EpisodeGuard``, ``action_check``), ``make_config``
+  (config or keyword overrides) and ``wrap_angle``, shared by every env;
+- one module per robot: ``gridworld``, ``underwater`` (drawn by ``_underwater_draw``),
+  ``mobile_nav`` (its maps in ``nav_maps``), ``stewart`` (its targets in ``trajectories``),
+  ``humanoid`` (its reward terms in ``humanoid_rewards``);
+- the robot-only wrappers beside their robot: ``stewart_training`` (trajectory curriculum,
+  safety guard), ``humanoid_gait`` (gait clock, helping hand);
+- ``wrappers/``: the wrappers for any robot, one module per theme (all names re-exported there).
+
+Nothing here imports the agents, the controllers or the experiments.
 """
 from __future__ import annotations
 

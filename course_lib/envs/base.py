@@ -12,7 +12,8 @@ humanoids):
   ``OrderEnforcing``, so a made env has no extra layer), keeps the same contract there.
   Gymnasium's vector envs reset a finished copy instead of stepping it, so they never trip it.
 - **Reset options.** An option the env does not know is refused with its name and the accepted
-  ones (``reset_options`` lists them), so a typo cannot silently change nothing.
+  ones (``reset_options`` lists them), so a typo cannot silently change nothing. A refused reset
+  (or one that fails half-way) leaves no episode running: ``step()`` asks for a reset.
 - **Actions.** Checked the same way everywhere (``check_action``), with an error that names the
   env, the action space and what was received:
 
@@ -207,6 +208,7 @@ class CourseEnv(gym.Env):
     _checked_space = None  # the action space that _action_check was built for
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._episode_end = _BEFORE_RESET  # until the reset has finished: a refused reset needs another
         super().reset(seed=seed)
         obs, info = self._reset(self.check_reset_options(options))
         if self.action_space is not self._checked_space:
@@ -263,6 +265,7 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         return self._end != _BEFORE_RESET
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._end = _BEFORE_RESET
         try:
             result = self.env.reset(seed=seed, options=options)
         except Exception:
