@@ -11,7 +11,7 @@ import pytest
 
 import course_lib  # noqa: F401  (registers the ids)
 from course_lib.envs import ENV_IDS
-from course_lib.envs.base import CourseEnv, make_config, wrap_angle
+from course_lib.envs.base import CourseEnv, EpisodeGuard, make_config, wrap_angle
 
 # An episode short enough for a test, through the env's own limit (GridWorld has only the TimeLimit).
 OWN_SHORT_EPISODE = {
@@ -68,6 +68,9 @@ def test_every_registered_env_is_a_course_env():
     for env_id in ENV_IDS:
         env = gym.make(env_id)
         assert isinstance(env.unwrapped, CourseEnv) and env.unwrapped.env_name == name_of(env_id)
+        # gym.make's outermost layer is the guard, in OrderEnforcing's place, and the spec rebuilds it
+        assert isinstance(env, EpisodeGuard) and isinstance(env, gym.wrappers.OrderEnforcing)
+        assert str(gym.make(env.spec)) == str(env)
         env.close()
 
 

@@ -245,24 +245,26 @@ class CourseEnv(gym.Env):
         raise NotImplementedError
 
 
-class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
+class EpisodeGuard(gym.wrappers.OrderEnforcing):
     """The episode contract outside everything gymnasium puts around a made env (its ``TimeLimit``):
     ``step()`` before ``reset()`` or after the episode ended raises, naming the env.
 
-    Registered for every course env in place of gymnasium's ``OrderEnforcing``, whose
-    step-before-reset check it includes (``has_reset`` too), so ``gym.make`` adds no layer.
+    gymnasium's ``OrderEnforcing`` (step or render before reset) with the end of the episode added,
+    registered for every course env in its place, so ``gym.make`` adds no layer and code that
+    looks for an ``OrderEnforcing`` (e.g. to tell gym.make's own wrappers from a training stack)
+    still finds one.
     """
 
     def __init__(self, env: gym.Env):
-        RecordConstructorArgs.__init__(self)
+        RecordConstructorArgs.__init__(self)  # no arguments to record (the registration passes none)
         super().__init__(env)
         spec = env.spec
         self._name = spec.id.split("/")[-1] if spec is not None else type(env.unwrapped).__name__
         self._end: str | None = _BEFORE_RESET
 
-    @property
-    def has_reset(self) -> bool:
-        return self._end != _BEFORE_RESET
+    # The spec lists this wrapper (as the registration does), not OrderEnforcing's order_enforce=True,
+    # so that gym.make(env.spec) builds an EpisodeGuard again.
+    spec = gym.Wrapper.spec
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._end = _BEFORE_RESET
@@ -271,7 +273,7 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         except Exception:
             _rearm_passive_checker(self.env)
             raise
-        self._end = None
+        self._end, self._has_reset = None, True
         return result
 
     def step(self, action):
@@ -281,11 +283,6 @@ class EpisodeGuard(gym.Wrapper, RecordConstructorArgs):
         if result[2] or result[3]:
             self._end = "terminated" if result[2] else "truncated"
         return result
-
-    def render(self):
-        if not self.has_reset:
-            raise gym.error.ResetNeeded(f"{self._name}: call reset() before render()")
-        return self.env.render()
 
 
 def _rearm_passive_checker(env: gym.Env) -> None:
