@@ -8,7 +8,7 @@ PORT ?= 8888
 # Tools the tests start (alembic for nbgrader, jupyter kernels) come from the venv.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: lab test test-fast setup demo release clean
+.PHONY: lab test test-fast setup demo release clean git-filter
 
 setup: $(STAMP)
 
@@ -18,7 +18,18 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet "torch==2.13.0"
 	$(BIN)/python -m pip install --quiet -e ".[test]"
+	@$(MAKE) --no-print-directory git-filter
 	@touch $(STAMP)
+
+# JupyterLab saves outputs into the notebooks; nbstripout, as a git filter, keeps them out of
+# commits (and out of `git diff`); --keep-id keeps the cell ids nbgrader's release relies on. Only in a
+# git checkout: an unpacked archive has nothing to filter.
+git-filter:
+	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then \
+		$(BIN)/nbstripout --install --attributes .gitattributes && \
+		git config filter.nbstripout.clean "'$(abspath $(BIN))/python' -m nbstripout --keep-id" && \
+		echo "nbstripout: notebooks are committed without outputs"; \
+	else echo "nbstripout: not a git checkout, no filter installed"; fi
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(PORT) $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
