@@ -86,3 +86,30 @@ def test_bad_settings_are_rejected():
     panel = LivePanel(make_env, tiny_sac, episode_steps=5, background=False)
     with pytest.raises(ValueError, match="episodes"):
         panel.train(episodes=0)
+
+
+def test_stop_ends_training_at_the_end_of_the_current_episode():
+    """Stop clicked while the second episode learns: training ends when that episode is shown,
+    and the status and the readout count the same episodes."""
+    panel = None
+
+    def agent_that_gets_stopped(make):
+        agent = tiny_sac(make)
+        learn = agent.learn
+
+        def learn_and_click_stop(total_steps, **kwargs):
+            if total_steps == 2 * EPISODE:  # the second episode is under way
+                panel.train_button.click()  # the button reads Stop while training runs
+            return learn(total_steps, **kwargs)
+
+        agent.learn = learn_and_click_stop
+        return agent
+
+    panel = LivePanel(make_env, agent_that_gets_stopped, episode_steps=EPISODE, train_episodes=10, background=True)
+    panel.train_button.click()
+    panel._thread.join(timeout=120)
+    assert not panel.running
+    assert panel.agent.step == 2 * EPISODE, "the episode under way when Stop was clicked is the last one"
+    assert panel.history["step"] == [EPISODE, 2 * EPISODE]
+    assert panel.values["episode"] == 2 and "stopped after 2 episodes" in panel.status.value
+    assert panel.train_button.description == "Train" and not panel.train_button.disabled

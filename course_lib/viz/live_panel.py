@@ -9,15 +9,17 @@ them the source's controls and readouts::
 
 - **Train** starts training *from scratch* (a fresh agent, same seed) and runs
   ``train_episodes`` episodes, redrawing after each; while it runs the button reads
-  **Stop** and clicking it ends the run after the current episode.
+  **Stop** and clicking it ends the run at the end of the current episode (the button reads
+  *Stopping...* until then).
 - **Step** advances one episode: the agent learns for one episode's worth of steps
   (``episode_steps``), then the current policy (deterministic) plays one episode on the
   panel's fixed display seed, and that episode is what the view replays.
 - **Speed** is the replay speed of the view (1 = real time, the env's 100 Hz).
 
 The readouts are of the displayed episode: its RMS position error and its return; ``Steps``
-counts the agent's environment steps, ``Episode`` its finished training episodes, ``Best``
-the best displayed return so far (with its error).
+counts the agent's environment steps, ``Episode`` the panel's episodes so far (one per Step, or
+per episode of Train: the count the status line gives when training ends), ``Best`` the best
+displayed return so far (with its error).
 
 The view is a static meshcat page in an iframe (``viz/meshcat_scene.py``), rebuilt after
 each episode, so the panel needs no meshcat server. Everything the buttons do is a method
@@ -108,22 +110,26 @@ class LivePanel:
         self._stop.clear()
         self.reset_agent()
         try:
-            for k in range(episodes):
-                if self._stop.is_set():
-                    self.status.value = f"stopped after {k} episodes"
-                    break
+            for _ in range(episodes):
                 self.step()
-            else:
-                self.status.value = f"trained {episodes} episodes from scratch"
+                if self._stop.is_set():  # checked after each episode: Stop ends the one under way
+                    break
+            shown = len(self.history["step"])  # the count the readout's Episode shows
+            self.status.value = (f"stopped after {shown} episodes" if self._stop.is_set()
+                                 else f"trained {shown} episodes from scratch")
         except Exception as err:  # show it in the panel too: a thread's error is otherwise lost
             self.status.value = f"<b>training failed:</b> {type(err).__name__}: {err}"
             raise
         finally:
             self.train_button.description, self.train_button.button_style = "Train", "success"
+            self.train_button.disabled = False
 
     def stop(self) -> None:
-        """End a running Train after its current episode."""
+        """End a running Train at the end of its current episode (the button says so at once)."""
         self._stop.set()
+        if self.running:
+            self.train_button.description, self.train_button.disabled = "Stopping...", True
+            self.status.value = "stopping at the end of this episode"
 
     @property
     def running(self) -> bool:
@@ -197,7 +203,7 @@ class LivePanel:
         self.curve.value = buf.getvalue()
 
     def _update_readout(self, rms_mm, ret, steps_played=None) -> None:
-        episodes = len(self.agent.log) if self.agent is not None else 0
+        episodes = len(self.history["step"])  # panel episodes (Step or Train), as the status counts them
         steps = self.agent.step if self.agent is not None else 0
         error = "--" if rms_mm is None else f"{rms_mm:.1f} mm"
         if steps_played is not None:  # the episode ended early: the platform fell or left the workspace
