@@ -55,7 +55,5 @@ def test_committed_without_outputs(path):
 
 @pytest.mark.parametrize("path", sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")), ids=lambda p: p.name)
 def test_chapters_end_with_a_quiz(path):
-    if path.name.startswith("00_"):
-        return
     source = "\n".join(c.source for c in committed(path).cells)
-    assert "QuickCheck" in source, f"{path.name} has no quick-check quiz"
+    assert f'quiz("{path.name[:2]}")' in source, f"{path.name} has no quick-check quiz"

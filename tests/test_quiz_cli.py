@@ -1,10 +1,16 @@
 """The quick-check quiz and the headless demo."""
+import collections
 import subprocess
 import sys
+from pathlib import Path
 
+import nbformat
 import pytest
 
-from course_lib.viz.quiz import Question, QuickCheck
+from course_lib.viz import quiz as quiz_module
+from course_lib.viz.quiz import Question, QuickCheck, load
+
+CHAPTERS = sorted(p.name[:2] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 
 
 def test_quiz_tells_right_from_wrong():
@@ -14,6 +20,50 @@ def test_quiz_tells_right_from_wrong():
     assert quiz.answer(0, 1) is True and "Correct" in quiz._feedback[0].value
     assert quiz.score == 1
     assert quiz.answer(1, 0) and quiz.score == 2
+
+
+def test_every_chapter_has_a_quiz_in_the_package():
+    assert quiz_module.chapters() == CHAPTERS
+    texts = collections.Counter(q.text for ch in CHAPTERS for q in load(ch))
+    assert all(n == 1 for n in texts.values()), [t for t, n in texts.items() if n > 1]
+    assert load(1) == load("01")
+
+
+def test_answer_positions_are_shuffled_with_a_fixed_seed():
+    positions = collections.Counter(q.answer for ch in CHAPTERS for q in load(ch))
+    total = sum(positions.values())
+    assert len(positions) >= 3 and max(positions.values()) < 0.6 * total, positions  # not all option 1
+    assert [q.options for q in load("05")] == [q.options for q in load("05")]  # same order every time
+    for ch in CHAPTERS:
+        for q in load(ch):  # the explanation follows its right option through the shuffle
+            assert q.check(q.answer)[0] and not q.check((q.answer + 1) % len(q.options))[0]
+
+
+def test_the_chapter_score_is_shown():
+    check = QuickCheck(load("04"), show=False)
+    n = len(check.questions)
+    assert f"Score: 0 / {n}" in check.score_line.value
+    wrong = (check.questions[0].answer + 1) % len(check.questions[0].options)
+    check.answer(0, wrong)
+    check.answer(0, check.questions[0].answer)
+    check.answer(1, check.questions[1].answer)
+    assert check.score == 2
+    assert f"Score: 2 / {n}" in check.score_line.value and f"1 / {n} at the first try" in check.score_line.value
+
+
+def test_quiz_cell_prints_no_stray_line(capsys):
+    assert quiz_module.quiz("00") is None
+    assert "QuickCheck at 0x" not in capsys.readouterr().out
+    with pytest.raises(ValueError, match="no quiz for chapter"):
+        load("99")
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_notebook_loads_its_quiz_and_holds_no_answers(chapter):
+    path = next((Path(__file__).resolve().parents[1] / "notebooks").glob(f"{chapter}_*.ipynb"))
+    source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
+    assert f'quiz("{chapter}")' in source, f"{path.name} does not end with its quick check"
+    assert "Question(" not in source and "answer=" not in source, f"{path.name} still holds quiz answers"
 
 
 def test_quiz_refuses_bad_questions():

@@ -1,19 +1,25 @@
 """Quick-check quizzes: multiple-choice questions as ipywidgets that tell right from wrong.
 
-Every chapter ends with one, written in a line or two::
+Every chapter ends with one::
 
-    from course_lib.viz.quiz import Question, QuickCheck
-    QuickCheck([
-        Question("What does gamma trade off?", ["speed vs accuracy", "now vs later"], answer=1,
-                 explain="gamma < 1 makes a reward k steps away worth gamma**k of one now."),
-    ])
+    from course_lib.viz.quiz import quiz
+    quiz("01")
 
-The grading logic (``Question.check``) is plain Python, so tests and headless runs can
-answer without a browser: ``quiz.answer(0, 1)`` picks option 1 of question 0.
+The questions live in ``course_lib/quizzes/<chapter>.json`` (text, options, the index of the right
+option, an explanation shown once it is found), not in the notebook, so the answer is not in the
+cell above the widget. Each question's options are shuffled with a fixed seed (the chapter and the
+question's number): the same order for everyone, every time, and the right one anywhere.
+
+The grading logic (``Question.check``) is plain Python, so tests and headless runs can answer
+without a browser: ``check = QuickCheck(load("01"), show=False); check.answer(0, 1)`` picks option 1
+of question 0.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+import random
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import ipywidgets as widgets
 from IPython.display import display
@@ -43,8 +49,39 @@ class Question:
         return False, "❌ Not quite. Think again, or read the section above once more."
 
 
+QUIZ_DIR = Path(__file__).resolve().parents[1] / "quizzes"
+
+
+def chapters() -> list[str]:
+    """The chapters that have a quiz ("00", "01", ...)."""
+    return sorted(p.stem for p in QUIZ_DIR.glob("*.json"))
+
+
+def shuffled(question: Question, seed: str) -> Question:
+    """The question with its options in a fixed random order (``seed``), the answer index following."""
+    order = list(range(len(question.options)))
+    random.Random(seed).shuffle(order)
+    return replace(question, options=[question.options[k] for k in order], answer=order.index(question.answer))
+
+
+def load(chapter: str | int) -> list[Question]:
+    """The questions of a chapter (``"01"`` or ``1``), options shuffled with a fixed seed."""
+    chapter = f"{int(chapter):02d}" if str(chapter).isdigit() else str(chapter)
+    path = QUIZ_DIR / f"{chapter}.json"
+    if not path.exists():
+        raise ValueError(f"no quiz for chapter {chapter!r}; chapters with a quiz: {', '.join(chapters())}")
+    data = json.loads(path.read_text(encoding="utf-8"))
+    return [shuffled(Question(**q), f"{chapter}:{i}") for i, q in enumerate(data["questions"])]
+
+
+def quiz(chapter: str | int) -> None:
+    """Show the chapter's quick check. Returns nothing, so that the cell prints no stray line."""
+    QuickCheck(load(chapter), title=f"Quick check: chapter {int(chapter):02d}" if str(chapter).isdigit() else "Quick check")
+
+
 class QuickCheck:
-    """A list of questions, each with its options, a Check button and a feedback line."""
+    """A list of questions, each with its options, a Check button and a feedback line, and the
+    chapter's score below them."""
 
     def __init__(self, questions: list[Question], title: str = "Quick check", show: bool = True):
         self.questions = list(questions)
@@ -61,16 +98,27 @@ class QuickCheck:
             self._feedback.append(feedback)
             rows.append(widgets.VBox([widgets.HTML(f"<b>Q{i + 1}.</b> {q.text}"), choice,
                                       widgets.HBox([button, feedback])]))
-        self.widget = widgets.VBox(rows)
         self.results: list[bool | None] = [None] * len(self.questions)
+        self.first_try: list[bool | None] = [None] * len(self.questions)  # right at the first Check?
+        self.score_line = widgets.HTML(self._score_text())
+        self.widget = widgets.VBox(rows + [self.score_line])
         if show:
             display(self.widget)
 
     def _grade(self, i: int) -> bool:
         right, message = self.questions[i].check(self._choices[i].value)
         self._feedback[i].value = message
-        self.results[i] = right
+        if self._choices[i].value is not None:
+            self.results[i] = right
+            if self.first_try[i] is None:
+                self.first_try[i] = right
+        self.score_line.value = self._score_text()
         return right
+
+    def _score_text(self) -> str:
+        n, found = len(self.questions), sum(bool(r) for r in self.results)
+        first = sum(bool(r) for r in self.first_try)
+        return f"<b>Score: {found} / {n}</b> found, {first} / {n} at the first try"
 
     def answer(self, i: int, choice: int) -> bool:
         """Pick option ``choice`` of question ``i`` and press Check, as a student would."""
@@ -80,4 +128,8 @@ class QuickCheck:
 
     @property
     def score(self) -> int:
+        """Questions answered right so far (after any number of tries)."""
         return sum(bool(r) for r in self.results)
+
+    def _ipython_display_(self):
+        display(self.widget)
