@@ -8,7 +8,7 @@ PORT ?= 8888
 # Tools the tests start (alembic for nbgrader, jupyter kernels) come from the venv.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: lab test test-fast setup demo release clean git-filter
+.PHONY: lab teach test test-fast setup demo release clean git-filter
 
 setup: $(STAMP)
 
@@ -31,8 +31,17 @@ git-filter:
 		echo "nbstripout: notebooks are committed without outputs"; \
 	else echo "nbstripout: not a git checkout, no filter installed"; fi
 
+# JupyterLab on the repository, opening chapter 00; notebooks/ holds the chapters, exercises/ the
+# graded assignments. The student's view: nbgrader's instructor tools are off (.jupyter-student/).
+LAB_ARGS = --notebook-dir=. --LabApp.default_url=/lab/tree/notebooks/00_welcome.ipynb \
+	--ip=127.0.0.1 --port=$(PORT) $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
+
 lab: $(STAMP)
-	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(PORT) $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
+	JUPYTER_CONFIG_PATH="$(CURDIR)/.jupyter-student" $(BIN)/jupyter lab $(LAB_ARGS)
+
+# The same with nbgrader's Formgrader, Create Assignment and course tools (docs/teaching.md).
+teach: $(STAMP)
+	$(BIN)/jupyter lab $(LAB_ARGS)
 
 # Every test: unit and integration tests, then every notebook and solution run top to
 # bottom on a fresh kernel, with COURSE_QUICK=1 shrinking the long budgets.
