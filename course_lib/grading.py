@@ -102,11 +102,17 @@ FORBIDDEN_ATTRIBUTES = ("__dict__", "__globals__", "__code__", "__builtins__", "
                         "__kwdefaults__", "__setattr__", "__delattr__", "__getattribute__", "__loader__", "__spec__")
 
 
+# Magics a student may use freely (they time code or set up plots); the body of a timed cell is
+# still checked. Every other magic or shell escape becomes a `get_ipython()` call, which is refused.
+PLOT_MAGICS = re.compile(r"^\s*%(matplotlib|config InlineBackend)\b.*$", re.M)
+TIMING_MAGICS = re.compile(r"^(\s*)%{1,2}time(?:it)?\b((\s+-\w+(\s+\d+)?)*)[ \t]?", re.M)  # the timed code stays
+
+
 def _ipython_to_python(source: str) -> str:
     """Magics (``%run``, ``!cmd``) become the ``get_ipython()`` calls they stand for."""
     from IPython.core.inputtransformer2 import TransformerManager
 
-    return TransformerManager().transform_cell(source)
+    return TransformerManager().transform_cell(TIMING_MAGICS.sub(r"\1", PLOT_MAGICS.sub("", source)))
 
 
 def _root_name(node):

@@ -267,6 +267,10 @@ def test_answer_rules():
         "def q_value(q, obs, act):\n    return 0": "q_value",
         "import sys": "sys",
         "%run cheat.py": "get_ipython",
+        "%%time\nnp.allclose = 1": "np.allclose",
+        "%time np.allclose = 1": "np.allclose",
+        "%timeit -n 1 np.isclose = 1": "np.isclose",
+        "!cp cheat.py .": "get_ipython",
         "f = np.allclose.__globals__": "__globals__",
         "def f():\n    global np\n    np = 1": "global",
     }
@@ -279,6 +283,8 @@ def test_answer_rules():
         "def fill(out):\n    out[:] = 0",
         "def f(x):\n    with torch.no_grad():\n        y = x * 2\n    return y",
         "def broken(:",  # does not parse, so it never runs
+        "%matplotlib inline\n%timeit sum(range(10))",
+        "%%time\nx = sum(range(10))",
     ]
     for source in accepted:
         assert grading.answer_problems(source, protected) == [], source
