@@ -269,7 +269,8 @@ def main(argv=None) -> int:
     p.add_argument("--task", default=None, help="the variant, as for train")
     p.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,7 (default 0)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2",
-                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10)")
+                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10; "
+                        "an env setting: env.tau=0.1,0.3)")
     p.add_argument("--steps", type=int, default=None, help="training budget per trial (default: the experiment's)")
     p.add_argument("--checkpoint-every", type=int, default=None, help="steps between checkpoints (default: a tenth)")
     p.add_argument("--name", default=None, help="the sweep's name and folder under --root (default: the experiment's)")

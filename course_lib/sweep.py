@@ -10,8 +10,14 @@ or from Python (a notebook, a benchmark)::
 
     from course_lib import experiments, sweep
     result = sweep.run(experiments.get("mobilenav", "ppo"), seeds=[0, 1, 2], settings={"learning_rate": [1e-4, 3e-4]})
+    exp = experiments.get("mobilenav", "ppo")                # env settings too: the reward's threshold tau
+    result = sweep.run(exp, seeds=[0, 1], settings=sweep.parse_settings(exp, ["env.tau=0.1,0.3"]))
     result = sweep.load("runs/sweeps/mobilenav_ppo")          # what the sweep wrote, read back
 
+- ``--set`` names a field of the agent's config (``learning_rate``, nested ``sil.updates_per_rollout``)
+  or, written ``env.<field>``, of the env's config dataclass (``env.tau`` is ``MobileNavConfig.tau``),
+  which the trial applies to a copy of the experiment's ``env_kwargs``. Keys and values are checked
+  before any trial starts.
 - Trial ``<settings>-seed<k>`` trains in ``runs/sweeps/<sweep name>/<trial name>/`` (``run.pt``,
   ``policy.pt``, ``policy.json`` as ``train`` writes them, and the sweep's ``trial.json``).
 - Running the same sweep again skips the finished trials and resumes the interrupted ones from
@@ -27,6 +33,7 @@ or from Python (a notebook, a benchmark)::
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import itertools
 import json
 import math
@@ -44,6 +51,7 @@ import numpy as np
 RESULT_FILE = "sweep.json"
 TRIAL_FILE = "trial.json"
 NOT_METRICS = {"seed", "requested_steps"}  # numeric record fields that are not outcomes
+ENV_PREFIX = "env."  # --set env.tau=0.1,0.3: a field of the env's config, applied to the experiment's env_kwargs
 
 
 class SweepError(ValueError):
@@ -112,34 +120,74 @@ def _type_name(kind) -> str:
     return getattr(kind, "__name__", None) or str(kind).replace("typing.", "")
 
 
-def _lookup(config, key: str):
+def _lookup(config, key: str, prefix: str = ""):
     """(the dataclass holding ``key``, its field name, its type); dotted keys reach nested configs
-    (``sil.updates_per_rollout``)."""
+    (``sil.updates_per_rollout``). ``prefix`` is what the user wrote before ``key`` (``env.``, ``sil.``)."""
     head, _, rest = key.partition(".")
     fields = _field_types(config)
     if head not in fields or head in ("seed",):
         hint = "; set seeds with --seeds" if head == "seed" else ""
-        valid = ", ".join(sorted(k for k in fields if k != "seed"))
-        raise SweepError(f"--set {key}: {type(config).__name__} has no field {head!r}{hint}; valid keys: {valid}")
+        valid = ", ".join(prefix + k for k in sorted(fields) if k != "seed")
+        more = "" if prefix else f"; an env setting is written {ENV_PREFIX}<field>"
+        raise SweepError(f"--set {prefix}{key}: {type(config).__name__} has no field {head!r}{hint}; "
+                         f"valid keys: {valid}{more}")
     if not rest:
         return config, head, fields[head]
     inner = getattr(config, head)
     if not dataclasses.is_dataclass(inner):
-        raise SweepError(f"--set {key}: {type(config).__name__}.{head} is {inner!r} in this experiment, "
+        raise SweepError(f"--set {prefix}{key}: {type(config).__name__}.{head} is {inner!r} in this experiment, "
                          f"not a config with fields")
-    return _lookup(inner, rest)
+    return _lookup(inner, rest, f"{prefix}{head}.")
 
 
-def parse_settings(config, items) -> dict[str, list]:
-    """``["learning_rate=1e-4,3e-4"]`` -> ``{"learning_rate": [1e-4, 3e-4]}``, each value parsed to
-    the type of ``config``'s field; a :class:`SweepError` names an unknown key or a bad value."""
+def env_config(exp):
+    """The config dataclass ``exp``'s env is built from, filled in with ``exp.env_kwargs``: the
+    type that the env class's ``__init__`` takes as ``config`` (``MobileNavConfig`` for MobileNav).
+    The ``env.<field>`` settings are checked against its fields and by its ``validate()``."""
+    import gymnasium as gym
+
+    spec = gym.spec(exp.env_id)
+    cls = spec.entry_point
+    if isinstance(cls, str):
+        module, _, attr = cls.partition(":")
+        cls = getattr(importlib.import_module(module), attr)
+    hint = typing.get_type_hints(cls.__init__).get("config")
+    kind = next((k for k in (typing.get_args(hint) or (hint,)) if dataclasses.is_dataclass(k)), None)
+    if kind is None:
+        raise SweepError(f"--set {ENV_PREFIX}...: {exp.env_id} is not built from a config dataclass, so it has no "
+                         "env settings to sweep")
+    try:
+        return kind(**{**spec.kwargs, **exp.env_kwargs})
+    except TypeError as err:
+        raise SweepError(f"{exp.name}'s env_kwargs do not fit {kind.__name__}: {err}") from None
+
+
+def _holder(target, key: str):
+    """(the config a --set key names a field of, the key inside it, the prefix the user wrote):
+    ``env.<field>`` is the env's config, any other key the agent's. ``target`` is an Experiment
+    or, for agent settings alone, an agent config."""
+    is_exp = hasattr(target, "env_id")
+    if key.startswith(ENV_PREFIX):
+        if not is_exp:
+            raise SweepError(f"--set {key}: env settings need the experiment, not only its agent config")
+        return env_config(target), key[len(ENV_PREFIX):], ENV_PREFIX
+    return (target.config if is_exp else target), key, ""
+
+
+def parse_settings(target, items) -> dict[str, list]:
+    """``["learning_rate=1e-4,3e-4", "env.tau=0.1,0.3"]`` -> ``{"learning_rate": [1e-4, 3e-4],
+    "env.tau": [0.1, 0.3]}``, each value parsed to the type of its field: an agent config field of
+    ``target`` (an Experiment, or an agent config alone), or with ``env.`` a field of the env's
+    config (:func:`env_config`). A :class:`SweepError` names an unknown key (and the valid ones)
+    or a bad value."""
     settings = {}
     for item in items or ():
         key, eq, values = item.partition("=")
         key = key.strip()
         if not eq or not key or not values:
             raise SweepError(f"bad --set {item!r}: write key=value1,value2")
-        _, _, kind = _lookup(config, key)
+        config, inner, prefix = _holder(target, key)
+        _, _, kind = _lookup(config, inner, prefix)
         settings[key] = [_parse_value(v.strip(), kind, key) for v in values.split(",")]
     return settings
 
@@ -156,6 +204,18 @@ def with_settings(config, settings: dict):
     for head, inner in nested.items():
         updates[head] = with_settings(getattr(config, head), inner)
     return dataclasses.replace(config, **updates)
+
+
+def apply(exp, settings: dict):
+    """A copy of ``exp`` with one trial's settings: the agent's fields on a copy of its config, the
+    ``env.<field>`` ones on a copy of its ``env_kwargs`` (the experiment itself is left alone)."""
+    agent = {k: v for k, v in settings.items() if not k.startswith(ENV_PREFIX)}
+    env = {k[len(ENV_PREFIX):]: v for k, v in settings.items() if k.startswith(ENV_PREFIX)}
+    changes = {"config": with_settings(exp.config, agent)}
+    if env:
+        changed = with_settings(env_config(exp), env)  # nested keys (env.reward.w) replace the whole inner config
+        changes["env_kwargs"] = {**exp.env_kwargs, **{h: getattr(changed, h) for h in {k.partition(".")[0] for k in env}}}
+    return dataclasses.replace(exp, **changes)
 
 
 def _format(value) -> str:
@@ -182,13 +242,17 @@ def trials(seeds, settings: dict | None = None) -> list[dict]:
 
 
 def check(exp, grid: list[dict], cpus_per_trial: int | None = None) -> None:
-    """Build every trial's config and validate it, so that a bad value stops the sweep before
-    any trial starts (e.g. ``learning_rate=-1``)."""
+    """Build every trial's agent config (and env config, where it sets env fields) and validate
+    them, so that a bad value stops the sweep before any trial starts (``learning_rate=-1``,
+    ``env.tau=2``)."""
     for trial in grid:
-        config = with_settings(exp.config, trial["settings"])
         try:
+            trial_exp = apply(exp, trial["settings"])  # agent configs validate when they are built
+            config = trial_exp.config
             config.validate()
-        except ValueError as err:
+            if any(k.startswith(ENV_PREFIX) for k in trial["settings"]):
+                env_config(trial_exp).validate()
+        except (ValueError, TypeError) as err:
             raise SweepError(f"trial {trial['name']}: {err}") from None
         if cpus_per_trial and (config.torch_threads or 0) > cpus_per_trial:
             raise SweepError(f"trial {trial['name']} trains with torch_threads={config.torch_threads} on "
@@ -217,7 +281,7 @@ def run_trial(exp, trial: dict, run_dir: str, steps: int, checkpoint_every: int 
     try:
         run_dir = Path(run_dir)
         resume = (run_dir / experiments.RUN_FILE).exists()
-        trial_exp = dataclasses.replace(exp, config=with_settings(exp.config, trial["settings"]))
+        trial_exp = apply(exp, trial["settings"])
         on_iteration = _combine(callback, getattr(hooks, "callback", None), trial, run_dir)
         started, start = time.time(), time.perf_counter()
         if hasattr(hooks, "start"):
@@ -532,7 +596,7 @@ def main(args, exp) -> int:
     ``course_lib/cli.py``)."""
     try:
         seeds = parse_seeds(args.seeds)
-        settings = parse_settings(exp.config, args.set)
+        settings = parse_settings(exp, args.set)
         result = run(exp, seeds, settings, name=args.name, steps=args.steps, root=args.root,
                      checkpoint_every=args.checkpoint_every, address=args.address,
                      cpus_per_trial=args.cpus_per_trial, use_ray=False if args.no_ray else None, out=args.out,

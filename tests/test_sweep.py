@@ -54,6 +54,43 @@ def test_nested_settings_reach_the_sil_config():
     assert config.sil.updates_per_rollout == 10  # the experiment's own config is left alone
 
 
+def test_env_settings_are_typed_by_the_env_config_and_applied_to_a_copy():
+    exp = experiments.get("mobilenav", "ppo")
+    settings = sweep.parse_settings(exp, ["env.tau=0.05,0.3", "env.map_index=none,2", "env.maps.n_circles=3x5",
+                                          "learning_rate=1e-3"])
+    assert settings == {"env.tau": [0.05, 0.3], "env.map_index": [None, 2], "env.maps.n_circles": [(3, 5)],
+                        "learning_rate": [1e-3]}
+    trial = sweep.apply(exp, {"env.tau": 0.3, "env.maps.n_circles": (3, 5), "learning_rate": 1e-3})
+    assert trial.env_kwargs["tau"] == 0.3 and trial.env_kwargs["maps"].n_circles == (3, 5)
+    assert trial.env_kwargs["map_set"] == "random" and trial.config.learning_rate == 1e-3
+    assert "tau" not in exp.env_kwargs and "maps" not in exp.env_kwargs  # the registered row is left alone
+    assert exp.config.learning_rate == 3e-4
+    with pytest.raises(sweep.SweepError, match="env settings need the experiment"):
+        sweep.parse_settings(exp.config, ["env.tau=0.1"])
+
+
+class EnvProbe:
+    """Hooks that report the tau of the env the trial really trained in."""
+
+    def metrics(self, agent, trial, run_dir):
+        return {"trained_tau": agent.envs.envs[0].unwrapped.config.tau}
+
+
+def test_a_sweep_over_an_env_setting_trains_and_records_each_value(tmp_path):
+    row = experiments.get("mobilenav", "ppo")
+    exp = experiments.Experiment(**{**vars(row), "config": PPOConfig(seed=0, num_envs=1, n_steps=64, num_minibatches=1,
+                                                                      num_epochs=1, torch_threads=1)})
+    result = sweep.run(exp, [0], sweep.parse_settings(exp, ["env.tau=0.05,0.3"]), steps=64, root=tmp_path,
+                       use_ray=False, hooks=EnvProbe(), progress=False)
+    low, high = result["trials"]
+    assert [low["name"], high["name"]] == ["env.tau=0.05-seed0", "env.tau=0.3-seed0"]
+    assert low["record"]["trained_tau"] == 0.05 and high["record"]["trained_tau"] == 0.3
+    assert low["record"]["env_kwargs"] == {**row.env_kwargs, "tau": 0.05}  # what train recorded
+    assert set(result["groups"]) == {"env.tau=0.05", "env.tau=0.3"}
+    assert result["groups"]["env.tau=0.3"]["settings"] == {"env.tau": 0.3}
+    assert "tau" not in row.env_kwargs
+
+
 def test_statistics_are_the_t_interval_over_seeds():
     trials = [{"group": "g", "seed": s, "settings": {}, "status": "finished", "record": {"ret": r, "seed": s}}
               for s, r in [(0, 1.0), (1, 3.0)]]
@@ -117,6 +154,9 @@ def test_a_trial_gives_the_same_record_and_weights_as_train(tiny, ray_2cpus, tmp
     (["--set", "learnin_rate=1e-4"], "PPOConfig has no field 'learnin_rate'; valid keys: "),
     (["--set", "num_epochs=ten"], "--set num_epochs=ten: expected int"),
     (["--set", "learning_rate=-1"], "learning_rate = -1.0 is invalid"),
+    (["--set", "env.tu=0.1"], "MobileNavConfig has no field 'tu'; valid keys: env.axle_length, "),
+    (["--set", "env.tau=abc"], "--set env.tau=abc: expected float"),
+    (["--set", "env.tau=0.1,2"], "trial env.tau=2-seed0: MobileNavConfig.tau must be in (0, 1], got 2.0"),
     (["--seeds", "0-x"], "bad --seeds '0-x'"),
     (["--robot", "nowhere"], "unknown robot 'nowhere'"),
 ])
