@@ -445,10 +445,12 @@ def _import_ray():
 def _start_ray(ray, address) -> None:
     """Start (or join) Ray. A local instance takes the machine's CPUs; log_to_driver=False keeps the
     progress view clean. Ray gives its processes 30 s to come up, which a busy machine can miss:
-    then it tries once more before giving up."""
+    then it tries once more before giving up. Without an address Ray would join the cluster that
+    ``ray start`` last left in /tmp/ray/ray_current_cluster, and hang where that one is gone:
+    ``"local"`` starts the sweep's own instance, as documented."""
     for attempt in (1, 2):
         try:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            ray.init(address=address or "local", include_dashboard=False, log_to_driver=False)
             return
         except Exception as err:  # noqa: BLE001  (Ray raises a bare Exception on a startup timeout)
             ray.shutdown()
