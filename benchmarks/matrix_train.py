@@ -1,0 +1,169 @@
+"""The robot x algorithm matrix, trained: chosen cells over seeds, each cell one sweep on Ray.
+
+Each cell is a registered experiment (``course_lib/experiments/``), written ``robot:algo`` or
+``robot:algo:task``. Its seeds train as one sweep (``course_lib.sweep``: in parallel on a local
+Ray instance sized to the machine, or on a lab's cluster with ``--address``), each trial the very
+``experiments.train`` run of ``python -m course_lib train``, in
+``runs/sweeps/matrix/<cell>-<steps>/seed<k>/``. When a trial has trained, the sweep's metrics hook
+evaluates its final policy (``policy.pt``) with the course's protocol,
+``experiments.evaluate_checkpoint`` (deterministic policy, ``--episodes`` held-out episodes from
+seed 1000, the cell's evaluation options, e.g. the mobile robot's held-out maps). A rerun skips
+finished trials and resumes interrupted ones::
+
+    python benchmarks/matrix_train.py --cells underwater:ppo,mobilenav:dqn --seeds 0-2 --steps 200000
+    python benchmarks/matrix_train.py --cells humanoid:ppo:stand --seeds 0-4      # the cell's own budget
+
+writes ``benchmarks/results/matrix_train.{json,png}`` (``--out`` names another file); cells
+already in the file and not named again are kept. Per cell (key ``<robot>_<algo>[_<task>]``, the
+experiment's name): ``seeds``, ``steps``, ``wall_clock_s`` (the whole sweep) and
+``train_wall_clock_s`` (each seed's training), ``per_seed`` (each seed's held-out figures) and
+``held_out``: for ``mean_return`` and, where the env reports success, ``success_rate``, the
+values over seeds with their ``mean``, ``std`` (n - 1) and ``ci95`` (95 % t-interval of the
+mean). ``benchmarks/matrix.py``, which collects the matrix from the result files, can read this
+file.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from course_lib import experiments, sweep
+
+RESULTS = Path(__file__).resolve().parent / "results"
+HELD_OUT = ("mean_return", "success_rate")  # the evaluation's figures kept per seed
+
+
+def parse_cells(text: str) -> list[experiments.Experiment]:
+    """``"underwater:ppo,humanoid:ppo:stand"`` -> the registered experiments (ValueError names the known ones)."""
+    cells = []
+    for part in text.split(","):
+        names = part.strip().split(":")
+        if len(names) not in (2, 3) or not all(names):
+            raise ValueError(f"bad cell {part!r}: write robot:algo or robot:algo:task, e.g. underwater:ppo")
+        cells.append(experiments.get(*names))
+    return cells
+
+
+class HeldOut:
+    """Sweep hook: evaluate a trial's final policy (its ``policy.pt``) on held-out episodes."""
+
+    def __init__(self, exp: experiments.Experiment, episodes: int):
+        self.exp, self.episodes = exp, episodes
+
+    def metrics(self, agent, trial, run_dir):
+        exp = sweep.apply(self.exp, trial["settings"])
+        result = experiments.evaluate_checkpoint(exp, checkpoint=Path(run_dir) / experiments.POLICY_FILE,
+                                                 episodes=self.episodes, progress=False)
+        return {f"held_out_{k}": float(getattr(result, k)) for k in HELD_OUT}
+
+
+def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | None) -> dict:
+    """One cell's seeds as one sweep, and its entry in the result file."""
+    result = sweep.run(exp, seeds, steps=steps, name=f"{exp.name}-{steps}", root=experiments.runs_dir() / "sweeps" /
+                       "matrix", hooks=HeldOut(exp, episodes), address=address, metric="held_out_mean_return")
+    finished = sorted((t for t in result["trials"] if t["status"] == "finished" and t["seed"] in seeds),
+                      key=lambda t: t["seed"])
+    failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
+    if failed:
+        print(f"{exp.name}: trials {failed} did not finish; run the same command again to resume them")
+    held_out = {}
+    for key in HELD_OUT:
+        values = [t["record"][f"held_out_{key}"] for t in finished]
+        if values and all(math.isfinite(v) for v in values):  # success_rate is NaN where the env has no success
+            held_out[key] = statistics(values)
+    return {"experiment": exp.name, "robot": exp.robot, "algo": exp.algo, "task": exp.task,
+            "seeds": [t["seed"] for t in finished], "steps": steps,
+            "trained_steps": [t["record"]["total_steps"] for t in finished],
+            "episodes": episodes, "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
+                                          "from 1000, the cell's eval options",
+            "wall_clock_s": result["wall_clock_s"],
+            "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
+            "per_seed": [{"seed": t["seed"], **{k: t["record"][f"held_out_{k}"] for k in HELD_OUT}} for t in finished],
+            "held_out": held_out, "failed": failed, "scheduler": result["scheduler"],
+            "cpus_per_trial": result["cpus_per_trial"], "sweep_dir": os.path.relpath(result["sweep_dir"]),
+            "machine_at_start": result["machine_at_start"], "machine_at_end": result["machine_at_end"],
+            "notes": exp.notes}
+
+
+def statistics(values: list[float]) -> dict:
+    """Mean, standard deviation (n - 1) and 95 % t-interval over seeds, as the sweep gives them."""
+    stats = sweep.summarise([{"group": "g", "seed": i, "settings": {}, "status": "finished", "record": {"v": v}}
+                             for i, v in enumerate(values)])
+    return stats["g"]["metrics"]["v"]
+
+
+def plot(out: dict, path: Path) -> None:
+    """One panel per cell: each seed's held-out return (dots), the mean and its 95 % interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = [c for c in out["cells"].values() if "mean_return" in c["held_out"]]
+    if not cells:
+        return
+    fig, axes = plt.subplots(1, len(cells), figsize=(2.6 * len(cells) + 1, 3.4), squeeze=False)
+    for ax, cell in zip(axes[0], cells):
+        m = cell["held_out"]["mean_return"]
+        ax.scatter(np.zeros(len(m["values"])), m["values"], color="C0", alpha=0.6, label="seeds")
+        ax.errorbar(0, m["mean"], yerr=[[m["mean"] - m["ci95"][0]], [m["ci95"][1] - m["mean"]]], fmt="o", color="C1",
+                    ms=8, capsize=6, label="mean, 95% interval")
+        success = cell["held_out"].get("success_rate")
+        shown = f"\nsuccess {success['mean']:.2f} [{success['ci95'][0]:.2f}, {success['ci95'][1]:.2f}]" if success else ""
+        ax.set(xticks=[], title=f"{cell['experiment']}\n{cell['steps']} steps, {len(cell['seeds'])} seeds{shown}",
+               ylabel="held-out mean return")
+        ax.title.set_fontsize(9)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path.with_suffix(".png"), dpi=100)
+    plt.close(fig)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cells", required=True, help="robot:algo[:task] cells, comma-separated")
+    parser.add_argument("--seeds", default="0-2", help="a range 0-4 or a list 0,2,7 (default 0-2)")
+    parser.add_argument("--steps", type=int, default=None, help="training steps per trial (default: each cell's)")
+    parser.add_argument("--episodes", type=int, default=20, help="held-out evaluation episodes per trial (default 20)")
+    parser.add_argument("--address", default=None, help="a Ray cluster: auto or ray://HOST:10001 (default: local)")
+    parser.add_argument("--out", default="matrix_train.json", help="result file name in benchmarks/results")
+    args = parser.parse_args()
+    try:
+        cells, seeds = parse_cells(args.cells), sweep.parse_seeds(args.seeds)
+        if args.steps is not None and args.steps < 1 or args.episodes < 1:
+            raise ValueError(f"--steps and --episodes must be positive, got {args.steps} and {args.episodes}")
+    except ValueError as err:  # SweepError is a ValueError too
+        parser.error(str(err))
+    path = RESULTS / args.out
+    out = json.loads(path.read_text()) if path.exists() else {}
+    out.update({"benchmark": "benchmarks/matrix_train.py", "what": "robot x algorithm cells trained over seeds "
+                "through course_lib.sweep, each trial's final policy evaluated on held-out episodes"})
+    out.setdefault("cells", {})
+    for exp in cells:
+        steps = args.steps or exp.total_steps
+        print(f"{exp.name}: seeds {seeds}, {steps} steps each", flush=True)
+        try:
+            out["cells"][exp.name] = cell = train_cell(exp, seeds, steps, args.episodes, args.address)
+        except sweep.SweepError as err:
+            print(f"matrix_train: {exp.name}: {err}")
+            return 2
+        out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+        out["machine"] = {**experiments.machine(), "note": "2-core machine shared with other jobs (see load_average)"}
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(out, indent=1))
+        plot(out, path)
+        for key, m in cell["held_out"].items():
+            print(f"{exp.name}: held-out {key} {m['mean']:.3g} +- {m['std']:.3g} (95% [{m['ci95'][0]:.3g}, "
+                  f"{m['ci95'][1]:.3g}], seeds {cell['seeds']}); sweep {cell['wall_clock_s']:.0f} s", flush=True)
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
