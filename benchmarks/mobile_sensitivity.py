@@ -139,6 +139,8 @@ def plot(out: dict, path: Path) -> None:
     axes[0].set(xlabel="Q* (m)", ylabel="APF success", ylim=(0, 1.02), title="APF: influence radius Q*")
     if q.get("values"):
         axes[0].legend()
+    else:
+        axes[0].text(0.5, 0.5, "not measured in this file", ha="center", transform=axes[0].transAxes)
     t = out.get("tau", {})
     if t.get("values"):
         axes[1].plot(t["values"], t["test_success"], "o-", color="C2", label="mean over seeds" if "per_seed" in t else None)
@@ -150,6 +152,8 @@ def plot(out: dict, path: Path) -> None:
     axes[1].axvline(0.1, color="gray", ls=":", lw=1)
     axes[1].set(xlabel="tau (proximity-penalty threshold on max p)", ylabel="PPO held-out success", ylim=(0, 1.02),
                 xscale="log", title=f"PPO: tau ({t.get('budget_steps', '?')} steps, {seeds})")
+    if t.get("per_seed"):
+        axes[1].legend(["mean over seeds, 95% interval; dots: seeds"], fontsize=8)
     fig.suptitle("Figure 4, measured")
     fig.tight_layout()
     fig.savefig(path.with_suffix(".png"), dpi=100)
