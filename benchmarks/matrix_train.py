@@ -81,7 +81,9 @@ def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | 
             "seeds": [t["seed"] for t in finished], "steps": steps,
             "trained_steps": [t["record"]["total_steps"] for t in finished],
             "episodes": episodes, "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
-                                          "from 1000, the cell's eval options",
+                                          "from 1000, the cell's eval options; returns in the units of the cell's env "
+                                          "with its wrappers (a ScaleReward wrapper scales them)",
+            "wrappers": finished[0]["record"]["wrappers"] if finished else None,
             "wall_clock_s": result["wall_clock_s"],
             "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
             "per_seed": [{"seed": t["seed"], **{k: t["record"][f"held_out_{k}"] for k in HELD_OUT}} for t in finished],
