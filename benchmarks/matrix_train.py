@@ -117,7 +117,8 @@ def plot(out: dict, path: Path) -> None:
         ax.errorbar(0, m["mean"], yerr=[[m["mean"] - m["ci95"][0]], [m["ci95"][1] - m["mean"]]], fmt="o", color="C1",
                     ms=8, capsize=6, label="mean, 95% interval")
         success = cell["held_out"].get("success_rate")
-        shown = f"\nsuccess {success['mean']:.2f} [{success['ci95'][0]:.2f}, {success['ci95'][1]:.2f}]" if success else ""
+        lo, hi = success["ci95"] if success else (0, 0)
+        shown = f"\nsuccess {success['mean']:.2f} [{lo:.2f}, {hi:.2f}]" if success else ""
         ax.set(xticks=[], title=f"{cell['experiment']}\n{cell['steps']} steps, {len(cell['seeds'])} seeds{shown}",
                ylabel="held-out mean return")
         ax.title.set_fontsize(9)

@@ -143,7 +143,7 @@ def plot(out: dict, path: Path) -> None:
         axes[0].text(0.5, 0.5, "not measured in this file", ha="center", transform=axes[0].transAxes)
     t = out.get("tau", {})
     if t.get("values"):
-        axes[1].plot(t["values"], t["test_success"], "o-", color="C2", label="mean over seeds" if "per_seed" in t else None)
+        axes[1].plot(t["values"], t["test_success"], "o-", color="C2")
         for value, runs in zip(t["values"], t.get("per_seed", [])):  # through the sweep: every seed's point
             axes[1].scatter([value] * len(runs), list(runs.values()), color="C2", alpha=0.4, s=14)
         for value, (lo, hi) in zip(t["values"], t.get("ci95", [])):
@@ -168,8 +168,8 @@ def main():
     parser.add_argument("--seeds", nargs="+", type=int, default=None, help="with --sweep: seeds (default: --seed)")
     parser.add_argument("--taus", nargs="+", type=float, default=list(TAUS), help=f"tau values (default {TAUS})")
     parser.add_argument("--address", default=None, help="with --sweep: a Ray cluster (auto or ray://HOST:10001)")
-    parser.add_argument("--out", default=None, help="result file name in benchmarks/results (default: "
-                                                    "mobile_sensitivity.json, with --sweep mobile_sensitivity_sweep.json)")
+    parser.add_argument("--out", default=None, help="result file name in benchmarks/results (default: mobile_"
+                                                    "sensitivity.json, with --sweep mobile_sensitivity_sweep.json)")
     args = parser.parse_args()
     if args.seeds and not args.sweep:
         parser.error("--seeds needs --sweep (without it, one --seed)")

@@ -214,7 +214,8 @@ def apply(exp, settings: dict):
     changes = {"config": with_settings(exp.config, agent)}
     if env:
         changed = with_settings(env_config(exp), env)  # nested keys (env.reward.w) replace the whole inner config
-        changes["env_kwargs"] = {**exp.env_kwargs, **{h: getattr(changed, h) for h in {k.partition(".")[0] for k in env}}}
+        heads = {k.partition(".")[0] for k in env}
+        changes["env_kwargs"] = {**exp.env_kwargs, **{h: getattr(changed, h) for h in heads}}
     return dataclasses.replace(exp, **changes)
 
 
