@@ -451,7 +451,9 @@ def _start_ray(ray, address) -> None:
     ``"local"`` starts the sweep's own instance, as documented."""
     for attempt in (1, 2):
         try:
-            ray.init(address=address or "local", include_dashboard=False, log_to_driver=False)
+            # A local instance listens on the loopback address only, not on the machine's network address.
+            local = {"_node_ip_address": "127.0.0.1"} if address in (None, "local") else {}
+            ray.init(address=address or "local", include_dashboard=False, log_to_driver=False, **local)
             return
         except Exception as err:  # noqa: BLE001  (Ray raises a bare Exception on a startup timeout)
             ray.shutdown()

@@ -25,7 +25,8 @@ def ray_2cpus():
     """One local Ray instance of 2 CPUs for the module's tests (its start costs seconds)."""
     ray = pytest.importorskip("ray", reason="Ray is the optional extra: pip install -e '.[cluster]'")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this file
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)  # not a stale `ray start`
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
+             _node_ip_address="127.0.0.1")  # not a stale `ray start`
     yield ray
     ray.shutdown()
 
