@@ -1,4 +1,4 @@
-"""The reference agents (DQN, PPO, PPO+SIL, SAC, TD3) and the shared pieces they are built from.
+"""The reference agents (DQN, REINFORCE, PPO, PPO+SIL, SAC, TD3) and the shared pieces they are built from.
 
     from course_lib.agents import PPO, PPOConfig, SILConfig
     agent = PPO("CartPole-v1", PPOConfig(seed=0))            # an env id, an env instance or a factory
@@ -19,7 +19,8 @@
   returning ``False`` stops training.
 
 Modules: ``networks``, ``buffers``, ``normalizers``, ``logs``, ``checkpoint``, ``policy``,
-``base`` (the shared plumbing) and one per algorithm: ``dqn``, ``ppo``, ``sil``, ``sac``, ``td3``.
+``base`` (the shared plumbing) and one per algorithm: ``dqn``, ``reinforce`` (chapter 05's teaching
+algorithm), ``ppo``, ``sil``, ``sac``, ``td3``.
 Plots of the training log: ``course_lib.viz.curves``.
 """
 from course_lib.agents.base import Agent, AgentConfig, TrainingDiverged
@@ -27,9 +28,11 @@ from course_lib.agents.dqn import DQN, DQNConfig
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.policy import Policy, load_policy
 from course_lib.agents.ppo import PPO, PPOConfig
+from course_lib.agents.reinforce import REINFORCE, REINFORCEConfig
 from course_lib.agents.sac import SAC, SACConfig
 from course_lib.agents.sil import SILConfig
 from course_lib.agents.td3 import TD3, TD3Config
 
-__all__ = ["Agent", "AgentConfig", "DQN", "DQNConfig", "PPO", "PPOConfig", "SAC", "SACConfig", "SILConfig",
+__all__ = ["Agent", "AgentConfig", "DQN", "DQNConfig", "PPO", "PPOConfig", "REINFORCE", "REINFORCEConfig", "SAC",
+           "SACConfig", "SILConfig",
            "TD3", "TD3Config", "TrainingDiverged", "TrainingLog", "Policy", "load_policy"]

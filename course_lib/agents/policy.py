@@ -22,6 +22,7 @@ from course_lib.agents.normalizers import RunningMeanStd
 
 # Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
 ALGORITHMS = {"DQN": "course_lib.agents.dqn:DQN", "PPO": "course_lib.agents.ppo:PPO",
+              "REINFORCE": "course_lib.agents.reinforce:REINFORCE",
               "SAC": "course_lib.agents.sac:SAC", "TD3": "course_lib.agents.td3:TD3"}
 
 
