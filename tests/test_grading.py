@@ -59,6 +59,22 @@ def test_release_holds_no_solutions_or_hidden_tests(path):
             assert "raise NotImplementedError" in cell.source
 
 
+def _manual_points(assignment: str) -> float:
+    """Points of the manually graded answers (written questions): the autograder leaves them to the teacher."""
+    points = 0.0
+    for path in (ROOT / "solutions" / assignment).glob("*.ipynb"):
+        for cell in nbformat.read(path, as_version=4).cells:
+            meta = cell.metadata.get("nbgrader", {})
+            if meta.get("grade") and meta.get("solution") and cell.cell_type == "markdown":
+                points += float(meta.get("points", 0))
+    return points
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_every_assignment_has_a_written_question(assignment):
+    assert _manual_points(assignment) > 0, f"solutions/{assignment} has no manually graded written answer"
+
+
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_autograde_scores_blank_zero_and_solution_full(generated, assignment):
     course, db_url = generated
@@ -67,7 +83,8 @@ def test_autograde_scores_blank_zero_and_solution_full(generated, assignment):
     blank = grading.autograde(course, assignment, "blank_student", course / "exercises" / assignment, db_url)
     assert blank == 0, f"an untouched release scored {blank}/{total}"
     full = grading.autograde(course, assignment, "model_student", course / "solutions" / assignment, db_url)
-    assert full == total, f"the solution scored {full}/{total}"
+    manual = _manual_points(assignment)
+    assert full == total - manual, f"the solution scored {full}/{total}, of which {manual} are graded by hand"
 
 
 def test_a_wrong_answer_loses_its_points(generated, tmp_path):
