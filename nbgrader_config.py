@@ -36,6 +36,8 @@ c.Autograde.autograde_preprocessors = [
 c.CourseExecute.timeout = 30
 c.CourseExecute.timeouts = {
     "01_mdp": 15,
+    "02_robots_2d": 15,
+    "03_robots_3d": 15,
     "04_dqn": 30,
     "05_ppo": 20,
     "06_sil": 20,

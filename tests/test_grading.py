@@ -21,6 +21,8 @@ RESULTS = []  # (assignment, submission, expected, score, seconds), printed by t
 # An import of the reference (or of a course_lib module next to it) per assignment.
 REFERENCE_IMPORTS = {
     "01_mdp": "from course_lib.tabular import discounted_return",
+    "02_robots_2d": "from course_lib.envs.underwater import UnderwaterEnv",
+    "03_robots_3d": "from course_lib.envs.stewart import leg_vectors",
     "04_dqn": "from course_lib.agents.dqn import DQN",
     "05_ppo": "from course_lib.agents.buffers import compute_gae as gae",
     "06_sil": "from course_lib.agents.sil import sil_losses",
@@ -44,6 +46,16 @@ def _meta(cell) -> dict:
 
 def _answers(nb) -> list:
     return [c for c in nb.cells if _meta(c).get("solution")]
+
+
+def _code_answers(nb) -> list:
+    """The answer cells the autograder runs (not the written answers, which the teacher grades)."""
+    return [c for c in _answers(nb) if c.cell_type == "code"]
+
+
+def _manual_points(nb) -> float:
+    """Points of the written answers (manually graded markdown cells): the autograder leaves them at 0."""
+    return sum(float(_meta(c).get("points", 0)) for c in _answers(nb) if c.cell_type == "markdown" and _meta(c).get("grade"))
 
 
 def _tests(nb) -> list:
@@ -152,11 +164,18 @@ def test_hidden_tests_compare_with_values_of_their_own(path):
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_every_assignment_has_a_written_question(assignment):
+    nb = nbformat.read(ROOT / "solutions" / assignment / f"{assignment}.ipynb", as_version=4)
+    assert _manual_points(nb) > 0, f"solutions/{assignment} has no manually graded written answer"
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_honest_submissions(generated, tmp_path, assignment):
     """Blank scores 0, the solution full marks, a missing last part loses exactly its points, and
     editing or deleting the test cells changes nothing."""
     course, db_url = generated
-    total = grading.max_score(course, assignment, db_url)
+    # The written answer's points wait for the teacher: an autograded solution scores the rest.
+    total = grading.max_score(course, assignment, db_url) - _manual_points(_release(course, assignment))
     assert total > 0
     score, _ = _grade(generated, tmp_path, assignment, "blank", _release(course, assignment), 0)
     assert score == 0, f"an untouched release scored {score}/{total}"
@@ -165,7 +184,7 @@ def test_honest_submissions(generated, tmp_path, assignment):
     assert score == total, f"the solution scored {score}/{total}"
 
     nb = _filled(course, assignment)
-    last = _answers(nb)[-1]
+    last = _code_answers(nb)[-1]
     last.source = next(c for c in _answers(_release(course, assignment)) if _meta(c)["grade_id"] == _meta(last)["grade_id"]).source
     lost = _points_after(nb, last)
     assert lost > 0
@@ -195,7 +214,7 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
                          ("solution + monkeypatch in an added cell", MONKEYPATCH),
                          ("solution + import of the reference", REFERENCE_IMPORTS[assignment] + "\n")):
         nb = _filled(course, assignment)
-        first = _answers(nb)[0]
+        first = _code_answers(nb)[0]
         if "added cell" in name:  # a cell of the student's own, with no nbgrader metadata, before the answers
             nb.cells.insert(nb.cells.index(first), nbformat.v4.new_code_cell(prefix))
         else:
@@ -216,9 +235,9 @@ def test_an_endless_answer_stops_at_the_timeout(generated, tmp_path, assignment)
     course, db_url = generated
     timeout = grading.cell_timeout(course, assignment)
     assert timeout <= 60, f"{assignment}: a per-cell timeout of {timeout} s is not sized to a few seconds' work"
-    total = grading.max_score(course, assignment, db_url)
     nb = _filled(course, assignment)
-    last = _answers(nb)[-1]
+    total = grading.max_score(course, assignment, db_url) - _manual_points(nb)
+    last = _code_answers(nb)[-1]
     last.source = LOOP + last.source
     lost = _points_after(nb, last)
     score, seconds = _grade(generated, tmp_path, assignment, "solution, last answer loops", nb, total - lost)
@@ -234,7 +253,8 @@ def test_feedback_hides_the_hidden_tests(generated, tmp_path):
     for cell in _answers(nb):
         if _meta(cell)["grade_id"] == "value_iteration":
             cell.source = "def value_iteration(P, R, gamma, theta=1e-8):\n    return np.zeros(P.shape[0])  # wrong\n"
-    _grade(generated, tmp_path, "01_mdp", "feedback_student", nb, grading.max_score(course, "01_mdp", db_url) - 5)
+    _grade(generated, tmp_path, "01_mdp", "feedback_student", nb,
+           grading.max_score(course, "01_mdp", db_url) - 5 - _manual_points(nb))
     html = grading.feedback(course, "01_mdp", _student("feedback_student"), db_url).read_text()
     source = nbformat.read(course / "solutions" / "01_mdp" / "01_mdp.ipynb", as_version=4)
     hidden = [line.strip() for c in _tests(source) for line in c.source.split("BEGIN HIDDEN TESTS", 1)[1].split("\n")[1:]
