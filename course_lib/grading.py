@@ -384,11 +384,19 @@ class CourseExecute(Execute):
 
     timeouts = Dict(Integer(), help="Per-cell timeout (s) by assignment id; others use `timeout`.").tag(config=True)
 
+    _assignment_timeout: int | None = None
+
     def preprocess(self, nb, resources=None, km=None):
+        # Not `self.timeout = ...`: nbconvert's preprocess re-runs NotebookClient.__init__, which sets
+        # every configured trait (timeout = 30) again. The per-cell lookup below is read at each cell.
         assignment = (resources or {}).get("nbgrader", {}).get("assignment")
-        if assignment in self.timeouts:
-            self.timeout = self.timeouts[assignment]
+        self._assignment_timeout = self.timeouts.get(assignment)
         return super().preprocess(nb, resources, km=km)
+
+    def _get_timeout(self, cell):
+        if self._assignment_timeout is not None:
+            return self._assignment_timeout
+        return super()._get_timeout(cell)
 
 
 class FeedbackWithoutHiddenTests(ClearHiddenTests):
