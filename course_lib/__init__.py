@@ -20,6 +20,7 @@ _LAZY = {
     "controllers": "course_lib.controllers",
     "viz": "course_lib.viz",
     "tabular": "course_lib.tabular",
+    "model_free": "course_lib.model_free",
     "evaluate": "course_lib.evaluate:evaluate",
     "load_policy": "course_lib.agents:load_policy",
 }

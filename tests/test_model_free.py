@@ -118,6 +118,15 @@ def test_sarsa_walks_safe_q_learning_walks_the_edge(cliff):
     assert sarsa.returns[100:].mean() > qlearn.returns[100:].mean() + 5
 
 
+def test_plot_paths_draws_each_path(cliff):
+    from course_lib.viz.value_maps import plot_paths
+
+    path = [cliff.unwrapped.index[cell] for cell in ((3, 0), (2, 0), (2, 1))]
+    ax = plot_paths(cliff, {"a": path, "b": path[:2]})
+    assert len(ax.lines) == 2 and ax.lines[0].get_label() == "a (2 steps)"
+    assert np.allclose(ax.lines[0].get_xdata() - ax.lines[0].get_xdata()[0], [0, 0, 1])
+
+
 def test_expected_sarsa_learns_a_safe_path(cliff):
     w = cliff.unwrapped
     result = mf.expected_sarsa(cliff, 1.0, alpha=0.5, epsilon=0.1, episodes=300, seed=0)

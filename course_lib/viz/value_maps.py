@@ -1,4 +1,4 @@
-"""Plots for tabular MDPs: a value map with the greedy policy's arrows, and convergence."""
+"""Plots for tabular MDPs: a value map with the greedy policy's arrows, paths on the grid, and convergence."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
@@ -32,6 +32,31 @@ def plot_value_map(env, V, policy=None, ax=None, title="State values V(s)", cmap
                         arrowprops=dict(arrowstyle="->", color="white", lw=2))
     ax.set_xticks(range(env.n_cols))
     ax.set_yticks(range(env.n_rows))
+    ax.set_title(title)
+    return ax
+
+
+def plot_paths(env, paths: dict, ax=None, title="Paths on the grid"):
+    """Draw the grid (free cells light, traps red, goal green, walls dark) and one line per path.
+
+    ``paths`` maps a label to a list of states, e.g. ``{"SARSA": model_free.greedy_path(env, policy)}``.
+    """
+    env = getattr(env, "unwrapped", env)
+    colours = {".": (0.92, 0.92, 0.92), "S": (0.78, 0.86, 1.0), "G": (0.35, 0.78, 0.35),
+               "T": (0.86, 0.31, 0.31), "#": (0.24, 0.24, 0.24)}
+    image = np.array([[colours[ch] for ch in row] for row in env.grid])
+    if ax is None:
+        _, ax = plt.subplots(figsize=(0.6 * env.n_cols + 1, 0.6 * env.n_rows + 0.6))
+    ax.imshow(image)
+    for k, (label, states) in enumerate(paths.items()):
+        rows, cols = np.array([env.cells[s] for s in states]).T
+        offset = 0.12 * (k - (len(paths) - 1) / 2)  # side by side where two paths share cells
+        ax.plot(cols + offset, rows + offset, marker="o", lw=2.5, ms=4, label=f"{label} ({len(states) - 1} steps)")
+    ax.set_xticks(np.arange(-0.5, env.n_cols), minor=True)
+    ax.set_yticks(np.arange(-0.5, env.n_rows), minor=True)
+    ax.grid(which="minor", color="white", lw=1)
+    ax.tick_params(which="both", length=0, labelbottom=False, labelleft=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=len(paths), frameon=False)
     ax.set_title(title)
     return ax
 
