@@ -74,3 +74,12 @@ def max_score(root: Path, assignment_id: str, db_url: str) -> float:
 
     with Gradebook(db_url) as gb:
         return float(gb.find_assignment(assignment_id).max_score)
+
+
+def max_auto_score(root: Path, assignment_id: str, db_url: str) -> float:
+    """The points the autograder can give: all but the written answers (markdown cells graded by hand)."""
+    from nbgrader.api import Gradebook
+
+    with Gradebook(db_url) as gb:
+        assignment = gb.find_assignment(assignment_id)
+        return float(assignment.max_score - assignment.max_written_score)

@@ -67,7 +67,8 @@ def test_autograde_scores_blank_zero_and_solution_full(generated, assignment):
     blank = grading.autograde(course, assignment, "blank_student", course / "exercises" / assignment, db_url)
     assert blank == 0, f"an untouched release scored {blank}/{total}"
     full = grading.autograde(course, assignment, "model_student", course / "solutions" / assignment, db_url)
-    assert full == total, f"the solution scored {full}/{total}"
+    auto_total = grading.max_auto_score(course, assignment, db_url)  # written answers wait for the teacher
+    assert full == auto_total, f"the solution scored {full}/{auto_total} autograded points (of {total})"
 
 
 def test_a_wrong_answer_loses_its_points(generated, tmp_path):
@@ -83,3 +84,26 @@ def test_a_wrong_answer_loses_its_points(generated, tmp_path):
     nbformat.write(nb, folder / "01_mdp.ipynb")
     score = grading.autograde(course, "01_mdp", "wrong_student", folder, db_url)
     assert score == grading.max_score(course, "01_mdp", db_url) - 2
+
+
+def test_01b_tie_breaking_and_written_answer(generated, tmp_path):
+    """Assignment 01b: an epsilon-greedy that always breaks ties towards the first action loses exactly
+    its 2 points, and the written answer is left to the teacher (it needs a manual grade)."""
+    course, db_url = generated
+    nb = nbformat.read(course / "solutions" / "01b_model_free" / "01b_model_free.ipynb", as_version=4)
+    for cell in nb.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == "epsilon_greedy":
+            cell.source = ("def epsilon_greedy(q_values, epsilon, rng):\n"
+                           "    if rng.random() < epsilon:\n"
+                           "        return int(rng.integers(len(q_values)))\n"
+                           "    return int(np.argmax(q_values))  # ties always go to the first action")
+    folder = tmp_path / "ties"
+    folder.mkdir()
+    nbformat.write(nb, folder / "01b_model_free.ipynb")
+    score = grading.autograde(course, "01b_model_free", "tie_student", folder, db_url)
+    assert score == grading.max_auto_score(course, "01b_model_free", db_url) - 2
+    from nbgrader.api import Gradebook
+
+    with Gradebook(db_url) as gb:
+        written = gb.find_grade("written_answer", "01b_model_free", "01b_model_free", "tie_student")
+        assert written.needs_manual_grade and written.max_score == 2
