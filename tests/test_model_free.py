@@ -157,6 +157,12 @@ def test_prediction_same_seed_same_result(grid, random_policy_values):
         assert np.array_equal(first.history, second.history)
 
 
+def test_rms_error_by_hand():
+    assert mf.rms_error([1.0, 3.0, 9.0], [0.0, 0.0, 9.0]) == pytest.approx(np.sqrt(10 / 3))
+    assert mf.rms_error([[1.0, 3.0, 9.0], [0.0, 0.0, 0.0]], [0.0, 0.0, 9.0], mask=[True, True, False]) == \
+        pytest.approx([np.sqrt(5), 0.0])
+
+
 def test_agent_stream_is_not_the_environment_stream():
     """gymnasium seeds the env from the seed as default_rng does: the agent must not draw the same numbers."""
     env_rng = np.random.default_rng(5)
@@ -197,5 +203,7 @@ def test_other_bad_arguments_are_refused(grid):
         mf.epsilon_schedule(10, kind="cosine")
     with pytest.raises(ValueError, match="exponential"):
         mf.epsilon_schedule(10, 1.0, 0.0, kind="exponential")
+    with pytest.raises(ValueError, match="states"):
+        mf.rms_error(np.zeros((5, n - 1)), np.zeros(n))
     with pytest.raises(ValueError, match="Discrete"):
         mf.q_learning(gym.make("CartPole-v1"), episodes=1)
