@@ -38,6 +38,7 @@ c.CourseExecute.timeouts = {
     "01_mdp": 15,
     "02_robots_2d": 15,
     "03_robots_3d": 15,
+    "01b_model_free": 20,
     "04_dqn": 30,
     "05_ppo": 20,
     "06_sil": 20,

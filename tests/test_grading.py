@@ -23,6 +23,7 @@ REFERENCE_IMPORTS = {
     "01_mdp": "from course_lib.tabular import discounted_return",
     "02_robots_2d": "from course_lib.envs.underwater import UnderwaterEnv",
     "03_robots_3d": "from course_lib.envs.stewart import leg_vectors",
+    "01b_model_free": "from course_lib.model_free import epsilon_greedy",
     "04_dqn": "from course_lib.agents.dqn import DQN",
     "05_ppo": "from course_lib.agents.buffers import compute_gae as gae",
     "06_sil": "from course_lib.agents.sil import sil_losses",
@@ -159,7 +160,8 @@ def test_hidden_tests_compare_with_values_of_their_own(path):
         hidden = cell.source.split("### BEGIN HIDDEN TESTS", 1)
         assert len(hidden) == 2, f"{_meta(cell)['grade_id']} has no hidden tests"
         assert "assert_untouched(" in hidden[1].split("\n", 3)[2], f"{_meta(cell)['grade_id']}: check the libraries first"
-        for module in ("course_lib.tabular", "course_lib.agents", "course_lib.envs.humanoid_rewards"):
+        for module in ("course_lib.tabular", "course_lib.model_free", "course_lib.agents",
+                       "course_lib.envs.humanoid_rewards"):
             assert module not in cell.source, f"{_meta(cell)['grade_id']} compares with {module}"
 
 
@@ -172,7 +174,8 @@ def test_every_assignment_has_a_written_question(assignment):
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_honest_submissions(generated, tmp_path, assignment):
     """Blank scores 0, the solution full marks, a missing last part loses exactly its points, and
-    editing or deleting the test cells changes nothing."""
+    editing or deleting the test cells changes nothing. "Full marks" are the autograded points:
+    written answers (markdown answer cells) score nothing until the teacher grades them."""
     course, db_url = generated
     # The written answer's points wait for the teacher: an autograded solution scores the rest.
     total = grading.max_score(course, assignment, db_url) - _manual_points(_release(course, assignment))
@@ -308,3 +311,25 @@ def test_answer_rules():
     ]
     for source in accepted:
         assert grading.answer_problems(source, protected) == [], source
+
+
+def test_01b_tie_breaking_and_written_answer(generated, tmp_path):
+    """Assignment 01b: an epsilon-greedy that always breaks ties towards the first action loses exactly
+    its 2 points, and the written answer is left to the teacher (it needs a manual grade)."""
+    course, db_url = generated
+    nb = _filled(course, "01b_model_free")
+    for cell in _answers(nb):
+        if _meta(cell)["grade_id"] == "epsilon_greedy":
+            cell.source = ("def epsilon_greedy(q_values, epsilon, rng):\n"
+                           "    if rng.random() < epsilon:\n"
+                           "        return int(rng.integers(len(q_values)))\n"
+                           "    return int(np.argmax(q_values))  # ties always go to the first action\n")
+    expected = grading.max_auto_score(course, "01b_model_free", db_url) - 2
+    score, _ = _grade(generated, tmp_path, "01b_model_free", "01b, ties to the first action", nb, expected)
+    assert score == expected
+    from nbgrader.api import Gradebook
+
+    with Gradebook(db_url) as gb:
+        written = gb.find_grade("written_answer", "01b_model_free", "01b_model_free",
+                                _student("01b, ties to the first action"))
+        assert written.needs_manual_grade and written.max_score == 2
