@@ -53,7 +53,7 @@ def test_committed_without_outputs(path):
             assert cell.execution_count is None, f"{path.name}: a cell has an execution count"
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted((ROOT / "notebooks").glob("[0-9][0-9]*_*.ipynb")), ids=lambda p: p.name)
 def test_chapters_end_with_a_quiz(path):
     source = "\n".join(c.source for c in committed(path).cells)
-    assert f'quiz("{path.name[:2]}")' in source, f"{path.name} has no quick-check quiz"
+    assert f'quiz("{path.name.split("_")[0]}")' in source, f"{path.name} has no quick-check quiz"

@@ -10,7 +10,7 @@ import pytest
 from course_lib.viz import quiz as quiz_module
 from course_lib.viz.quiz import Question, QuickCheck, load
 
-CHAPTERS = sorted(p.name[:2] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+CHAPTERS = sorted(p.name.split("_")[0] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb"))
 
 
 def test_quiz_tells_right_from_wrong():
