@@ -23,9 +23,13 @@ $(STAMP): pyproject.toml
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(PORT) $$( [ "$$(id -u)" = 0 ] && echo --allow-root )
 
-# Every test: unit and integration tests, then every notebook and solution run top to
-# bottom on a fresh kernel, with COURSE_QUICK=1 shrinking the long budgets.
+# Every test: lint (ruff check), format (ruff format --check) and types (mypy), then unit and
+# integration tests, then every notebook and solution run top to bottom on a fresh kernel,
+# with COURSE_QUICK=1 shrinking the long budgets.
 test: $(STAMP)
+	$(BIN)/ruff check course_lib tests benchmarks
+	$(BIN)/ruff format --check course_lib tests benchmarks
+	$(BIN)/mypy course_lib
 	MUJOCO_GL=egl COURSE_QUICK=1 $(BIN)/python -m pytest -q tests
 	MUJOCO_GL=egl COURSE_QUICK=1 $(BIN)/python -m pytest -q --nbmake --nbmake-timeout=600 notebooks/ solutions/
 

@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import course_lib  # noqa: F401  (registers the env)
-from course_lib.envs.mobile_nav import EPUCK_IR_TABLE, MobileNavConfig, MobileNavEnv, wrap_angle
+from course_lib.envs.mobile_nav import EPUCK_IR_TABLE, MobileNavEnv, wrap_angle
 from course_lib.envs.nav_maps import MapConfig, generate_map, get_map, map_seed, occupancy
 
 OPEN = MapConfig(n_circles=(0, 0), n_walls=(0, 0), require_blocked=False)  # an empty walled arena

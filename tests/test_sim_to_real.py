@@ -47,7 +47,7 @@ def test_domain_randomized_humanoid_is_seeded():
         obs, *_ = env.step(np.zeros(18, np.float32))
         return obs, info["randomization"]["mass_scale"]
 
-    (a, ma), (b, mb), (c, mc) = first(0), first(0), first(1)
+    (a, ma), (b, mb), (_, mc) = first(0), first(0), first(1)
     assert np.array_equal(a, b) and np.array_equal(ma, mb)
     assert not np.allclose(ma, mc)
 

@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 import course_lib
 from course_lib.controllers.manual import ManualController, ManualPanel
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
-from course_lib.envs.underwater import UnderwaterConfig, UnderwaterContinuousEnv, UnderwaterEnv
+from course_lib.envs.underwater import UnderwaterConfig, UnderwaterEnv
 
 IDS = ["course_lib/Underwater-v0", "course_lib/UnderwaterContinuous-v0"]
 
