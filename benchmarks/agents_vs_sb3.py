@@ -14,12 +14,7 @@ so the run takes minutes on a shared 2-core machine (``--full`` uses the zoo's b
 from __future__ import annotations
 
 import argparse
-import datetime
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -32,8 +27,8 @@ from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.noise import NormalActionNoise  # noqa: E402
 
 from course_lib.agents import DQN, PPO, SAC, TD3, DQNConfig, PPOConfig, SACConfig, TD3Config  # noqa: E402
+from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
 EVAL_EPISODES, EVAL_SEED = 10, 1000
 # The rates stated in issue 5, measured earlier on this machine with stable-baselines3 2.9.2.
 ISSUE_SB3_RATES = {"PPO": 1543, "DQN": 2317, "SAC": 135, "TD3": 138}
@@ -140,28 +135,27 @@ def main():
                          "sb3_rate_quoted_in_issue": ISSUE_SB3_RATES[name]}
 
     out = {
-        "benchmark": "course_lib agents vs stable-baselines3, matched rl-baselines3-zoo hyper-parameters",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
-                    "torch": torch.__version__, "stable_baselines3": sb3.__version__, "torch_threads": 1,
-                    "note": "a 2-core machine SHARED with other engineers' jobs while this ran: absolute rates are "
-                            "lower and noisier than on an idle machine; both libraries ran in the same process, "
-                            "alternating, so the ratio is the meaningful figure"},
-        "budget": "zoo (full)" if args.full else "short (see steps per algorithm; returns are not converged)",
-        "seeds": args.seeds, "eval": {"episodes": EVAL_EPISODES, "env_seeds": f"{EVAL_SEED}..{EVAL_SEED + EVAL_EPISODES - 1}",
-                                      "deterministic": True},
+        **result_header("agents_vs_sb3",
+                        budget={"steps": "zoo (full)" if args.full else "short (see steps per algorithm; returns are "
+                                                                       "not converged)"},
+                        seeds=args.seeds, torch=torch.__version__, stable_baselines3=sb3.__version__, torch_threads=1,
+                        note="a 2-core machine SHARED with other engineers' jobs while this ran: absolute rates are "
+                             "lower and noisier than on an idle machine; both libraries ran in the same process, "
+                             "alternating, so the ratio is the meaningful figure"),
+        "what": "course_lib agents vs stable-baselines3, matched rl-baselines3-zoo hyper-parameters",
+        "eval": {"episodes": EVAL_EPISODES, "env_seeds": f"{EVAL_SEED}..{EVAL_SEED + EVAL_EPISODES - 1}",
+                 "deterministic": True},
         "results": results,
     }
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "agents_vs_sb3.json").write_text(json.dumps(out, indent=2))
-    plot(results, RESULTS / "agents_vs_sb3.png")
+    write_result("agents_vs_sb3", out, indent=2)
+    save_figure(plot(results), "agents_vs_sb3")
     for name, r in results.items():
         s = r["summary"]
         print(f"{name}: speed ratio {r['speed_ratio_mean']:.2f}x; return course_lib {s['course_lib']['mean_return_mean']:.1f} "
               f"vs sb3 {s['sb3']['mean_return_mean']:.1f}")
 
 
-def plot(results, path):
+def plot(results):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -184,7 +178,7 @@ def plot(results, path):
     for ax in axes:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
 
 
 if __name__ == "__main__":

@@ -33,12 +33,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -52,21 +48,14 @@ from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.pd_stand import PDStandController
 from course_lib.envs.humanoid_rewards import RewardConfig
 from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES, measure_walking, walk_row
+from course_lib.records import result_header, save_figure, write_result
 
 torch.set_num_threads(1)
-RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/HumanoidStand-v0"
 EVAL_SEED = 1000
 ABLATION_STEPS = 50_000  # steps of training on, from the trained agent, per ablation
 ABLATIONS = {"full reward": {}, "without pose": {"pose": 0.0}, "without upright": {"upright": 0.0},
              "without alive": {"alive": 0.0}}
-
-
-def machine(load_before):
-    return {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-            "torch_threads": 1, "note": "shared machine: 2 cores used by several engineers at once; timings are noisy",
-            "load_average_before": [round(x, 2) for x in load_before],
-            "load_average_after": [round(x, 2) for x in os.getloadavg()]}
 
 
 def standing_episodes(act, episodes, seed=EVAL_SEED, make_env=None, **env_kwargs):
@@ -97,15 +86,16 @@ def summarize(rows):
 
 
 def stand(episodes):
-    load_before, start = os.getloadavg(), time.time()
+    start = time.time()
     exp = experiments.get("humanoid", "ppo", "stand")
     policy = load_policy(exp.checkpoint)
     ppo = lambda obs: policy.act(obs, deterministic=True)  # noqa: E731
     pd = PDStandController(gym.make(ENV_ID)).act
     record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
     results = {
-        "benchmark": "humanoid_agents_stand", "env_id": ENV_ID,
-        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        **result_header("humanoid_agents_stand", budget={"episodes": episodes}, seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}",
+                        torch_threads=1),
+        "env_id": ENV_ID,
         "checkpoint": str(exp.checkpoint.relative_to(exp.checkpoint.parents[2])),
         "training": {k: record.get(k) for k in ("total_steps", "seed", "wall_clock_s", "env_kwargs", "date", "notes")},
         "training_machine": record.get("machine"),
@@ -117,9 +107,7 @@ def stand(episodes):
     }
     results["target_met"] = results["ppo"]["survived"] >= results["target_survival"]
     results["eval_wall_s"] = round(time.time() - start, 1)
-    results["machine"] = machine(load_before)
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "humanoid_agents.json").write_text(json.dumps(results, indent=2))
+    write_result("humanoid_agents", results, indent=2)
 
     import matplotlib
 
@@ -140,18 +128,19 @@ def stand(episodes):
            title=f"PPO standing under pushes ({record.get('wall_clock_s', 0) / 60:.0f} min, shared 2-core machine)")
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    fig.savefig(RESULTS / "humanoid_agents.png", dpi=110)
+    save_figure(fig, "humanoid_agents")
     print(json.dumps({k: results[k] for k in ("ppo", "pd_stand", "ppo_at_training_pushes", "target_met")}, indent=1))
 
 
 def ablations(episodes, steps, from_scratch=False):
-    load_before, start = os.getloadavg(), time.time()
+    start = time.time()
     base = experiments.get("humanoid", "ppo", "stand")
     if not from_scratch and not base.run_checkpoint.exists():
         raise FileNotFoundError(f"no full checkpoint at {base.run_checkpoint}: train the standing row first "
                                 "(python -m course_lib train --robot humanoid --algo ppo --task stand)")
-    results = {"benchmark": "humanoid_ablations", "env_id": ENV_ID,
-               "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    name = "humanoid_ablations_scratch" if from_scratch else "humanoid_ablations"
+    results = {**result_header(name, seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}", torch_threads=1),
+               "env_id": ENV_ID,
                "design": ("each run trains from scratch with one term removed" if from_scratch else
                           "each run starts from the trained standing agent and trains on with one term removed"),
                "budget": {"train_on_steps_each": steps,
@@ -177,10 +166,7 @@ def ablations(episodes, steps, from_scratch=False):
         print(label, results["runs"][label], flush=True)
         agent.close()
     results["wall_time_s"] = round(time.time() - start, 1)
-    results["machine"] = machine(load_before)
-    RESULTS.mkdir(exist_ok=True)
-    name = "humanoid_ablations_scratch" if from_scratch else "humanoid_ablations"
-    (RESULTS / f"{name}.json").write_text(json.dumps(results, indent=2))
+    write_result(name, results, indent=2)
 
     import matplotlib
 
@@ -197,11 +183,12 @@ def ablations(episodes, steps, from_scratch=False):
     fig.suptitle(f"Standing reward ablations: {results['design']}, {steps} steps (shared 2-core machine)",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{name}.png", dpi=110)
+    save_figure(fig, name)
 
 
 def matrix(episodes):
-    load_before, start = os.getloadavg(), time.time()
+    header, start = result_header("humanoid_matrix", budget={"episodes": episodes, "walking_episodes": 10},
+                                  seeds=f"{EVAL_SEED}..", torch_threads=1), time.time()
     rows = {}
     for algo in ("ppo", "sac", "td3", "dqn"):
         exp = experiments.get("humanoid", algo, "stand")
@@ -235,14 +222,12 @@ def matrix(episodes):
         print(algo, "walk", walking[algo], flush=True)
     walking["pd_stand"] = {k: v for k, v in measure_walking(PDStandController(test_env).act, test_env, episodes=10,
                                                             seed=EVAL_SEED).items() if k != "episodes"}
-    results = {"benchmark": "humanoid_matrix", "env_id": ENV_ID, "walking": walking,
+    results = {**header, "env_id": ENV_ID, "walking": walking,
                "walking_test": "10 episodes of 10 s at a 0.5 m/s command, seeds from 1000, no helping hand; walked = "
                                "up for 10 s at a mean speed of at least 0.5 m/s",
-               "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES}, "rows": rows,
-               "eval_wall_s": round(time.time() - start, 1), "machine": machine(load_before)}
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "humanoid_matrix.json").write_text(json.dumps(results, indent=2))
+               "eval_wall_s": round(time.time() - start, 1)}
+    write_result("humanoid_matrix", results, indent=2)
 
 
 def main():

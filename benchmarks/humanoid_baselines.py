@@ -15,12 +15,8 @@
 """
 from __future__ import annotations
 
-import datetime
-import json
 import os
-import platform
 import time
-from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -32,6 +28,7 @@ import course_lib  # noqa: F401  (registers the environments)
 from course_lib.controllers.pd_stand import PDStandController
 from course_lib.envs.humanoid import HumanoidEnv
 from course_lib.controllers.random_policy import RandomPolicy
+from course_lib.records import result_header, save_figure, write_result
 
 try:  # the project's rule for benchmarks; torch itself is not used here
     import torch
@@ -40,7 +37,6 @@ try:  # the project's rule for benchmarks; torch itself is not used here
 except ImportError:  # pragma: no cover
     pass
 
-RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/HumanoidStand-v0"
 SEEDS = list(range(10))
 PUSH_INTERVAL_S, PUSH_DURATION_S = 2.0, 0.1
@@ -118,7 +114,7 @@ def step_rate():
     }
 
 
-def plot(results, path):
+def plot(results):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -143,25 +139,17 @@ def plot(results, path):
             title=f"env / physics = {r['ratio_env_over_physics']:.2f} (aim <= 1.5)")
     fig.suptitle("Humanoid baselines (shared 2-core machine)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
 
 
 def main():
-    RESULTS.mkdir(exist_ok=True)
     start = time.time()
-    load_before = os.getloadavg()
     pd = lambda env, seed: PDStandController(env)  # noqa: E731
     probe = gym.make(ENV_ID).unwrapped
     episode_s = probe.config.episode_seconds
     results = {
-        "benchmark": "humanoid_baselines",
+        **result_header("humanoid_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
         "env_id": ENV_ID,
-        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                    "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "mujoco": mujoco.__version__,
-                    "note": "shared machine: 2 cores used by several engineers at once; timings are noisy",
-                    "load_average_before": [round(x, 2) for x in load_before]},
         "budget": {"seeds": SEEDS, "episode_s": episode_s, "control_hz": 1.0 / probe.dt,
                    "push_interval_s": PUSH_INTERVAL_S, "push_duration_s": PUSH_DURATION_S,
                    "push_forces_n": PUSH_FORCES, "robot_mass_kg": probe.weight / 9.81},
@@ -172,10 +160,9 @@ def main():
         "random_policy": summary(stand_times(RandomPolicy), episode_s),
         "step_rate": step_rate(),
     }
-    results["machine"]["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
     results["wall_time_s"] = round(time.time() - start, 1)
-    (RESULTS / "humanoid_baselines.json").write_text(json.dumps(results, indent=2))
-    plot(results, RESULTS / "humanoid_baselines.png")
+    path = write_result("humanoid_baselines", results, indent=2)
+    save_figure(plot(results), "humanoid_baselines")
     print(f"PD stand unperturbed: mean {results['unperturbed']['mean_s']:.2f} s, "
           f"full episodes {results['unperturbed']['full_episodes']:.0%}")
     for f in PUSH_FORCES:
@@ -187,7 +174,7 @@ def main():
     print(f"step: raw physics {r['raw_mj_step_us_per_env_step']:.1f} us, env {r['env_step_us']:.1f} us "
           f"(ratio {r['ratio_env_over_physics']:.2f}), gym.make {r['gym_make_env_step_us']:.1f} us "
           f"(ratio {r['ratio_gym_make_over_physics']:.2f})")
-    print(f"wrote {RESULTS / 'humanoid_baselines.json'} in {results['wall_time_s']} s")
+    print(f"wrote {path} in {results['wall_time_s']} s")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,6 @@
-"""Is standing learnable in modest CPU time? A short PPO probe on ``HumanoidStand-v0``.
+"""Learnability of standing: stable-baselines3 PPO on ``HumanoidStand-v0`` for 2e5 steps, time standing along it.
+
+Is standing learnable in modest CPU time? A short PPO probe, kept as a benchmark.
 
 Not the course's PPO and not the source's settings: stable-baselines3's PPO (a test
 dependency) with small, common settings, as an independent check that the env's reward
@@ -20,12 +22,7 @@ unperturbed for 10 s, so the unperturbed evaluation alone shows nothing learned.
 """
 from __future__ import annotations
 
-import datetime
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -36,10 +33,10 @@ from stable_baselines3.common.env_util import make_vec_env
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.controllers.pd_stand import PDStandController
+from course_lib.records import result_header, save_figure, write_result
 
 torch.set_num_threads(1)
 
-RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/HumanoidStand-v0"
 TOTAL_STEPS = 200_000
 SEED = 0
@@ -83,8 +80,7 @@ def evaluate(act, **env_kwargs):
 
 
 def main():
-    RESULTS.mkdir(exist_ok=True)
-    load_before = os.getloadavg()
+    header = result_header("humanoid_stand_ppo_probe", seeds={"train": SEED, "eval": EVAL_SEEDS}, torch_threads=1)
     dt = gym.make(ENV_ID).unwrapped.dt
     env = make_vec_env(ENV_ID, n_envs=N_ENVS, seed=SEED)
     model = PPO("MlpPolicy", env, seed=SEED, verbose=0, **SETTINGS)
@@ -97,14 +93,8 @@ def main():
     times = evaluate(ppo)
     pushed = {"ppo": evaluate(ppo, **PUSHES), "pd_stand": evaluate(pd, **PUSHES)}
     results = {
-        "benchmark": "humanoid_stand_ppo_probe",
+        **header,
         "env_id": ENV_ID,
-        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
-                    "python": platform.python_version(), "torch_threads": 1,
-                    "note": "shared machine: 2 cores used by several engineers at once; timings are noisy",
-                    "load_average_before": [round(x, 2) for x in load_before],
-                    "load_average_after": [round(x, 2) for x in os.getloadavg()]},
         "algorithm": "stable-baselines3 PPO (not the course's agent)",
         "budget": {"total_env_steps": TOTAL_STEPS, "n_envs": N_ENVS, "seed": SEED, "eval_seeds": EVAL_SEEDS},
         "settings": SETTINGS,
@@ -119,7 +109,7 @@ def main():
         "eval_pushed_times_s": pushed,
         "eval_pushed_mean_s": {k: float(np.mean(v)) for k, v in pushed.items()},
     }
-    (RESULTS / "humanoid_stand_ppo_probe.json").write_text(json.dumps(results, indent=2))
+    write_result("humanoid_stand_ppo_probe", results, indent=2)
 
     import matplotlib
 
@@ -138,7 +128,7 @@ def main():
            title="SB3 PPO probe on HumanoidStand-v0 (shared 2-core machine)")
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / "humanoid_stand_ppo_probe.png", dpi=110)
+    save_figure(fig, "humanoid_stand_ppo_probe")
     print(f"trained {TOTAL_STEPS} steps in {train_s:.0f} s: mean episode {results['first_mean_episode_s']:.2f} s "
           f"-> {results['last_mean_episode_s']:.2f} s; deterministic eval {results['eval_mean_s']:.2f} s "
           f"({results['eval_full_episodes']:.0%} full episodes); with 100 N pushes: PPO "

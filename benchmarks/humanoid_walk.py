@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import shutil
 import time
@@ -33,9 +32,9 @@ from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.envs import humanoid_rewards as rw
 from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, measure_walking, walk_row
+from course_lib.records import load_average, result_header, result_path, save_figure, write_result
 
 torch.set_num_threads(1)
-RESULTS = Path(__file__).resolve().parent / "results"
 VALIDATION_SEED, TEST_SEED = 2000, 1000  # the curve picks the kept policy on one set, the final test uses another
 
 # Each variant: the reward settings (RewardConfig fields) and why.
@@ -89,7 +88,7 @@ def main() -> None:
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
     checkpoint = Path("runs") / f"{label}.pt"  # the last policy; the kept one goes to best_path
-    out = RESULTS / f"{label}.json"
+    out = result_path(label)
     best_path = Path("runs") / f"{label}_best.pt"
     if args.promote:
         return promote(exp, row, out, best_path)
@@ -99,12 +98,13 @@ def main() -> None:
     test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
     start = time.perf_counter()
     result = dict(
-        benchmark="humanoid_walk", variant=args.variant, why=why, reward=dataclasses.asdict(
+        **result_header("humanoid_walk", budget={"steps": steps, "eval_every": args.eval_every},
+                        seeds={"train": args.seed, "validation": VALIDATION_SEED, "test": TEST_SEED}, torch_threads=1),
+        variant=args.variant, why=why, reward=dataclasses.asdict(
             exp.env_kwargs["reward"]), assist=assist, clock=clock, steps=steps, seed=args.seed, eval_every=args.eval_every,
         curve_test=f"validation: deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds "
                    f"{VALIDATION_SEED}-{VALIDATION_SEED + 2}; the best of these (walked, then mean speed) is kept",
         final_test_protocol=f"the kept policy and the last one, 10 held-out episodes, seeds {TEST_SEED}-{TEST_SEED + 9}",
-        machine=experiments.machine(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         curve=[])
     next_eval, best = [0], [None]
     if args.resume and out.exists():  # carry on the interrupted run's curve and its kept policy
@@ -126,14 +126,14 @@ def main() -> None:
             recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
             mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
             episodes=walk["episodes"]))
-        result["machine"]["load_average_now"] = experiments.machine()["load_average"]
+        result["machine"]["load_average_now"] = load_average()
         score = (walk["walked"], walk["mean_seconds"] >= 10.0, walk["mean_speed"])
         if best[0] is None or score > best[0]:  # keep the best policy seen on the validation seeds
             best[0] = score
             agent.save(best_path.with_suffix(".full.pt"))
             experiments.export_policy(best_path.with_suffix(".full.pt"), best_path)
             result["best"] = dict(step=agent.step, path=str(best_path), validation=walk)
-        out.write_text(json.dumps(result, indent=2))
+        write_result(label, result, indent=2)
         print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.2f}", flush=True)
 
@@ -143,8 +143,8 @@ def main() -> None:
                   final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
                   last_policy_test=measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10,
                                                    seed=TEST_SEED))
-    out.write_text(json.dumps(result, indent=2))
-    plot(result, out.with_suffix(".png"))
+    write_result(label, result, indent=2)
+    save_figure(plot(result), label, dpi=100)
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
     if full:  # the registered row at its budget: its kept policy becomes the course's checkpoint
         promote(exp, row, out, best_path)
@@ -160,7 +160,7 @@ def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> 
         result["commands_test"][str(command)] = {k: walk[k] for k in ("mean_seconds", "mean_speed", "walked")}
         print(f"command {command} m/s: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.1f}")
-    out.write_text(json.dumps(result, indent=2))
+    write_result(out.stem, result, indent=2)
 
 
 def promote(exp, row, out: Path, best_path: Path) -> None:
@@ -179,7 +179,7 @@ def promote(exp, row, out: Path, best_path: Path) -> None:
     print(f"{best_path} -> {row.checkpoint}")
 
 
-def plot(result: dict, path: Path) -> None:
+def plot(result: dict):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -198,8 +198,7 @@ def plot(result: dict, path: Path) -> None:
     ax2.plot(steps, [p["mean_seconds"] for p in curve], "o-", color="tab:green")
     ax2.set(xlabel="environment steps", ylabel="seconds up (of 10)", ylim=(0, 10.5), title="staying up")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig
 
 
 if __name__ == "__main__":

@@ -14,10 +14,8 @@ APF controller with ``course_lib.evaluate``, with the protocol of ``mobile_basel
 """
 from __future__ import annotations
 
-import datetime
 import json
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -30,8 +28,8 @@ from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.apf import APFController
 from course_lib.experiments.mobile import ENV_ID, SOURCE_REWARD
+from course_lib.records import result_header, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 EPISODES, SEED = 100, 0
 ALGOS = ("ppo", "ppo_sil", "dqn", "sac", "td3")
 # Table 1 (success .. total_reward) and Table 2 (train_success, test_success, drop in %).
@@ -58,7 +56,7 @@ def summarise(r) -> dict:
 
 def main():
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    header = result_header("mobile_agents", torch_threads=1)
     started = time.perf_counter()
     policies, records, logs = {"APF": APFController()}, {}, {}
     for algo in ALGOS:
@@ -121,14 +119,11 @@ def main():
                 title="learning curves (one seed)")
     axes[1].legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_agents.png", dpi=100)
+    save_figure(fig, "mobile_agents", dpi=100)
 
     out = {
-        "benchmark": "benchmarks/mobile_agents.py",
+        **header,
         "what": "Tables 1-2 of source 002: APF vs the trained rows on the 5 training maps and 100 held-out maps",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {**experiments.machine(), "torch_threads": 1,
-                    "note": "2-core machine shared with other engineers' jobs while measuring"},
         "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
                    "train": "episode i on training map i % 5", "test": "episode i on held-out test map i",
                    "policy": "deterministic; test_sampled: the PPO rows with sampled actions"},
@@ -138,9 +133,8 @@ def main():
         "seeds": "one training run per row (seed 0); benchmarks/mobile_seeds.py trains the PPO rows over seeds",
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
-    with open(RESULTS / "mobile_agents.json", "w") as f:
-        json.dump(out, f, indent=1)
-    print(f"wrote {RESULTS / 'mobile_agents.json'} in {out['wall_seconds']} s")
+    path = write_result("mobile_agents", out)
+    print(f"wrote {path} in {out['wall_seconds']} s")
 
 
 if __name__ == "__main__":

@@ -10,10 +10,7 @@ Writes ``benchmarks/results/mobile_baselines.json`` and ``mobile_baselines.png``
 """
 from __future__ import annotations
 
-import datetime
-import json
 import os
-import platform
 import time
 from pathlib import Path
 
@@ -29,8 +26,8 @@ from course_lib.controllers.apf import APFController  # noqa: E402
 from course_lib.envs.mobile_nav import MobileNavEnv  # noqa: E402
 from course_lib.envs.nav_maps import plot_map  # noqa: E402
 from course_lib.evaluate import compare  # noqa: E402
+from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 
-RESULTS = Path(__file__).parent / "results"
 ENV_ID = "course_lib/MobileNav-v0"
 EPISODES = 100  # source 4.2-4.3: 100 evaluation episodes
 SEED = 0
@@ -46,7 +43,7 @@ def cpu_name() -> str:
                 return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return platform.processor() or "unknown"
+    return "unknown"
 
 
 def train_options(i: int) -> dict:
@@ -88,7 +85,9 @@ def main() -> None:
     torch.set_num_threads(1)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
-    RESULTS.mkdir(exist_ok=True)
+    header = result_header("mobile_baselines", seeds=f"episode i uses seed {SEED} + i", cpu=cpu_name(), cores_used=1,
+                           note="2-core machine shared with other engineers' jobs while measuring; step rates are "
+                                "lower bounds")
     t0 = time.perf_counter()
 
     results = {}
@@ -105,13 +104,8 @@ def main() -> None:
     print(compare({f"{v} {s}": r for (v, s), r in results.items()}))
 
     out = {
-        "benchmark": "mobile_baselines",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"cpu": cpu_name(), "cores_visible": os.cpu_count(), "cores_used": 1,
-                    "python": platform.python_version(),
-                    "note": "2-core machine shared with other engineers' jobs while measuring; step rates are "
-                            "lower bounds"},
-        "env": ENV_ID, "episodes": EPISODES, "seeds": f"episode i uses seed {SEED} + i",
+        **header,
+        "env": ENV_ID, "episodes": EPISODES,
         "protocol": {"train": "episode i on training map i % 5 (20 episodes per map)",
                      "test": "episode i on held-out test map i (100 maps, one episode each)",
                      "collisions": "mean collision events per episode (= fraction of episodes ending in contact)"},
@@ -124,7 +118,7 @@ def main() -> None:
         "source": SOURCE,
         "wall_time_s": time.perf_counter() - t0,
     }
-    (RESULTS / "mobile_baselines.json").write_text(json.dumps(out, indent=1))
+    path = write_result("mobile_baselines", out)
 
     # -- the figure: success against the source, and APF paths on three test maps ----------
     fig, axes = plt.subplot_mosaic([["a", "a", "a", "b", "b", "b"], ["c", "c", "d", "d", "e", "e"]],
@@ -159,8 +153,8 @@ def main() -> None:
         outcome = "success" if info["success"] else "collision" if info["collision"] else "time out"
         ax.set_title(f"test map {index}: {outcome}, {len(path) - 1} steps", fontsize=9)
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_baselines.png", dpi=90)
-    print(f"wrote {RESULTS / 'mobile_baselines.json'} in {out['wall_time_s']:.0f} s")
+    save_figure(fig, "mobile_baselines", dpi=90)
+    print(f"wrote {path} in {out['wall_time_s']:.0f} s")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,6 @@
-"""Is MobileNav learnable with an off-the-shelf PPO? A short probe, not a tuned result.
+"""Learnability of MobileNav: stable-baselines3 PPO's success under the source's reward and a 10x progress term.
+
+Is MobileNav learnable with an off-the-shelf PPO? A short probe, not a tuned result.
 
 Trains stable-baselines3 PPO (its default hyperparameters, 6 envs as in the source's
 section 3.2, observations normalised by VecNormalize) for a small budget in the
@@ -22,12 +24,8 @@ Writes ``benchmarks/results/mobile_learnability_probe[_maps].json`` and ``.png``
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -42,8 +40,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: 
 import course_lib  # noqa: E402
 from course_lib.envs.mobile_nav import MobileNavEnv  # noqa: E402
 from course_lib.envs.nav_maps import MapConfig  # noqa: E402
+from course_lib.records import result_header, result_path, save_figure, write_result  # noqa: E402
 
-RESULTS = Path(__file__).parent / "results"
 OPEN = MapConfig(n_circles=(0, 0), n_walls=(0, 0), require_blocked=False)
 CHUNK = 20_000
 N_ENVS = 6  # source 3.2
@@ -105,14 +103,12 @@ def main() -> None:
     arena = parser.parse_args().arena
     env_kwargs, budget, variants, evaluation = ARENAS[arena]
     torch.set_num_threads(1)
-    RESULTS.mkdir(exist_ok=True)
-    runs = {name: run(env_kwargs, budget, overrides, evaluation) for name, overrides in variants.items()}
     stem = "mobile_learnability_probe" + ("" if arena == "open" else f"_{arena}")
+    header = result_header(stem, budget={"env_steps": budget, "n_envs": N_ENVS}, seeds={"train": SEED, "eval": "10000+"},
+                           torch_threads=1)
+    runs = {name: run(env_kwargs, budget, overrides, evaluation) for name, overrides in variants.items()}
     out = {
-        "benchmark": "mobile_learnability_probe",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"cpu": platform.processor() or platform.machine(), "cores_visible": os.cpu_count(),
-                    "torch_threads": 1, "note": "2-core machine shared with other engineers' jobs"},
+        **header,
         "setup": {"algorithm": "stable-baselines3 PPO, default hyperparameters, MlpPolicy",
                   "n_envs": N_ENVS, "budget_env_steps": budget, "seed": SEED,
                   "arena": "empty (walls only)" if arena == "open" else "obstacle maps, a fresh random map per episode",
@@ -121,11 +117,11 @@ def main() -> None:
                           + ("" if arena == "open" else ", episode i on held-out test map i")},
         "runs": runs,
     }
-    baselines = RESULTS / "mobile_baselines.json"
+    baselines = result_path("mobile_baselines")
     if arena == "maps" and baselines.exists():  # for scale: the APF on the same 100 test maps
         out["apf_test_success_from_mobile_baselines"] = json.loads(baselines.read_text())["results"]["APF test"][
             "success_rate"]
-    (RESULTS / f"{stem}.json").write_text(json.dumps(out, indent=1))
+    write_result(stem, out)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for name, r in runs.items():
         steps = [c["steps"] for c in r["curve"]]
@@ -137,7 +133,7 @@ def main() -> None:
     ax.set_title(f"SB3 PPO on MobileNav, {'empty arena' if arena == 'open' else 'random obstacle maps'} (one seed)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{stem}.png", dpi=90)
+    save_figure(fig, stem, dpi=90)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import shutil
 import time
@@ -37,9 +36,9 @@ import torch
 import course_lib
 from course_lib import experiments
 from course_lib.experiments.mobile import test_map_options
+from course_lib.records import result_header, result_path, save_figure, write_result
 from course_lib.viz.curves import mean_band
 
-RESULTS = Path(__file__).resolve().parent / "results"
 RUNS = Path("runs") / "mobile_seeds"
 SUCCESS_TARGET = 0.8  # Table 3: "steps to 80% success"
 SIL_UPDATES = {"ppo": 0, "ppo_sil": 10, "ppo_sil20": 20}
@@ -131,15 +130,15 @@ def plot(out: dict) -> None:
            title="Figure 1, measured: mean and 95% band over seeds")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_seeds.png", dpi=100)
+    save_figure(fig, "mobile_seeds", dpi=100)
 
     updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
                for n, curves in out["curves"].items()}
-    sil = {"benchmark": "benchmarks/mobile_seeds.py", "what": "Figure 3 of source 002: held-out success at the "
+    sil = {"benchmark": "mobile_seeds", "what": "Figure 3 of source 002: held-out success at the "
            "end of training against SIL updates per rollout", "date": out["date"], "machine": out["machine"],
-           "budget": out["budget"], "updates": sorted(int(k) for k in updates), "runs": updates,
+           "budget": out["budget"], "seeds": out["seeds"], "updates": sorted(int(k) for k in updates), "runs": updates,
            "source": SOURCE_FIGURE_3}
-    (RESULTS / "mobile_sil_updates.json").write_text(json.dumps(sil, indent=1))
+    write_result("mobile_sil_updates", sil)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for k in sil["updates"]:
         values = [r["test_success"] for r in updates[str(k)]]
@@ -150,7 +149,7 @@ def plot(out: dict) -> None:
            title="Figure 3, measured (dots: seeds)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_sil_updates.png", dpi=100)
+    save_figure(fig, "mobile_sil_updates", dpi=100)
 
 
 def main():
@@ -163,15 +162,14 @@ def main():
     parser.add_argument("--no-export", action="store_true", help="do not copy seed 0 to course_lib/checkpoints")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "mobile_seeds.json"
+    path = result_path("mobile_seeds")
     steps = args.steps or row("ppo").total_steps
     budget = {"total_steps": steps, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes, "seeds": args.seeds,
               "eval": "deterministic policy, episode i on held-out test map i"}
     out = json.loads(path.read_text()) if path.exists() else {}
     if out.get("budget", {}).get("total_steps") != steps or out.get("budget", {}).get("eval_every") != args.eval_every:
         out = {}  # a different budget: start over
-    out.update({"benchmark": "benchmarks/mobile_seeds.py",
+    out.update({"benchmark": "mobile_seeds",
                 "what": "Figure 1 and Table 3 of source 002: held-out success along training, over seeds",
                 "budget": budget, "source_table_3": SOURCE_TABLE_3})
     out.setdefault("curves", {})
@@ -190,13 +188,12 @@ def main():
             curve = run_one(name, seed, steps, args.eval_every, args.eval_episodes)
             out["curves"].setdefault(name, []).append(curve)
             out["curves"][name].sort(key=lambda c: c["seed"])
-            out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-            out["machine"] = {**experiments.machine(), "torch_threads": 1,
-                              "note": "2-core machine; other jobs may have shared it (see load_average)"}
+            header = result_header("mobile_seeds", torch_threads=1)  # the machine as of this run's end
+            out["date"], out["machine"] = header["date"], header["machine"]
             out["seeds"] = {n: [c["seed"] for c in cs] for n, cs in out["curves"].items()}
             out["budget"]["seeds"] = sorted({s for seeds in out["seeds"].values() for s in seeds})
             summarise(out)
-            path.write_text(json.dumps(out, indent=1))
+            write_result("mobile_seeds", out)
             plot(out)
             if seed == 0 and name in ("ppo", "ppo_sil") and not args.no_export:
                 target = experiments.get("mobilenav", name).checkpoint

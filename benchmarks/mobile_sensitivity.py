@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import time
 from pathlib import Path
@@ -37,8 +36,8 @@ import course_lib
 from course_lib import experiments
 from course_lib.controllers.apf import APFController
 from course_lib.experiments.mobile import ENV_ID, test_map_options
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 Q_STARS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
 TAUS = (0.05, 0.1, 0.3, 0.5)
 EPISODES = 100
@@ -89,7 +88,7 @@ def plot(out: dict) -> None:
                 xscale="log", title=f"PPO: tau ({t.get('budget_steps', '?')} steps, seed {t.get('seed', '?')})")
     fig.suptitle("Figure 4, measured")
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_sensitivity.png", dpi=100)
+    save_figure(fig, "mobile_sensitivity", dpi=100)
 
 
 def main():
@@ -99,15 +98,15 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    path = RESULTS / "mobile_sensitivity.json"
+    path = result_path("mobile_sensitivity")
     out = json.loads(path.read_text()) if path.exists() else {}
-    out.update({"benchmark": "benchmarks/mobile_sensitivity.py", "what": "Figure 4 of source 002",
+    out.update({"benchmark": "mobile_sensitivity", "what": "Figure 4 of source 002",
                 "source": {"q_star_peak_m": 0.2, "tau_peak": 0.3, "tau_main": 0.1}})
 
     def save():
-        out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-        out["machine"] = {**experiments.machine(), "torch_threads": 1}
-        path.write_text(json.dumps(out, indent=1))
+        header = result_header("mobile_sensitivity", seeds=[args.seed], torch_threads=1)
+        out["date"], out["machine"], out["seeds"] = header["date"], header["machine"], header["seeds"]
+        write_result("mobile_sensitivity", out)
         plot(out)
 
     if args.only in (None, "q_star"):

@@ -35,22 +35,19 @@ writes ``benchmarks/results/mobile_tuning.{json,png}``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import torch
 
 import course_lib
-from course_lib import experiments
 from course_lib.agents import PPO, SILConfig
 from course_lib.envs.wrappers import PreviousAction
 from course_lib.experiments.mobile import ENV_ID, ppo_config, test_map_options
 from course_lib.experiments.underwater import scale_reward
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 PW10 = dict(map_set="random", progress_weight=10.0)
 SOFT = dict(PW10, proximity_penalty=1.0, collision_penalty=10.0)
 VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action observed)
@@ -116,7 +113,7 @@ def plot(out: dict) -> None:
     axes[1].set(xlabel="environment steps", title="sampled actions")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_tuning.png", dpi=100)
+    save_figure(fig, "mobile_tuning", dpi=100)
 
 
 def main():
@@ -127,7 +124,7 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    path = RESULTS / "mobile_tuning.json"
+    path = result_path("mobile_tuning")
     names = list(VARIANTS)
     for i in args.variants:
         name = names[i - 1]
@@ -136,11 +133,11 @@ def main():
         # Read the file again just before writing: another seed may be running beside this one.
         out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
         out["variants"][key] = run
-        out.update({"benchmark": "benchmarks/mobile_tuning.py",
+        header = result_header("mobile_tuning", torch_threads=1)
+        out.update({"benchmark": "mobile_tuning",
                     "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
-                    "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                    "machine": {**experiments.machine(), "torch_threads": 1}})
-        path.write_text(json.dumps(out, indent=1))
+                    "date": header["date"], "machine": header["machine"]})
+        write_result("mobile_tuning", out)
         plot(out)
 
 

@@ -30,11 +30,8 @@ policies); each is then evaluated on a *perturbed* one, the stand-in for the rea
 from __future__ import annotations
 
 import argparse
-import datetime
 import functools
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
@@ -51,9 +48,9 @@ from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRecorder
                                       ObservationNoise, RandomPushes, TrajectoryCurriculum, stewart_safety_layer)
 from course_lib import experiments
 from course_lib.experiments.humanoid import EVAL_PUSHES
+from course_lib.records import result_header, save_figure, write_result
 
 torch.set_num_threads(1)
-RESULTS = Path(__file__).resolve().parent / "results"
 CHECKPOINTS = Path(course_lib.__file__).resolve().parent / "checkpoints"
 HUMANOID = "course_lib/HumanoidStand-v0"
 STEWART = "course_lib/Stewart-v0"
@@ -193,11 +190,11 @@ def main():
     args = parser.parse_args()
     n_h = 2 if args.quick else args.episodes
     n_s = 2 if args.quick else 5
-    load_before, start = os.getloadavg(), time.time()
+    start = time.time()
+    name = "sim_to_real_quick" if args.quick else "sim_to_real"
     h_dt = gym.make(HUMANOID).unwrapped.dt
     s_dt = gym.make(STEWART).unwrapped.config.dt
-    results = {"benchmark": "sim_to_real",
-               "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    results = {**result_header(name, seeds=f"{SEED}..", torch_threads=1),
                "budget": {"humanoid_episodes_per_cell": n_h, "stewart_episodes_per_cell": n_s, "first_seed": SEED,
                           "humanoid_pushes": EVAL_PUSHES}}
 
@@ -291,19 +288,12 @@ def main():
     results["stewart_observation_scales"] = scales
 
     results["wall_time_s"] = round(time.time() - start, 1)
-    results["machine"] = {"platform": platform.platform(), "cpu_count": os.cpu_count(),
-                          "python": platform.python_version(), "torch_threads": 1,
-                          "note": "shared machine: 2 cores used by several engineers at once; timings are noisy",
-                          "load_average_before": [round(x, 2) for x in load_before],
-                          "load_average_after": [round(x, 2) for x in os.getloadavg()]}
-    RESULTS.mkdir(exist_ok=True)
-    name = "sim_to_real_quick" if args.quick else "sim_to_real"
-    (RESULTS / f"{name}.json").write_text(json.dumps(results, indent=2))
-    plot(results, RESULTS / f"{name}.png")
-    print(f"wrote {RESULTS / name}.json in {results['wall_time_s']} s")
+    path = write_result(name, results, indent=2)
+    save_figure(plot(results), name, dpi=100)
+    print(f"wrote {path} in {results['wall_time_s']} s")
 
 
-def plot(results, out):
+def plot(results):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -326,7 +316,7 @@ def plot(results, out):
     axes[2].tick_params(axis="y", labelsize=8)
     fig.suptitle("Sim-to-real tools on perturbed dynamics (shared 2-core machine)")
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
+    return fig
 
 
 if __name__ == "__main__":

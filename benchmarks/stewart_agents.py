@@ -24,7 +24,6 @@ Writes ``results/stewart_agents.json`` and ``results/stewart_agents.png``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import subprocess
 import sys
@@ -43,10 +42,10 @@ from course_lib.agents import TrainingLog, load_policy  # noqa: E402
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.evaluate import evaluate  # noqa: E402
 from course_lib.experiments.stewart import training_phases  # noqa: E402
+from course_lib.records import result_header, result_path, save_figure, write_result  # noqa: E402
 from course_lib.viz.curves import smooth  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-RESULTS = HERE / "results"
 ALGOS = ("sac", "td3", "ppo", "ppo_sil", "dqn")
 LABELS = {"sac": "SAC", "td3": "TD3", "ppo": "PPO", "ppo_sil": "PPO+SIL", "dqn": "DQN (13 actions)", "ik_pd": "IK+PD"}
 TRAJECTORIES = ("circle", "figure_eight", "point_to_point")
@@ -76,6 +75,10 @@ def main(argv=None) -> int:
     p.add_argument("--train", action="store_true", help="retrain every row first (benchmarks/stewart_train.py)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
+    header = result_header("stewart_agents", budget={"episodes_per_trajectory": args.episodes},
+                           seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}", torch_threads=1,
+                           note="2-core machine shared with five other engineers' jobs while training and measuring: "
+                                "wall-clock figures are upper bounds for an idle machine")
     if args.train:
         for algo in ALGOS:
             subprocess.run([sys.executable, str(HERE / "stewart_train.py"), algo], check=True)
@@ -102,7 +105,7 @@ def main(argv=None) -> int:
         rows[algo]["reached_5mm_on_circle"] = bool(circle["rms_position_mm"] <= TARGET_MM
                                                    and circle["full_episodes"] == circle["episodes"])
         log = TrainingLog.load(exp.checkpoint)
-        progress_path = RESULTS / f"stewart_{algo}_progress.json"
+        progress_path = result_path(f"stewart_{algo}_progress")
         progress = json.loads(progress_path.read_text()) if progress_path.exists() else None
         curves[algo] = {"steps": log.steps.tolist(), "returns": log.returns.tolist(), "progress": progress}
         rows[algo]["phases"] = training_phases(log.steps, log.returns)
@@ -112,11 +115,9 @@ def main(argv=None) -> int:
             rows[algo]["first_step_at_or_below_5mm"] = ok[0] if ok else None
 
     result = {
-        "benchmark": "stewart_agents", "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": experiments.machine(),
-        "machine_note": "2-core machine shared with five other engineers' jobs while training and measuring: "
-                        "wall-clock figures are upper bounds for an idle machine",
-        "source": "shared/seeds/001_b84bf64f9b2f86f0.txt, sections 4-7 (the source trains SAC for 5e5 steps)",
+        **header,
+        "machine_note": header["machine"]["note"],  # chapter 08 quotes it
+        "source": "seed document 001_b84bf64f9b2f86f0.txt, sections 4-7 (the source trains SAC for 5e5 steps)",
         "protocol": {"episodes_per_trajectory": args.episodes, "first_seed": EVAL_SEED, "deterministic": True,
                      "trained_on": "circle", "unseen": ["figure_eight", "point_to_point"], "target_mm": TARGET_MM,
                      "reward": "source reward + PrecisionReward (course_lib/experiments/stewart.py); RMS error in mm "
@@ -124,9 +125,8 @@ def main(argv=None) -> int:
         "rows": rows,
         "curves": curves,
     }
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "stewart_agents.json").write_text(json.dumps(result, indent=1, default=float))
-    plot(result, RESULTS / "stewart_agents.png")
+    write_result("stewart_agents", result)
+    save_figure(plot(result), "stewart_agents")
     print(table(result))
     return 0
 
@@ -141,7 +141,7 @@ def table(result) -> str:
     return "\n".join(lines)
 
 
-def plot(result, path) -> None:
+def plot(result):
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
     ax = axes[0]
     for algo, c in result["curves"].items():
@@ -188,8 +188,7 @@ def plot(result, path) -> None:
     fig.suptitle("Stewart platform, every algorithm (shared 2-core machine; budgets in stewart_agents.json)",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 if __name__ == "__main__":

@@ -18,12 +18,8 @@
 """
 from __future__ import annotations
 
-import datetime
-import json
 import os
-import platform
 import time
-from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -39,6 +35,7 @@ import course_lib  # noqa: E402,F401  (registers the environments)
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.envs.stewart import StewartEnv  # noqa: E402
 from course_lib.controllers.random_policy import RandomPolicy  # noqa: E402
+from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 
 try:  # the project's rule for benchmarks; torch itself is not used here
     import torch
@@ -47,7 +44,6 @@ try:  # the project's rule for benchmarks; torch itself is not used here
 except ImportError:  # pragma: no cover
     pass
 
-RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = list(range(10))
 TRAJECTORIES = ["circle", "figure_eight", "sinusoid", "point_to_point"]
 UNKNOWN_PAYLOAD = 10.0  # kg, the payload the "model mismatch" variant carries but does not model
@@ -143,7 +139,7 @@ def step_rate():
             "ratios": [round(r, 3) for r in ratios], "env_steps_per_s": float(1e6 / np.median(env_us))}
 
 
-def plot(paths, results, out):
+def plot(paths, results):
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, name in zip(axes[:2], ["circle", "figure_eight"]):
         p = paths[name]
@@ -167,18 +163,14 @@ def plot(paths, results, out):
     ax.legend(fontsize=7)
     fig.suptitle("Stewart platform baselines (shared 2-core machine)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    return fig
 
 
 def main():
     t_start = time.perf_counter()
-    results = {"benchmark": "stewart_baselines", "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-               "source": "shared/seeds/001_b84bf64f9b2f86f0.txt, sections 3 and 5",
-               "seeds": SEEDS, "episode_steps": StewartEnv().config.max_episode_steps,
-               "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                           "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                           "mujoco": mujoco.__version__,
-                           "note": "shared machine: 2 cores used by several engineers at once; timings are noisy"},
+    results = {**result_header("stewart_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
+               "source": "seed document 001_b84bf64f9b2f86f0.txt, sections 3 and 5",
+               "episode_steps": StewartEnv().config.max_episode_steps,
                "ik_pd": {}, "variants": {}, "references": {}}
     paths = {}
     ik = lambda env, seed: IKPDController(env)  # noqa: E731
@@ -208,11 +200,9 @@ def main():
     results["step_rate"] = step_rate()
     print("step rate", {k: v for k, v in results["step_rate"].items() if k != "ratios"})
     results["wall_time_s"] = round(time.perf_counter() - t_start, 1)
-    results["machine"]["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "stewart_baselines.json").write_text(json.dumps(results, indent=2))
-    plot(paths, results, RESULTS / "stewart_baselines.png")
-    print(f"wrote {RESULTS / 'stewart_baselines.json'} in {results['wall_time_s']} s")
+    path = write_result("stewart_baselines", results, indent=2)
+    save_figure(plot(paths, results), "stewart_baselines")
+    print(f"wrote {path} in {results['wall_time_s']} s")
 
 
 if __name__ == "__main__":

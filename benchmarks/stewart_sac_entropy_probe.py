@@ -1,4 +1,6 @@
-"""Does a lower entropy target help SAC track the Stewart circle? A probe beside the SAC row.
+"""The Stewart SAC row under other SAC settings (entropy target, gamma, temperature): RMS circle error along training.
+
+Does a lower entropy target help SAC track the Stewart circle? A probe beside the SAC row.
 
 The SAC row (``course_lib/experiments/stewart.py``, entropy target -6 = -dim A) had not
 reached the 5 mm aim after 6e4 steps, while PPO with the same env and reward got there in
@@ -19,10 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -30,8 +29,7 @@ import torch
 from course_lib import experiments
 from course_lib.agents import SAC
 from course_lib.evaluate import evaluate
-
-RESULTS = Path(__file__).resolve().parent / "results"
+from course_lib.records import result_header, write_result
 
 
 def main(argv=None) -> int:
@@ -50,10 +48,11 @@ def main(argv=None) -> int:
     config = dataclasses.replace(exp.config, **changes)
     agent = SAC(exp.make_env, config)
     eval_env = exp.make_env()
-    out = RESULTS / ("stewart_sac_entropy_probe.json" if args.tag is None else f"stewart_sac_probe_{args.tag}.json")
-    history = {"probe": "stewart_sac_entropy_probe", "target_entropy": args.target_entropy,
+    out = "stewart_sac_entropy_probe" if args.tag is None else f"stewart_sac_probe_{args.tag}"
+    history = {**result_header(out, budget={"total_steps": args.steps, "eval_every": args.eval_every},
+                               seeds={"train": config.seed, "eval": "2000.."}, torch_threads=1),
+               "probe": "stewart_sac_entropy_probe", "target_entropy": args.target_entropy,
                "row_target_entropy": -6.0, "changes": changes, "config": config.to_dict(), "env_kwargs": exp.env_kwargs,
-               "machine": experiments.machine(), "machine_note": "2-core machine shared with other engineers",
                "eval": "deterministic policy, 2 circle episodes, seeds 2000..", "step": [], "rms_mm": [],
                "steps": [], "return": [], "wall_s": []}
     start = time.perf_counter()
@@ -69,8 +68,7 @@ def main(argv=None) -> int:
         history["steps"].append(r.mean_steps)
         history["return"].append(r.mean_return)
         history["wall_s"].append(time.perf_counter() - start)
-        history["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-        out.write_text(json.dumps(history, indent=1, default=float))
+        write_result(out, history)
         print(f"step {a.step:>7d}  rms {history['rms_mm'][-1]:7.2f} mm  len {r.mean_steps:6.0f}  "
               f"{history['wall_s'][-1]:6.0f} s", flush=True)
         return True

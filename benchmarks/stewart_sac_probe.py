@@ -1,4 +1,6 @@
-"""Is Stewart-v0 learnable? A short SAC probe with stable-baselines3 (a reference implementation).
+"""Learnability of Stewart-v0: stable-baselines3 SAC's RMS circle error along 3e4 steps, beside zero and random actions.
+
+Is Stewart-v0 learnable? A short SAC probe with stable-baselines3 (a reference implementation).
 
 Trains SB3's SAC with the source's table 5.2 settings (MLP [256, 256], learning rate
 3e-4, gamma 0.99, batch 256) for a small budget, and every ``EVAL_EVERY`` steps runs
@@ -16,12 +18,7 @@ own SAC (``course_lib.agents``), and the budget is far below the source's 5e5 st
 from __future__ import annotations
 
 import argparse
-import datetime
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -33,8 +30,8 @@ from stable_baselines3 import SAC  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
 
 from course_lib.envs.stewart import StewartEnv  # noqa: E402
+from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
 EVAL_SEEDS = [1000, 1001]
 EVAL_EVERY = 5000
 SEED = 0
@@ -90,6 +87,7 @@ def main():
         ENV_KWARGS.update(row.env_kwargs)
     name = "stewart_sac_probe" + ("_counterbalance" if args.counterbalance else "") + ("_row" if args.row else "")
     torch.set_num_threads(1)
+    header = result_header(name, seeds={"train": SEED, "eval": EVAL_SEEDS}, torch_threads=1)
     t_start = time.perf_counter()
     rng = np.random.default_rng(0)
     references = {"zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
@@ -104,19 +102,15 @@ def main():
     model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0, **settings)
     history = []
     model.learn(total_timesteps=args.steps, callback=EvalCallback(history))
-    results = {"benchmark": name, "env_kwargs": ENV_KWARGS, "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    results = {**header, "env_kwargs": ENV_KWARGS,
                "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
                "training_env": "the course's SAC row (experiments.get('stewart', 'sac').make_env())" if row else "StewartEnv",
                "sac_settings": settings,
                "budget": {"total_steps": args.steps, "learning_starts": settings["learning_starts"], "eval_every": EVAL_EVERY,
                           "eval_seeds": EVAL_SEEDS, "trajectory": "circle", "train_seed": SEED},
-               "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(),
-                           "python": platform.python_version(), "torch_threads": 1,
-                           "note": "shared machine: 2 cores used by several engineers at once; timings are noisy"},
                "references": references, "history": history,
                "wall_time_s": round(time.perf_counter() - t_start, 1)}
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{name}.json").write_text(json.dumps(results, indent=2))
+    path = write_result(name, results, indent=2)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     steps = [h["step"] for h in history]
     axes[0].plot(steps, [h["steps"] for h in history], "o-")
@@ -129,8 +123,8 @@ def main():
         ax.set_xlabel("training steps")
     fig.suptitle(f"Stewart-v0 SAC probe {ENV_KWARGS or ''}, circle, held-out seeds (shared 2-core machine)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{name}.png", dpi=110)
-    print(f"wrote {RESULTS / (name + '.json')} in {results['wall_time_s']} s")
+    save_figure(fig, name)
+    print(f"wrote {path} in {results['wall_time_s']} s")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Train one Stewart row of the experiment matrix, with a tracking-error curve on the side.
+"""The Stewart rows' learning curve in millimetres: train one row, RMS circle error every ``--eval-every`` steps.
 
     python benchmarks/stewart_train.py sac            # the row's full budget
     python benchmarks/stewart_train.py td3 --steps 20000 --resume
@@ -15,15 +15,13 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 
 from course_lib import experiments
 from course_lib.evaluate import evaluate
-
-RESULTS = Path(__file__).resolve().parent / "results"
+from course_lib.records import result_header, result_path, write_result
 
 
 def main(argv=None) -> int:
@@ -37,10 +35,13 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
 
     exp = experiments.get("stewart", args.algo)
-    out = RESULTS / f"stewart_{args.algo}_progress.json"
-    RESULTS.mkdir(exist_ok=True)
+    name = f"stewart_{args.algo}_progress"
+    out = result_path(name)
     history = json.loads(out.read_text()) if (args.resume and out.exists()) else {"step": [], "rms_mm": [],
                                                                                   "return": [], "steps": [], "wall_s": []}
+    history.update(result_header(name, budget={"total_steps": args.steps or exp.total_steps,
+                                                "eval_every": args.eval_every, "eval_episodes": args.eval_episodes},
+                                 seeds={"train": exp.config.seed, "eval": "2000.."}, torch_threads=1))
     eval_env = exp.make_env()
     start = time.perf_counter() - (history["wall_s"][-1] if history["wall_s"] else 0.0)
     next_eval = [history["step"][-1] + args.eval_every if history["step"] else args.eval_every]
@@ -60,7 +61,7 @@ def main(argv=None) -> int:
         history.update(experiment=exp.name, eval_seed=2000, eval_episodes=args.eval_episodes,
                        note="deterministic policy on circle episodes with seeds 2000.., during training; "
                             "machine shared with other engineers")
-        out.write_text(json.dumps(history, indent=1))
+        write_result(name, history)
         print(f"step {agent.step:>7d}  rms {rms:7.2f} mm  return {r.mean_return:9.1f}  "
               f"len {r.mean_steps:6.0f}  train recent {agent.log.recent_return():9.1f}  {history['wall_s'][-1]:6.0f} s", flush=True)
         return True

@@ -24,10 +24,8 @@ Figures 4 and 5, and altitude traces of one test episode).
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -40,8 +38,8 @@ from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
 from course_lib.experiments.underwater import CONTINUOUS_ID, ENV_ID, REWARD_SCALE
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 SEED = 1000  # held-out test seeds (training resets with the agent's seed 0 and its own stream)
 EPISODES = (20, 100)
 ROWS = ("ppo", "ppo_sil", "dqn", "dqn_source", "dqn_source_gamma", "sac", "td3")  # experiment names after "underwater_"
@@ -120,7 +118,7 @@ def main():
     parser.add_argument("--train", action="store_true", help="train the rows whose checkpoint is missing")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    header = result_header("underwater_agents", seeds=f"{SEED}..{SEED + max(EPISODES) - 1}", torch_threads=1)
     started = time.perf_counter()
     envs = {ENV_ID: gym.make(ENV_ID), CONTINUOUS_ID: gym.make(CONTINUOUS_ID)}  # raw envs: the source's units
     env = envs[ENV_ID]
@@ -166,11 +164,8 @@ def main():
 
     plot(curves, traces, table)
     out = {
-        "benchmark": "benchmarks/underwater_agents.py",
+        **header,
         "what": "Table 4 of source 003 (20 test episodes) and on 100, learning curves of Figures 4-5",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {**experiments.machine(), "torch_threads": 1,
-                    "note": "2-core machine shared with other engineers' jobs while measuring"},
         "budget": {"episodes": list(EPISODES), "seeds": f"{SEED}..{SEED + max(EPISODES) - 1}",
                    "modes": {"deterministic": "argmax of the policy (PPO) or of Q (DQN)",
                              "sampled": "PPO samples its categorical policy; DQN is epsilon-greedy with "
@@ -186,10 +181,9 @@ def main():
         "training_curves": curves, "altitude_traces": {k: [round(y, 3) for y in v] for k, v in traces.items()},
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
-    with open(RESULTS / "underwater_agents.json", "w") as f:
-        json.dump(out, f, indent=1)
-    (RESULTS / "underwater_agents.md").write_text(results_page(out))
-    print(f"wrote {RESULTS / 'underwater_agents.json'} (and .md, .png) in {out['wall_seconds']} s")
+    path = write_result("underwater_agents", out)
+    result_path("underwater_agents", ".md").write_text(results_page(out))
+    print(f"wrote {path} (and .md, .png) in {out['wall_seconds']} s")
 
 
 def results_page(out: dict) -> str:
@@ -246,7 +240,7 @@ def plot(curves, traces, table):
     ax.set(xlabel="time (s)", ylabel="altitude of the robot (m)", title=f"one test episode (seed {SEED})")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / "underwater_agents.png", dpi=100)
+    save_figure(fig, "underwater_agents", dpi=100)
 
 
 if __name__ == "__main__":

@@ -18,12 +18,8 @@ ends), raw and through ``gym.make``.
 """
 from __future__ import annotations
 
-import datetime
-import json
 import os
-import platform
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -31,8 +27,8 @@ import numpy as np
 import course_lib
 from course_lib.controllers.random_policy import RandomPolicy
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
+from course_lib.records import result_header, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 EPISODES, SEED = 100, 0
 RATE_STEPS, RATE_REPEATS = 50_000, 3
 IDS = {"discrete": "course_lib/Underwater-v0", "continuous": "course_lib/UnderwaterContinuous-v0"}
@@ -100,7 +96,7 @@ def trajectories(env_id, n=8):
     return paths
 
 
-def plot(results, paths, config, path):
+def plot(results, paths, config):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -138,7 +134,7 @@ def plot(results, paths, config, path):
     ax2.set_xlabel("x (m)")
     ax2.set_ylabel("height (m)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return fig
 
 
 def main():
@@ -150,7 +146,9 @@ def main():
         pass
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    header = result_header("underwater_baselines", seeds=f"{SEED}..{SEED + EPISODES - 1}", cores_used=1,
+                           note="2-core machine shared with other engineers' jobs while measuring; "
+                                "step rates pinned to one core and may be lower than on an idle machine")
     started = time.perf_counter()
 
     results = {}
@@ -173,14 +171,9 @@ def main():
             print(f"steps/s {key:20s} {rates[key]['median']:9.0f}")
 
     config = gym.make(IDS["discrete"]).unwrapped.config
-    plot(results, trajectories(IDS["discrete"]), config, RESULTS / "underwater_baselines.png")
+    save_figure(plot(results, trajectories(IDS["discrete"]), config), "underwater_baselines")
     out = {
-        "benchmark": "benchmarks/underwater_baselines.py",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                    "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "note": "2-core machine shared with other engineers' jobs while measuring; "
-                            "step rates pinned to one core and may be lower than on an idle machine"},
+        **header,
         "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
                    "rate_steps": RATE_STEPS, "rate_repeats": RATE_REPEATS},
         "success_definitions": {
@@ -195,9 +188,8 @@ def main():
         "config": {k: v for k, v in vars(config).items()},
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
-    with open(RESULTS / "underwater_baselines.json", "w") as f:
-        json.dump(out, f, indent=2)
-    print(f"wrote {RESULTS / 'underwater_baselines.json'} and .png in {out['wall_seconds']} s")
+    path = write_result("underwater_baselines", out, indent=2)
+    print(f"wrote {path} and .png in {out['wall_seconds']} s")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,6 @@
-"""Is Underwater-v0 learnable? A short stable-baselines3 PPO run as an outside check.
+"""Learnability of Underwater-v0: stable-baselines3 PPO's soft-landing rate along 4e5 steps (an outside check).
+
+Is Underwater-v0 learnable? A short stable-baselines3 PPO run.
 
 Not the course's PPO (that is ``course_lib.agents``, chapter 05): this uses the reference
 implementation from stable-baselines3 (a test dependency) with near-default settings, to
@@ -12,19 +14,14 @@ the same as the scripted baseline in ``underwater_baselines.py``).
 """
 from __future__ import annotations
 
-import datetime
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 
 import course_lib
+from course_lib.records import result_header, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "course_lib/Underwater-v0"
 TOTAL_STEPS, EVAL_EVERY, SEED = 400_000, 50_000, 0
 PPO_KWARGS = dict(n_steps=512, batch_size=256, gamma=0.99, gae_lambda=0.95, ent_coef=0.01, learning_rate=3e-4)
@@ -44,7 +41,8 @@ def main():
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    header = result_header("underwater_ppo_check", seeds={"train": SEED, "curve_eval": "5000..5029",
+                                                          "final_eval": "0..99"}, torch_threads=1)
     started = time.perf_counter()
     # Reward normalisation only: the observation is already scaled to about [-1, 1] by the env.
     venv = VecNormalize(make_vec_env(ENV_ID, n_envs=8, seed=SEED), norm_obs=False, norm_reward=True, gamma=0.99)
@@ -73,23 +71,19 @@ def main():
            title="SB3 PPO on Underwater-v0 (learnability check)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / "underwater_ppo_check.png", dpi=110)
+    save_figure(fig, "underwater_ppo_check")
 
     out = {
-        "benchmark": "benchmarks/underwater_ppo_check.py",
+        **header,
         "what": "stable-baselines3 PPO (not course_lib's), a learnability check of the env's reward and scaling",
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "torch_threads": 1, "note": "2-core machine shared with other engineers' jobs while measuring"},
         "budget": {"total_steps": TOTAL_STEPS, "n_envs": 8, "eval_every": EVAL_EVERY, "seed": SEED,
                    "curve_eval": "30 episodes, seeds 5000..5029", "final_eval": "100 episodes, seeds 0..99"},
         "ppo_kwargs": PPO_KWARGS, "vec_normalize": {"norm_obs": False, "norm_reward": True},
         "curve": curve, "final": final,
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
-    with open(RESULTS / "underwater_ppo_check.json", "w") as f:
-        json.dump(out, f, indent=2)
-    print(f"wrote {RESULTS / 'underwater_ppo_check.json'} in {out['wall_seconds']} s")
+    path = write_result("underwater_ppo_check", out, indent=2)
+    print(f"wrote {path} in {out['wall_seconds']} s")
 
 
 if __name__ == "__main__":
