@@ -46,8 +46,9 @@ from course_lib.agents import PPO, load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.pd_stand import PDStandController
+from course_lib.analysis import measure_walking
 from course_lib.envs.humanoid_rewards import RewardConfig
-from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES, measure_walking, walk_row
+from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES, walk_row
 from course_lib.records import result_header, save_figure, write_result
 
 torch.set_num_threads(1)

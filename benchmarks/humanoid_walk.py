@@ -30,8 +30,9 @@ import torch
 from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.envs import humanoid_rewards as rw
-from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, measure_walking, walk_row
-from course_lib.records import load_average, result_header, result_path, save_figure, write_result
+from course_lib.analysis import measure_walking
+from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, walk_row
+from course_lib.records import load_average, result_header, result_path, save_figure, write_record, write_result
 
 torch.set_num_threads(1)
 VALIDATION_SEED, TEST_SEED = 2000, 1000  # the curve picks the kept policy on one set, the final test uses another
@@ -176,7 +177,7 @@ def promote(exp, row, out: Path, best_path: Path) -> None:
               "wall_clock_s": result["wall_clock_s"], "kept_at_step": result["best"]["step"],
               "selection": result["curve_test"], "final_test": result["final_test"], "machine": result["machine"],
               "date": result["date"], "made_by": f"benchmarks/humanoid_walk.py ({out.name})", "notes": row.notes}
-    experiments.write_record(best_path, record)  # the kept policy's own record, which promote copies with it
+    write_record(best_path, record)  # the kept policy's own record, which promote copies with it
     experiments.promote(row, best_path.parent)
 
 

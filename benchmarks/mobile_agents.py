@@ -5,7 +5,7 @@ Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (Table 1, 100 episodes: APF 0.
 trained on 5 maps, tested on 100 held-out maps: APF 0.43, PPO 0.70, PPO+SIL 0.82).
 
 It evaluates the pretrained policies ``course_lib/checkpoints/mobilenav_<algo>.pt`` that exist
-(made by ``course_lib.experiments.train``, rows in ``course_lib/experiments/mobile.py``) and the
+(made by ``course_lib.experiments.train``, rows in ``course_lib/experiments/mobilenav.py``) and the
 APF controller with ``course_lib.evaluate``, with the protocol of ``mobile_baselines.py``:
 100 episodes on the 5 training maps (episode i on map i % 5) and one episode on each of the
 100 held-out test maps, seeds 0..99, deterministic policies.
@@ -27,7 +27,7 @@ from course_lib.agents import load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.apf import APFController
-from course_lib.experiments.mobile import ENV_ID, SOURCE_REWARD
+from course_lib.experiments.mobilenav import ENV_ID, SOURCE_REWARD
 from course_lib.records import result_header, save_figure, write_result
 
 EPISODES, SEED = 100, 0

@@ -5,7 +5,7 @@ over 20 seeds; Figure 3: success against SIL updates per rollout 0 / 10 / 20, ab
 Table 3: environment steps and wall-clock to 80% success, PPO 1.2M steps in 45 min, PPO+SIL 1.0M
 in 60 min, on an i9 with an RTX 4070).
 
-Each run trains a registered row (``course_lib/experiments/mobile.py``) with one seed and, every
+Each run trains a registered row (``course_lib/experiments/mobilenav.py``) with one seed and, every
 ``--eval-every`` steps, measures the deterministic policy's success on the 100 held-out test maps
 (episode i on test map i). Wall-clock counts training only (the evaluations are subtracted).
 Rows: ``ppo`` (SIL updates 0), ``ppo_sil`` (10, the source's), ``ppo_sil20`` (20, Figure 3's
@@ -27,14 +27,13 @@ import argparse
 import dataclasses
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 
 import course_lib
 from course_lib import experiments
-from course_lib.experiments.mobile import test_map_options
+from course_lib.experiments.mobilenav import test_map_options
 from course_lib.records import result_header, result_path, save_figure, write_result
 from course_lib.viz.curves import mean_band
 

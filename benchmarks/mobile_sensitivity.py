@@ -8,7 +8,7 @@ kept for the main comparison.
   episodes on the 5 training maps (episode i on map i % 5) and one on each of the 100 held-out
   maps, seeds 0..99. Note our APF's distance proxy ``q = D_max (1 - p)`` tops out at D_max = 0.2 m,
   so from Q* > 0.2 m every sensor pushes, even with nothing in view.
-- tau: the PPO row (``course_lib/experiments/mobile.py``) trained with each tau (where the
+- tau: the PPO row (``course_lib/experiments/mobilenav.py``) trained with each tau (where the
   proximity penalty starts; the row trains with a penalty of 1 per step and -10 on contact, see
   ``TRAIN_ENV``) for ``--tau-steps`` steps, then its held-out success (deterministic policy, 100
   held-out maps). Success itself does not depend on tau.
@@ -26,7 +26,6 @@ import argparse
 import dataclasses
 import json
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -35,7 +34,7 @@ import torch
 import course_lib
 from course_lib import experiments
 from course_lib.controllers.apf import APFController
-from course_lib.experiments.mobile import ENV_ID, test_map_options
+from course_lib.experiments.mobilenav import ENV_ID, test_map_options
 from course_lib.records import result_header, result_path, save_figure, write_result
 
 Q_STARS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)

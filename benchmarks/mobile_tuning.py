@@ -1,6 +1,6 @@
 """Mobile robot: how the course's PPO recipe was found, one change at a time.
 
-Each variant trains the PPO settings of ``course_lib/experiments/mobile.py`` (the source's: lr 3e-4,
+Each variant trains the PPO settings of ``course_lib/experiments/mobilenav.py`` (the source's: lr 3e-4,
 gamma 0.99, lambda 0.95, clip 0.2, 10 epochs; 8 envs x 256 steps; observation normalisation) with
 seed 0 on a fresh random map per episode, and every 250k steps measures success on the 100
 held-out test maps, with the deterministic policy (the source's protocol) and with the sampled
@@ -43,9 +43,9 @@ import torch
 
 import course_lib
 from course_lib.agents import PPO, SILConfig
+from course_lib.envs.underwater_rewards import ScaleReward
 from course_lib.envs.wrappers import PreviousAction
-from course_lib.experiments.mobile import ENV_ID, ppo_config, test_map_options
-from course_lib.experiments.underwater import scale_reward
+from course_lib.experiments.mobilenav import ENV_ID, ppo_config, test_map_options
 from course_lib.records import result_header, result_path, save_figure, write_result
 
 PW10 = dict(map_set="random", progress_weight=10.0)
@@ -68,7 +68,7 @@ def run_variant(name: str, steps: int, eval_every: int, seed: int = 0) -> dict:
     env_kwargs, overrides, scale, previous = VARIANTS[name]
 
     def make():
-        env = scale_reward(gym.make(ENV_ID, **env_kwargs), scale)
+        env = ScaleReward(gym.make(ENV_ID, **env_kwargs), scale)
         return PreviousAction(env) if previous else env
 
     test_env = make()

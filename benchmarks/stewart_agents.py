@@ -38,10 +38,10 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from course_lib import experiments  # noqa: E402
+from course_lib.analysis import training_phases  # noqa: E402
 from course_lib.agents import TrainingLog, load_policy  # noqa: E402
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.evaluate import evaluate  # noqa: E402
-from course_lib.experiments.stewart import training_phases  # noqa: E402
 from course_lib.records import result_header, result_path, save_figure, write_result  # noqa: E402
 from course_lib.viz.curves import smooth  # noqa: E402
 
@@ -120,7 +120,7 @@ def main(argv=None) -> int:
         "source": "seed document 001_b84bf64f9b2f86f0.txt, sections 4-7 (the source trains SAC for 5e5 steps)",
         "protocol": {"episodes_per_trajectory": args.episodes, "first_seed": EVAL_SEED, "deterministic": True,
                      "trained_on": "circle", "unseen": ["figure_eight", "point_to_point"], "target_mm": TARGET_MM,
-                     "reward": "source reward + PrecisionReward (course_lib/experiments/stewart.py); RMS error in mm "
+                     "reward": "source reward + PrecisionReward (course_lib/envs/stewart_rewards.py); RMS error in mm "
                                "is independent of the reward"},
         "rows": rows,
         "curves": curves,

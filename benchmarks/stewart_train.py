@@ -27,7 +27,7 @@ from course_lib.records import result_header, result_path, write_result
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("algo", choices=experiments.ALGOS)
+    p.add_argument("algo", choices=sorted({e.algo for e in experiments.all_experiments() if e.robot == "stewart"}))
     p.add_argument("--steps", type=int, default=None, help="training budget (default: the row's)")
     p.add_argument("--eval-every", type=int, default=5000)
     p.add_argument("--eval-episodes", type=int, default=2)

@@ -37,7 +37,8 @@ from course_lib.agents import load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
 from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
-from course_lib.experiments.underwater import CONTINUOUS_ID, ENV_ID, REWARD_SCALE
+from course_lib.envs.underwater_rewards import REWARD_SCALE
+from course_lib.experiments.underwater import CONTINUOUS_ID, ENV_ID
 from course_lib.records import result_header, result_path, save_figure, write_result
 
 SEED = 1000  # held-out test seeds (training resets with the agent's seed 0 and its own stream)

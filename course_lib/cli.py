@@ -20,106 +20,10 @@ from pathlib import Path
 
 
 def demo(args) -> int:
-    """Value iteration on the GridWorld, then the underwater robot landing: printed and drawn to PNGs."""
-    import matplotlib
+    """Value iteration on the GridWorld, then the 2-D robots: printed and drawn to PNGs (course_lib/demo.py)."""
+    from course_lib import demo as course_demo
 
-    matplotlib.use("Agg")
-    import gymnasium as gym
-    import matplotlib.pyplot as plt
-
-    import course_lib  # noqa: F401  (registers the environments)
-    from course_lib.tabular import value_iteration
-    from course_lib.viz.value_maps import plot_convergence, plot_value_map
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("course_lib/GridWorld-v0").unwrapped
-    print(f"GridWorld: {env.n_states} states, {env.n_actions} actions, slip {env.config.slip}, gamma {args.gamma}")
-    print(env.render_text(), "\n")
-    result = value_iteration(env.P, env.R, gamma=args.gamma, progress=True)
-    print(f"\nValue iteration converged in {result.iterations} sweeps.\nValues:")
-    print(_format_grid(env.to_grid(result.V)))
-    print("\nGreedy policy:")
-    print(env.render_text(result.policy))
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    plot_value_map(env, result.V, result.policy, ax=axes[0], title=f"V* and greedy policy (gamma={args.gamma})")
-    plot_convergence(result.deltas, ax=axes[1])
-    fig.tight_layout()
-    path = out / "gridworld_value_iteration.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    print(f"\nWrote {path.resolve()}")
-    if not args.skip_robots:
-        _demo_underwater(out)
-        _demo_agents(out)
-    return 0
-
-
-def _demo_agents(out: Path) -> None:
-    """The 2-D robots' learned agents: the underwater PPO's learning curve and one landing as a
-    GIF (trained briefly when no checkpoint is there), and the mobile robot's paths on held-out
-    maps, PPO and PPO+SIL beside the potential field."""
-    from course_lib.experiments import mobile, underwater
-
-    print("\nUnderwater PPO: learning curve and one landing")
-    result = underwater.demo(out, "ppo")
-    print(f"  {result['policy']} policy: {'soft landing' if result['success'] else 'no soft landing'}")
-    print("Mobile robot on held-out maps: APF, PPO and PPO+SIL")
-    result = mobile.demo(out)
-    for name, outcome in result["outcomes"].items():
-        print(f"  {name}: {outcome}")
-    for name in ["underwater_ppo_curve.png", "underwater_ppo.gif", *result["files"]]:
-        print(f"Wrote {(out / name).resolve()}")
-
-
-def _demo_underwater(out: Path) -> None:
-    """The underwater robot: one landing by the scripted controller (and by the pretrained PPO
-    policy when its checkpoint is there), drawn as a strip of frames, then a short evaluation."""
-    import gymnasium as gym
-    import matplotlib.pyplot as plt
-
-    from course_lib.controllers.underwater_scripted import UnderwaterScriptedController
-    from course_lib.evaluate import evaluate
-    from course_lib.experiments import CHECKPOINT_DIR
-
-    env_id = "course_lib/Underwater-v0"
-    pilots = {"scripted controller": UnderwaterScriptedController()}
-    checkpoint = CHECKPOINT_DIR / "underwater_ppo.pt"
-    if checkpoint.exists():
-        from course_lib.agents import load_policy
-
-        pilots["PPO (pretrained checkpoint)"] = load_policy(checkpoint, env_id)
-    print("\nUnderwater robot: land softly on the flag (seed 0)")
-    fig, axes = plt.subplots(len(pilots), 6, figsize=(15, 2.3 * len(pilots)), squeeze=False)
-    for row, (name, pilot) in enumerate(pilots.items()):
-        env = gym.make(env_id, render_mode="rgb_array")
-        obs, info = env.reset(seed=0)
-        frames, done, total = [env.render()], False, 0.0
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(pilot.act(obs))
-            total += reward
-            done = terminated or truncated
-            frames.append(env.render())
-        env.close()
-        picks = [round(i * (len(frames) - 1) / 5) for i in range(6)]
-        for ax, k in zip(axes[row], picks):
-            ax.imshow(frames[k])
-            ax.set_title(f"{name}\nstep {k}" if k == 0 else f"step {k}", fontsize=9)
-            ax.axis("off")
-        outcome = "soft landing on the flag" if info.get("success") else "no soft landing"
-        print(f"  {name}: {outcome}, return {total:.1f}, {len(frames) - 1} steps")
-        result = evaluate(pilot, env_id, episodes=10, seed=1000, progress=True, name=name)
-        print(f"  {name} over 10 test episodes: success {result.success_rate:.0%}, mean return {result.mean_return:.1f}")
-    fig.tight_layout()
-    path = out / "underwater_landing.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    print(f"Wrote {path.resolve()}")
-
-
-def _format_grid(grid) -> str:
-    return "\n".join(" ".join("  ####" if v != v else f"{v:6.2f}" for v in row) for row in grid)
+    return course_demo.run(args.out, gamma=args.gamma, skip_robots=args.skip_robots)
 
 
 def release(args) -> int:
@@ -131,14 +35,23 @@ def release(args) -> int:
 
 
 def list_experiments(args) -> int:
+    """The robots, the algorithms and the rows of the matrix, read from the registries."""
     from course_lib import experiments
+    from course_lib.agents import registry
+    from course_lib.envs import ROBOTS
 
-    rows = experiments.all_experiments()
-    if not rows:
-        print("no experiments registered yet")
-    for exp in rows:
-        mark = "checkpoint" if exp.checkpoint.exists() else "-"
-        print(f"{exp.robot:10s} {exp.algo:8s} {exp.task or '':6s} {exp.env_id:36s} {exp.total_steps:>10,d} steps  {mark}")
+    print("robots (course_lib.envs.ROBOTS):")
+    for robot, env_ids in ROBOTS.items():
+        print(f"  {robot:10s} {', '.join(env_ids)}")
+    print("algorithms (course_lib.agents.registry):")
+    for name, entry in registry.ALGORITHMS.items():
+        print(f"  {name:10s} {entry.description}")
+    print("experiments (robot, algorithm, task, env, budget; 'checkpoint' when the course ships one):")
+    for robot in ROBOTS:
+        for exp in (e for e in experiments.all_experiments() if e.robot == robot):
+            mark = "checkpoint" if exp.checkpoint.exists() else "-"
+            print(f"  {exp.robot:10s} {exp.algo:8s} {exp.task or '':13s} {exp.env_id:36s} {exp.total_steps:>10,d} steps"
+                  f"  {mark}")
     return 0
 
 
@@ -199,9 +112,15 @@ def evaluate_cmd(args) -> int:
 
 
 def _experiment_args(p) -> None:
-    p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
-    p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
-    p.add_argument("--task", default=None, help="the variant: humanoid stand, walk, stand_dr or stand_smooth; stewart dr; underwater source or source_gamma (dqn)")
+    """--robot, --algo and --task, their help read from the registries (course_lib.envs.ROBOTS and
+    course_lib.agents.registry); ``list`` shows which robot x algorithm x task rows exist."""
+    from course_lib.agents import registry
+    from course_lib.envs import ROBOTS
+
+    p.add_argument("--robot", required=True, help="one of: " + ", ".join(ROBOTS))
+    p.add_argument("--algo", required=True, help="one of: " + ", ".join(registry.names()))
+    p.add_argument("--task", default=None, help="the row's variant, if it has one (e.g. humanoid stand or walk); "
+                                                "python -m course_lib list shows them")
 
 
 def _positive_int(text: str) -> int:

@@ -4,7 +4,7 @@
 - :func:`result_header` and :func:`write_result`: the result files of ``benchmarks/`` (one JSON
   per benchmark, with its figure beside it), all with the same header: benchmark, date, machine,
   budget and seeds. ``write_result`` adds the load at the end of the run.
-- :func:`write_record`: the ``.json`` record beside a checkpoint (merged into what is there).
+- :func:`write_record`: the ``.json`` record beside a checkpoint (replacing what is there).
 
 Result files go to ``benchmarks/results/``, or to the folder named by the environment variable
 ``COURSE_RESULTS_DIR`` (to rerun a benchmark without touching the files the course ships).
@@ -91,6 +91,12 @@ def write_result(name: str, result: dict, indent: int = 1) -> Path:
     if isinstance(result.get("machine"), dict):
         result["machine"]["load_average_after"] = load_average()
     return _write_json(result_path(name), result, indent)
+
+
+def write_record(checkpoint: os.PathLike, record: dict) -> Path:
+    """Write ``record`` as the ``.json`` beside ``checkpoint``, replacing any record there (a record
+    describes one run: merging an old one would mix two runs' figures)."""
+    return _write_json(Path(checkpoint).with_suffix(".json"), record, indent=2)
 
 
 def save_figure(fig: Any, name: str, dpi: int = 110) -> Path:

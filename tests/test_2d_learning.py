@@ -24,18 +24,22 @@ def test_underwater_rows_are_registered_with_the_source_presets():
 
 
 def test_scale_reward_multiplies_every_reward_and_rejects_bad_scales():
-    raw, scaled = gym.make(underwater.ENV_ID), underwater.scale_reward(gym.make(underwater.ENV_ID), 0.01)
+    from course_lib.envs.underwater_rewards import ScaleReward
+
+    raw, scaled = gym.make(underwater.ENV_ID), ScaleReward(gym.make(underwater.ENV_ID), 0.01)
     raw.reset(seed=3), scaled.reset(seed=3)
     for a in (2, 0, 1, 3, 2):
         r1, r2 = raw.step(a)[1], scaled.step(a)[1]
         assert r2 == pytest.approx(0.01 * r1)
     with pytest.raises(ValueError, match="positive"):
-        underwater.scale_reward(gym.make(underwater.ENV_ID), 0.0)
+        ScaleReward(gym.make(underwater.ENV_ID), 0.0)
 
 
 def test_manual_scoreboard_counts_finished_episodes():
+    from course_lib.controllers.manual import manual_scoreboard
+
     env = gym.make(underwater.ENV_ID, render_mode="rgb_array")
-    panel = underwater.manual_scoreboard(env, seed=0, show=False)
+    panel = manual_scoreboard(env, seed=0, show=False)
     while not panel.done:  # no keys pressed: free fall, a crash on the seabed
         panel.tick()
     panel.tick()  # ticks after the end count nothing

@@ -115,8 +115,9 @@ def test_exported_policy_is_small_and_loads(tiny):
 def test_record_holds_config_dataclasses_in_env_kwargs(tmp_path):
     # The walking row passes a RewardConfig to its env: the run's record must still be written.
     from course_lib.envs.humanoid_rewards import RewardConfig
+    from course_lib.records import write_record
 
-    out = experiments.write_record(tmp_path / "walk.pt", {"env_kwargs": {"reward": RewardConfig(velocity_sigma=0.3)}})
+    out = write_record(tmp_path / "walk.pt", {"env_kwargs": {"reward": RewardConfig(velocity_sigma=0.3)}})
     saved = json.loads(out.read_text())["env_kwargs"]["reward"]
     assert saved["type"] == "RewardConfig" and saved["velocity_sigma"] == 0.3
 
@@ -124,7 +125,8 @@ def test_record_holds_config_dataclasses_in_env_kwargs(tmp_path):
 def test_walking_measure_reports_a_standing_robot_as_not_walking():
     import numpy as np
 
-    from course_lib.experiments.humanoid import measure_walking, walk_row
+    from course_lib.analysis import measure_walking
+    from course_lib.experiments.humanoid import walk_row
 
     env = walk_row(total_steps=1000, assist={}).make_env()  # the walking test: no helping hand
     result = measure_walking(lambda obs: np.zeros(18, np.float32), env, episodes=1)

@@ -17,8 +17,10 @@ import pytest
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib import experiments
 from course_lib.agents import load_policy
-from course_lib.experiments import stewart_lessons as lessons
-from course_lib.experiments.stewart import ENV_KWARGS, PrecisionReward, training_phases
+from course_lib.analysis import reward_lessons as lessons
+from course_lib.analysis import training_phases
+from course_lib.envs.stewart_rewards import PrecisionReward
+from course_lib.experiments.stewart import ENV_KWARGS
 from course_lib.viz.live_panel import play_episode
 
 ALGOS = ("sac", "td3", "ppo", "ppo_sil", "dqn")

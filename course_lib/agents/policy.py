@@ -9,25 +9,13 @@ Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the 
 """
 from __future__ import annotations
 
-import importlib
-
 import gymnasium as gym
 import numpy as np
 import torch
 
 from course_lib.agents.checkpoint import check_compatible, read_checkpoint, space_from_dict
 from course_lib.agents.normalizers import RunningMeanStd
-
-# Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
-ALGORITHMS = {"DQN": "course_lib.agents.dqn:DQN", "PPO": "course_lib.agents.ppo:PPO",
-              "SAC": "course_lib.agents.sac:SAC", "TD3": "course_lib.agents.td3:TD3"}
-
-
-def agent_class(algo: str):
-    if algo not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {algo!r} in checkpoint; known: {sorted(ALGORITHMS)}")
-    module, _, name = ALGORITHMS[algo].partition(":")
-    return getattr(importlib.import_module(module), name)
+from course_lib.agents.registry import agent_for_checkpoint
 
 
 class ActionMap:
@@ -97,7 +85,7 @@ def load_policy(path, env: gym.Env | str | None = None) -> Policy:
         env_obj = gym.make(env) if isinstance(env, str) else env
         check_compatible(data, env_obj.observation_space, env_obj.action_space,
                          getattr(env_obj.spec, "id", type(env_obj).__name__), path)
-    cls = agent_class(data["algo"])
+    cls = agent_for_checkpoint(data["algo"])  # the agent class that knows how to rebuild its actor
     config = cls.Config.from_dict(data["config"])
     actor = cls.make_actor(config, obs_space, act_space)
     actor.load_state_dict(data["actor"])

@@ -9,7 +9,8 @@ Two pieces:
 - :class:`ManualPanel`, an ipywidgets panel for JupyterLab: the live frame, buttons for
   the three thrusters, a box to type keys into, and a Play widget that steps the
   simulation at the env's frame rate. With the ``ipyevents`` package installed, real
-  keydown/keyup events on the frame are used as well.
+  keydown/keyup events on the frame are used as well. :class:`ScoredPanel`
+  (:func:`manual_scoreboard`) adds a running score, chapter 04's keyboard row.
 
 Keys name the direction you want to go, not the thruster: left (``ArrowLeft`` or
 ``a``) fires the right-side thruster, which pushes the robot left; up (``ArrowUp`` or
@@ -189,3 +190,36 @@ class ManualPanel:
                        else "<b>episode over</b>")
         self.status.value = (f"return {self.total:.1f} &nbsp; waypoints {i['waypoints_passed']} &nbsp; "
                              f"speed {i['landing_speed']:.2f} m/s &nbsp; distance {i['distance']:.1f} m &nbsp; {verdict}")
+
+
+class ScoredPanel(ManualPanel):
+    """A :class:`ManualPanel` that counts every episode you fly, so that your own success rate
+    can sit beside the agents' (the source's keyboard row). ``scores`` holds one
+    ``{"success", "return", "crashed"}`` dict per finished episode; :meth:`summary` gives their
+    success rate and mean return."""
+
+    def __init__(self, *args, **kwargs):
+        self.scores: list[dict] = []
+        super().__init__(*args, **kwargs)
+
+    def tick(self) -> None:
+        was_done = self.done
+        super().tick()
+        if self.done and not was_done:  # an episode just ended: count it
+            self.scores.append({"success": bool(self.info["success"]), "return": float(self.total),
+                                "crashed": bool(self.info["crashed"])})
+            s = self.summary()
+            self.status.value += (f"<br>your score: {s['episodes']} episodes, success "
+                                  f"{s['success_rate']:.0%}, mean return {s['mean_return']:.1f}")
+
+    def summary(self) -> dict:
+        n = len(self.scores)
+        return {"episodes": n,
+                "success_rate": sum(s["success"] for s in self.scores) / n if n else float("nan"),
+                "mean_return": sum(s["return"] for s in self.scores) / n if n else float("nan")}
+
+
+def manual_scoreboard(env, seed: int = 2000, show: bool = True) -> ScoredPanel:
+    """Chapter 04's manual-control panel with a running score (see :class:`ScoredPanel`).
+    ``env`` must be made with ``render_mode="rgb_array"``."""
+    return ScoredPanel(env, seed=seed, show=show)

@@ -2,8 +2,10 @@
 
 An :class:`Experiment` names a robot, an algorithm (and a task, for the humanoid), the env
 (with any wrappers, e.g. action discretisation for DQN), the agent config and the training
-budget. Each robot's module (``underwater.py``, ``mobile.py``, ``stewart.py``,
-``humanoid.py``) registers its rows; the shell and the notebooks use them alike::
+budget. The package holds the rows only: each robot's module, named as the robot
+(``underwater.py``, ``mobilenav.py``, ``stewart.py``, ``humanoid.py``: the robots of
+``course_lib.envs.ROBOTS``), registers its rows, with an algorithm of
+``course_lib.agents.registry``. The shell and the notebooks use them alike::
 
     from course_lib import experiments
     exp = experiments.get("underwater", "ppo")
@@ -26,7 +28,6 @@ import dataclasses
 import importlib
 import json
 import os
-import platform
 import shutil
 import time
 from collections.abc import Callable
@@ -36,18 +37,19 @@ import gymnasium as gym
 import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
+from course_lib.agents import registry as algorithms
+from course_lib.envs import ROBOTS
+from course_lib.records import machine, write_record
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
 RUNS_DIR = Path("runs")  # training runs, relative to where training runs (unless $COURSE_RUNS_DIR is set)
-ALGOS = ("dqn", "ppo", "ppo_sil", "sac", "td3")
-ROBOT_MODULES = ("underwater", "mobile", "stewart", "humanoid")
 RUN_FILE, POLICY_FILE = "run.pt", "policy.pt"  # inside a run folder, beside POLICY_FILE's .json record
 
 
 @dataclasses.dataclass
 class Experiment:
-    robot: str  # "underwater", "mobilenav", "stewart", "humanoid"
-    algo: str  # one of ALGOS
+    robot: str  # a robot of course_lib.envs.ROBOTS: "underwater", "mobilenav", "stewart", "humanoid"
+    algo: str  # an algorithm of course_lib.agents.registry: "dqn", "ppo", "ppo_sil", "sac", "td3"
     env_id: str
     config: object  # an agent config instance (PPOConfig, SACConfig, ...)
     total_steps: int  # the full training budget of the benchmark
@@ -67,11 +69,8 @@ class Experiment:
             env = wrap(env)
         return env
 
-    def agent_class(self):
-        from course_lib import agents
-
-        return {"dqn": agents.DQN, "ppo": agents.PPO, "ppo_sil": agents.PPO, "sac": agents.SAC,
-                "td3": agents.TD3}[self.algo]
+    def agent_class(self) -> type:
+        return algorithms.agent_class(self.algo)
 
     @property
     def checkpoint(self) -> Path:
@@ -99,21 +98,31 @@ _loaded = False
 
 
 def register(experiment: Experiment) -> Experiment:
-    if experiment.algo not in ALGOS:
-        raise ValueError(f"unknown algorithm {experiment.algo!r}; use one of {ALGOS}")
+    """Add a row to the matrix: its algorithm must be one of ``course_lib.agents.registry``, and a
+    row of a course robot (``course_lib.envs.ROBOTS``) must use one of that robot's envs. (A row of
+    your own robot, e.g. ``robot="cartpole"`` on ``CartPole-v1``, registers too; the course's rows
+    are the modules named in ``ROBOTS``.)"""
+    algorithms.get(experiment.algo)  # a ValueError naming the known algorithms
+    if experiment.robot in ROBOTS and experiment.env_id not in ROBOTS[experiment.robot]:
+        raise ValueError(f"{experiment.name}: env {experiment.env_id!r} is not one of robot {experiment.robot!r}'s "
+                         f"({', '.join(ROBOTS[experiment.robot])})")
     _REGISTRY[experiment.name] = experiment
     return experiment
 
 
 def _load_all() -> None:
+    """Import every robot's module of rows (``course_lib/experiments/<robot>.py``); a robot
+    without one is an error, not a silent gap in the matrix."""
     global _loaded
     if not _loaded:
-        for module in ROBOT_MODULES:
+        for robot in ROBOTS:
             try:
-                importlib.import_module(f"course_lib.experiments.{module}")
-            except ModuleNotFoundError as err:  # a robot whose rows are not written yet
-                if err.name != f"course_lib.experiments.{module}":
+                importlib.import_module(f"course_lib.experiments.{robot}")
+            except ModuleNotFoundError as err:
+                if err.name != f"course_lib.experiments.{robot}":
                     raise
+                raise ModuleNotFoundError(f"robot {robot!r} (course_lib.envs.ROBOTS) has no experiment rows: write "
+                                          f"course_lib/experiments/{robot}.py", name=err.name) from None
         _loaded = True
 
 
@@ -129,12 +138,6 @@ def get(robot: str, algo: str, task: str | None = None) -> Experiment:
         known = ", ".join(sorted(_REGISTRY)) or "none yet"
         raise ValueError(f"no experiment {name!r}; known: {known}")
     return _REGISTRY[name]
-
-
-def machine() -> dict:
-    return {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-            "cpu_count": os.cpu_count(), "python": platform.python_version(),
-            "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None}
 
 
 def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
@@ -232,14 +235,6 @@ def _inside(path: Path, folder: Path) -> bool:
     return path == folder or folder in path.parents
 
 
-def _jsonable(value):
-    """JSON for what a record holds beyond plain types: config dataclasses (e.g. a reward
-    config in ``env_kwargs``) as their fields, numpy numbers as floats."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {"type": type(value).__name__, **dataclasses.asdict(value)}
-    return float(value)
-
-
 def _resume_curricula(agent) -> None:
     """Tell every ProgressCurriculum in the agent's env copies how far the run had got."""
     for env in agent.envs.envs:
@@ -248,16 +243,6 @@ def _resume_curricula(agent) -> None:
         except AttributeError:
             continue  # no step-counted curriculum in this env
         resume_at(agent.step // agent.num_envs)
-
-
-def write_record(checkpoint: os.PathLike, record: dict) -> Path:
-    """Write ``record`` as the ``.json`` beside ``checkpoint``, replacing any record there (a record
-    describes one run: merging an old one would mix two runs' figures)."""
-    out = Path(checkpoint).with_suffix(".json")
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(record, indent=2, default=_jsonable))
-    os.replace(tmp, out)
-    return out
 
 
 def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000,

@@ -6,19 +6,9 @@ section 7.1 (reward engineering). Chapters 07 (SAC) and 08 (TD3) use these rows,
 ``benchmarks/stewart_agents.py`` fills the results table from their checkpoints.
 
 One change to the source's MDP, the same for every row: a bounded, positive **tracking term**
-added to the source's reward (:class:`PrecisionReward`). The source's dense term is too small
-to be felt: with errors in metres, ``alpha = 10`` per m^2 makes a 2 cm error cost 0.004 per
-step, next to the ``+5`` bonus inside 1 cm, so outside the bonus ball the reward is flat (in
-effect a sparse reward) and inside it nothing pushes the error below a centimetre. Raising
-``alpha`` instead is a trap: with ``alpha = 1e4`` every step far from the target costs more
-than ending the episode at once (the ``-100`` termination), and our first SAC run with that
-weight learned to end its episodes almost at once (the "reward hacking" row of the source's
-table 7.1; ``stewart_lessons.reward_hacking`` measures the loophole with fixed policies). The
-source's ``alpha = 10`` is the largest weight for which 1000 steps at the workspace edge
-(10 cm) still cost less than ``-100``. The added term,
-``5 exp(-|e| / 3 cm) + 5 exp(-(|e| / 5 mm)^2)``, has a slope across the whole workspace and is
-steepest at a few millimetres; being positive, it never makes falling pay. The tracking error
-that the results table reports (RMS position error in mm) does not depend on the reward.
+added to the source's reward (:class:`~course_lib.envs.stewart_rewards.PrecisionReward`, whose
+module says why the source's own dense term is too small to be felt). The tracking error that
+the results table reports (RMS position error in mm) does not depend on the reward.
 
 Budgets are sized for the course's shared 2-core machine (the source trains SAC for 5e5
 steps): each row's ``notes`` say what was tuned and why.
@@ -26,12 +16,9 @@ steps): each row's ``notes`` say what was tuned and why.
 from __future__ import annotations
 
 import functools
-import math
-
-import gymnasium as gym
-import numpy as np
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.envs.stewart_rewards import PrecisionReward
 from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, TrajectoryCurriculum, domain_randomized
 from course_lib.experiments import Experiment, register
 
@@ -39,10 +26,6 @@ ENV_ID = "course_lib/Stewart-v0"
 # The env settings the checkpoints were trained with, pinned so that a later change of the
 # env's defaults cannot silently mismatch them (the policies read the scaled observation).
 ENV_KWARGS = {"f_max": 60.0, "leg_damping": 200.0, "obs_vel_scale": 0.1}
-PRECISION_WEIGHT = 5.0  # as large as the source's bonus (Fig. 2: "+5 if ||e|| < 0.01")
-PRECISION_SCALE = 0.005  # m: the slope is steepest around 5 mm, the chapter's target
-WIDE_WEIGHT = 5.0  # the same size again, for a term that reaches across the workspace ...
-WIDE_SCALE = 0.03  # m: ... falling to a third at 3 cm (the workspace radius is 10 cm)
 
 # DQN's menu: 3 levels per leg, one leg at a time ("axes": 1 + 6 * 2 = 13 actions). A full
 # grid would be 3^6 = 729 actions; either way every leg command is -1, 0 or +1.
@@ -55,54 +38,6 @@ DQN_MODE = "axes"
 # 1-3 steps, and 20 N pushes on the platform about once a second.
 STEWART_RANDOMIZATION = RandomizationConfig(mass_range=0.4, obs_noise_std=0.03, push_force=20.0, push_interval=100,
                                             push_duration=5)
-
-
-class PrecisionReward(gym.Wrapper):
-    """Add a bounded, positive tracking reward to the source's:
-    ``wide_weight * exp(-|e| / wide_scale) + fine_weight * exp(-(|e| / fine_scale)^2)``,
-    with ``|e|`` the position error (``info["position_error"]``, m).
-
-    The wide term has a slope out to the workspace edge (the source's own dense term is
-    too small to be felt beyond the +5 bonus ball: 2 cm costs 0.004 per step); the fine
-    term is steepest at a few millimetres, where the chapter's 5 mm aim lies. Being
-    positive, neither makes ending the episode attractive.
-    """
-
-    def __init__(self, env, wide_weight: float = WIDE_WEIGHT, wide_scale: float = WIDE_SCALE,
-                 fine_weight: float = PRECISION_WEIGHT, fine_scale: float = PRECISION_SCALE):
-        for name, value in (("wide_weight", wide_weight), ("fine_weight", fine_weight)):
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"PrecisionReward {name} must be a finite number >= 0, got {value!r}")
-        for name, value in (("wide_scale", wide_scale), ("fine_scale", fine_scale)):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"PrecisionReward {name} must be a positive length in m, got {value!r}")
-        super().__init__(env)
-        self.wide_weight, self.wide_scale = float(wide_weight), float(wide_scale)
-        self.fine_weight, self.fine_scale = float(fine_weight), float(fine_scale)
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        e = info["position_error"]
-        shaped = self.wide_weight * math.exp(-e / self.wide_scale) + self.fine_weight * math.exp(-(e / self.fine_scale) ** 2)
-        return obs, reward + shaped, terminated, truncated, info
-
-
-def training_phases(steps, returns, window: int = 20) -> dict:
-    """Where the smoothed training return crosses 10 % and 90 % of its rise from the start
-    to its best: before the first is exploration, between them rapid learning, after it
-    fine-tuning (the source's three phases, 5.4), measured rather than assumed."""
-    steps, returns = np.asarray(steps), np.asarray(returns, float)
-    if len(returns) < 3:
-        return {}
-    from course_lib.viz.curves import smooth
-
-    s = smooth(returns, window)
-    lo, hi = s[: max(1, len(s) // 20)].mean(), s.max()
-    if hi <= lo:
-        return {}
-    start = int(steps[np.argmax(s >= lo + 0.1 * (hi - lo))])
-    end = int(steps[np.argmax(s >= lo + 0.9 * (hi - lo))])
-    return {"exploration_end_step": start, "rapid_learning_end_step": end, "final_step": int(steps[-1])}
 
 
 def ppo_config(**overrides) -> PPOConfig:

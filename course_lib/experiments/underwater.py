@@ -4,13 +4,10 @@ Source: ``shared/seeds/003_cda46b6e70bc94c2.txt`` (table 3: PPO actor lr 3e-4, c
 1e-3, gamma 0.99, clip 0.2; DQN lr 0.002, gamma 0.9, epsilon 0.9). Chapters 04 (DQN) and
 05 (PPO) and ``benchmarks/underwater_agents.py`` use these rows.
 
-One change shared by every tuned row: the reward is **scaled by** :data:`REWARD_SCALE`
-(:func:`scale_reward`) while training. The env's returns are hundreds (+100 per waypoint,
--200 for a crash); PPO clips the *global* gradient norm of actor and critic together, so a
-value loss of order 10^4 would swallow the policy's share of every step, and DQN's Huber
-loss turns into a plain L1 loss for errors that large. Scaling does not change which policy
-is best. Evaluation (``evaluate_checkpoint`` and the benchmark) uses the raw env, so the
-returns it reports are in the source's units.
+One change shared by every tuned row: the reward is **scaled by** ``REWARD_SCALE`` (0.01,
+:class:`~course_lib.envs.underwater_rewards.ScaleReward`, which says why) while training.
+Evaluation (``evaluate_checkpoint`` and the benchmark) uses the raw env, so the returns it
+reports are in the source's units.
 
 Rows:
 
@@ -32,25 +29,13 @@ from __future__ import annotations
 
 import functools
 
-import gymnasium as gym
-import numpy as np
-
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
-from course_lib.experiments import Experiment, get, register
+from course_lib.envs.underwater_rewards import REWARD_SCALE, ScaleReward
+from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/Underwater-v0"
 CONTINUOUS_ID = "course_lib/UnderwaterContinuous-v0"
-REWARD_SCALE = 0.01  # course choice: returns of hundreds -> a few units (see the module docstring)
-
-
-def scale_reward(env: gym.Env, scale: float = REWARD_SCALE) -> gym.Env:
-    """The env with every reward multiplied by ``scale`` (training only)."""
-    if not scale > 0:
-        raise ValueError(f"reward scale must be positive, got {scale!r}")
-    return gym.wrappers.TransformReward(env, lambda r: scale * r)
-
-
-SCALED = (functools.partial(scale_reward, scale=REWARD_SCALE),)
+SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
 
 def ppo_config(**overrides) -> PPOConfig:
@@ -118,113 +103,4 @@ def underwater_rows() -> list[Experiment]:
 
 for _row in underwater_rows():
     register(_row)
-
-
-def manual_scoreboard(env, seed: int = 2000, show: bool = True):
-    """Chapter 04's manual-control panel with a running score: every episode you fly is
-    counted, so your own success rate can sit beside the agents' (the source's keyboard row).
-
-    ``env`` must be made with ``render_mode="rgb_array"``. Returns the panel; its ``scores``
-    list holds one ``{"success", "return", "crashed"}`` dict per finished episode, and
-    ``panel.summary()`` their success rate and mean return.
-    """
-    from course_lib.controllers.manual import ManualPanel
-
-    class ScoredPanel(ManualPanel):
-        def __init__(self, *args, **kwargs):
-            self.scores: list[dict] = []
-            super().__init__(*args, **kwargs)
-
-        def tick(self) -> None:
-            was_done = self.done
-            super().tick()
-            if self.done and not was_done:  # an episode just ended: count it
-                self.scores.append({"success": bool(self.info["success"]), "return": float(self.total),
-                                    "crashed": bool(self.info["crashed"])})
-                s = self.summary()
-                self.status.value += (f"<br>your score: {s['episodes']} episodes, success "
-                                      f"{s['success_rate']:.0%}, mean return {s['mean_return']:.1f}")
-
-        def summary(self) -> dict:
-            n = len(self.scores)
-            return {"episodes": n,
-                    "success_rate": sum(s["success"] for s in self.scores) / n if n else float("nan"),
-                    "mean_return": sum(s["return"] for s in self.scores) / n if n else float("nan")}
-
-    return ScoredPanel(env, seed=seed, show=show)
-
-
-def episode_frames(policy, env, seed: int, every: int = 5, max_frames: int = 80,
-                   deterministic: bool = True) -> tuple[list, dict]:
-    """Run one episode; return every ``every``-th rendered frame and the final info."""
-    obs, info = env.reset(seed=seed)
-    frames, t, done = [env.render()], 0, False
-    while not done:
-        action = policy.act(obs, deterministic=deterministic) if hasattr(policy, "act") else policy(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done, t = terminated or truncated, t + 1
-        if t % every == 0 or done:
-            frames.append(env.render())
-    if len(frames) > max_frames:  # keep the animation small: thin evenly, keep the last frame
-        keep = np.linspace(0, len(frames) - 1, max_frames).round().astype(int)
-        frames = [frames[i] for i in keep]
-    return frames, info
-
-
-def animate(frames, interval_ms: int = 100, width_in: float = 5.0):
-    """A matplotlib animation of rendered frames (``HTML(anim.to_jshtml())`` in a notebook)."""
-    import matplotlib.pyplot as plt
-    from matplotlib import animation
-
-    h, w = frames[0].shape[:2]
-    fig, ax = plt.subplots(figsize=(width_in, width_in * h / w), dpi=60)
-    ax.set_axis_off()
-    fig.subplots_adjust(0, 0, 1, 1)
-    image = ax.imshow(frames[0])
-
-    def show(i):
-        image.set_data(frames[i])
-        return [image]
-
-    anim = animation.FuncAnimation(fig, show, frames=len(frames), interval=interval_ms, blit=True)
-    plt.close(fig)
-    return anim
-
-
-def demo(out_dir, algo: str = "ppo", total_steps: int = 20_000) -> dict:
-    """For the headless ``python -m course_lib demo``: load the pretrained policy of ``algo``
-    (or, without one, train ``total_steps`` steps), then write its learning curve
-    (``underwater_<algo>_curve.png``) and one landing (``underwater_<algo>.gif``) to ``out_dir``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from pathlib import Path
-
-    import matplotlib.pyplot as plt
-
-    from course_lib.agents import load_policy
-    from course_lib.agents.checkpoint import read_checkpoint
-    from course_lib.viz.curves import plot_returns
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    exp = get("underwater", algo)
-    if exp.checkpoint.exists():
-        policy, log, source = load_policy(exp.checkpoint), read_checkpoint(exp.checkpoint)["log"], "pretrained"
-    else:
-        agent = exp.agent_class()(exp.make_env, exp.config)
-        log, source = agent.learn(total_steps, progress=False).to_dict(), f"trained {total_steps} steps"
-        policy = agent.policy()
-    ax = plot_returns(log, window=50, label=f"{exp.name} ({source})")
-    ax.set_ylabel(f"episode return x {REWARD_SCALE} (training reward)")
-    ax.figure.savefig(out / f"underwater_{algo}_curve.png", dpi=90)
-    plt.close(ax.figure)
-    env = gym.make(ENV_ID, render_mode="rgb_array")
-    frames, info = episode_frames(policy, env, seed=1000, deterministic=algo.startswith("dqn"))
-    anim = animate(frames)
-    from matplotlib.animation import PillowWriter
-
-    anim.save(out / f"underwater_{algo}.gif", writer=PillowWriter(fps=10))
-    return {"policy": source, "success": bool(info["success"]), "files": [f"underwater_{algo}_curve.png",
-                                                                           f"underwater_{algo}.gif"]}
 

@@ -18,6 +18,8 @@ records name their wrappers that way):
 - :mod:`course_lib.envs.stewart_training`: ``TrajectoryCurriculum`` (``CurriculumStage``,
   ``STEWART_STAGES``), ``stewart_near_limits``, ``stewart_safety_layer``.
 - :mod:`course_lib.envs.humanoid_gait`: ``GaitClock``, ``AssistForce``.
+- the reward shaping of training, beside each robot's rewards: ``PrecisionReward``
+  (:mod:`course_lib.envs.stewart_rewards`), ``ScaleReward`` (:mod:`course_lib.envs.underwater_rewards`).
 
 Each wrapper draws its randomness from the wrapped env's seeded generator, so
 ``reset(seed=...)`` still makes a run reproducible. Nothing here imports the agents, the
@@ -42,6 +44,7 @@ _ROBOT_WRAPPERS = {
     "TrajectoryCurriculum": "course_lib.envs.stewart_training",
     "stewart_near_limits": "course_lib.envs.stewart_training",
     "stewart_safety_layer": "course_lib.envs.stewart_training",
+    "PrecisionReward": "course_lib.envs.stewart_rewards", "ScaleReward": "course_lib.envs.underwater_rewards",
 }
 
 
@@ -60,7 +63,8 @@ def __dir__():
 __all__ = [
     "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "CurriculumStage",
     "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock", "ObservationNoise",
-    "ObservationNormalization", "PreviousAction", "ProgressCurriculum", "RandomPushes", "RandomizationConfig",
+    "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "RandomPushes",
+    "RandomizationConfig", "ScaleReward",
     "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "TrajectoryCurriculum", "domain_randomized",
     "stewart_near_limits", "stewart_safety_layer",
 ]

@@ -61,7 +61,7 @@ def mobile_rows() -> list[Experiment]:
         Experiment(algo="ppo", config=ppo_config(), total_steps=800_000,
                    notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
                          "steps; random training maps, reshaped training reward, previous action observed, "
-                         "observation normalisation (see course_lib/experiments/mobile.py).",
+                         "observation normalisation (see course_lib/experiments/mobilenav.py).",
                    **common),
         Experiment(algo="ppo_sil", config=ppo_config(sil=SILConfig()), total_steps=800_000,
                    notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5).",
@@ -86,65 +86,3 @@ def mobile_rows() -> list[Experiment]:
 for _row in mobile_rows():
     register(_row)
 
-
-def demo(out_dir, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps: tuple[int, ...] = (0, 1, 2)) -> dict:
-    """For the headless ``python -m course_lib demo``: the pretrained ``mobilenav_<algo>`` policies
-    that exist driving on held-out test maps beside the APF, drawn as the source's Figure 2
-    (APF blue, PPO orange, PPO+SIL green; ``mobilenav_paths.png`` in ``out_dir``). Returns the
-    outcome of each drive."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from pathlib import Path
-
-    import gymnasium as gym
-    import matplotlib.pyplot as plt
-
-    from course_lib.agents import load_policy
-    from course_lib.controllers.apf import APFController
-    from course_lib.envs.nav_maps import plot_map
-    from course_lib.evaluate import make_actor
-    from course_lib.experiments import get
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    drivers = {"APF": (APFController(), gym.make(ENV_ID))}
-    for algo in algos:
-        exp = get("mobilenav", algo)
-        if not exp.checkpoint.exists():
-            continue
-        env = exp.make_env(**SOURCE_REWARD)
-        try:
-            drivers[algo.upper().replace("_", "+")] = (load_policy(exp.checkpoint, env), env)
-        except ValueError as err:  # a checkpoint of an older recipe: leave it out, say why
-            print(f"  skipping {exp.checkpoint.name}: {err}")
-            env.close()
-    fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 3.4), squeeze=False)
-    outcomes = {}
-    for ax, index in zip(axes[0], maps):
-        for name, (driver, env) in drivers.items():
-            color = {"APF": "C0", "PPO": "C1", "PPO+SIL": "C2"}.get(name, "C3")
-            act = make_actor(driver)
-            obs, info = env.reset(seed=index, options=test_map_options(index))
-            if hasattr(driver, "reset"):
-                driver.reset()
-            path, done = [info["pose"][:2]], False
-            while not done:
-                obs, _, terminated, truncated, info = env.step(act(obs, info))
-                path.append(info["pose"][:2])
-                done = terminated or truncated
-            xs, ys = zip(*path)
-            ax.plot(xs, ys, color=color, label=name)
-            if info["collision"]:
-                ax.plot(xs[-1], ys[-1], "rx", ms=10)
-            outcomes[f"{name} map {index}"] = ("success" if info["success"] else
-                                               "collision" if info["collision"] else "time limit")
-        plot_map(env.unwrapped.nav_map, ax=ax)
-        ax.set_title(f"held-out map {index}")
-        ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(out / "mobilenav_paths.png", dpi=90)
-    plt.close(fig)
-    for _, env in drivers.values():
-        env.close()
-    return {"outcomes": outcomes, "files": ["mobilenav_paths.png"]}

@@ -21,7 +21,8 @@ import numpy as np
 
 from course_lib.controllers.ik_pd import IKPDController
 from course_lib.envs.wrappers import ActionRatePenalty
-from course_lib.experiments.stewart import ENV_KWARGS, PrecisionReward
+from course_lib.envs.stewart_rewards import PrecisionReward
+from course_lib.experiments.stewart import ENV_KWARGS
 
 ENV_ID = "course_lib/Stewart-v0"
 SPARSE_TOL = 0.001  # m: the sparse reward pays +1 only within 1 mm ("+1 only at the exact target", 3.3)

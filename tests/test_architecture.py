@@ -1,0 +1,82 @@
+"""The layers of docs/architecture.md, enforced: what each part of course_lib may import."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "course_lib"
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+
+# part of course_lib -> the other parts it may import (docs/architecture.md, "What each part may import").
+# A part is a subpackage (envs, agents, ...) or a top-level module (evaluate, records, ...).
+BASE = {"settings"}  # COURSE_QUICK and budget(): everyone may read them
+ALLOWED = {
+    "settings": set(),
+    "records": set(),
+    "tabular": set(),
+    "envs": BASE,
+    "agents": BASE | {"envs"},
+    "controllers": BASE | {"envs"},
+    "evaluate": BASE | {"envs", "controllers"},
+    "grading": BASE,
+    "results": BASE | {"records"},
+    "experiments": BASE | {"envs", "agents", "controllers", "evaluate", "records"},
+    "viz": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "tabular"},
+    "analysis": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
+    "demo": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz",
+                    "analysis", "tabular"},
+    "cli": BASE | {"envs", "agents", "experiments", "demo", "grading"},
+    "__main__": {"cli"},
+}
+
+
+def part_of(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0].removesuffix(".py")
+
+
+def imported_parts(path: Path) -> dict[str, int]:
+    """The parts of course_lib a file imports (also inside functions), with a line of each."""
+    found: dict[str, int] = {}
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] if node.module != "course_lib" else [f"course_lib.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "course_lib" and len(parts) > 1:
+                found.setdefault(parts[1], node.lineno)
+    return found
+
+
+FILES = sorted(p for p in PACKAGE.rglob("*.py") if p.name != "__init__.py" or p.parent != PACKAGE)
+
+
+def test_every_part_has_a_rule_and_is_in_the_map():
+    parts = {part_of(p) for p in FILES}
+    assert parts == set(ALLOWED), f"parts without a rule: {parts - set(ALLOWED)}; rules without a part: " \
+                                  f"{set(ALLOWED) - parts}"
+    text = ARCHITECTURE.read_text()
+    missing = [p for p in parts if f"`{p}" not in text]
+    assert not missing, f"docs/architecture.md does not mention {missing}"
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_imports_follow_the_layers(path):
+    part = part_of(path)
+    bad = {other: line for other, line in imported_parts(path).items()
+           if other != part and other not in ALLOWED[part]}
+    assert not bad, f"course_lib/{path.relative_to(PACKAGE)} ({part}) imports {bad} (line numbers); " \
+                    f"{part} may import only {sorted(ALLOWED[part]) or 'nothing'} (docs/architecture.md)"
+
+
+def test_the_layer_check_sees_imports_inside_functions(tmp_path):
+    source = tmp_path / "x.py"
+    source.write_text("import course_lib.envs\ndef f():\n    from course_lib.agents import PPO\n"
+                      "    from course_lib import experiments\n")
+    assert imported_parts(source) == {"envs": 1, "agents": 3, "experiments": 4}
+    assert "agents" not in ALLOWED["envs"] and "experiments" not in ALLOWED["agents"]
