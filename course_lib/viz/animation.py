@@ -16,7 +16,7 @@ from course_lib.evaluate import make_actor
 
 
 def episode_frames(policy: Any, env: gym.Env, seed: int, every: int = 5, max_frames: int = 80,
-                   deterministic: bool = True) -> tuple[list[np.ndarray], dict]:
+                   deterministic: bool = True) -> tuple[list, dict]:
     """Run one episode of ``policy`` (anything ``course_lib.evaluate`` takes); return every
     ``every``-th rendered frame (at most ``max_frames``, thinned evenly, the last one kept) and
     the final info."""
@@ -38,7 +38,7 @@ def episode_frames(policy: Any, env: gym.Env, seed: int, every: int = 5, max_fra
     return frames, info
 
 
-def animate(frames: list[np.ndarray], interval_ms: int = 100, width_in: float = 5.0) -> Any:
+def animate(frames: list, interval_ms: int = 100, width_in: float = 5.0) -> Any:
     """A matplotlib animation of rendered frames (``HTML(anim.to_jshtml())`` in a notebook,
     ``anim.save("x.gif", writer=PillowWriter(fps=10))`` to a file)."""
     import matplotlib.pyplot as plt
