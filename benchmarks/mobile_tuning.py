@@ -43,8 +43,7 @@ import torch
 
 import course_lib
 from course_lib.agents import PPO, SILConfig
-from course_lib.envs.underwater_rewards import ScaleReward
-from course_lib.envs.wrappers import PreviousAction
+from course_lib.envs.wrappers import PreviousAction, ScaleReward
 from course_lib.experiments.mobilenav import ENV_ID, ppo_config, test_map_options
 from course_lib.records import result_header, result_path, save_figure, write_result
 

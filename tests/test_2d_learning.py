@@ -24,7 +24,7 @@ def test_underwater_rows_are_registered_with_the_source_presets():
 
 
 def test_scale_reward_multiplies_every_reward_and_rejects_bad_scales():
-    from course_lib.envs.underwater_rewards import ScaleReward
+    from course_lib.envs.wrappers import ScaleReward
 
     raw, scaled = gym.make(underwater.ENV_ID), ScaleReward(gym.make(underwater.ENV_ID), 0.01)
     raw.reset(seed=3), scaled.reset(seed=3)

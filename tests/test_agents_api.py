@@ -155,13 +155,60 @@ def test_continuous_agents_respect_a_non_symmetric_box(name):
     (lambda: SACConfig(tau=0.0), "tau"),
     (lambda: TD3Config(policy_delay=0), "policy_delay"),
     (lambda: TD3Config(hidden=(0, 64)), "hidden"),
+    (lambda: PPOConfig(num_minibatches=2.5), r"PPOConfig.num_minibatches = 2.5 is invalid: it must be an integer"),
+    (lambda: PPOConfig(n_steps="64"), r"PPOConfig.n_steps = '64' is invalid: it must be an integer"),
+    (lambda: PPOConfig(actor_hidden=(64.5,)), r"actor_hidden = \(64.5,\) is invalid: it must be a tuple of integers"),
+    (lambda: PPOConfig(normalize_obs=1), r"normalize_obs = 1 is invalid: it must be True or False"),
+    (lambda: PPOConfig(learning_rate="fast"), r"learning_rate = 'fast' is invalid: it must be a number"),
+    (lambda: PPOConfig(adaptive_lr_bounds=(1e-5,)), r"adaptive_lr_bounds .* a tuple of 2"),
+    (lambda: PPOConfig(sil=SILConfig(capacity=1e5)), r"SILConfig.capacity = 100000.0 is invalid: it must be an integer"),
+    (lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)), r"batch_size = 256 .* capacity = 100"),
+    (lambda: DQNConfig(batch_size=512, buffer_size=100), r"DQNConfig.batch_size = 512 .* buffer_size = 100"),
+    (lambda: SACConfig(batch_size=512, buffer_size=100), r"SACConfig.batch_size = 512 .* buffer_size = 100"),
+    (lambda: TD3Config(batch_size=512, buffer_size=100), r"TD3Config.batch_size = 512 .* buffer_size = 100"),
+    (lambda: TD3Config(train_freq=True), r"train_freq = True is invalid: it must be an integer"),
 ])
-def test_invalid_configs_are_refused_by_name(config, field):
-    cfg = config()
-    cls = {PPOConfig: PPO, DQNConfig: DQN, SACConfig: SAC, TD3Config: TD3}[type(cfg)]
-    env = "CartPole-v1" if cls in (PPO, DQN) else "Pendulum-v1"
+def test_invalid_configs_are_refused_by_name_at_construction(config, field):
     with pytest.raises(ValueError, match=field):
-        cls(env, cfg)
+        config()
+
+
+@pytest.mark.parametrize("config", [lambda: PPOConfig(n_steps=64, num_minibatches=2),
+                                    lambda: DQNConfig(batch_size=16, buffer_size=100)])
+def test_a_field_changed_after_construction_is_still_checked_by_the_agent(config):
+    cfg = config()
+    cfg.gamma = 2.0
+    cls = PPO if isinstance(cfg, PPOConfig) else DQN
+    with pytest.raises(ValueError, match="gamma"):
+        cls("CartPole-v1", cfg)
+
+
+@pytest.mark.parametrize("seed, message", [
+    (-1, r"seed -1 is out of range: it must satisfy 0 <= seed < 2\*\*32"),
+    (2**70, "out of range"), (2**32, "out of range"),
+    ("a", "PPOConfig.seed = 'a' is invalid: it must be an integer"),
+    (True, "seed = True is invalid"), (1.5, "seed = 1.5 is invalid"), (None, "seed = None is invalid"),
+])
+def test_bad_seeds_are_refused_by_name(seed, message):
+    with pytest.raises(ValueError, match=message):
+        PPOConfig(seed=seed)
+
+
+def test_numpy_integers_are_accepted_and_stored_as_python_ints():
+    cfg = PPOConfig(seed=np.int64(3), n_steps=np.int32(64), num_minibatches=np.uint8(2), actor_hidden=[np.int64(8)],
+                    learning_rate=np.float32(0.5), normalize_obs=np.bool_(True))
+    assert (cfg.seed, cfg.n_steps, cfg.num_minibatches, cfg.actor_hidden) == (3, 64, 2, (8,))
+    assert all(type(v) in (int, float, bool) for v in (cfg.seed, cfg.n_steps, cfg.learning_rate, cfg.normalize_obs))
+    with_numpy = PPO("CartPole-v1", cfg).learn(64, progress=False)
+    with_ints = PPO("CartPole-v1", PPOConfig(seed=3, n_steps=64, num_minibatches=2, actor_hidden=(8,),
+                                             learning_rate=float(np.float32(0.5)), normalize_obs=True)).learn(64, progress=False)
+    assert with_numpy.to_dict() == with_ints.to_dict()  # same seed, same result, whatever the integer type
+    assert DQNConfig(seed=np.int64(2**32 - 1)).seed == 2**32 - 1
+
+
+def test_total_steps_must_not_be_a_bool():
+    with pytest.raises(ValueError, match="total_steps"):
+        make("DQN").learn(True)
 
 
 def test_wrong_action_space_is_refused_with_what_to_use():
@@ -261,6 +308,144 @@ def test_a_kill_during_save_leaves_the_previous_checkpoint_whole(tmp_path, monke
     assert path.read_bytes() == before
     assert load_policy(path).metadata["step"] == 0
     assert os.listdir(tmp_path) == ["run.pt"]  # no temporary file left behind
+
+
+def test_a_saved_policy_rebuilds_its_wrapped_env(tmp_path):
+    from course_lib.envs.wrappers import DiscretizeAction, ScaleReward
+    from course_lib.envs.wrappers.stack import wrapper_stack
+
+    def make_env():
+        return DiscretizeAction(ScaleReward(gym.make("Pendulum-v1", g=9.0), scale=0.5), bins=5)
+
+    agent = DQN(make_env, DQNConfig(hidden=(16,), learning_starts=10, batch_size=8))
+    agent.learn(50, progress=False)
+    agent.save(tmp_path / "run.pt")
+    policy = load_policy(tmp_path / "run.pt")
+    assert [w["name"] for w in policy.wrappers] == ["ScaleReward", "DiscretizeAction"]
+    assert [w["interface"] for w in policy.wrappers] == [False, True]  # only the menu changes a space
+    env = policy.make_env()
+    assert wrapper_stack(env) == wrapper_stack(make_env()) and env.unwrapped.g == 9.0
+    assert env.get_wrapper_attr("scale") == 0.5 and env.action_space == agent.action_space
+    assert policy.make_env(g=3.0).unwrapped.g == 3.0  # env settings can be overridden
+    assert [w["name"] for w in wrapper_stack(policy.make_env(interface_only=True))] == ["DiscretizeAction"]
+    # evaluate on the bare env id: the menu is applied, the training-only reward scale is not
+    on_id = course_lib.evaluate(policy, "Pendulum-v1", episodes=2, progress=False)
+    by_hand = course_lib.evaluate(policy, DiscretizeAction(gym.make("Pendulum-v1", g=9.0), bins=5), episodes=2,
+                                  progress=False)
+    assert on_id.returns == by_hand.returns
+    with pytest.raises(ValueError, match="missing: DiscretizeAction"):
+        course_lib.evaluate(policy, gym.make("Pendulum-v1"), episodes=1, progress=False)
+    assert agent.policy().wrappers == policy.wrappers  # the live policy knows its env too
+
+
+def test_an_unrecordable_wrapper_is_named_when_its_env_cannot_be_rebuilt(tmp_path):
+    class Mine(gym.Wrapper):  # no RecordConstructorArgs, not in course_lib.envs.wrappers
+        pass
+
+    PPO(lambda: Mine(gym.make("CartPole-v1")), PPOConfig(n_steps=64, num_minibatches=2)).save(tmp_path / "run.pt")
+    policy = load_policy(tmp_path / "run.pt")
+    assert policy.wrappers == [{"name": "Mine", "kwargs": None, "interface": False}]
+    with pytest.raises(ValueError, match=r"cannot rebuild the wrappers \['Mine'\] of 'CartPole-v1'"):
+        policy.make_env()
+    assert course_lib.evaluate(policy, "CartPole-v1", episodes=1, progress=False).episodes == 1  # spaces unchanged
+
+
+def test_a_file_saved_before_wrappers_were_recorded_still_loads_and_says_what_it_lacks(tmp_path):
+    path = tmp_path / "old.pt"
+    make("PPO").save(path)
+    data = torch.load(path, weights_only=True)
+    del data["wrappers"], data["env_kwargs"]
+    torch.save(data, path)
+    policy = load_policy(path)
+    with pytest.raises(ValueError, match="does not know its wrappers"):
+        policy.make_env()
+    assert course_lib.evaluate(policy, "CartPole-v1", episodes=1, progress=False).episodes == 1
+
+
+KILLED_SAVE = """
+import os, sys, time
+import torch
+from course_lib.agents import checkpoint as ckpt
+
+def stuck_save(data, f):  # write half a file, say so, then hang until killed
+    f.write(b"half a checkpoint")
+    f.flush()
+    print("writing", flush=True)
+    time.sleep(600)
+
+ckpt.torch.save = stuck_save
+ckpt.write_checkpoint({"format": ckpt.FORMAT}, sys.argv[1])
+"""
+
+
+def test_a_save_killed_midway_leaves_a_temp_that_the_next_save_removes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    path = tmp_path / "run.pt"
+    proc = subprocess.Popen([sys.executable, "-c", KILLED_SAVE, str(path)], stdout=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    try:
+        assert proc.stdout.readline().strip() == "writing"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    left = ckpt_module.temp_files(path)
+    assert len(left) == 1 and not path.exists()  # what a kill leaves: one temp, no checkpoint
+    young = tmp_path / ".tmp-run.pt-inprogress.pt"  # another process's save, still being written
+    young.write_bytes(b"in progress")
+    other = tmp_path / ".tmp-other.pt-old.pt"  # a stale temp of another target: not this save's business
+    other.write_bytes(b"old")
+    an_hour_ago = os.path.getmtime(left[0]) - 3600
+    os.utime(left[0], (an_hour_ago, an_hour_ago))
+    os.utime(other, (an_hour_ago, an_hour_ago))
+    agent = make("PPO")
+    agent.save(path)
+    assert not os.path.exists(left[0]) and young.exists() and other.exists()
+    assert load_policy(path).metadata["step"] == 0
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600)])
+def test_checkpoints_get_the_usual_file_mode(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        make("DQN").save(tmp_path / "run.pt")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "run.pt").stat().st_mode & 0o777 == mode  # 0644 by default: readable by others
+
+
+@pytest.mark.parametrize("poison", [float("nan"), float("inf")])
+@pytest.mark.parametrize("where", ["actor", "obs_rms"])
+def test_non_finite_weights_are_refused_at_load_naming_tensor_and_file(tmp_path, where, poison):
+    agent = make("PPO", normalize_obs=True)
+    path = tmp_path / "poisoned.pt"
+    agent.save(path)
+    data = torch.load(path, weights_only=True)
+    if where == "actor":
+        name = next(iter(data["actor"]))
+        data["actor"][name][0] = poison
+        data["state"]["networks"]["actor"][name][0] = poison
+        expected = (f"actor.{name}", f"networks.actor.{name}")
+    else:
+        data["obs_rms"]["mean"][1] = poison
+        expected = ("obs_rms.mean", "obs_rms.mean")
+    torch.save(data, path)
+    with pytest.raises(ValueError, match=rf"'{path}' holds NaN or infinite values in {expected[0]}"):
+        load_policy(path)
+    with pytest.raises(ValueError, match=rf"'{path}' holds NaN or infinite values in {expected[1]}"):
+        make("PPO", normalize_obs=True).load_state(path)
+
+
+def test_a_policy_export_cannot_be_resumed_and_says_why(tmp_path):
+    from course_lib.experiments import export_policy
+
+    agent = make("PPO")
+    agent.save(tmp_path / "run.pt")
+    export_policy(tmp_path / "run.pt", tmp_path / "policy.pt")
+    with pytest.raises(ValueError, match="policy-only export .* resume from the run's full checkpoint"):
+        make("PPO").load_state(tmp_path / "policy.pt")
 
 
 # ----------------------------------------------------------------------------- resume

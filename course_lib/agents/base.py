@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import types
+import typing
 from collections import defaultdict
 
 import gymnasium as gym
@@ -28,11 +30,13 @@ import torch
 from tqdm.auto import tqdm
 
 from course_lib.agents.buffers import ReplayBuffer
-from course_lib.agents.checkpoint import (FORMAT, check_compatible, now, read_checkpoint, space_to_dict,
-                                          versions, write_checkpoint)
+from course_lib.agents.checkpoint import (FORMAT, check_compatible, check_finite, now, read_checkpoint,
+                                          space_to_dict, versions, write_checkpoint)
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap, Policy
+from course_lib.envs.wrappers.stack import env_settings, wrapper_stack
+from course_lib.seeds import check_seed
 
 
 class TrainingDiverged(FloatingPointError):
@@ -40,17 +44,64 @@ class TrainingDiverged(FloatingPointError):
 
 
 # ----------------------------------------------------------------------------- configs
-SEED_RANGE = 2**32  # numpy's and torch's generators both take any seed in [0, 2**32)
+def check_field_types(config) -> None:
+    """Check every field of a config dataclass against its annotation, one rule for all configs:
+    ``int`` takes Python or numpy integers (not bools, not 2.5), ``float`` any real number, ``bool``
+    only True/False, ``tuple[int, ...]`` a tuple or list of such, ``X | None`` also None. Numpy
+    scalars and lists are stored back as plain Python values (so the config saves as JSON).
+    Raises a ValueError naming the field, its value and the type it needs."""
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        ok, clean = _conform(value, hints[f.name])
+        if not ok:
+            raise ValueError(f"{type(config).__name__}.{f.name} = {value!r} is invalid: it must be "
+                             f"{_describe(hints[f.name])}")
+        setattr(config, f.name, clean)
 
 
-def check_seed(seed) -> int:
-    """``seed`` as a plain int (numpy integers are fine), or a ValueError saying what a seed must be."""
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed {seed!r} must be a whole number (an int or numpy integer), not {type(seed).__name__}")
-    if not 0 <= int(seed) < SEED_RANGE:
-        raise ValueError(f"seed {seed!r} is out of range: it must satisfy 0 <= seed < 2**32")
-    return int(seed)
+def _conform(value, hint) -> tuple[bool, object]:
+    """(does ``value`` fit the annotation ``hint``, the value as stored)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return type(None) in args, None
+        for arg in args:
+            ok, clean = _conform(value, arg)
+            if arg is not type(None) and ok:
+                return True, clean
+        return False, value
+    if origin is tuple:
+        if not isinstance(value, (tuple, list)) or (args[-1] is not Ellipsis and len(value) != len(args)):
+            return False, value
+        items = [_conform(v, args[0] if args[-1] is Ellipsis else a) for v, a in zip(value, args * len(value))]
+        return all(ok for ok, _ in items), tuple(clean for _, clean in items)
+    if hint is bool:
+        return isinstance(value, (bool, np.bool_)), bool(value) if isinstance(value, (bool, np.bool_)) else value
+    if isinstance(value, (bool, np.bool_)):
+        return hint is object, value  # True is an int to Python, never a number of steps here
+    if hint is int:
+        return isinstance(value, (int, np.integer)), int(value) if isinstance(value, (int, np.integer)) else value
+    if hint is float:
+        real = isinstance(value, (int, float, np.integer, np.floating))
+        return real, float(value) if real else value
+    if hint is str:
+        return isinstance(value, str), value
+    if isinstance(hint, type):
+        return isinstance(value, hint), value
+    return True, value  # an annotation the rule does not know: not checked
 
+
+def _describe(hint) -> str:
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join("None" if a is type(None) else _describe(a) for a in args)
+    if origin is tuple:
+        if args[-1] is Ellipsis:
+            return f"a tuple of {_describe(args[0]).split(' ', 1)[1]}s"
+        return f"a tuple of {len(args)} ({', '.join(_describe(a) for a in args)})"
+    return {int: "an integer", float: "a number", bool: "True or False", str: "a string"}.get(
+        hint, f"a {getattr(hint, '__name__', hint)}")
 
 @dataclasses.dataclass
 class AgentConfig:
@@ -64,12 +115,21 @@ class AgentConfig:
     # of robot control, and much faster on a busy machine; None leaves torch's setting alone.
     torch_threads: int | None = 1
 
+    def __post_init__(self):
+        self.validate()  # a bad setting fails where it is written, not later in training
+
     def validate(self) -> None:
-        """Raise ValueError naming the first invalid field and what to change."""
+        """Raise ValueError naming the first invalid field and what to change (the Agent calls it
+        again, in case a field was changed after construction)."""
+        check_field_types(self)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, float) and not np.isfinite(value):
                 self._fail(f.name, "must be a finite number")
+        try:
+            check_seed(self.seed)
+        except ValueError as err:
+            raise ValueError(f"{type(self).__name__}.seed: {err}") from None
         self._require("num_envs", self.num_envs >= 1, "must be at least 1")
         self._require("obs_clip", self.obs_clip > 0, "must be positive")
         self._require("torch_threads", self.torch_threads is None or self.torch_threads >= 1, "must be None or >= 1")
@@ -262,7 +322,7 @@ class Agent:
         - ``resume=True``: first load ``checkpoint`` if it exists (same env and config),
           continuing its step count, optimiser state, normaliser and log.
         """
-        if not isinstance(total_steps, (int, np.integer)) or total_steps < 0:
+        if isinstance(total_steps, bool) or not isinstance(total_steps, (int, np.integer)) or total_steps < 0:
             raise ValueError(f"total_steps must be a non-negative integer, got {total_steps!r}")
         if checkpoint_every is not None and (checkpoint is None or checkpoint_every <= 0):
             raise ValueError("checkpoint_every needs a checkpoint path and a positive number of steps")
@@ -315,13 +375,18 @@ class Agent:
         """The current acting network as a ``Policy`` (it shares the live weights and normaliser)."""
         if getattr(self, "_policy", None) is None:
             self._policy = Policy(self.actor, self.observation_space, self.action_space, self.obs_rms,
-                                  {"algo": self.algo, "env_id": self.env_id}, self.config.seed)
+                                  {"algo": self.algo, "env_id": self.env_id, **self.env_record()}, self.config.seed)
         self._policy.metadata["step"] = self.step
         return self._policy
 
     def act(self, obs, deterministic: bool = False):
         """An environment action for one observation (or a batch), as the env gives it."""
         return self.policy().act(obs, deterministic)
+
+    def env_record(self) -> dict:
+        """The settings and wrapper stack of the env copies (what ``policy.make_env()`` rebuilds)."""
+        env = self.envs.envs[0]
+        return {"env_kwargs": env_settings(env)[1], "wrappers": wrapper_stack(env)}
 
     def save(self, path, include_buffer: bool = False) -> None:
         """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
@@ -330,6 +395,7 @@ class Agent:
             "observation_space": space_to_dict(self.observation_space),
             "action_space": space_to_dict(self.action_space),
             "config": self.config.to_dict(), "step": self.step, "versions": versions(), "saved_at": now(),
+            **self.env_record(),
             "actor": self.actor.state_dict(),
             "obs_rms": None if self.obs_rms is None else self.obs_rms.state_dict(),
             "log": self.log.to_dict(),
@@ -348,13 +414,19 @@ class Agent:
         data = read_checkpoint(path)
         if data["algo"] != self.algo:
             raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent, not {self.algo}")
-        check_compatible(data, self.observation_space, self.action_space, self.env_id, path)
+        check_compatible(data, self.observation_space, self.action_space, self.env_id, path, env=self.envs.envs[0])
         mine = self.config.to_dict()
         diff = sorted(k for k in set(mine) | set(data["config"]) if mine.get(k) != data["config"].get(k))
         if diff:
             raise ValueError(f"checkpoint {path!r} was trained with a different config (fields {diff}); "
                              f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
         state = data["state"]
+        if state is None:
+            raise ValueError(f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and cannot be "
+                             "resumed; resume from the run's full checkpoint (run.pt), or act with load_policy")
+        check_finite(state["networks"], path, "networks")
+        if data.get("obs_rms") is not None:
+            check_finite(data["obs_rms"], path, "obs_rms")
         for k, m in self.networks.items():
             m.load_state_dict(state["networks"][k])
         for k, o in self.optimizers.items():
@@ -397,6 +469,8 @@ class OffPolicyConfig(AgentConfig):
     def validate(self) -> None:
         super().validate()
         self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps")
+        self._require("batch_size", self.batch_size <= self.buffer_size,
+                      f"must not exceed buffer_size = {self.buffer_size} (a batch is drawn from the replay memory)")
         self._require("learning_starts", self.learning_starts >= 0, "must be >= 0")
         self._require("gamma", 0.0 <= self.gamma <= 1.0, "must lie in [0, 1]")
 

@@ -55,7 +55,9 @@ class Experiment:
     total_steps: int  # the full training budget of the benchmark
     task: str | None = None  # e.g. "stand" / "walk" for the humanoid
     env_kwargs: dict = dataclasses.field(default_factory=dict)
-    wrappers: tuple[Callable[[gym.Env], gym.Env], ...] = ()  # applied in order to the made env
+    # Applied in order to the made env: wrapper classes of course_lib.envs.wrappers (or partials of them, or
+    # functions that return them), never lambdas, so that a checkpoint records them and policy.make_env() rebuilds them.
+    wrappers: tuple[Callable[[gym.Env], gym.Env], ...] = ()
     eval_options: Callable[[int], dict] | dict | None = None  # reset options per evaluation episode
     notes: str = ""  # why this config: what was tuned and why
 
@@ -186,7 +188,8 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
     export_policy(run_path, policy_path)
     record = {
         "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
-        "task": exp.task, "total_steps": int(agent.step), "requested_steps": steps, "seed": config.seed,
+        "task": exp.task, "wrappers": agent.env_record()["wrappers"], "total_steps": int(agent.step),
+        "requested_steps": steps, "seed": config.seed,
         "wall_clock_s": time.perf_counter() - start, "episodes": len(log),
         "final_recent_return": float(log.recent_return()) if len(log) else None,
         "machine": machine(), "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "notes": exp.notes,
@@ -223,8 +226,7 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
         print(f"promote: {source} -> {target} (new)")
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".tmp-promote-{target.name}")
-    shutil.copyfile(source, tmp)
-    os.chmod(tmp, 0o644)
+    shutil.copyfile(source, tmp)  # a new file: the usual mode (0644 under the default umask)
     os.replace(tmp, target)
     write_record(target, {**record, "promoted_from": str(folder)})
     return target
@@ -253,9 +255,10 @@ def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, 
 
     path = Path(checkpoint) if checkpoint is not None else exp.checkpoint
     if not path.exists():
-        raise FileNotFoundError(f"no checkpoint at {path}; train it first: "
-                                f"python -m course_lib train --robot {exp.robot} --algo {exp.algo}"
-                                + (f" --task {exp.task}" if exp.task else ""))
+        names = f"--robot {exp.robot} --algo {exp.algo}" + (f" --task {exp.task}" if exp.task else "")
+        raise FileNotFoundError(f"no checkpoint at {path}; train it first: python -m course_lib train {names} "
+                                f"(then evaluate runs/{exp.name}/policy.pt, or make it the course's checkpoint with "
+                                f"python -m course_lib promote {names})")
     env = exp.make_env()
     try:
         policy = load_policy(path, env)

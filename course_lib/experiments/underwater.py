@@ -30,11 +30,13 @@ from __future__ import annotations
 import functools
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
-from course_lib.envs.underwater_rewards import REWARD_SCALE, ScaleReward
+from course_lib.envs.underwater_rewards import REWARD_SCALE
+from course_lib.envs.wrappers import ScaleReward
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/Underwater-v0"
 CONTINUOUS_ID = "course_lib/UnderwaterContinuous-v0"
+# A named, recordable wrapper (not a lambda), so that the checkpoints record it.
 SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
 
