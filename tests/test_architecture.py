@@ -11,9 +11,10 @@ ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
 
 # part of course_lib -> the other parts it may import (docs/architecture.md, "What each part may import").
 # A part is a subpackage (envs, agents, ...) or a top-level module (evaluate, records, ...).
-BASE = {"settings"}  # COURSE_QUICK and budget(): everyone may read them
+BASE = {"settings", "seeds"}  # COURSE_QUICK and budget(); the seed rule: everyone may use them
 ALLOWED = {
     "settings": set(),
+    "seeds": set(),
     "records": set(),
     "tabular": set(),
     "envs": BASE,
