@@ -191,8 +191,8 @@ def matrix(episodes):
     header, start = result_header("humanoid_matrix", budget={"episodes": episodes, "walking_episodes": 10},
                                   seeds=f"{EVAL_SEED}..", torch_threads=1), time.time()
     rows = {}
-    for algo in ("ppo", "sac", "td3", "dqn"):
-        exp = experiments.get("humanoid", algo, "stand")
+    for exp in experiments.rows("humanoid", "stand"):  # ppo, sac, td3, dqn
+        algo = exp.algo
         if not exp.checkpoint.exists():
             rows[algo] = {"missing": f"no checkpoint; train it: python -m course_lib train --robot humanoid "
                                      f"--algo {algo} --task stand"}
@@ -209,8 +209,8 @@ def matrix(episodes):
     # Walking: every walking checkpoint on the same held-out test as benchmarks/humanoid_walk.py
     # (10 s at a 0.5 m/s command, no helping hand).
     walking, test_env = {}, walk_row(assist={}).make_env()
-    for algo in ("ppo", "sac", "td3"):
-        exp = experiments.get("humanoid", algo, "walk")
+    for exp in experiments.rows("humanoid", "walk"):  # ppo, sac, td3
+        algo = exp.algo
         if not exp.checkpoint.exists():
             walking[algo] = {"missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} "
                                         "--task walk (PPO: benchmarks/humanoid_walk.py)"}

@@ -31,7 +31,7 @@ from course_lib.experiments.mobilenav import ENV_ID, SOURCE_REWARD
 from course_lib.records import result_header, save_figure, write_result
 
 EPISODES, SEED = 100, 0
-ALGOS = ("ppo", "ppo_sil", "dqn", "sac", "td3")
+ALGOS = tuple(e.algo for e in experiments.rows("mobilenav"))  # ppo, ppo_sil, sac, td3, dqn
 # Table 1 (success .. total_reward) and Table 2 (train_success, test_success, drop in %).
 SOURCE = {"APF": {"success": 0.65, "mean_steps": 260, "collisions": 0.6, "total_reward": 40,
                   "train_success": 0.67, "test_success": 0.43, "drop": 36},

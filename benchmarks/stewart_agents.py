@@ -39,15 +39,15 @@ import torch  # noqa: E402
 
 from course_lib import experiments  # noqa: E402
 from course_lib.analysis import training_phases  # noqa: E402
-from course_lib.agents import TrainingLog, load_policy  # noqa: E402
+from course_lib.agents import TrainingLog, load_policy, registry  # noqa: E402
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.evaluate import evaluate  # noqa: E402
 from course_lib.records import result_header, result_path, save_figure, write_result  # noqa: E402
 from course_lib.viz.curves import smooth  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-ALGOS = ("sac", "td3", "ppo", "ppo_sil", "dqn")
-LABELS = {"sac": "SAC", "td3": "TD3", "ppo": "PPO", "ppo_sil": "PPO+SIL", "dqn": "DQN (13 actions)", "ik_pd": "IK+PD"}
+ALGOS = tuple(e.algo for e in experiments.rows("stewart"))  # sac, td3, ppo, ppo_sil, dqn
+LABELS = {**{a: registry.get(a).label for a in ALGOS}, "dqn": "DQN (13 actions)", "ik_pd": "IK+PD"}
 TRAJECTORIES = ("circle", "figure_eight", "point_to_point")
 TARGET_MM = 5.0  # the aim for SAC on the circle (the source's bonus tolerance is 10 mm)
 EVAL_SEED = 1000

@@ -80,3 +80,11 @@ def test_the_command_line_help_lists_the_registries(capsys):
     listed = capsys.readouterr().out
     assert all(f"  {name:10s} {entry.description}" in listed for name, entry in registry.ALGORITHMS.items())
     assert all(f"  {robot:10s} {', '.join(ids)}" in listed for robot, ids in ROBOTS.items())
+
+
+def test_rows_of_a_robot_come_in_the_order_registered():
+    assert [e.algo for e in experiments.rows("stewart")] == ["sac", "td3", "ppo", "ppo_sil", "dqn"]
+    assert [e.algo for e in experiments.rows("humanoid", "walk")] == ["ppo", "sac", "td3"]
+    assert experiments.rows("submarine") == []
+    labels = [entry.label for entry in registry.ALGORITHMS.values()]
+    assert len(set(labels)) == len(labels) and registry.get("ppo_sil").label == "PPO+SIL"

@@ -23,11 +23,10 @@ from course_lib.envs.stewart_rewards import PrecisionReward
 from course_lib.experiments.stewart import ENV_KWARGS
 from course_lib.viz.live_panel import play_episode
 
-ALGOS = ("sac", "td3", "ppo", "ppo_sil", "dqn")
-
-
 def test_every_algorithm_has_a_stewart_row():
-    for algo in ALGOS:
+    from course_lib.agents import registry
+
+    for algo in registry.names():
         exp = experiments.get("stewart", algo)
         exp.config.validate()
         assert exp.env_kwargs == ENV_KWARGS

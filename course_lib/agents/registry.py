@@ -16,11 +16,12 @@ from typing import Any
 
 @dataclasses.dataclass(frozen=True)
 class Algorithm:
-    """An algorithm of the course: its agent class, its config class (both ``"module:Class"``)
-    and a one-line description for the command line."""
+    """An algorithm of the course: its agent class, its config class (both ``"module:Class"``),
+    the name tables and plots show, and a one-line description for the command line."""
 
     agent: str
     config: str
+    label: str
     description: str
 
     @property
@@ -30,12 +31,13 @@ class Algorithm:
 
 
 ALGORITHMS: dict[str, Algorithm] = {
-    "dqn": Algorithm("course_lib.agents.dqn:DQN", "course_lib.agents.dqn:DQNConfig", "deep Q-network (discrete actions)"),
-    "ppo": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "proximal policy optimisation"),
-    "ppo_sil": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig",
+    "dqn": Algorithm("course_lib.agents.dqn:DQN", "course_lib.agents.dqn:DQNConfig", "DQN",
+                     "deep Q-network (discrete actions)"),
+    "ppo": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "PPO", "proximal policy optimisation"),
+    "ppo_sil": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "PPO+SIL",
                          "PPO with self-imitation, PPOConfig(sil=SILConfig())"),
-    "sac": Algorithm("course_lib.agents.sac:SAC", "course_lib.agents.sac:SACConfig", "soft actor-critic"),
-    "td3": Algorithm("course_lib.agents.td3:TD3", "course_lib.agents.td3:TD3Config", "twin delayed DDPG"),
+    "sac": Algorithm("course_lib.agents.sac:SAC", "course_lib.agents.sac:SACConfig", "SAC", "soft actor-critic"),
+    "td3": Algorithm("course_lib.agents.td3:TD3", "course_lib.agents.td3:TD3Config", "TD3", "twin delayed DDPG"),
 }
 
 

@@ -133,6 +133,12 @@ def all_experiments() -> list[Experiment]:
     return list(_REGISTRY.values())
 
 
+def rows(robot: str, task: str | None = None) -> list[Experiment]:
+    """The rows of ``robot`` with ``task`` (None: the rows without one), in the order registered,
+    e.g. ``[e.algo for e in rows("stewart")]`` -> sac, td3, ppo, ppo_sil, dqn."""
+    return [e for e in all_experiments() if e.robot == robot and e.task == task]
+
+
 def get(robot: str, algo: str, task: str | None = None) -> Experiment:
     _load_all()
     name = "_".join(p for p in (robot, algo, task) if p)
