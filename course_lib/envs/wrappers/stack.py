@@ -32,9 +32,12 @@ import types
 import gymnasium as gym
 import numpy as np
 
-# What gym.make itself puts around an env: the stack starts above these.
+from course_lib.envs.base import EpisodeGuard
+
+# What gym.make itself puts around an env (the course's envs get EpisodeGuard in place of
+# OrderEnforcing, course_lib/envs/__init__.py): the stack starts above these.
 MAKE_WRAPPERS = (gym.wrappers.PassiveEnvChecker, gym.wrappers.OrderEnforcing, gym.wrappers.TimeLimit,
-                 gym.wrappers.HumanRendering, gym.wrappers.RenderCollection)
+                 gym.wrappers.HumanRendering, gym.wrappers.RenderCollection, EpisodeGuard)
 
 
 def wrapper_stack(env: gym.Env) -> list[dict]:
