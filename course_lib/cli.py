@@ -19,14 +19,14 @@ import sys
 from pathlib import Path
 
 
-def demo(args) -> int:
+def demo(args: argparse.Namespace) -> int:
     """Value iteration on the GridWorld, then the 2-D robots: printed and drawn to PNGs (course_lib/demo.py)."""
     from course_lib import demo as course_demo
 
     return course_demo.run(args.out, gamma=args.gamma, skip_robots=args.skip_robots)
 
 
-def release(args) -> int:
+def release(args: argparse.Namespace) -> int:
     from course_lib.grading import generate_release
 
     for name in generate_release(Path(args.root), args.assignment or None):
@@ -34,7 +34,7 @@ def release(args) -> int:
     return 0
 
 
-def list_experiments(args) -> int:
+def list_experiments(args: argparse.Namespace) -> int:
     """The robots, the algorithms and the rows of the matrix, read from the registries."""
     from course_lib import experiments
     from course_lib.agents import registry
@@ -77,7 +77,7 @@ def _experiment(args):
     return experiments.get(args.robot, args.algo, args.task)
 
 
-def train(args) -> int:
+def train(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
     exp = _experiment(args)
@@ -93,7 +93,7 @@ def train(args) -> int:
     return 0
 
 
-def promote(args) -> int:
+def promote(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
     exp = _experiment(args)
@@ -102,7 +102,7 @@ def promote(args) -> int:
     return 0
 
 
-def evaluate_cmd(args) -> int:
+def evaluate_cmd(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
     exp = _experiment(args)
@@ -142,7 +142,7 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(str(err) if text.lstrip("-").isdigit() else f"{text!r} is not a whole number")
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m course_lib", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)

@@ -52,6 +52,7 @@ import sys
 import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -151,7 +152,7 @@ def _accepts(fn, name: str) -> bool:
     return any(p.name == name or p.kind is p.VAR_KEYWORD for p in params)
 
 
-def make_actor(policy, deterministic: bool = True) -> Callable[[np.ndarray, dict], np.ndarray]:
+def make_actor(policy: Any, deterministic: bool = True) -> Callable[[np.ndarray, dict], np.ndarray]:
     """Wrap any supported policy as ``actor(obs, info) -> action`` (see the module docstring)."""
     if hasattr(policy, "act"):
         kwargs = {}
@@ -200,12 +201,12 @@ def _knows_env(policy, env_id: str) -> bool:
 
 
 def evaluate(
-    policy,
+    policy: Any,
     env: str | gym.Env,
     episodes: int = 100,
     seed: int = 0,
     env_kwargs: dict | None = None,
-    reset_options=None,
+    reset_options: Any = None,
     deterministic: bool = True,
     progress: bool = True,
     name: str | None = None,

@@ -10,7 +10,7 @@ import numpy as np
 SEED_RANGE = 2**32
 
 
-def check_seed(seed, name: str = "seed") -> int:
+def check_seed(seed: object, name: str = "seed") -> int:
     """``seed`` as a plain int (numpy integers are fine), or a ValueError saying what a seed must be."""
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"{name} {seed!r} must be a whole number (an int or numpy integer), not {type(seed).__name__}")

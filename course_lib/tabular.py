@@ -13,6 +13,7 @@ function reads like its Bellman equation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -39,7 +40,7 @@ def as_stochastic(policy: np.ndarray, n_actions: int) -> np.ndarray:
     return pi
 
 
-def discounted_return(rewards, gamma: float) -> float:
+def discounted_return(rewards: np.ndarray, gamma: float) -> float:
     """G_0 = r_0 + gamma r_1 + gamma^2 r_2 + ..."""
     g = 0.0
     for r in reversed(list(rewards)):
@@ -57,7 +58,7 @@ def greedy_policy(Q: np.ndarray) -> np.ndarray:
     return np.argmax(Q, axis=1)
 
 
-def policy_evaluation(P, R, policy, gamma: float = 0.9, theta: float = 1e-10, max_iterations: int = 100_000):
+def policy_evaluation(P: np.ndarray, R: np.ndarray, policy: Any, gamma: float = 0.9, theta: float = 1e-10, max_iterations: int = 100_000) -> Any:
     """V^pi by repeated Bellman expectation backups, until the largest change is below theta."""
     P, R = np.asarray(P, float), np.asarray(R, float)
     _check_model(P, R, gamma)
@@ -84,7 +85,7 @@ class DPResult:
     deltas: list = field(default_factory=list)  # largest change of V in each sweep
 
 
-def value_iteration(P, R, gamma: float = 0.9, theta: float = 1e-8, max_iterations: int = 10_000,
+def value_iteration(P: np.ndarray, R: np.ndarray, gamma: float = 0.9, theta: float = 1e-8, max_iterations: int = 10_000,
                     progress: bool = False) -> DPResult:
     """V(s) <- max_a [R(s, a) + gamma sum_s2 P(s2|s, a) V(s2)], sweep after sweep.
 
@@ -114,7 +115,7 @@ def value_iteration(P, R, gamma: float = 0.9, theta: float = 1e-8, max_iteration
     return DPResult(V=V, Q=Q, policy=greedy_policy(Q), iterations=it, history=history, deltas=deltas)
 
 
-def policy_iteration(P, R, gamma: float = 0.9, max_iterations: int = 1_000) -> DPResult:
+def policy_iteration(P: np.ndarray, R: np.ndarray, gamma: float = 0.9, max_iterations: int = 1_000) -> DPResult:
     """Evaluate the policy, make it greedy, repeat until it stops changing."""
     P, R = np.asarray(P, float), np.asarray(R, float)
     _check_model(P, R, gamma)

@@ -23,6 +23,7 @@ import os
 import types
 import typing
 from collections import defaultdict
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -44,7 +45,7 @@ class TrainingDiverged(FloatingPointError):
 
 
 # ----------------------------------------------------------------------------- configs
-def check_field_types(config) -> None:
+def check_field_types(config: Any) -> None:
     """Check every field of a config dataclass against its annotation, one rule for all configs:
     ``int`` takes Python or numpy integers (not bools, not 2.5), ``float`` any real number, ``bool``
     only True/False, ``tuple[int, ...]`` a tuple or list of such, ``X | None`` also None. Numpy
@@ -153,7 +154,7 @@ class AgentConfig:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict):
+    def from_dict(cls, d: dict) -> Any:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
@@ -162,7 +163,7 @@ class AgentConfig:
 
 
 # ----------------------------------------------------------------------------- envs
-def make_vector_env(env, num_envs: int) -> tuple[gym.vector.VectorEnv, str]:
+def make_vector_env(env: gym.Env, num_envs: int) -> tuple[gym.vector.VectorEnv, str]:
     """An env id, instance or zero-argument factory -> (SyncVectorEnv, env id)."""
     if isinstance(env, str):
         fns, env_id = [lambda: gym.make(env)] * num_envs, env
@@ -253,7 +254,7 @@ class Agent:
         raise NotImplementedError
 
     @classmethod
-    def make_actor(cls, config, observation_space, action_space) -> torch.nn.Module:
+    def make_actor(cls, config: Any, observation_space: gym.Space, action_space: gym.Space) -> torch.nn.Module:
         raise NotImplementedError
 
     @property
@@ -283,7 +284,7 @@ class Agent:
             raise ValueError(f"env {self.env_id!r} returned a NaN or infinite observation at step {self.step}")
         return obs
 
-    def env_step(self, actions: np.ndarray):
+    def env_step(self, actions: np.ndarray) -> tuple:
         """Step every env with *normalised* actions. Returns (next raw obs, rewards, terminated,
         truncated, final raw obs) where the final obs is the true next state of an episode
         that just ended (the next obs is already the first of the new episode)."""
@@ -311,7 +312,7 @@ class Agent:
         return obs, rewards, terminated, truncated, final
 
     # --- the training loop
-    def learn(self, total_steps: int, callback=None, checkpoint=None, checkpoint_every: int | None = None,
+    def learn(self, total_steps: int, callback: Any = None, checkpoint: str | os.PathLike | None = None, checkpoint_every: int | None = None,
               resume: bool = False, progress: bool = True) -> TrainingLog:
         """Train until the agent has taken ``total_steps`` environment steps in all (a resumed
         agent continues from its step count). Returns the training log.
@@ -379,7 +380,7 @@ class Agent:
         self._policy.metadata["step"] = self.step
         return self._policy
 
-    def act(self, obs, deterministic: bool = False):
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> Any:
         """An environment action for one observation (or a batch), as the env gives it."""
         return self.policy().act(obs, deterministic)
 
@@ -388,7 +389,7 @@ class Agent:
         env = self.envs.envs[0]
         return {"env_kwargs": env_settings(env)[1], "wrappers": wrapper_stack(env)}
 
-    def save(self, path, include_buffer: bool = False) -> None:
+    def save(self, path: str | os.PathLike, include_buffer: bool = False) -> None:
         """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
         data = {
             "format": FORMAT, "algo": self.algo, "env_id": self.env_id,
@@ -409,7 +410,7 @@ class Agent:
         write_checkpoint(data, path)
         self._last_checkpoint = (os.fspath(path), self.step)
 
-    def load_state(self, path) -> None:
+    def load_state(self, path: str | os.PathLike) -> None:
         """Restore a checkpoint of this algorithm, env and config into this agent."""
         data = read_checkpoint(path)
         if data["algo"] != self.algo:
@@ -441,7 +442,7 @@ class Agent:
         self._last_checkpoint = (os.fspath(path), self.step)
 
     @classmethod
-    def load(cls, path, env=None):
+    def load(cls, path: str | os.PathLike, env: gym.Env | None = None) -> Any:
         """An agent rebuilt from a checkpoint, with its config, on ``env`` (default: its env id)."""
         data = read_checkpoint(path)
         if data["algo"] != cls.algo:
@@ -501,7 +502,7 @@ class OffPolicyAgent(Agent):
     def after_step(self) -> None:
         """Per-step bookkeeping (e.g. a hard target-network copy)."""
 
-    def sample(self):
+    def sample(self) -> Any:
         """A replay batch (obs, actions, rewards, next_obs, terminated) as tensors."""
         norm = None if self.obs_rms is None else self.obs_rms.normalize
         return self.replay.sample(self.config.batch_size, self.rng, norm)

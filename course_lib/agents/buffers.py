@@ -10,11 +10,13 @@ torch tensors that share their memory where they can.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import torch
 
 
-def compute_gae(rewards, values, next_values, terminated, ends, gamma: float, lam: float):
+def compute_gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray, terminated: np.ndarray, ends: np.ndarray, gamma: float, lam: float) -> tuple:
     """Generalised advantage estimation over a rollout of shape (T, n_envs).
 
     ``next_values[t]`` is V of the state reached after step t (the true final state when an
@@ -50,13 +52,13 @@ class RolloutBuffer:
         self.truncated_obs: list[tuple[int, int, np.ndarray]] = []
         self.n_steps, self.n_envs = n_steps, n_envs
 
-    def add(self, t, obs, actions, rewards, terminated, truncated, final_obs):
+    def add(self, t: Any, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, final_obs: np.ndarray) -> None:
         self.obs[t], self.actions[t], self.rewards[t] = obs, actions, rewards
         self.terminated[t], self.ends[t] = terminated, terminated | truncated
         for i in np.flatnonzero(truncated & ~terminated):
             self.truncated_obs.append((t, i, final_obs[i]))
 
-    def next_values(self, values: np.ndarray, last_values: np.ndarray, value_fn) -> np.ndarray:
+    def next_values(self, values: np.ndarray, last_values: np.ndarray, value_fn: Any) -> np.ndarray:
         """V(s_{t+1}) for every step: the next row of ``values``, the value of the last
         observation for the final row, and ``value_fn`` of the true final state where a time
         limit cut an episode (terminated episodes are masked out in ``compute_gae``)."""
@@ -67,7 +69,7 @@ class RolloutBuffer:
         self.truncated_obs = []
         return nxt
 
-    def flat(self, *arrays):
+    def flat(self, *arrays: Any) -> list:
         """(T, n_envs, ...) numpy arrays -> (T * n_envs, ...) torch tensors."""
         return [torch.from_numpy(np.ascontiguousarray(a).reshape(-1, *a.shape[2:])) for a in arrays]
 
@@ -83,7 +85,7 @@ class ReplayBuffer:
         self.terminated = np.zeros(capacity, np.float32)
         self.capacity, self.pos, self.size = capacity, 0, 0
 
-    def add(self, obs, actions, rewards, next_obs, terminated) -> None:
+    def add(self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminated: np.ndarray) -> None:
         """Add one transition per environment (arrays with a leading env axis)."""
         for i in range(len(rewards)):
             p = self.pos
@@ -92,7 +94,7 @@ class ReplayBuffer:
             self.pos = (p + 1) % self.capacity
             self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, batch_size: int, rng: np.random.Generator, normalize=None):
+    def sample(self, batch_size: int, rng: np.random.Generator, normalize: Any = None) -> tuple:
         """A uniform batch as torch tensors; ``normalize`` maps raw observations if given
         (observations are stored raw, so the current normaliser statistics apply)."""
         idx = rng.integers(0, self.size, batch_size)
@@ -129,7 +131,7 @@ class SILBuffer:
         self.capacity, self.gamma, self.pos, self.size = capacity, gamma, 0, 0
         self.pending: dict[int, list] = {}
 
-    def add_rollout(self, obs, actions, rewards, ends, keep=None) -> None:
+    def add_rollout(self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, ends: np.ndarray, keep: np.ndarray | None = None) -> None:
         """``keep[t, i]`` (optional): store the episode that ends at (t, i) only if True."""
         for i in range(obs.shape[1]):
             start = 0
@@ -154,7 +156,7 @@ class SILBuffer:
         self.pos = int((self.pos + len(rewards)) % self.capacity)
         self.size = min(self.size + len(rewards), self.capacity)
 
-    def sample(self, batch_size: int, rng: np.random.Generator):
+    def sample(self, batch_size: int, rng: np.random.Generator) -> tuple:
         idx = rng.integers(0, self.size, batch_size)
         return (torch.from_numpy(self.obs[idx]), torch.from_numpy(self.actions[idx]),
                 torch.from_numpy(self.returns[idx]))

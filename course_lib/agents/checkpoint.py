@@ -67,7 +67,7 @@ def now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def write_checkpoint(data: dict, path) -> None:
+def write_checkpoint(data: dict, path: str | os.PathLike) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
@@ -87,14 +87,14 @@ def write_checkpoint(data: dict, path) -> None:
         raise
 
 
-def temp_files(path) -> list[str]:
+def temp_files(path: str | os.PathLike) -> list[str]:
     """The temporary files a save of ``path`` writes (or a killed save left)."""
     path = os.fspath(path)
     folder, name = os.path.dirname(os.path.abspath(path)), os.path.basename(path)
     return glob.glob(os.path.join(glob.escape(folder), f".tmp-{glob.escape(name)}-*.pt"))
 
 
-def remove_stale_temps(path, older_than_s: float = STALE_TEMP_S) -> list[str]:
+def remove_stale_temps(path: str | os.PathLike, older_than_s: float = STALE_TEMP_S) -> list[str]:
     """Remove the temporary files of ``path`` that killed saves left (last written over
     ``older_than_s`` ago). Returns the removed paths."""
     removed, now_s = [], time.time()
@@ -114,7 +114,7 @@ def _umask() -> int:
     return mask
 
 
-def check_finite(tensors: dict, path, where: str) -> None:
+def check_finite(tensors: dict, path: str | os.PathLike, where: str) -> None:
     """Refuse NaN or infinity anywhere in ``tensors`` (a state dict: tensors, numbers, lists,
     nested dicts), naming the first bad entry ``where.<key>`` and the file."""
     for key, value in tensors.items():
@@ -133,7 +133,7 @@ def check_finite(tensors: dict, path, where: str) -> None:
                              "it cannot be used (the run that wrote it had diverged, or the file was altered)")
 
 
-def read_checkpoint(path) -> dict:
+def read_checkpoint(path: str | os.PathLike) -> dict:
     """Read and sanity-check a checkpoint; a missing, corrupt or foreign file is a ValueError."""
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -148,7 +148,7 @@ def read_checkpoint(path) -> dict:
     return data
 
 
-def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path="",
+def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path: str = "",
                      env: gym.Env | None = None) -> None:
     """Refuse a checkpoint made for spaces other than the given environment's. With ``env`` and a
     checkpoint that records its wrappers, the message says which wrappers the env lacks."""

@@ -17,6 +17,7 @@ Discrete actions only; a continuous robot needs ``course_lib.envs.wrappers.Discr
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -58,7 +59,7 @@ class DQNConfig(OffPolicyConfig):
         self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
 
     @classmethod
-    def underwater(cls, **overrides) -> "DQNConfig":
+    def underwater(cls, **overrides: Any) -> "DQNConfig":
         """The underwater source's DQN settings (003_cda46b6e70bc94c2.txt, table 3): learning
         rate 0.002, discount factor 0.9, epsilon 0.9. The source does not say how epsilon is
         used; we read it as the starting exploration rate (as in PyTorch's DQN tutorial,
@@ -74,7 +75,7 @@ class DQN(OffPolicyAgent):
                           "course_lib.envs.wrappers.DiscretizeAction, or use PPO, SAC or TD3.")
 
     @classmethod
-    def make_actor(cls, c: DQNConfig, observation_space, action_space):
+    def make_actor(cls, c: DQNConfig, observation_space: gym.Space, action_space: gym.Space) -> DiscreteQNetwork:
         return DiscreteQNetwork(observation_space.shape[0], int(action_space.n), c.hidden, c.activation,
                                 epsilon=c.epsilon_end)
 
@@ -91,7 +92,7 @@ class DQN(OffPolicyAgent):
         progress = self.step / max(1.0, c.exploration_fraction * self.total_steps)
         return c.epsilon_start + min(1.0, progress) * (c.epsilon_end - c.epsilon_start)
 
-    def explore(self, raw_obs):
+    def explore(self, raw_obs: np.ndarray) -> Any:
         explore = self.rng.random(self.num_envs) < self.epsilon()
         if explore.all():  # no need to evaluate the network
             return self.rng.integers(0, self.n_actions, self.num_envs)

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +25,7 @@ class TrainingLog:
     episodes: dict[str, list] = field(default_factory=lambda: {"step": [], "return": [], "length": [], "success": []})
     losses: dict[str, dict[str, list]] = field(default_factory=dict)
 
-    def add_episode(self, step: int, ret: float, length: int, success=None) -> None:
+    def add_episode(self, step: int, ret: float, length: int, success: Any = None) -> None:
         self.episodes["step"].append(int(step))
         self.episodes["return"].append(float(ret))
         self.episodes["length"].append(int(length))
@@ -60,12 +62,12 @@ class TrainingLog:
         return cls(episodes={k: list(v) for k, v in d["episodes"].items()},
                    losses={k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in d["losses"].items()})
 
-    def save_json(self, path) -> None:
+    def save_json(self, path: str | os.PathLike) -> None:
         with open(path, "w") as f:
             json.dump(self.to_dict(), f)
 
     @classmethod
-    def load(cls, source) -> "TrainingLog":
+    def load(cls, source: Any) -> "TrainingLog":
         """A log from a ``TrainingLog``, a dict, a ``.json`` file or an agent checkpoint."""
         if isinstance(source, TrainingLog):
             return source

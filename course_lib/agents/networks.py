@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -46,13 +47,13 @@ class CategoricalPolicy(nn.Module):
         super().__init__()
         self.net = mlp(obs_dim, hidden, n_actions, activation, orthogonal=True, out_gain=0.01)
 
-    def act(self, obs, deterministic=False, generator=None):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         logits = self.net(obs)
         if deterministic:
             return logits.argmax(-1)
         return torch.multinomial(torch.softmax(logits, -1), 1, generator=generator).squeeze(-1)
 
-    def log_prob_entropy(self, obs, actions):
+    def log_prob_entropy(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple:
         log_p = torch.log_softmax(self.net(obs), -1)
         entropy = -(log_p.exp() * log_p).sum(-1)
         return log_p.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1), entropy
@@ -67,13 +68,13 @@ class GaussianPolicy(nn.Module):
         self.net = mlp(obs_dim, hidden, act_dim, activation, orthogonal=True, out_gain=0.01)
         self.log_std = nn.Parameter(torch.full((act_dim,), float(log_std_init)))
 
-    def act(self, obs, deterministic=False, generator=None):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         mean = self.net(obs)
         if deterministic:
             return mean
         return mean + self.log_std.exp() * torch.randn(mean.shape, generator=generator)
 
-    def log_prob_entropy(self, obs, actions, detach_std: bool = False):
+    def log_prob_entropy(self, obs: torch.Tensor, actions: torch.Tensor, detach_std: bool = False) -> tuple:
         """log pi(a|s) and the entropy. ``detach_std``: treat the std as a constant, so a loss
         on log pi moves the mean only (self-imitation's ``imitate_std=False``)."""
         mean, log_std = self.net(obs), (self.log_std.detach() if detach_std else self.log_std)
@@ -97,21 +98,21 @@ class SquashedGaussianPolicy(nn.Module):
         mean, log_std = self.net(obs).chunk(2, dim=-1)
         return mean, log_std.clamp(self.LOG_STD_MIN, self.LOG_STD_MAX)
 
-    def sample(self, obs, generator=None):
+    def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple:
         """A reparameterised sample (gradients flow through it) and its log-probability."""
         mean, log_std = self._mean_log_std(obs)
         noise = torch.randn(mean.shape, generator=generator)
         u = mean + log_std.exp() * noise
         return torch.tanh(u), squashed_log_prob(u, noise, log_std)
 
-    def act(self, obs, deterministic=False, generator=None):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         mean, log_std = self._mean_log_std(obs)
         if deterministic:
             return torch.tanh(mean)
         return torch.tanh(mean + log_std.exp() * torch.randn(mean.shape, generator=generator))
 
 
-def squashed_log_prob(u, noise, log_std):
+def squashed_log_prob(u: torch.Tensor, noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
     """log pi(tanh(u)) = log N(u) - sum log(1 - tanh(u)^2).
 
     ``noise = (u - mean) / std``. The correction uses the identity
@@ -130,10 +131,10 @@ class DeterministicActor(nn.Module):
         self.net = mlp(obs_dim, hidden, act_dim, activation)
         self.noise_std = noise_std
 
-    def forward(self, obs):
+    def forward(self, obs: torch.Tensor) -> Any:
         return torch.tanh(self.net(obs))
 
-    def act(self, obs, deterministic=False, generator=None):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         a = self(obs)
         if deterministic or self.noise_std == 0:
             return a
@@ -149,10 +150,10 @@ class DiscreteQNetwork(nn.Module):
         self.net = mlp(obs_dim, hidden, n_actions, activation)
         self.epsilon = epsilon  # used only when acting with deterministic=False
 
-    def forward(self, obs):
+    def forward(self, obs: torch.Tensor) -> Any:
         return self.net(obs)
 
-    def act(self, obs, deterministic=False, generator=None):
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         greedy = self(obs).argmax(-1)
         if deterministic or self.epsilon == 0:
             return greedy
@@ -168,7 +169,7 @@ class QNetwork(nn.Module):
         super().__init__()
         self.net = mlp(obs_dim + act_dim, hidden, 1, activation)
 
-    def forward(self, obs, actions):
+    def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> Any:
         return self.net(torch.cat([obs, actions], -1)).squeeze(-1)
 
 
@@ -180,7 +181,7 @@ class TwinQ(nn.Module):
         self.q1 = QNetwork(obs_dim, act_dim, hidden, activation)
         self.q2 = QNetwork(obs_dim, act_dim, hidden, activation)
 
-    def forward(self, obs, actions):
+    def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple:
         return self.q1(obs, actions), self.q2(obs, actions)
 
 
@@ -191,11 +192,11 @@ class ValueNetwork(nn.Module):
         super().__init__()
         self.net = mlp(obs_dim, hidden, 1, activation, orthogonal=True, out_gain=1.0)
 
-    def forward(self, obs):
+    def forward(self, obs: torch.Tensor) -> Any:
         return self.net(obs).squeeze(-1)
 
 
-def adam(params, lr: float, **kwargs) -> torch.optim.Adam:
+def adam(params: Any, lr: float, **kwargs: Any) -> torch.optim.Adam:
     """Adam with the fused kernel: one call updates every tensor, several times faster than the
     default per-tensor loop for the small networks of robot control (same arithmetic)."""
     return torch.optim.Adam(params, lr=lr, fused=True, **kwargs)

@@ -10,6 +10,7 @@ Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the 
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -54,7 +55,7 @@ class Policy:
         self.metadata = metadata or {}
         self.generator = torch.Generator().manual_seed(seed)
 
-    def act(self, obs, deterministic: bool = True):
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> Any:
         obs = np.asarray(obs, dtype=np.float32)
         shape = self.observation_space.shape
         single = obs.shape == shape
@@ -83,7 +84,7 @@ class Policy:
         """The wrapper stack it was trained with, innermost first (None: not recorded)."""
         return self.metadata.get("wrappers")
 
-    def make_env(self, interface_only: bool = False, **env_kwargs) -> gym.Env:
+    def make_env(self, interface_only: bool = False, **env_kwargs: Any) -> gym.Env:
         """The env this policy was trained in: its env id and settings (``env_kwargs`` override
         them) under its wrapper stack; ``interface_only``: only the wrappers that change the
         observation or action space (no reward shaping, curricula or perturbations)."""
@@ -108,7 +109,7 @@ class Policy:
         return f"Policy({m.get('algo', '?')} for {m.get('env_id', '?')}, trained {m.get('step', '?')} steps)"
 
 
-def load_policy(path, env: gym.Env | str | None = None) -> Policy:
+def load_policy(path: str | os.PathLike, env: gym.Env | str | None = None) -> Policy:
     """Load the policy of a checkpoint written by ``agent.save``. With ``env`` (an instance or
     an id), refuse a checkpoint made for other observation or action spaces."""
     data = read_checkpoint(path)

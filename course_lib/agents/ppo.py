@@ -18,7 +18,9 @@ Use it as ``PPO(env, PPOConfig(...))``; ``PPOConfig(sil=SILConfig())`` adds self
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 
@@ -83,7 +85,7 @@ class PPOConfig(AgentConfig):
             self.sil.validate()
 
     @classmethod
-    def humanoid(cls, **overrides) -> "PPOConfig":
+    def humanoid(cls, **overrides: Any) -> "PPOConfig":
         """The humanoid source's settings (000_1e32a4d35084a9ae.txt): "learning rate 1e-5
         (adaptive)", entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
         [512, 256, 128], critic [768, 256, 128]. The source gives no activation; ELU is our choice."""
@@ -93,7 +95,7 @@ class PPOConfig(AgentConfig):
         return cls(**{**base, **overrides})
 
     @classmethod
-    def underwater(cls, **overrides) -> "PPOConfig":
+    def underwater(cls, **overrides: Any) -> "PPOConfig":
         """The underwater source's PPO settings (003_cda46b6e70bc94c2.txt, table 3): actor
         learning rate 3e-4, critic learning rate 1e-3, gamma 0.99, clipping factor 0.2."""
         base = dict(learning_rate=3e-4, critic_learning_rate=1e-3, gamma=0.99, clip_coef=0.2)
@@ -113,7 +115,7 @@ class PPO(Agent):
     algo = "PPO"
 
     @classmethod
-    def make_actor(cls, c: PPOConfig, observation_space, action_space):
+    def make_actor(cls, c: PPOConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
         obs_dim = observation_space.shape[0]
         if hasattr(action_space, "n"):
             return CategoricalPolicy(obs_dim, int(action_space.n), c.actor_hidden, c.activation)

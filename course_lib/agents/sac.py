@@ -56,7 +56,7 @@ class SAC(OffPolicyAgent):
                           "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions.")
 
     @classmethod
-    def make_actor(cls, c: SACConfig, observation_space, action_space):
+    def make_actor(cls, c: SACConfig, observation_space: gym.Space, action_space: gym.Space) -> SquashedGaussianPolicy:
         return SquashedGaussianPolicy(observation_space.shape[0], action_space.shape[0], c.hidden, c.activation)
 
     def build(self) -> None:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import torch
 
 from course_lib.agents.base import check_field_types
@@ -84,8 +85,8 @@ class SILConfig:
             raise ValueError(f"SILConfig.value_coef = {self.value_coef!r} is invalid: it must be >= 0")
 
 
-def sil_losses(log_prob, values, returns, advantage_clip: float, return_clip: float,
-               positive_value_only: bool = False):
+def sil_losses(log_prob: torch.Tensor, values: torch.Tensor, returns: torch.Tensor, advantage_clip: float, return_clip: float,
+               positive_value_only: bool = False) -> tuple:
     """The two SIL losses of a batch. Only positive advantages count: an action that did
     worse than expected (R < V) gets zero weight. The weight is a constant (no gradient
     flows through V into the policy loss). ``positive_value_only``: the value loss too counts
@@ -111,7 +112,7 @@ class SelfImitation:
         self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
                                 agent.action_shape, agent.action_dtype)
 
-    def add_rollout(self, raw_obs, actions, rewards, ends, successes=None) -> None:
+    def add_rollout(self, raw_obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, ends: np.ndarray, successes: list | None = None) -> None:
         """One rollout, with the *raw* observations (they are normalised when sampled);
         ``successes[t, i]``: the episode that ended at (t, i) reached its goal."""
         self.buffer.add_rollout(raw_obs, actions, rewards, ends,

@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+from typing import Any
 
 import gymnasium as gym
+import numpy as np
 import torch
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
@@ -47,7 +49,7 @@ class TD3Config(OffPolicyConfig):
         self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
 
 
-def smoothed_target_action(actor_target, next_obs, noise_std: float, noise_clip: float, generator=None):
+def smoothed_target_action(actor_target: Any, next_obs: np.ndarray, noise_std: float, noise_clip: float, generator: torch.Generator | None = None) -> Any:
     """Target policy smoothing: the target action plus clipped Gaussian noise, kept in [-1, 1],
     so the critic's target is an average over nearby actions, not a sharp peak."""
     action = actor_target(next_obs)
@@ -63,7 +65,7 @@ class TD3(OffPolicyAgent):
                           "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions.")
 
     @classmethod
-    def make_actor(cls, c: TD3Config, observation_space, action_space):
+    def make_actor(cls, c: TD3Config, observation_space: gym.Space, action_space: gym.Space) -> DeterministicActor:
         return DeterministicActor(observation_space.shape[0], action_space.shape[0], c.hidden, c.activation,
                                   noise_std=c.exploration_noise)
 

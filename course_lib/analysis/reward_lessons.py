@@ -15,6 +15,7 @@ or two; ``steps`` sets the episode length (chapter 07 sizes it with ``course_lib
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -29,13 +30,13 @@ SPARSE_TOL = 0.001  # m: the sparse reward pays +1 only within 1 mm ("+1 only at
 DITHER = 0.3  # amplitude of the chattering added to IK+PD's command, alternating in sign each step
 
 
-def make_env(steps: int, **reward) -> gym.Env:
+def make_env(steps: int, **reward: Any) -> gym.Env:
     if not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps must be a positive integer, got {steps!r}")
     return gym.make(ENV_ID, **{**ENV_KWARGS, "max_episode_steps": int(steps), **reward})
 
 
-def rollout(env, act, seed: int = 0, trajectory: str = "circle") -> dict:
+def rollout(env: gym.Env, act: Any, seed: int = 0, trajectory: str = "circle") -> dict:
     """One episode of ``act(obs) -> action``: return, length, RMS errors, how much the command moves."""
     obs, _ = env.reset(seed=seed, options={"trajectory": trajectory})
     if hasattr(act, "__self__") and hasattr(act.__self__, "reset"):
@@ -57,12 +58,12 @@ def rollout(env, act, seed: int = 0, trajectory: str = "circle") -> dict:
             "mean_action_change": rate / max(n - 1, 1)}
 
 
-def random_policy(env, seed: int = 0):
+def random_policy(env: gym.Env, seed: int = 0) -> Any:
     rng = np.random.default_rng(seed)
     return lambda obs: rng.uniform(-1, 1, 6).astype(np.float32)
 
 
-def sparse_reward(steps: int = 1000, seeds=(0, 1, 2)) -> dict:
+def sparse_reward(steps: int = 1000, seeds: tuple = (0, 1, 2)) -> dict:
     """Sparse (+1 within 1 mm, nothing else) vs dense: how often does exploration see a signal?"""
     sparse = dict(alpha=0.0, beta=0.0, lam=0.0, bonus=1.0, bonus_tol=SPARSE_TOL, termination_reward=0.0)
     env = make_env(steps, **sparse)
@@ -81,11 +82,11 @@ class Chattering:
     def __init__(self, env, amplitude: float = DITHER):
         self.base, self.amplitude, self.sign = IKPDController(env), amplitude, 1.0
 
-    def reset(self):
+    def reset(self) -> None:
         self.base.reset()
         self.sign = 1.0
 
-    def act(self, obs):
+    def act(self, obs: np.ndarray) -> Any:
         self.sign = -self.sign
         return np.clip(self.base.act(obs) + self.sign * self.amplitude, -1, 1).astype(np.float32)
 
@@ -105,7 +106,7 @@ def action_penalty(steps: int = 1000, seed: int = 0) -> dict:
     return out
 
 
-def drop(obs):
+def drop(obs: np.ndarray) -> Any:
     """Retract every leg: the platform falls and the episode ends at once."""
     return -np.ones(6, np.float32)
 
@@ -137,10 +138,10 @@ class IgnoreOrientation:
     def __init__(self, env):
         self.base = IKPDController(env)
 
-    def reset(self):
+    def reset(self) -> None:
         self.base.reset()
 
-    def act(self, obs):
+    def act(self, obs: np.ndarray) -> Any:
         x = np.array(obs, copy=True)
         x[21:24] = 0.0  # target roll, pitch, yaw -> level
         return self.base.act(x)

@@ -145,7 +145,7 @@ class APFController:
         return f_att - f_rep
 
     # -- 4-5. steering and wheels -----------------------------------------------------------
-    def act(self, obs, info: dict | None = None, deterministic: bool = True) -> np.ndarray:
+    def act(self, obs: np.ndarray, info: dict | None = None, deterministic: bool = True) -> np.ndarray:
         """The action for this step. ``deterministic`` is accepted for the common interface; the field is deterministic."""
         cfg = self.config
         obs = np.asarray(obs, dtype=float)

@@ -77,13 +77,13 @@ class IKPDController:
     def reset(self) -> None:
         self._prev_target = None
 
-    def gravity_forces(self, rpy, lengths, dirs, arms) -> np.ndarray:
+    def gravity_forces(self, rpy: np.ndarray, lengths: np.ndarray, dirs: np.ndarray, arms: np.ndarray) -> np.ndarray:
         """Actuator forces (N) that hold the robot still at this pose: the static leg
         forces (``LegStatics``) minus what the counterbalance springs already push."""
         springs = -self.spring_k * ((lengths - self.home_lengths) - self.spring_ref)
         return self.statics.forces(rpy, lengths, dirs, arms) - springs
 
-    def act(self, obs, deterministic: bool = True) -> np.ndarray:
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """Leg commands in [-1, 1] for one observation (``deterministic`` is accepted for
         symmetry with learned policies; the controller always is)."""
         obs = np.asarray(obs, dtype=float)

@@ -20,6 +20,9 @@ since neither can tell how long a key is held.
 """
 from __future__ import annotations
 
+from typing import Any
+
+import gymnasium as gym
 import numpy as np
 
 # direction -> discrete action of course_lib/Underwater-v0 (1 right-side, 2 bottom, 3 left-side thruster)
@@ -88,7 +91,7 @@ class ManualController:
         pulsing = [d for d, n in self.pulses.items() if n > 0 and d not in self.held]
         return pulsing + self.held
 
-    def act(self, obs=None, deterministic: bool = True):
+    def act(self, obs: np.ndarray | None = None, deterministic: bool = True) -> Any:
         active = self.active()
         for d in list(self.pulses):  # a step of every pulse is used up
             self.pulses[d] -= 1
@@ -219,7 +222,7 @@ class ScoredPanel(ManualPanel):
                 "mean_return": sum(s["return"] for s in self.scores) / n if n else float("nan")}
 
 
-def manual_scoreboard(env, seed: int = 2000, show: bool = True) -> ScoredPanel:
+def manual_scoreboard(env: gym.Env, seed: int = 2000, show: bool = True) -> ScoredPanel:
     """Chapter 04's manual-control panel with a running score (see :class:`ScoredPanel`).
     ``env`` must be made with ``render_mode="rgb_array"``."""
     return ScoredPanel(env, seed=seed, show=show)

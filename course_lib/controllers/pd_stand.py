@@ -38,7 +38,7 @@ class PDStandController:
         self.action = base.targets_to_action(targets)  # validates the shape
         self.obs_dim = base.observation_space.shape[0]
 
-    def act(self, obs, deterministic: bool = True) -> np.ndarray:
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         """The action for observation ``obs`` (the same at every step)."""
         obs = np.asarray(obs)
         if obs.shape[-1:] != (self.obs_dim,):

@@ -1,7 +1,10 @@
 """The floor every controller must beat: uniform random actions, with ``act(obs)`` like the rest."""
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
+import numpy as np
 
 
 class RandomPolicy:
@@ -16,5 +19,5 @@ class RandomPolicy:
         self.space = space
         self.space.seed(seed)
 
-    def act(self, obs, deterministic: bool = False):
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> Any:
         return self.space.sample()

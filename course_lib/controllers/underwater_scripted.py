@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ class UnderwaterScriptedController:
         vy = max(vy, -(c.landing_speed + c.sink_gain * height))  # sink no faster than this
         return vx, vy
 
-    def act(self, obs, deterministic: bool = True):
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> Any:
         obs = np.asarray(obs, dtype=np.float64).reshape(-1)
         if obs.shape != (6,) or not np.all(np.isfinite(obs)):
             raise ValueError(f"the underwater observation must be 6 finite numbers, got {obs.tolist()}")

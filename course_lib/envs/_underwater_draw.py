@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
+import gymnasium as gym
 import numpy as np
 from PIL import Image, ImageDraw
 
@@ -25,7 +26,7 @@ def _background(width: int, height: int, seabed_row: int) -> np.ndarray:
     return img
 
 
-def draw_scene(env) -> np.ndarray:
+def draw_scene(env: gym.Env) -> np.ndarray:
     c = env.config
     s = c.render_px_per_m
     width, height = int(round(c.world_width * s)), int(round((c.world_height + SEABED_DEPTH) * s))

@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -44,14 +45,14 @@ _TWO_PI = 2.0 * math.pi
 BOUND_TOLERANCE = 1e-6  # float32 round-off allowed past a Box bound (clipped back)
 
 
-def wrap_angle(angle):
+def wrap_angle(angle: float) -> Any:
     """Angle(s) in radians wrapped into [-pi, pi): a float for a number, an array for an array."""
     if isinstance(angle, (int, float)):  # the envs call it every step: plain floats are fastest
         return (angle + math.pi) % _TWO_PI - math.pi
     return (np.asarray(angle, dtype=np.float64) + math.pi) % _TWO_PI - math.pi
 
 
-def make_config(config_class, config=None, overrides: dict | None = None):
+def make_config(config_class: type, config: Any = None, overrides: dict | None = None) -> Any:
     """The config an env constructor was given: ``config`` itself, or ``config_class(**overrides)``.
 
     Every env takes ``Env(config)`` or ``Env(field=value, ...)``; this is that rule, written once.
@@ -88,7 +89,7 @@ def _received(action) -> str:
     return f"{text} ({type(action).__name__})"
 
 
-def action_check(env_name: str, space: gym.Space, meaning: str = ""):
+def action_check(env_name: str, space: gym.Space, meaning: str = "") -> Any:
     """A function that checks one action against ``space`` and returns it as the env uses it:
     an ``int`` for a Discrete space, a float64 array for a Box.
 
@@ -127,7 +128,7 @@ def action_check(env_name: str, space: gym.Space, meaning: str = ""):
     raise TypeError(f"{env_name}: actions are checked for Discrete and Box spaces, not {space}")
 
 
-def check_action(env_name: str, space: gym.Space, action, meaning: str = ""):
+def check_action(env_name: str, space: gym.Space, action: Any, meaning: str = "") -> Any:
     """One action checked against ``space`` (see ``action_check``, which a step loop should keep)."""
     return action_check(env_name, space, meaning)(action)
 
@@ -207,7 +208,7 @@ class CourseEnv(gym.Env):
     _episode_end: str | None = _BEFORE_RESET  # None while an episode runs, else how it ended
     _checked_space = None  # the action space that _action_check was built for
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
         self._episode_end = _BEFORE_RESET  # until the reset has finished: a refused reset needs another
         super().reset(seed=seed)
         obs, info = self._reset(self.check_reset_options(options))
@@ -217,7 +218,7 @@ class CourseEnv(gym.Env):
         self._episode_end = None
         return obs, info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         if self._episode_end is not None:
             raise _ended_error(self.env_name, self._episode_end)
         result = self._step(self._action_check(action))
@@ -225,7 +226,7 @@ class CourseEnv(gym.Env):
             self._episode_end = "terminated" if result[2] else "truncated"
         return result
 
-    def check_reset_options(self, options) -> dict:
+    def check_reset_options(self, options: dict | None) -> dict:
         """``options`` as a dict, refused if it holds a name this env does not accept."""
         if options is None:
             return {}
@@ -266,7 +267,7 @@ class EpisodeGuard(gym.wrappers.OrderEnforcing):
     # so that gym.make(env.spec) builds an EpisodeGuard again.
     spec = gym.Wrapper.spec
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
         self._end = _BEFORE_RESET
         try:
             result = self.env.reset(seed=seed, options=options)
@@ -276,7 +277,7 @@ class EpisodeGuard(gym.wrappers.OrderEnforcing):
         self._end, self._has_reset = None, True
         return result
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         if self._end is not None:
             raise _ended_error(self._name, self._end)
         result = self.env.step(action)

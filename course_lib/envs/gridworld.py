@@ -17,6 +17,7 @@ Unlike the robots, this environment exposes its model, so exact methods
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -107,7 +108,7 @@ class GridWorldEnv(CourseEnv):
             return self.config.trap_reward
         return self.config.step_reward
 
-    def outcomes(self, state: int, action: int):
+    def outcomes(self, state: int, action: int) -> Any:
         """List of (probability, next_state, reward) for taking ``action`` in ``state``."""
         if self.terminal[state]:
             return [(1.0, state, 0.0)]
@@ -147,21 +148,21 @@ class GridWorldEnv(CourseEnv):
         return s2, float(reward), terminated, False, {"cell": self.cells[s2]}
 
     # -- pictures ---------------------------------------------------------------------
-    def to_grid(self, values) -> np.ndarray:
+    def to_grid(self, values: np.ndarray) -> np.ndarray:
         """Lay a per-state array out on the grid (walls become NaN), for plots."""
         out = np.full((self.n_rows, self.n_cols), np.nan)
         for s, cell in enumerate(self.cells):
             out[cell] = values[s]
         return out
 
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode == "ansi":
             return self.render_text()
         if self.render_mode == "rgb_array":
             return self._render_rgb()
         return None
 
-    def render_text(self, policy=None) -> str:
+    def render_text(self, policy: Any = None) -> str:
         """The grid as text; with a policy (one action per state), arrows on free cells."""
         lines = []
         for r in range(self.n_rows):

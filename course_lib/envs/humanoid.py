@@ -62,6 +62,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -182,13 +183,13 @@ class HumanoidEnv(CourseEnv):
         self._leg = {name: i for i, name in enumerate(self.joint_names)}
 
     # -- the action mapping -----------------------------------------------------------
-    def action_to_targets(self, action) -> np.ndarray:
+    def action_to_targets(self, action: Any) -> np.ndarray:
         """Joint targets (rad) that an action in [-1, 1]^18 commands."""
         action = np.asarray(action, dtype=np.float64)
         return np.clip(self.standing_pose + self.reference_offset + self.config.action_scale * action,
                        self.joint_low, self.joint_high)
 
-    def targets_to_action(self, targets) -> np.ndarray:
+    def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
         """The action that commands joint ``targets`` (rad), clipped to [-1, 1]."""
         targets = np.asarray(targets, dtype=np.float64)
         if targets.shape != (self.n_joints,):
@@ -347,7 +348,7 @@ class HumanoidEnv(CourseEnv):
         return obs, float(reward), fallen, truncated, info
 
     # -- pictures ---------------------------------------------------------------------
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
@@ -356,7 +357,7 @@ class HumanoidEnv(CourseEnv):
         self._renderer.update_scene(self.data, camera="track")
         return self._renderer.render()
 
-    def close(self):
+    def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -9,6 +9,8 @@ MuJoCo is imported only when an ``AssistForce`` is built, so importing the wrapp
 """
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -69,7 +71,7 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
         angle = 2.0 * np.pi * self.phase
         return np.append(obs, [np.sin(angle), np.cos(angle)]).astype(self.observation_space.dtype)
 
-    def gait_reward(self, foot_forces, foot_speeds, phase: float) -> float:
+    def gait_reward(self, foot_forces: np.ndarray, foot_speeds: np.ndarray, phase: float) -> float:
         """Mean over the feet of the swing or stance score (left swings in the first half)."""
         swinging = (phase < 0.5, phase >= 0.5)
         weight = self.env.unwrapped.weight
@@ -82,13 +84,13 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
             base = self.env.unwrapped
             base.reference_offset = base.stepping_offsets(self.phase, **self.reference)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         self.steps = 0
         obs, info = self.env.reset(**kwargs)
         self._set_reference()
         return self._clock(obs), info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         phase = self.phase  # the half of the cycle this action is meant for
         self._set_reference()
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -134,7 +136,7 @@ class AssistForce(gym.Wrapper, RecordConstructorArgs):
         if self._inner is not None:
             self._inner.set_curriculum_progress(progress)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         base = self.env.unwrapped
         _, data = mujoco_parts(self.env, "AssistForce")
         shortfall = max(0.0, base.command - float(data.qvel[0]))

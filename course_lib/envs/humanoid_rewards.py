@@ -94,7 +94,7 @@ def pose_reward(joint_pos: np.ndarray, standing_pose: np.ndarray, sigma: float) 
     return math.exp(-float(d @ d) / (len(d) * sigma * sigma))
 
 
-def upright_reward(gravity_body, sigma: float) -> float:
+def upright_reward(gravity_body: np.ndarray, sigma: float) -> float:
     """exp(-(tilt / sigma)^2), tilt being the angle between the torso's up axis and vertical.
 
     ``gravity_body`` is the unit gravity direction seen from the torso; it is (0, 0, -1)
@@ -126,7 +126,7 @@ def forward_velocity_reward(velocity: float, command: float, sigma: float, kerne
     raise ValueError(f"velocity kernel must be one of {VELOCITY_KERNELS}, got {kernel!r}")
 
 
-def feet_clearance_reward(foot_heights, foot_speeds,
+def feet_clearance_reward(foot_heights: np.ndarray, foot_speeds: np.ndarray,
                           target_height: float, sigma: float) -> float:
     """exp(-sum((h - h_target)^2 * |v_xy|) / sigma) over the feet.
 
@@ -138,7 +138,7 @@ def feet_clearance_reward(foot_heights, foot_speeds,
     return math.exp(-float(cost) / sigma)
 
 
-def contact_forces_reward(foot_forces, max_force: float, sigma: float) -> float:
+def contact_forces_reward(foot_forces: np.ndarray, max_force: float, sigma: float) -> float:
     """exp(-sum(max(F - F_max, 0)) / sigma): penalise foot forces above a limit (impacts).
 
     Hard impacts damage real gearboxes and depend on the floor's stiffness and friction,

@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pymunk
@@ -366,7 +367,7 @@ class MobileNavEnv(CourseEnv):
         ok = (row >= 0) & (row < img.shape[0]) & (col >= 0) & (col < img.shape[1])
         img[row[ok].astype(int), col[ok].astype(int)] = colour
 
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode != "rgb_array":
             return None
         if self.space is None:
@@ -394,5 +395,5 @@ class MobileNavEnv(CourseEnv):
         self._line(img, (x, y), tip, (255, 255, 255))
         return img
 
-    def close(self):
+    def close(self) -> None:
         self.space = None

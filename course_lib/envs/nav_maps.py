@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -94,7 +95,7 @@ class NavMap:
     arena: tuple[float, float, float, float]
     path_length: float = field(default=float("nan"))  # shortest grid path for the robot's centre (m)
 
-    def box_corners(self, box) -> np.ndarray:
+    def box_corners(self, box: Any) -> np.ndarray:
         """The four corners of a wall, counter-clockwise, as a (4, 2) array."""
         cx, cy, length, width, angle = box
         c, s = math.cos(angle), math.sin(angle)
@@ -122,7 +123,7 @@ def _grid(config: MapConfig):
     return np.meshgrid(xs, ys)  # X[row, col], Y[row, col]
 
 
-def occupancy(circles, boxes, config: MapConfig, inflate: float = 0.0) -> np.ndarray:
+def occupancy(circles: Any, boxes: Any, config: MapConfig, inflate: float = 0.0) -> np.ndarray:
     """Boolean grid (rows = y, cols = x): True where a point is within ``inflate`` of an obstacle or wall."""
     X, Y = _grid(config)
     x0, x1, y0, y1 = config.arena
@@ -135,7 +136,7 @@ def occupancy(circles, boxes, config: MapConfig, inflate: float = 0.0) -> np.nda
     return occ
 
 
-def box_distance(x, y, box):
+def box_distance(x: float | np.ndarray, y: float | np.ndarray, box: tuple) -> float | np.ndarray:
     """Distance from points (x, y) (scalars or arrays) to a wall ``(cx, cy, length, width, angle)``; 0 inside."""
     cx, cy, length, width, angle = box
     c, s = math.cos(angle), math.sin(angle)
@@ -149,7 +150,7 @@ def _cell(point, config: MapConfig):
     return int((point[1] - y0) / config.grid_resolution), int((point[0] - x0) / config.grid_resolution)
 
 
-def shortest_path_length(free: np.ndarray, start_cell, goal_cell, resolution: float) -> float:
+def shortest_path_length(free: np.ndarray, start_cell: Any, goal_cell: Any, resolution: float) -> float:
     """Length (m) of the shortest 4-connected path through ``free`` cells, or inf when none.
 
     A flood fill: each round grows the reached set by one cell in every direction.
@@ -235,7 +236,7 @@ def get_map(seed: int, config: MapConfig = MapConfig()) -> NavMap:
     return generate_map(seed, config)
 
 
-def plot_map(nav_map: NavMap, ax=None, obstacle_color="0.6"):
+def plot_map(nav_map: NavMap, ax: Any = None, obstacle_color: str = "0.6") -> Any:
     """Draw a map with matplotlib (obstacles grey, start a black circle, goal a black star, like the source's Figure 2)."""
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Polygon, Rectangle

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -169,7 +170,7 @@ def attachment_points(cfg: StewartConfig) -> tuple[np.ndarray, np.ndarray]:
     return base, top
 
 
-def rotation_matrix(rpy) -> np.ndarray:
+def rotation_matrix(rpy: np.ndarray) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll): roll, pitch, yaw about the fixed x, y, z axes."""
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
@@ -178,7 +179,7 @@ def rotation_matrix(rpy) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def quat_to_rpy(q) -> tuple[float, float, float]:
+def quat_to_rpy(q: np.ndarray) -> tuple[float, float, float]:
     """Roll, pitch, yaw of a unit quaternion (w, x, y, z), the inverse of ``rotation_matrix``."""
     w, x, y, z = q
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
@@ -187,7 +188,7 @@ def quat_to_rpy(q) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
-def rpy_to_quat(rpy) -> np.ndarray:
+def rpy_to_quat(rpy: np.ndarray) -> np.ndarray:
     r, p, y = (0.5 * v for v in rpy)
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
@@ -200,7 +201,7 @@ def _quat_z_to(u: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-def leg_vectors(position, rpy, base: np.ndarray, top: np.ndarray):
+def leg_vectors(position: np.ndarray, rpy: np.ndarray, base: np.ndarray, top: np.ndarray) -> tuple:
     """Closed-form inverse kinematics: leg vectors, lengths and unit directions.
 
     For a platform at ``position`` with orientation ``rpy``, leg ``i`` runs from its
@@ -238,7 +239,7 @@ class LegStatics:
         self.home_lengths = np.asarray(home_lengths, dtype=float)
         self.g = -float(model.opt.gravity[2])
 
-    def forces(self, rpy, lengths, dirs, arms) -> np.ndarray:
+    def forces(self, rpy: np.ndarray, lengths: np.ndarray, dirs: np.ndarray, arms: np.ndarray) -> np.ndarray:
         """Axial leg forces (N, positive = push) that hold the robot still at this pose.
 
         Each leg hangs from its base ball joint, so the platform must hold the leg's top end
@@ -267,7 +268,7 @@ def _f(v) -> str:
     return " ".join(f"{x:.6g}" for x in np.atleast_1d(v))
 
 
-def build_mjcf(cfg: StewartConfig, spring_forces=None) -> str:
+def build_mjcf(cfg: StewartConfig, spring_forces: np.ndarray | None = None) -> str:
     """The MJCF text of the platform at its home pose (where every constraint holds).
 
     ``spring_forces``: with a counterbalance, each leg's spring force at home (N); the
@@ -406,14 +407,14 @@ class StewartEnv(CourseEnv):
         """The whole target trajectory of this episode in world coordinates, shape (T+1, 3)."""
         return self.targets[:, :3] + self.home
 
-    def unscale_obs(self, obs) -> dict[str, np.ndarray]:
+    def unscale_obs(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """The observation in SI units, by name (positions relative to home)."""
         x = np.asarray(obs, dtype=float) * self.obs_scale
         names = ("position", "velocity", "rpy", "angular_velocity", "error_position", "error_rpy",
                  "target_position", "target_rpy")
         return {n: x[3 * k:3 * k + 3] for k, n in enumerate(names)}
 
-    def set_pose(self, position, rpy) -> None:
+    def set_pose(self, position: np.ndarray, rpy: np.ndarray) -> None:
         """Put the platform at ``position`` (relative to home) and ``rpy``, at rest, legs closed.
 
         Closed-form inverse kinematics gives each leg's direction and length, so all six
@@ -518,7 +519,7 @@ class StewartEnv(CourseEnv):
         return not math.isfinite(self._raw.sum())
 
     # -- pictures ----------------------------------------------------------------------------------
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
@@ -526,7 +527,7 @@ class StewartEnv(CourseEnv):
         self._renderer.update_scene(self.data, camera="side")
         return self._renderer.render()
 
-    def close(self):
+    def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -19,6 +19,7 @@ report (RMS position error in mm) does not depend on the reward.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import gymnasium as gym
 from gymnasium.utils import RecordConstructorArgs
@@ -54,7 +55,7 @@ class PrecisionReward(gym.Wrapper, RecordConstructorArgs):
         self.wide_weight, self.wide_scale = float(wide_weight), float(wide_scale)
         self.fine_weight, self.fine_scale = float(fine_weight), float(fine_scale)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         obs, reward, terminated, truncated, info = self.env.step(action)
         e = info["position_error"]
         shaped = self.wide_weight * math.exp(-e / self.wide_scale) + self.fine_weight * math.exp(-(e / self.fine_scale) ** 2)

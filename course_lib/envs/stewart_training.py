@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -103,13 +104,13 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
         noise = self.env.unwrapped.np_random.normal(size=np.shape(obs)) * std
         return (obs + noise).astype(self.observation_space.dtype)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)
         self._sq_error, self._steps = 0.0, 0
         self._retime()  # step 0's target is unchanged, so the first observation stays valid
         return self._noisy(obs), dict(info, curriculum_stage=self.stages[self.stage].name)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info, curriculum_stage=self.stages[self.stage].name)
         self._sq_error += info["position_error"] ** 2
@@ -123,7 +124,7 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
         return self._noisy(obs), reward, terminated, truncated, info
 
 
-def stewart_near_limits(margin: float = 0.8, lookahead_s: float = 0.05):
+def stewart_near_limits(margin: float = 0.8, lookahead_s: float = 0.05) -> Any:
     """A monitor for the Stewart platform: true when the platform, extrapolated
     ``lookahead_s`` ahead at its current velocity, is beyond ``margin`` of the workspace
     radius or the tilt limit, or a leg is beyond ``margin`` of its stroke. (Tilting is
@@ -148,7 +149,7 @@ def stewart_near_limits(margin: float = 0.8, lookahead_s: float = 0.05):
     return near
 
 
-def stewart_safety_layer(env, fallback, max_force: float = 0.8, margin: float = 0.8,
+def stewart_safety_layer(env: gym.Env, fallback: Any, max_force: float = 0.8, margin: float = 0.8,
                          lookahead_s: float = 0.05) -> SafetyLayer:
     """The Stewart platform behind a safety layer: leg forces capped at ``max_force * F_max``;
     near the workspace limits the ``fallback`` controller takes over and tracks the same target

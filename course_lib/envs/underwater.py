@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 import pymunk
@@ -189,7 +190,7 @@ class UnderwaterEnv(CourseEnv):
     def _make_action_space(self):
         return spaces.Discrete(4)
 
-    def _throttles(self, action: int) -> tuple[float, float, float]:
+    def _throttles(self, action: int | np.ndarray) -> tuple[float, float, float]:
         """The throttles (right, bottom, left) that a checked discrete action sets."""
         return DISCRETE_THROTTLES[action]
 
@@ -383,7 +384,7 @@ class UnderwaterEnv(CourseEnv):
         }
 
     # -- pictures ---------------------------------------------------------------------
-    def render(self):
+    def render(self) -> Any:
         if self.render_mode == "rgb_array":
             return self.render_rgb()
         return None
@@ -406,6 +407,6 @@ class UnderwaterContinuousEnv(UnderwaterEnv):
     def _make_action_space(self):
         return spaces.Box(0.0, 1.0, shape=(3,), dtype=np.float32)
 
-    def _throttles(self, action: np.ndarray) -> tuple[float, float, float]:
+    def _throttles(self, action: int | np.ndarray) -> tuple[float, float, float]:
         right, bottom, left = action.tolist()  # checked: finite, in [0, 1]
         return right, bottom, left

@@ -32,6 +32,7 @@ import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -65,7 +66,7 @@ class Experiment:
     def name(self) -> str:
         return "_".join(p for p in (self.robot, self.algo, self.task) if p)
 
-    def make_env(self, **overrides) -> gym.Env:
+    def make_env(self, **overrides: Any) -> gym.Env:
         env = gym.make(self.env_id, **{**self.env_kwargs, **overrides})
         for wrap in self.wrappers:
             env = wrap(env)
@@ -160,7 +161,7 @@ def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
 
 
 def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, run_dir: os.PathLike | None = None,
-          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback=None):
+          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback: Any = None) -> tuple:
     """Train ``exp`` (its full budget unless ``total_steps`` is given) in the folder ``run_dir``
     (default ``runs/<name>``, see :func:`runs_dir`). Returns ``(agent, record)``.
 
@@ -255,7 +256,7 @@ def _resume_curricula(agent) -> None:
 
 
 def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000,
-                        progress: bool = True):
+                        progress: bool = True) -> Any:
     """Evaluate a saved policy of ``exp`` with the course's protocol (held-out seeds from 1000)."""
     from course_lib.agents import load_policy
     from course_lib.evaluate import evaluate

@@ -26,6 +26,7 @@ steps; the source gives none).
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
@@ -70,7 +71,7 @@ def _ppo(**overrides) -> PPOConfig:
 
 def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: str = "walk",
              notes: str = "", assist: dict | None = None, clock: dict | None = None, algo: str = "ppo",
-             config=None) -> Experiment:
+             config: Any = None) -> Experiment:
     """A walking row (by default PPO's; or a variant for ``benchmarks/humanoid_walk.py``): the
     curriculum runs over the whole of ``total_steps``; ``assist``: the ``AssistForce`` settings
     (``{}``: no helping hand); ``clock``: the ``GaitClock`` settings (``{}``: no clock); None takes

@@ -29,6 +29,7 @@ is evaluated by ``benchmarks/mobile_agents.py``.
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
@@ -46,7 +47,7 @@ def test_map_options(i: int) -> dict:
     return {"map_set": "test", "map_index": i % 100}
 
 
-def ppo_config(**overrides) -> PPOConfig:
+def ppo_config(**overrides: Any) -> PPOConfig:
     """The source's PPO settings (002, section 3.2) on 8 envs x 256 steps."""
     base = dict(seed=0, num_envs=8, n_steps=256, num_epochs=10, num_minibatches=8, learning_rate=3e-4, gamma=0.99,
                 gae_lambda=0.95, clip_coef=0.2, entropy_coef=0.0, normalize_obs=True, torch_threads=1)

@@ -16,6 +16,7 @@ steps): each row's ``notes`` say what was tuned and why.
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.stewart_rewards import PrecisionReward
@@ -40,7 +41,7 @@ STEWART_RANDOMIZATION = RandomizationConfig(mass_range=0.4, obs_noise_std=0.03, 
                                             push_duration=5)
 
 
-def ppo_config(**overrides) -> PPOConfig:
+def ppo_config(**overrides: Any) -> PPOConfig:
     """The Stewart PPO rows' settings: stable-baselines3's defaults with the source's [256, 256]
     network and log_std_init -1 (std 0.37), so that early exploration does not drop the platform."""
     base = dict(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,

@@ -28,6 +28,7 @@ Rows:
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.underwater_rewards import REWARD_SCALE
@@ -40,14 +41,14 @@ CONTINUOUS_ID = "course_lib/UnderwaterContinuous-v0"
 SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
 
-def ppo_config(**overrides) -> PPOConfig:
+def ppo_config(**overrides: Any) -> PPOConfig:
     """The tuned PPO config of the underwater robot (also the SIL row's base)."""
     base = dict(seed=0, num_envs=8, n_steps=512, num_epochs=10, num_minibatches=16, gae_lambda=0.95,
                 entropy_coef=0.01, lr_schedule="linear", torch_threads=1)
     return PPOConfig.underwater(**{**base, **overrides})
 
 
-def dqn_config(**overrides) -> DQNConfig:
+def dqn_config(**overrides: Any) -> DQNConfig:
     """The tuned DQN config of the underwater robot."""
     base = dict(seed=0, learning_rate=5e-4, gamma=0.99, buffer_size=200_000, batch_size=128, learning_starts=5000,
                 train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
@@ -55,7 +56,7 @@ def dqn_config(**overrides) -> DQNConfig:
     return DQNConfig(**{**base, **overrides})
 
 
-def source_dqn_config(**overrides) -> DQNConfig:
+def source_dqn_config(**overrides: Any) -> DQNConfig:
     """The source's DQN preset (lr 0.002, gamma 0.9, epsilon 0.9) on the tuned row's other settings."""
     tuned = dqn_config()
     keep = {k: getattr(tuned, k) for k in ("seed", "buffer_size", "batch_size", "learning_starts", "train_freq",

@@ -11,6 +11,7 @@ returns the matplotlib axes it drew on (pass ``ax=`` to draw into your own figur
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -23,7 +24,7 @@ _T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2
         2.045, 2.042]
 
 
-def smooth(values, window: int) -> np.ndarray:
+def smooth(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average: point i is the mean of the last ``window`` values up to i."""
     values = np.asarray(values, float)
     if window <= 1 or len(values) == 0:
@@ -34,7 +35,7 @@ def smooth(values, window: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)
 
 
-def mean_band(curves) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mean_band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows = runs, columns = common x points -> (mean, lower, upper): the 95 % confidence
     interval of the mean over runs (Student t). One run gives a band of zero width."""
     curves = np.asarray(curves, float)
@@ -49,7 +50,7 @@ def mean_band(curves) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return mean, mean - half, mean + half
 
 
-def seed_band(logs, window: int = 20, points: int = 200):
+def seed_band(logs: Any, window: int = 20, points: int = 200) -> tuple:
     """Smoothed return curves of several runs on a common step grid -> (steps, mean, lower, upper).
 
     The band is the 95 % confidence interval of the mean over runs (Student t). The grid
@@ -66,7 +67,7 @@ def seed_band(logs, window: int = 20, points: int = 200):
     return (grid, *mean_band(curves))
 
 
-def plot_returns(log, window: int = 20, ax=None, label: str | None = None, color=None):
+def plot_returns(log: Any, window: int = 20, ax: Any = None, label: str | None = None, color: Any = None) -> Any:
     """Episode returns against training steps: faint raw points and their moving mean."""
     log = TrainingLog.load(log)
     ax = ax or plt.figure(figsize=(6, 3.5)).gca()
@@ -77,7 +78,7 @@ def plot_returns(log, window: int = 20, ax=None, label: str | None = None, color
     return ax
 
 
-def plot_seeds(runs: dict, window: int = 20, ax=None, points: int = 200):
+def plot_seeds(runs: dict, window: int = 20, ax: Any = None, points: int = 200) -> Any:
     """``{label: [log, log, ...]}``: each label's mean curve over its seeds with a 95 % band."""
     ax = ax or plt.figure(figsize=(6, 3.5)).gca()
     for label, logs in runs.items():
@@ -89,7 +90,7 @@ def plot_seeds(runs: dict, window: int = 20, ax=None, points: int = 200):
     return ax
 
 
-def plot_losses(log, names=None, axes=None, window: int = 1):
+def plot_losses(log: Any, names: Any = None, axes: Any = None, window: int = 1) -> Any:
     """One panel per logged loss (or the given ``names``), against training steps."""
     log = TrainingLog.load(log)
     names = list(log.losses) if names is None else list(names)

@@ -31,7 +31,9 @@ import io
 import math
 import threading
 from collections.abc import Callable
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from course_lib.viz.meshcat_scene import iframe, stewart_scene
@@ -141,7 +143,7 @@ class LivePanel:
             self.train()
 
     # -- showing an episode -----------------------------------------------------------------
-    def show_policy(self, policy, step: int | None = None) -> dict:
+    def show_policy(self, policy: Any, step: int | None = None) -> dict:
         """Play ``policy`` for one episode on the display seed and show it (also for a loaded
         checkpoint: ``panel.show_policy(load_policy(path))``). Returns the episode's numbers."""
         ep = play_episode(self.env, policy, seed=self.display_seed, max_steps=self.episode_steps)
@@ -214,7 +216,7 @@ class LivePanel:
         display(self.widget)
 
 
-def play_episode(env, policy, seed=None, max_steps: int | None = None, every: int = RECORD_EVERY,
+def play_episode(env: gym.Env, policy: Any, seed: int | None = None, max_steps: int | None = None, every: int = RECORD_EVERY,
                  options: dict | None = None) -> dict:
     """One deterministic episode of ``policy`` (anything with ``act(obs)``, or a function):
     every ``every``-th ``qpos`` for the view, the return, and the RMS position error (mm) over
@@ -239,7 +241,7 @@ def play_episode(env, policy, seed=None, max_steps: int | None = None, every: in
             "steps": steps, "terminated": bool(terminated)}
 
 
-def sac_panel(experiment, episode_steps: int = 1000, **kwargs) -> LivePanel:
+def sac_panel(experiment: Any, episode_steps: int = 1000, **kwargs: Any) -> LivePanel:
     """A panel that trains an experiment row (e.g. ``experiments.get("stewart", "sac")``)."""
     def make_agent(make_env):
         return experiment.agent_class()(make_env, experiment.config)

@@ -28,7 +28,9 @@ from __future__ import annotations
 import base64
 import html as html_lib
 import os
+from typing import Any
 
+import gymnasium as gym
 import meshcat
 import meshcat.geometry as g
 import mujoco
@@ -57,7 +59,7 @@ class StaticWindow:
     def __init__(self):
         self.tree = SceneTree()
 
-    def send(self, command) -> None:
+    def send(self, command: Any) -> None:
         data = command.lower()
         path = [p for p in data["path"].split("/") if p]
         packed = umsgpack.packb(data)
@@ -94,7 +96,7 @@ class StaticWindow:
     def get_scene(self) -> str:
         return static_page(self.commands())
 
-    def get_image(self):
+    def get_image(self) -> None:
         raise RuntimeError("a static meshcat scene has no browser to take a picture; use render_rgb() "
                            "(MuJoCo offscreen rendering) or screenshot the page with headless chromium")
 
@@ -167,7 +169,7 @@ def close_visualizer(vis: meshcat.Visualizer) -> None:
         socket.close(linger=0)
 
 
-def get_image(vis: meshcat.Visualizer, timeout_s: float = 5.0):
+def get_image(vis: meshcat.Visualizer, timeout_s: float = 5.0) -> Any:
     """``vis.get_image()`` with a timeout: meshcat's own call blocks forever when no browser
     shows the scene. Raises ``TimeoutError`` instead.
 
@@ -244,7 +246,7 @@ def _cylinder_mesh(radius: float, half_length: float, n: int = 32):
     return verts, np.array(faces)
 
 
-def geom_shape(model: mujoco.MjModel, geom_id: int):
+def geom_shape(model: mujoco.MjModel, geom_id: int) -> Any:
     """The meshcat geometry of one MuJoCo geom (in the geom's own frame), or None."""
     kind, size = model.geom_type[geom_id], model.geom_size[geom_id]
     T = mujoco.mjtGeom
@@ -277,7 +279,7 @@ def geom_rgba(model: mujoco.MjModel, geom_id: int) -> np.ndarray:
     return model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom_id]
 
 
-def pose_matrix(pos, quat) -> np.ndarray:
+def pose_matrix(pos: np.ndarray | tuple, quat: np.ndarray | tuple) -> np.ndarray:
     """4x4 homogeneous transform from a position and a (w, x, y, z) quaternion."""
     T = meshcat.transformations.quaternion_matrix(np.asarray(quat, dtype=float))
     T[:3, 3] = pos
@@ -318,7 +320,7 @@ class MeshcatScene:
         self.set_state(self.data)
         self.look_at()
 
-    def look_at(self, target=None, distance: float | None = None, azimuth: float = -45.0,
+    def look_at(self, target: np.ndarray | tuple | None = None, distance: float | None = None, azimuth: float = -45.0,
                 elevation: float = 25.0, hide_grid: bool = True) -> None:
         """Aim meshcat's camera at ``target`` (default: the model's centre) from ``distance``
         (default: twice the model's extent), ``azimuth`` and ``elevation`` in degrees."""
@@ -341,7 +343,7 @@ class MeshcatScene:
         for b, name in self.bodies.items():
             self.root[name].set_transform(pose_matrix(data.xpos[b], data.xquat[b]))
 
-    def set_qpos(self, qpos) -> None:
+    def set_qpos(self, qpos: np.ndarray) -> None:
         self.data.qpos[:] = self._check_qpos(qpos)
         mujoco.mj_kinematics(self.model, self.data)
         self.set_state(self.data)
@@ -354,7 +356,7 @@ class MeshcatScene:
             raise ValueError("qpos contains NaN or infinity")
         return q
 
-    def body_frames(self, frames) -> tuple[np.ndarray, np.ndarray]:
+    def body_frames(self, frames: np.ndarray | dict) -> tuple[np.ndarray, np.ndarray]:
         """Body positions (T, nbody, 3) and quaternions (T, nbody, 4) of a recording.
 
         ``frames`` is either a sequence of qpos vectors (T, nq), or a dict with
@@ -378,7 +380,7 @@ class MeshcatScene:
             xpos[k], xquat[k] = self.data.xpos, self.data.xquat
         return xpos, xquat
 
-    def animate(self, frames, fps: float = 25.0, repetitions: int = 0, play: bool = True) -> Animation:
+    def animate(self, frames: np.ndarray | dict, fps: float = 25.0, repetitions: int = 0, play: bool = True) -> Animation:
         """Play a recording (qpos frames, or xpos/xquat frames) as a meshcat animation.
 
         ``repetitions=0`` loops for ever. The first frame also becomes the still pose.
@@ -399,7 +401,7 @@ class MeshcatScene:
         return anim
 
     # -- extra objects ----------------------------------------------------------------------------
-    def add_path(self, points, name: str = "target", color: int = GOLD, closed: bool = False,
+    def add_path(self, points: np.ndarray, name: str = "target", color: int = GOLD, closed: bool = False,
                  linewidth: float = 3.0) -> None:
         """Draw a polyline through ``points`` (N, 3), e.g. the Stewart target ring in gold."""
         pts = np.asarray(points, dtype=np.float32)
@@ -410,7 +412,7 @@ class MeshcatScene:
         line = g.Line(g.PointsGeometry(pts.T), g.LineBasicMaterial(color=color, linewidth=linewidth))
         self.vis["markers"][name].set_object(line)
 
-    def add_tube(self, points, name: str = "target_tube", color: int = GOLD, radius: float = 0.003) -> None:
+    def add_tube(self, points: np.ndarray, name: str = "target_tube", color: int = GOLD, radius: float = 0.003) -> None:
         """Draw a path as a row of small spheres: visible at any zoom (WebGL lines are 1 px wide)."""
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 1:
@@ -423,7 +425,7 @@ class MeshcatScene:
         mesh = g.TriangularMeshGeometry(np.vstack(verts), np.vstack(faces))
         self.vis["markers"][name].set_object(mesh, g.MeshLambertMaterial(color=color))
 
-    def add_sphere(self, position, name: str = "dot", color: int = RED, radius: float = 0.01,
+    def add_sphere(self, position: np.ndarray | tuple, name: str = "dot", color: int = RED, radius: float = 0.01,
                    body: str | None = None) -> None:
         """A sphere at ``position``: in the world, or fixed to the named body (moves with it)."""
         if body is None:
@@ -446,13 +448,13 @@ class MeshcatScene:
             f.write(self.html())
         return path
 
-    def show(self, height: int = 400):
+    def show(self, height: int = 400) -> Any:
         """Display in a notebook: an iframe holding the page inline (no server needed)."""
         from IPython.display import HTML
         return HTML(iframe(self.html(), height=height))
 
 
-def stewart_scene(env, qpos_frames, fps: float = 25.0, lift: float = 0.1) -> MeshcatScene:
+def stewart_scene(env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, lift: float = 0.1) -> MeshcatScene:
     """The source's live panel as a page: the platform replaying ``qpos_frames``, the
     target trajectory as a gold ring and the platform centre as a red dot.
 
@@ -473,7 +475,7 @@ def stewart_scene(env, qpos_frames, fps: float = 25.0, lift: float = 0.1) -> Mes
 # ---------------------------------------------------------------------------------------
 # Recording an episode, and MuJoCo's own offscreen pictures
 # ---------------------------------------------------------------------------------------
-def record_episode(env, policy, seed: int | None = None, options: dict | None = None,
+def record_episode(env: gym.Env, policy: Any, seed: int | None = None, options: dict | None = None,
                    max_steps: int | None = None, every: int = 1) -> dict:
     """Run one episode of a MuJoCo env and keep every ``every``-th ``qpos``.
 
@@ -512,7 +514,7 @@ def render_rgb(model: mujoco.MjModel, data: mujoco.MjData, width: int = 480, hei
         renderer.close()
 
 
-def render_frames(model: mujoco.MjModel, qpos_frames, width: int = 320, height: int = 240,
+def render_frames(model: mujoco.MjModel, qpos_frames: np.ndarray, width: int = 320, height: int = 240,
                   camera: str | int | None = None) -> np.ndarray:
     """Offscreen pictures of a qpos recording, shape (T, height, width, 3), for a video or plot."""
     data = mujoco.MjData(model)

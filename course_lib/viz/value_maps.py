@@ -1,13 +1,16 @@
 """Plots for tabular MDPs: a value map with the greedy policy's arrows, and convergence."""
 from __future__ import annotations
 
+from typing import Any
+
+import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 
 from course_lib.envs.gridworld import ACTIONS
 
 
-def plot_value_map(env, V, policy=None, ax=None, title="State values V(s)", cmap="viridis"):
+def plot_value_map(env: gym.Env, V: np.ndarray, policy: Any = None, ax: Any = None, title: str = "State values V(s)", cmap: str = "viridis") -> Any:
     """Colour each cell by V(s), write the value in it, and draw the policy as arrows.
 
     ``env`` is a ``GridWorldEnv`` (or ``gym.make(...)`` of one); walls are grey, goal
@@ -36,7 +39,7 @@ def plot_value_map(env, V, policy=None, ax=None, title="State values V(s)", cmap
     return ax
 
 
-def plot_convergence(deltas, ax=None, title="Value iteration converges"):
+def plot_convergence(deltas: np.ndarray, ax: Any = None, title: str = "Value iteration converges") -> Any:
     """The largest change of V per sweep, on a log scale: a straight line means geometric convergence."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 3))

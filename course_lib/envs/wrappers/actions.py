@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -60,7 +61,7 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
         self.menu = menu.astype(env.action_space.dtype)
         self.action_space = spaces.Discrete(len(self.menu))
 
-    def action(self, action):
+    def action(self, action: Any) -> Any:
         try:
             index = int(action)
         except (TypeError, ValueError):
@@ -86,11 +87,11 @@ class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
         self.alpha = alpha
         self._previous = None
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         self._previous = None
         return self.env.reset(**kwargs)
 
-    def action(self, action):
+    def action(self, action: Any) -> Any:
         action = np.asarray(action, dtype=np.float64)
         if self._previous is None:
             self._previous = action
@@ -110,11 +111,11 @@ class ActionRatePenalty(gym.Wrapper, RecordConstructorArgs):
         self.weight = weight
         self._previous = None
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         self._previous = None
         return self.env.reset(**kwargs)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         action = np.asarray(action, dtype=np.float64)
         change = np.zeros_like(action) if self._previous is None else action - self._previous
         self._previous = action
@@ -143,13 +144,13 @@ class ActionDelay(gym.Wrapper, RecordConstructorArgs):
         self.delay = int(lo)
         self._queue = deque()
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)
         lo, hi = self.delay_range
         self.delay = int(self.env.unwrapped.np_random.integers(lo, hi + 1))
         self._queue = deque([self.hold_action] * self.delay)
         return obs, dict(info, action_delay=self.delay)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         self._queue.append(action)
         return self.env.step(self._queue.popleft())

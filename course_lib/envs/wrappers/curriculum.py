@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
+from typing import Any
 
 import gymnasium as gym
 from gymnasium.utils import RecordConstructorArgs
@@ -83,11 +84,11 @@ class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
             raise ValueError(f"played must be >= 0, got {played}")
         self.played = int(played)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         self._follower.set_curriculum_progress(self.progress)
         obs, info = self.env.reset(**kwargs)
         return obs, dict(info, curriculum_progress=self.progress)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         self.played += 1
         return self.env.step(action)

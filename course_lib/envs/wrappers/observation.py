@@ -9,6 +9,8 @@
 """
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -27,7 +29,7 @@ class ObservationNoise(gym.ObservationWrapper, RecordConstructorArgs):
         if np.any(self.std < 0):
             raise ValueError(f"noise std must be non-negative, got {std}")
 
-    def observation(self, observation):
+    def observation(self, observation: np.ndarray) -> np.ndarray:
         noise = self.env.unwrapped.np_random.normal(size=np.shape(observation)) * self.std
         return (observation + noise).astype(self.observation_space.dtype)
 
@@ -54,12 +56,12 @@ class PreviousAction(gym.Wrapper, RecordConstructorArgs):
                                             dtype=np.float32)
         self._last = np.zeros(act_space.shape, np.float32)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)
         self._last = np.zeros_like(self._last)
         return self._join(obs), info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         obs, reward, terminated, truncated, info = self.env.step(action)
         space = self.env.action_space
         self._last = np.clip(np.asarray(action, np.float32).reshape(space.shape), space.low, space.high)
@@ -121,7 +123,7 @@ class ObservationNormalization(gym.ObservationWrapper, RecordConstructorArgs):
     def freeze(self) -> None:
         self.update = False
 
-    def observation(self, observation):
+    def observation(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         if self.update:
             self.rms.update(obs[None])

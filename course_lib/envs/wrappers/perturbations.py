@@ -13,6 +13,7 @@ still makes a run reproducible.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -41,7 +42,7 @@ class DomainRandomization(gym.Wrapper, RecordConstructorArgs):
         model, _ = mujoco_parts(env, "DomainRandomization")
         self._nominal = (model.body_mass.copy(), model.body_inertia.copy(), model.geom_friction.copy())
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         # Reset first (which seeds the generator), then draw this episode's physics. The
         # reset pose does not depend on masses or friction; the dynamics from here on do.
         obs, info = self.env.reset(**kwargs)
@@ -79,13 +80,13 @@ class RandomPushes(gym.Wrapper, RecordConstructorArgs):
         self._left = 0
         self.pushes = 0
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         _, data = mujoco_parts(self.env, "RandomPushes")
         data.xfrc_applied[self.body] = 0.0
         self._left, self.pushes = 0, 0
         return self.env.reset(**kwargs)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         _, data = mujoco_parts(self.env, "RandomPushes")
         rng = self.env.unwrapped.np_random
         if self._left == 0 and rng.random() < 1.0 / self.interval:
@@ -156,7 +157,7 @@ class RandomizationConfig:
             raise ValueError("obs_noise_std and push_force must be non-negative")
 
 
-def domain_randomized(env, config: RandomizationConfig | None = None, push_body: str | int = 1) -> gym.Env:
+def domain_randomized(env: gym.Env, config: RandomizationConfig | None = None, push_body: str | int = 1) -> gym.Env:
     """``env`` wrapped in the full recipe: physics drawn per episode, pushes on ``push_body``,
     a random 1-3 step delay, then sensor noise (outermost: the agent sees noisy readings)."""
     c = config or RandomizationConfig()

@@ -1,6 +1,8 @@
 """A wrapper that watches: the actions that reach the robot, to measure smoothness."""
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -13,11 +15,11 @@ class ActionRecorder(gym.Wrapper):
         super().__init__(env)
         self.actions = []
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         self.actions = []
         return self.env.reset(**kwargs)
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         self.actions.append(np.array(action, dtype=np.float64))
         return self.env.step(action)
 

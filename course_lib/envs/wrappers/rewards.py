@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import gymnasium as gym
 from gymnasium.utils import RecordConstructorArgs
@@ -22,5 +23,5 @@ class ScaleReward(gym.RewardWrapper, RecordConstructorArgs):
         super().__init__(env)
         self.scale = float(scale)
 
-    def reward(self, reward):
+    def reward(self, reward: Any) -> float:
         return self.scale * reward

@@ -4,6 +4,8 @@ workspace limits. The Stewart platform's monitor and fallback are in :mod:`cours
 """
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils import RecordConstructorArgs
@@ -37,14 +39,14 @@ class SafetyLayer(gym.Wrapper, RecordConstructorArgs):
         self._obs = None
         self.overrides = self.clips = 0
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)
         self._obs, self.overrides, self.clips = obs, 0, 0
         if hasattr(self.fallback, "reset"):
             self.fallback.reset()
         return obs, info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape or not np.all(np.isfinite(action)):
             raise ValueError(f"SafetyLayer: action must be finite with shape {self.action_space.shape}, got {action}")

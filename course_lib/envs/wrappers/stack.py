@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 import types
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -76,7 +77,7 @@ def names(stack: list[dict]) -> list[str]:
 
 
 def build_env(env_id: str, env_kwargs: dict | None, stack: list[dict], interface_only: bool = False,
-              **overrides) -> gym.Env:
+              **overrides: Any) -> gym.Env:
     """``gym.make(env_id, **env_kwargs, **overrides)`` wrapped in ``stack``, innermost first; with
     ``interface_only`` only the wrappers that change the observation or action space."""
     from course_lib.envs import wrappers
@@ -122,7 +123,7 @@ def stack_difference(expected: list[dict], env: gym.Env) -> str:
     return "; ".join(parts)
 
 
-def encode(value):
+def encode(value: Any) -> Any:
     """``value`` as plain data (see the module's docstring); TypeError for what cannot be."""
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
@@ -142,7 +143,7 @@ def encode(value):
     raise TypeError(f"{type(value).__name__} is not plain data")
 
 
-def decode(value, env_cls: type | None = None):
+def decode(value: Any, env_cls: type | None = None) -> Any:
     """The inverse of :func:`encode`. A dataclass is found by name in ``course_lib.envs.wrappers``
     (``CurriculumStage``, ``RandomizationConfig``), else in the env class's module or the course
     modules it imports (``RewardConfig`` of ``course_lib.envs.humanoid_rewards``)."""
