@@ -23,7 +23,7 @@ import os
 import types
 import typing
 from collections import defaultdict
-from typing import Any
+from typing import Any, Self
 
 import gymnasium as gym
 import numpy as np
@@ -154,7 +154,7 @@ class AgentConfig:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> Any:
+    def from_dict(cls, d: dict) -> Self:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
@@ -442,7 +442,7 @@ class Agent:
         self._last_checkpoint = (os.fspath(path), self.step)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, env: gym.Env | None = None) -> Any:
+    def load(cls, path: str | os.PathLike, env: gym.Env | None = None) -> Self:
         """An agent rebuilt from a checkpoint, with its config, on ``env`` (default: its env id)."""
         data = read_checkpoint(path)
         if data["algo"] != cls.algo:

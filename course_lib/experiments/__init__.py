@@ -32,7 +32,7 @@ import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -41,6 +41,9 @@ import course_lib  # noqa: F401  (registers the environments)
 from course_lib.agents import registry as algorithms
 from course_lib.envs import ROBOTS
 from course_lib.records import machine, write_record
+
+if TYPE_CHECKING:
+    from course_lib.evaluate import EvalResult
 
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
 RUNS_DIR = Path("runs")  # training runs, relative to where training runs (unless $COURSE_RUNS_DIR is set)
@@ -256,7 +259,7 @@ def _resume_curricula(agent) -> None:
 
 
 def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000,
-                        progress: bool = True) -> Any:
+                        progress: bool = True) -> EvalResult:
     """Evaluate a saved policy of ``exp`` with the course's protocol (held-out seeds from 1000)."""
     from course_lib.agents import load_policy
     from course_lib.evaluate import evaluate
