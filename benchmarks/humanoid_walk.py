@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import time
 from pathlib import Path
@@ -31,10 +30,11 @@ import torch
 from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.envs import humanoid_rewards as rw
-from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, measure_walking, walk_row
+from course_lib.analysis import measure_walking
+from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, walk_row
+from course_lib.records import load_average, result_header, result_path, save_figure, write_record, write_result
 
 torch.set_num_threads(1)
-RESULTS = Path(__file__).resolve().parent / "results"
 VALIDATION_SEED, TEST_SEED = 2000, 1000  # the curve picks the kept policy on one set, the final test uses another
 
 # Each variant: the reward settings (RewardConfig fields) and why.
@@ -91,7 +91,7 @@ def main() -> None:
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
     run_dir = experiments.runs_dir() / label
     checkpoint = run_dir / experiments.POLICY_FILE  # the last policy
-    out = RESULTS / f"{label}.json"
+    out = result_path(label)
     best_path = run_dir / "kept" / experiments.POLICY_FILE
     if args.promote:
         return promote(exp, row, out, best_path)
@@ -101,12 +101,13 @@ def main() -> None:
     test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
     start = time.perf_counter()
     result = dict(
-        benchmark="humanoid_walk", variant=args.variant, why=why, reward=dataclasses.asdict(
+        **result_header("humanoid_walk", budget={"steps": steps, "eval_every": args.eval_every},
+                        seeds={"train": args.seed, "validation": VALIDATION_SEED, "test": TEST_SEED}, torch_threads=1),
+        variant=args.variant, why=why, reward=dataclasses.asdict(
             exp.env_kwargs["reward"]), assist=assist, clock=clock, steps=steps, seed=args.seed, eval_every=args.eval_every,
         curve_test=f"validation: deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds "
                    f"{VALIDATION_SEED}-{VALIDATION_SEED + 2}; the best of these (walked, then mean speed) is kept",
         final_test_protocol=f"the kept policy and the last one, 10 held-out episodes, seeds {TEST_SEED}-{TEST_SEED + 9}",
-        machine=experiments.machine(), date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         curve=[])
     next_eval, best = [0], [None]
     if args.resume and out.exists():  # carry on the interrupted run's curve and its kept policy
@@ -128,14 +129,14 @@ def main() -> None:
             recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
             mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
             episodes=walk["episodes"]))
-        result["machine"]["load_average_now"] = experiments.machine()["load_average"]
+        result["machine"]["load_average_now"] = load_average()
         score = (walk["walked"], walk["mean_seconds"] >= 10.0, walk["mean_speed"])
         if best[0] is None or score > best[0]:  # keep the best policy seen on the validation seeds
             best[0] = score
             agent.save(best_path.with_name(experiments.RUN_FILE))
             experiments.export_policy(best_path.with_name(experiments.RUN_FILE), best_path)
             result["best"] = dict(step=agent.step, path=str(best_path), validation=walk)
-        out.write_text(json.dumps(result, indent=2))
+        write_result(label, result, indent=2)
         print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.2f}", flush=True)
 
@@ -145,8 +146,8 @@ def main() -> None:
                   final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
                   last_policy_test=measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10,
                                                    seed=TEST_SEED))
-    out.write_text(json.dumps(result, indent=2))
-    plot(result, out.with_suffix(".png"))
+    write_result(label, result, indent=2)
+    save_figure(plot(result), label, dpi=100)
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
     if full:  # the registered row at its budget: its kept policy becomes the course's checkpoint
         promote(exp, row, out, best_path)
@@ -162,7 +163,7 @@ def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> 
         result["commands_test"][str(command)] = {k: walk[k] for k in ("mean_seconds", "mean_speed", "walked")}
         print(f"command {command} m/s: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
               f"walked {walk['walked']:.1f}")
-    out.write_text(json.dumps(result, indent=2))
+    write_result(out.stem, result, indent=2)
 
 
 def promote(exp, row, out: Path, best_path: Path) -> None:
@@ -176,11 +177,11 @@ def promote(exp, row, out: Path, best_path: Path) -> None:
               "wall_clock_s": result["wall_clock_s"], "kept_at_step": result["best"]["step"],
               "selection": result["curve_test"], "final_test": result["final_test"], "machine": result["machine"],
               "date": result["date"], "made_by": f"benchmarks/humanoid_walk.py ({out.name})", "notes": row.notes}
-    experiments.write_record(best_path, record)  # the kept policy's own record, which promote copies with it
+    write_record(best_path, record)  # the kept policy's own record, which promote copies with it
     experiments.promote(row, best_path.parent)
 
 
-def plot(result: dict, path: Path) -> None:
+def plot(result: dict):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -199,8 +200,7 @@ def plot(result: dict, path: Path) -> None:
     ax2.plot(steps, [p["mean_seconds"] for p in curve], "o-", color="tab:green")
     ax2.set(xlabel="environment steps", ylabel="seconds up (of 10)", ylim=(0, 10.5), title="staying up")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ over 20 seeds; Figure 3: success against SIL updates per rollout 0 / 10 / 20, ab
 Table 3: environment steps and wall-clock to 80% success, PPO 1.2M steps in 45 min, PPO+SIL 1.0M
 in 60 min, on an i9 with an RTX 4070).
 
-Each run trains a registered row (``course_lib/experiments/mobile.py``) with one seed and, every
+Each run trains a registered row (``course_lib/experiments/mobilenav.py``) with one seed and, every
 ``--eval-every`` steps, measures the deterministic policy's success on the 100 held-out test maps
 (episode i on test map i). Wall-clock counts training only (the evaluations are subtracted).
 Rows: ``ppo`` (SIL updates 0), ``ppo_sil`` (10, the source's), ``ppo_sil20`` (20, Figure 3's
@@ -27,21 +27,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import os
-import time
 from pathlib import Path
+import time
 
 import numpy as np
 import torch
 
 import course_lib
 from course_lib import experiments, sweep
-from course_lib.experiments.mobile import test_map_options
+from course_lib.experiments.mobilenav import test_map_options
+from course_lib.records import result_header, result_path, save_figure, write_result
 from course_lib.viz.curves import mean_band
 
-RESULTS = Path(__file__).resolve().parent / "results"
 RUNS = experiments.runs_dir() / "mobile_seeds"
 SUCCESS_TARGET = 0.8  # Table 3: "steps to 80% success"
 SIL_UPDATES = {"ppo": 0, "ppo_sil": 10, "ppo_sil20": 20}
@@ -151,7 +150,7 @@ def run_sweep(args, steps: int, path: Path, out: dict) -> None:
                       "note": "2-core machine; other jobs may have shared it (see load_average)"}
     out["seeds"] = {n: [c["seed"] for c in cs] for n, cs in out["curves"].items()}
     summarise(out)
-    path.write_text(json.dumps(out, indent=1))
+    write_result(path.stem, out)
     plot(out, path)
 
 
@@ -195,18 +194,17 @@ def plot(out: dict, path: Path) -> None:
            title="Figure 1, measured: mean and 95% band over seeds")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path.with_suffix(".png"), dpi=100)
+    save_figure(fig, path.stem, dpi=100)
     sil_name = (path.stem.replace("mobile_seeds", "mobile_sil_updates") if "mobile_seeds" in path.stem
                 else path.stem + "_sil_updates")
-    sil_path = path.with_name(sil_name + ".json")
 
     updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
                for n, curves in out["curves"].items()}
-    sil = {"benchmark": "benchmarks/mobile_seeds.py", "what": "Figure 3 of source 002: held-out success at the "
+    sil = {"benchmark": "mobile_seeds", "what": "Figure 3 of source 002: held-out success at the "
            "end of training against SIL updates per rollout", "date": out["date"], "machine": out["machine"],
-           "budget": out["budget"], "updates": sorted(int(k) for k in updates), "runs": updates,
+           "budget": out["budget"], "seeds": out["seeds"], "updates": sorted(int(k) for k in updates), "runs": updates,
            "source": SOURCE_FIGURE_3}
-    sil_path.write_text(json.dumps(sil, indent=1))
+    write_result(sil_name, sil)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for k in sil["updates"]:
         values = [r["test_success"] for r in updates[str(k)]]
@@ -217,7 +215,7 @@ def plot(out: dict, path: Path) -> None:
            title="Figure 3, measured (dots: seeds)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(sil_path.with_suffix(".png"), dpi=100)
+    save_figure(fig, sil_name, dpi=100)
 
 
 def main():
@@ -235,15 +233,14 @@ def main():
                                                     "mobile_seeds.json, with --sweep mobile_seeds_sweep.json)")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / (args.out or ("mobile_seeds_sweep.json" if args.sweep else "mobile_seeds.json"))
+    path = result_path(args.out or ("mobile_seeds_sweep" if args.sweep else "mobile_seeds"))
     steps = args.steps or row("ppo").total_steps
     budget = {"total_steps": steps, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes, "seeds": args.seeds,
               "eval": "deterministic policy, episode i on held-out test map i"}
     out = json.loads(path.read_text()) if path.exists() else {}
     if out.get("budget", {}).get("total_steps") != steps or out.get("budget", {}).get("eval_every") != args.eval_every:
         out = {}  # a different budget: start over
-    out.update({"benchmark": "benchmarks/mobile_seeds.py",
+    out.update({"benchmark": "mobile_seeds",
                 "what": "Figure 1 and Table 3 of source 002: held-out success along training, over seeds",
                 "budget": budget, "source_table_3": SOURCE_TABLE_3})
     out.setdefault("curves", {})
@@ -264,13 +261,12 @@ def main():
             curve = run_one(name, seed, steps, args.eval_every, args.eval_episodes)
             out["curves"].setdefault(name, []).append(curve)
             out["curves"][name].sort(key=lambda c: c["seed"])
-            out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-            out["machine"] = {**experiments.machine(), "torch_threads": 1,
-                              "note": "2-core machine; other jobs may have shared it (see load_average)"}
+            header = result_header("mobile_seeds", torch_threads=1)  # the machine as of this run's end
+            out["date"], out["machine"] = header["date"], header["machine"]
             out["seeds"] = {n: [c["seed"] for c in cs] for n, cs in out["curves"].items()}
             out["budget"]["seeds"] = sorted({s for seeds in out["seeds"].values() for s in seeds})
             summarise(out)
-            path.write_text(json.dumps(out, indent=1))
+            write_result(path.stem, out)
             plot(out, path)
             if seed == 0 and name in ("ppo", "ppo_sil") and args.promote:
                 experiments.promote(experiments.get("mobilenav", name), curve["run_dir"])

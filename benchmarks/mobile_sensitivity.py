@@ -8,7 +8,7 @@ kept for the main comparison.
   episodes on the 5 training maps (episode i on map i % 5) and one on each of the 100 held-out
   maps, seeds 0..99. Note our APF's distance proxy ``q = D_max (1 - p)`` tops out at D_max = 0.2 m,
   so from Q* > 0.2 m every sensor pushes, even with nothing in view.
-- tau: the PPO row (``course_lib/experiments/mobile.py``) trained with each tau (where the
+- tau: the PPO row (``course_lib/experiments/mobilenav.py``) trained with each tau (where the
   proximity penalty starts; the row trains with a penalty of 1 per step and -10 on contact, see
   ``TRAIN_ENV``) for ``--tau-steps`` steps, then its held-out success (deterministic policy, 100
   held-out maps). Success itself does not depend on tau.
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import json
 import time
 from pathlib import Path
@@ -43,9 +42,9 @@ import torch
 import course_lib
 from course_lib import experiments, sweep
 from course_lib.controllers.apf import APFController
-from course_lib.experiments.mobile import ENV_ID, test_map_options
+from course_lib.experiments.mobilenav import ENV_ID, test_map_options
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 Q_STARS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
 TAUS = (0.05, 0.1, 0.3, 0.5)
 FULL_TAU_STEPS = 600_000  # the --tau-steps default
@@ -156,7 +155,7 @@ def plot(out: dict, path: Path) -> None:
         axes[1].legend(["mean over seeds, 95% interval; dots: seeds"], fontsize=8)
     fig.suptitle("Figure 4, measured")
     fig.tight_layout()
-    fig.savefig(path.with_suffix(".png"), dpi=100)
+    save_figure(fig, path.stem, dpi=100)
 
 
 def main():
@@ -174,15 +173,15 @@ def main():
     if args.seeds and not args.sweep:
         parser.error("--seeds needs --sweep (without it, one --seed)")
     torch.set_num_threads(1)
-    path = RESULTS / (args.out or ("mobile_sensitivity_sweep.json" if args.sweep else "mobile_sensitivity.json"))
+    path = result_path(args.out or ("mobile_sensitivity_sweep" if args.sweep else "mobile_sensitivity"))
     out = json.loads(path.read_text()) if path.exists() else {}
-    out.update({"benchmark": "benchmarks/mobile_sensitivity.py", "what": "Figure 4 of source 002",
+    out.update({"benchmark": "mobile_sensitivity", "what": "Figure 4 of source 002",
                 "source": {"q_star_peak_m": 0.2, "tau_peak": 0.3, "tau_main": 0.1}})
 
     def save():
-        out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-        out["machine"] = {**experiments.machine(), "torch_threads": 1}
-        path.write_text(json.dumps(out, indent=1))
+        header = result_header("mobile_sensitivity", seeds=args.seeds or [args.seed], torch_threads=1)
+        out["date"], out["machine"], out["seeds"] = header["date"], header["machine"], header["seeds"]
+        write_result(path.stem, out)
         plot(out, path)
 
     if args.only in (None, "q_star"):

@@ -9,8 +9,8 @@ Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the 
 """
 from __future__ import annotations
 
-import importlib
 import os
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -19,18 +19,7 @@ import torch
 from course_lib.agents.checkpoint import (check_compatible, check_finite, read_checkpoint, space_from_dict,
                                           space_to_dict)
 from course_lib.agents.normalizers import RunningMeanStd
-
-# Algorithm name in a checkpoint -> the agent class that knows how to rebuild its actor.
-ALGORITHMS = {"DQN": "course_lib.agents.dqn:DQN", "PPO": "course_lib.agents.ppo:PPO",
-              "REINFORCE": "course_lib.agents.reinforce:REINFORCE",
-              "SAC": "course_lib.agents.sac:SAC", "TD3": "course_lib.agents.td3:TD3"}
-
-
-def agent_class(algo: str):
-    if algo not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {algo!r} in checkpoint; known: {sorted(ALGORITHMS)}")
-    module, _, name = ALGORITHMS[algo].partition(":")
-    return getattr(importlib.import_module(module), name)
+from course_lib.agents.registry import agent_for_checkpoint
 
 
 class ActionMap:
@@ -66,7 +55,7 @@ class Policy:
         self.metadata = metadata or {}
         self.generator = torch.Generator().manual_seed(seed)
 
-    def act(self, obs, deterministic: bool = True):
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> Any:
         obs = np.asarray(obs, dtype=np.float32)
         shape = self.observation_space.shape
         single = obs.shape == shape
@@ -95,7 +84,7 @@ class Policy:
         """The wrapper stack it was trained with, innermost first (None: not recorded)."""
         return self.metadata.get("wrappers")
 
-    def make_env(self, interface_only: bool = False, **env_kwargs) -> gym.Env:
+    def make_env(self, interface_only: bool = False, **env_kwargs: Any) -> gym.Env:
         """The env this policy was trained in: its env id and settings (``env_kwargs`` override
         them) under its wrapper stack; ``interface_only``: only the wrappers that change the
         observation or action space (no reward shaping, curricula or perturbations)."""
@@ -120,7 +109,7 @@ class Policy:
         return f"Policy({m.get('algo', '?')} for {m.get('env_id', '?')}, trained {m.get('step', '?')} steps)"
 
 
-def load_policy(path, env: gym.Env | str | None = None) -> Policy:
+def load_policy(path: str | os.PathLike, env: gym.Env | str | None = None) -> Policy:
     """Load the policy of a checkpoint written by ``agent.save``. With ``env`` (an instance or
     an id), refuse a checkpoint made for other observation or action spaces."""
     data = read_checkpoint(path)
@@ -139,7 +128,7 @@ def load_policy(path, env: gym.Env | str | None = None) -> Policy:
     check_finite(data["actor"], path, "actor")
     if data.get("obs_rms") is not None:
         check_finite(data["obs_rms"], path, "obs_rms")
-    cls = agent_class(data["algo"])
+    cls = agent_for_checkpoint(data["algo"])  # the agent class that knows how to rebuild its actor
     config = cls.Config.from_dict(data["config"])
     actor = cls.make_actor(config, obs_space, act_space)
     actor.load_state_dict(data["actor"])

@@ -26,6 +26,7 @@ steps; the source gives none).
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
@@ -70,7 +71,7 @@ def _ppo(**overrides) -> PPOConfig:
 
 def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: str = "walk",
              notes: str = "", assist: dict | None = None, clock: dict | None = None, algo: str = "ppo",
-             config=None) -> Experiment:
+             config: Any = None) -> Experiment:
     """A walking row (by default PPO's; or a variant for ``benchmarks/humanoid_walk.py``): the
     curriculum runs over the whole of ``total_steps``; ``assist``: the ``AssistForce`` settings
     (``{}``: no helping hand); ``clock``: the ``GaitClock`` settings (``{}``: no clock); None takes
@@ -146,30 +147,3 @@ def humanoid_rows() -> list[Experiment]:
 for _row in humanoid_rows():
     register(_row)
 
-
-# The walking aim of the course (issue #8): forward at WALK_SPEED or more for 10 s without falling.
-WALK_SPEED = 0.5  # m/s, also the command of the walking test
-
-
-def measure_walking(act, env, episodes: int = 3, seed: int = 1000, command: float = WALK_SPEED) -> dict:
-    """Play ``episodes`` walking episodes at ``command`` m/s and measure how far and how long
-    the robot went: per episode the seconds it stayed up, the forward distance of the torso
-    (m) and its mean speed over the full 10 s (distance / episode length, so a fall early
-    scores low). An episode *walks* when the robot stays up to the time limit at a mean speed
-    of at least ``command``."""
-    base = env.unwrapped
-    rows = []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k, options={"command": command})
-        x0 = float(base.data.qpos[0])
-        terminated = truncated = False
-        while not (terminated or truncated):
-            obs, _, terminated, truncated, info = env.step(act(obs))
-        distance = float(base.data.qpos[0]) - x0
-        rows.append(dict(seconds=info["time"], distance_m=distance,
-                         mean_speed=distance / base.config.episode_seconds,
-                         walked=bool(truncated and not terminated and distance / base.config.episode_seconds >= command)))
-    return dict(command=command, episodes=rows, seed=seed,
-                mean_seconds=sum(r["seconds"] for r in rows) / episodes,
-                mean_speed=sum(r["mean_speed"] for r in rows) / episodes,
-                walked=sum(r["walked"] for r in rows) / episodes)

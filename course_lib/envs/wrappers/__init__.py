@@ -20,8 +20,10 @@ Robot-only wrappers live beside their robot and are re-exported here, so that
 records name their wrappers that way):
 
 - :mod:`course_lib.envs.stewart_training`: ``TrajectoryCurriculum`` (``CurriculumStage``,
-  ``STEWART_STAGES``), ``PrecisionReward``, ``stewart_near_limits``, ``stewart_safety_layer``.
+  ``STEWART_STAGES``), ``stewart_near_limits``, ``stewart_safety_layer``.
 - :mod:`course_lib.envs.humanoid_gait`: ``GaitClock``, ``AssistForce``.
+- :mod:`course_lib.envs.stewart_rewards`: ``PrecisionReward`` (the Stewart rows' reward shaping,
+  beside the robot's rewards as ``humanoid_rewards`` is beside the humanoid's).
 
 Each wrapper draws its randomness from the wrapped env's seeded generator, so
 ``reset(seed=...)`` still makes a run reproducible. Nothing here imports the agents, the
@@ -45,7 +47,7 @@ from course_lib.envs.wrappers.safety import SafetyLayer
 _ROBOT_WRAPPERS = {
     "AssistForce": "course_lib.envs.humanoid_gait", "GaitClock": "course_lib.envs.humanoid_gait",
     "CurriculumStage": "course_lib.envs.stewart_training", "STEWART_STAGES": "course_lib.envs.stewart_training",
-    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_training",
+    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_rewards",
     "stewart_near_limits": "course_lib.envs.stewart_training",
     "stewart_safety_layer": "course_lib.envs.stewart_training",
 }
