@@ -12,7 +12,6 @@ from __future__ import annotations
 import datetime
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -20,8 +19,9 @@ from pathlib import Path
 import nbformat
 from nbclient import NotebookClient
 
+from course_lib.records import result_header, result_path, write_result
+
 ROOT = Path(__file__).resolve().parents[1]
-OUT = ROOT / "benchmarks" / "results" / "chapter_times.json"
 
 
 def cell_seconds(cell) -> float | None:
@@ -51,15 +51,16 @@ def main(names: list[str]) -> None:
     if os.environ.get("COURSE_QUICK", "0") not in ("", "0"):
         sys.exit("unset COURSE_QUICK: this measures the full budgets")
     names = names or sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
-    results = json.loads(OUT.read_text()) if OUT.exists() else {"chapters": {}}
+    out = result_path("chapter_times")
+    results = json.loads(out.read_text()) if out.exists() else {"chapters": {}}
     for name in names:
         results["chapters"][name] = {**time_notebook(name), "measured_at": datetime.datetime.now(
             datetime.timezone.utc).isoformat(timespec="seconds")}
         print(name, results["chapters"][name]["total_s"], "s", results["chapters"][name]["error"] or "", flush=True)
-    results["benchmark"] = "benchmarks/chapter_times.py"
-    results["machine"] = {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                          "note": "2-core machine shared with other jobs while measuring (nice -n 10, one torch thread)"}
-    OUT.write_text(json.dumps(results, indent=1))
+    header = result_header("chapter_times", budget={"COURSE_QUICK": "unset (full budgets)", "torch_threads": 1},
+                           note="2-core machine shared with other jobs while measuring (nice -n 10, one torch thread)")
+    results.update({k: header[k] for k in ("benchmark", "date", "machine", "budget")})
+    write_result("chapter_times", results)
 
 
 if __name__ == "__main__":

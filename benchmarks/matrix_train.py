@@ -25,7 +25,6 @@ file.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import math
 import os
@@ -34,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from course_lib import experiments, sweep
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 HELD_OUT = ("mean_return", "success_rate")  # the evaluation's figures kept per seed
 
 
@@ -124,7 +123,7 @@ def plot(out: dict, path: Path) -> None:
         ax.title.set_fontsize(9)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path.with_suffix(".png"), dpi=100)
+    save_figure(fig, path.stem, dpi=100)
     plt.close(fig)
 
 
@@ -143,7 +142,7 @@ def main() -> int:
             raise ValueError(f"--steps and --episodes must be positive, got {args.steps} and {args.episodes}")
     except ValueError as err:  # SweepError is a ValueError too
         parser.error(str(err))
-    path = RESULTS / args.out
+    path = result_path(args.out)
     out = json.loads(path.read_text()) if path.exists() else {}
     out.update({"benchmark": "benchmarks/matrix_train.py", "what": "robot x algorithm cells trained over seeds "
                 "through course_lib.sweep, each trial's final policy evaluated on held-out episodes"})
@@ -156,10 +155,9 @@ def main() -> int:
         except sweep.SweepError as err:
             print(f"matrix_train: {exp.name}: {err}")
             return 2
-        out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-        out["machine"] = {**experiments.machine(), "note": "2-core machine shared with other jobs (see load_average)"}
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(out, indent=1))
+        header = result_header("matrix_train", seeds=seeds)
+        out["date"], out["machine"] = header["date"], header["machine"]
+        write_result(path.stem, out)
         plot(out, path)
         for key, m in cell["held_out"].items():
             print(f"{exp.name}: held-out {key} {m['mean']:.3g} +- {m['std']:.3g} (95% [{m['ci95'][0]:.3g}, "

@@ -38,7 +38,7 @@ import torch
 import course_lib
 from course_lib import experiments, sweep
 from course_lib.experiments.mobilenav import test_map_options
-from course_lib.records import result_header, result_path, save_figure, write_result
+from course_lib.records import result_header, result_path, save_figure, write_json, write_result
 from course_lib.viz.curves import mean_band
 
 RUNS = experiments.runs_dir() / "mobile_seeds"
@@ -113,7 +113,7 @@ class HeldOut:
         self.curve["steps"].append(int(agent.step))
         self.curve["wall_s"].append(round(self.curve["train_s"], 1))
         self.curve["test_success"].append(held_out_success(agent.policy(), self.env, self.episodes))
-        (Path(run_dir) / "held_out.json").write_text(json.dumps(self.curve))
+        write_json(Path(run_dir) / "held_out.json", self.curve)
         print(f"  {self.name} seed {self.curve['seed']}: step {agent.step:>8d}  train {self.curve['wall_s'][-1]:6.0f} s"
               f"  held-out success {self.curve['test_success'][-1]:.2f}", flush=True)
         self.mark = time.perf_counter()
@@ -145,9 +145,8 @@ def run_sweep(args, steps: int, path: Path, out: dict) -> None:
         failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
         if failed:
             print(f"{name}: trials {failed} did not finish; run the same command again to resume them")
-    out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    out["machine"] = {**experiments.machine(), "torch_threads": 1,
-                      "note": "2-core machine; other jobs may have shared it (see load_average)"}
+    header = result_header("mobile_seeds", torch_threads=1)  # the machine as of the sweep's end
+    out["date"], out["machine"] = header["date"], header["machine"]
     out["seeds"] = {n: [c["seed"] for c in cs] for n, cs in out["curves"].items()}
     summarise(out)
     write_result(path.stem, out)

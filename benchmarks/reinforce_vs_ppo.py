@@ -11,25 +11,19 @@ episode's step and return), its wall-clock time and a final deterministic evalua
 """
 from __future__ import annotations
 
-import datetime
-import json
-import os
-import platform
 import time
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
 import course_lib  # noqa: E402
 from course_lib.agents import PPO, PPOConfig  # noqa: E402
 from course_lib.agents.reinforce import REINFORCE, REINFORCEConfig  # noqa: E402
+from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 from course_lib.viz.curves import plot_seeds  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
 ENV_ID = "CartPole-v1"
 TOTAL_STEPS, SEEDS, EVAL_EPISODES = 100_000, (0, 1, 2), 20
 AGENTS = {"REINFORCE + baseline": (REINFORCE, REINFORCEConfig), "PPO": (PPO, PPOConfig)}
@@ -37,7 +31,6 @@ AGENTS = {"REINFORCE + baseline": (REINFORCE, REINFORCEConfig), "PPO": (PPO, PPO
 
 def main():
     torch.set_num_threads(1)
-    RESULTS.mkdir(parents=True, exist_ok=True)
     runs = {}
     for name, (cls, config) in AGENTS.items():
         for seed in SEEDS:
@@ -55,19 +48,15 @@ def main():
             print(f"{name:22s} seed {seed}: {seconds:5.1f} s, {len(log)} episodes, last 20 {log.recent_return(20):6.1f},"
                   f" eval {r.mean_return:6.1f}", flush=True)
             agent.close()
-    out = {
-        "benchmark": "benchmarks/reinforce_vs_ppo.py", "env_id": ENV_ID, "total_steps": TOTAL_STEPS,
-        "seeds": list(SEEDS), "eval": f"{EVAL_EPISODES} deterministic episodes, seeds 10000..",
-        "machine": {"platform": platform.platform(), "cpu_count": os.cpu_count(), "python": platform.python_version(),
-                    "torch": torch.__version__, "torch_threads": 1,
-                    "note": "2-core machine shared with other jobs while measuring (nice -n 10)"},
-        "measured_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "runs": runs,
-    }
-    (RESULTS / "reinforce_vs_ppo.json").write_text(json.dumps(out))
+    header = result_header("reinforce_vs_ppo", budget={"total_steps": TOTAL_STEPS}, seeds=list(SEEDS),
+                           note="2-core machine shared with other jobs while measuring (nice -n 10)",
+                           torch=torch.__version__, torch_threads=1)
+    out = {**header, "env_id": ENV_ID, "total_steps": TOTAL_STEPS,
+           "eval": f"{EVAL_EPISODES} deterministic episodes, seeds 10000..", "measured_at": header["date"], "runs": runs}
+    write_result("reinforce_vs_ppo", out, indent=None)
     ax = plot_seeds({name: [r["log"] for r in rs] for name, rs in runs.items()}, window=20)
     ax.set(title=f"CartPole-v1, {TOTAL_STEPS} steps, seeds {list(SEEDS)}")
-    ax.figure.savefig(RESULTS / "reinforce_vs_ppo.png", dpi=100, bbox_inches="tight")
+    save_figure(ax.figure, "reinforce_vs_ppo", dpi=100)
 
 
 if __name__ == "__main__":

@@ -15,19 +15,17 @@ writes ``benchmarks/results/sweep_speedup.{json,png}``.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import tempfile
 import time
 from pathlib import Path
 
 from course_lib import experiments, sweep
+from course_lib.records import load_average, result_header, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def timed(label: str, exp, seeds, steps, root, use_ray: bool) -> dict:
-    load_before, t0 = os.getloadavg(), time.time()
+    load_before, t0 = load_average(), time.time()
     start = time.perf_counter()
     result = sweep.run(exp, seeds, steps=steps, root=root, name=label, use_ray=use_ray, cpus_per_trial=1,
                        progress=False)
@@ -35,7 +33,7 @@ def timed(label: str, exp, seeds, steps, root, use_ray: bool) -> dict:
     failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
     if failed:
         raise SystemExit(f"{label}: trials {failed} failed: {[t.get('error') for t in result['trials']]}")
-    print(f"{label}: {len(seeds)} trials in {wall:.1f} s (load {load_before[0]:.1f} -> {os.getloadavg()[0]:.1f})",
+    print(f"{label}: {len(seeds)} trials in {wall:.1f} s (load {load_before[0]:.1f} -> {load_average()[0]:.1f})",
           flush=True)
     trials = [{"seed": t["seed"], "start_s": round(t["started"] - t0, 1), "end_s": round(t["ended"] - t0, 1),
                "pid": t["pid"], "final_recent_return": t["record"]["final_recent_return"],
@@ -43,7 +41,7 @@ def timed(label: str, exp, seeds, steps, root, use_ray: bool) -> dict:
     return {"wall_clock_s": round(wall, 1), "scheduler": result["scheduler"],
             "workers": len({t["pid"] for t in trials}),
             "first_trial_started_s": min(t["start_s"] for t in trials), "load_average_before": load_before,
-            "load_average_after": os.getloadavg(), "trials": trials}
+            "load_average_after": load_average(), "trials": trials}
 
 
 def plot(out: dict, path: Path) -> None:
@@ -67,7 +65,7 @@ def plot(out: dict, path: Path) -> None:
            title=f"{len(out['seeds'])} trials of {out['experiment']}, {out['steps']:,} steps each: "
                  f"speed-up {out['speedup']:.2f}x")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path.stem, dpi=100)
     plt.close(fig)
 
 
@@ -77,7 +75,7 @@ def main():
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--seeds", default="0-3")
     parser.add_argument("--steps", type=int, default=100_000, help="training steps per trial")
-    parser.add_argument("--out", default=str(RESULTS / "sweep_speedup.json"))
+    parser.add_argument("--out", default="sweep_speedup", help="result name in benchmarks/results (default sweep_speedup)")
     args = parser.parse_args()
     exp = experiments.get(args.robot, args.algo)
     seeds = sweep.parse_seeds(args.seeds)
@@ -86,19 +84,18 @@ def main():
         ray = timed("ray", exp, seeds, args.steps, root, use_ray=True)
     same = ([t["final_recent_return"] for t in sequential["trials"]] == [t["final_recent_return"]
                                                                           for t in ray["trials"]])
+    header = result_header("sweep_speedup", note="2-core machine shared with other jobs while measuring; "
+                                                 "see each run's load_average_before/after")
     out = {"benchmark": "benchmarks/sweep_speedup.py",
            "what": "wall-clock of a sweep's trials on a local Ray instance (one CPU each) against the same trials "
                    "one after another in one process",
-           "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-           "machine": {**experiments.machine(), "note": "2-core machine shared with other jobs while measuring; "
-                                                        "see each run's load_average_before/after"},
+           **{k: header[k] for k in ("date", "machine")},
            "experiment": exp.name, "steps": args.steps, "seeds": seeds, "budget": {"total_steps_per_trial": args.steps,
                                                                                   "trials": len(seeds)},
            "sequential": sequential, "ray": ray, "speedup": round(sequential["wall_clock_s"] / ray["wall_clock_s"], 2),
            "same_records": same}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=1))
-    plot(out, Path(args.out).with_suffix(".png"))
+    path = write_result(args.out, out)
+    plot(out, path.with_suffix(".png"))
     print(f"speed-up {out['speedup']:.2f}x ({sequential['wall_clock_s']:.0f} s -> {ray['wall_clock_s']:.0f} s); "
           f"same records both ways: {same}; wrote {args.out}")
 

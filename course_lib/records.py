@@ -69,13 +69,18 @@ def jsonable(value: Any) -> Any:
     return float(value)
 
 
-def _write_json(path: Path, data: dict, indent: int) -> Path:
+def _write_json(path: Path, data: dict, indent: int | None) -> Path:
     """Write atomically: a run stopped midway leaves the old file, never half a new one."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data, indent=indent, default=jsonable))
     os.replace(tmp, path)
     return path
+
+
+def write_json(path: os.PathLike, data: dict, indent: int | None = None) -> Path:
+    """Write a JSON file that is not a result (e.g. a trial's curve in its run folder), atomically."""
+    return _write_json(Path(path), data, indent)
 
 
 def result_path(name: str, suffix: str = ".json") -> Path:
@@ -85,7 +90,7 @@ def result_path(name: str, suffix: str = ".json") -> Path:
     return results_dir() / (name.removesuffix(suffix) + suffix)
 
 
-def write_result(name: str, result: dict, indent: int = 1) -> Path:
+def write_result(name: str, result: dict, indent: int | None = 1) -> Path:
     """Write ``result`` (a dict that starts with :func:`result_header`) to ``<name>.json``, with
     the load average of now as the machine's ``load_average_after``. Returns the path."""
     if isinstance(result.get("machine"), dict):

@@ -17,6 +17,7 @@ ALLOWED = {
     "seeds": set(),
     "records": set(),
     "tabular": set(),
+    "model_free": {"tabular"},
     "envs": BASE,
     "agents": BASE | {"envs"},
     "controllers": BASE | {"envs"},

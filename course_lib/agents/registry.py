@@ -40,6 +40,13 @@ ALGORITHMS: dict[str, Algorithm] = {
     "td3": Algorithm("course_lib.agents.td3:TD3", "course_lib.agents.td3:TD3Config", "TD3", "twin delayed DDPG"),
 }
 
+# Taught in a chapter but not a row of the robot x algorithm matrix (so not in ALGORITHMS, whose names the
+# experiments and the CLI offer); load_policy still rebuilds their checkpoints.
+TEACHING_ALGORITHMS: dict[str, Algorithm] = {
+    "reinforce": Algorithm("course_lib.agents.reinforce:REINFORCE", "course_lib.agents.reinforce:REINFORCEConfig",
+                           "REINFORCE", "REINFORCE with a learned value baseline (chapter 05)"),
+}
+
 
 def names() -> tuple[str, ...]:
     """The registered algorithm names, in the registry's order."""
@@ -70,8 +77,9 @@ def config_class(name: str) -> type:
 
 def agent_for_checkpoint(checkpoint_name: str) -> type:
     """The agent class that rebuilds a checkpoint whose ``algo`` field is ``checkpoint_name``."""
-    for entry in ALGORITHMS.values():
+    entries = [*ALGORITHMS.values(), *TEACHING_ALGORITHMS.values()]
+    for entry in entries:
         if entry.checkpoint_name == checkpoint_name:
             return _load(entry.agent)
-    known = sorted({e.checkpoint_name for e in ALGORITHMS.values()})
+    known = sorted({e.checkpoint_name for e in entries})
     raise ValueError(f"unknown algorithm {checkpoint_name!r} in checkpoint; known: {known}")
