@@ -1,6 +1,6 @@
 """The humanoid with the course's agents: PPO standing under pushes, and what each reward term does.
 
-Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (reward shaping, PPO settings).
+Source: [sources: humanoid] (reward shaping, PPO settings).
 
 ``stand`` (default): evaluates the checkpoint ``course_lib/checkpoints/humanoid_ppo_stand.pt``
 (trained with ``python -m course_lib train --robot humanoid --algo ppo --task stand``; its

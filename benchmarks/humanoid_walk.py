@@ -1,6 +1,6 @@
 """The humanoid learns to walk: PPO across the standing-to-walking curriculum.
 
-Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (standing terms at 80% of the reward at
+Source: [sources: humanoid] (standing terms at 80% of the reward at
 first, then the walking terms). Aim (issue #8): forward at 0.5 m/s or more for 10 s without
 falling, trained within 2 hours on this 2-core machine.
 

@@ -1,6 +1,6 @@
 """Mobile robot, the source's Tables 1-2: APF vs PPO vs PPO+SIL on training and held-out maps.
 
-Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (Table 1, 100 episodes: APF 0.65 / 260 steps /
+Source: [sources: mobile robot] (Table 1, 100 episodes: APF 0.65 / 260 steps /
 0.6 collisions / reward 40, PPO 0.80 / 280 / 0.3 / 80, PPO+SIL 0.92 / 190 / 0.1 / 95; Table 2,
 trained on 5 maps, tested on 100 held-out maps: APF 0.43, PPO 0.70, PPO+SIL 0.82).
 
@@ -123,7 +123,7 @@ def main():
 
     out = {
         **header,
-        "what": "Tables 1-2 of source 002: APF vs the trained rows on the 5 training maps and 100 held-out maps",
+        "what": "Tables 1-2 of [sources: mobile robot]: APF vs the trained rows on the 5 training maps and 100 held-out maps",
         "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
                    "train": "episode i on training map i % 5", "test": "episode i on held-out test map i",
                    "policy": "deterministic; test_sampled: the PPO rows with sampled actions"},

@@ -1,6 +1,6 @@
 """Mobile robot baselines: the APF controller on the training and test maps, and the env's step rate.
 
-Reproduces the APF rows of the source's Tables 1-2 (``002_384f3e69d036e1ed.txt``:
+Reproduces the APF rows of the source's Tables 1-2 ([sources: mobile robot]:
 APF success 0.67 on the 5 training maps, 0.43 on 100 held-out maps) with
 ``course_lib.evaluate``, and measures ``MobileNav-v0`` steps per second on one core.
 

@@ -1,6 +1,6 @@
 """Mobile robot, the source's Figures 1 and 3 and Table 3: PPO vs PPO+SIL over seeds.
 
-Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (Figure 1: learning curves, mean and 95% band
+Source: [sources: mobile robot] (Figure 1: learning curves, mean and 95% band
 over 20 seeds; Figure 3: success against SIL updates per rollout 0 / 10 / 20, about 0.80 / 0.92;
 Table 3: environment steps and wall-clock to 80% success, PPO 1.2M steps in 45 min, PPO+SIL 1.0M
 in 60 min, on an i9 with an RTX 4070).
@@ -199,7 +199,7 @@ def plot(out: dict, path: Path) -> None:
 
     updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
                for n, curves in out["curves"].items()}
-    sil = {"benchmark": "mobile_seeds", "what": "Figure 3 of source 002: held-out success at the "
+    sil = {"benchmark": "mobile_seeds", "what": "Figure 3 of [sources: mobile robot]: held-out success at the "
            "end of training against SIL updates per rollout", "date": out["date"], "machine": out["machine"],
            "budget": out["budget"], "seeds": out["seeds"], "updates": sorted(int(k) for k in updates), "runs": updates,
            "source": SOURCE_FIGURE_3}
@@ -240,7 +240,7 @@ def main():
     if out.get("budget", {}).get("total_steps") != steps or out.get("budget", {}).get("eval_every") != args.eval_every:
         out = {}  # a different budget: start over
     out.update({"benchmark": "mobile_seeds",
-                "what": "Figure 1 and Table 3 of source 002: held-out success along training, over seeds",
+                "what": "Figure 1 and Table 3 of [sources: mobile robot]: held-out success along training, over seeds",
                 "budget": budget, "source_table_3": SOURCE_TABLE_3})
     out.setdefault("curves", {})
     out.setdefault("configs", {})

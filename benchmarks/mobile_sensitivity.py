@@ -1,6 +1,6 @@
 """Mobile robot, the source's Figure 4: sensitivity to Q* (APF) and to tau (the reward's threshold).
 
-Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` section 4.6: APF success "peaks when Q* ~ 0.2 m
+Source: [sources: mobile robot] section 4.6: APF success "peaks when Q* ~ 0.2 m
 and declines outside this range"; PPO's success "is highest around tau ~ 0.3", with tau = 0.10
 kept for the main comparison.
 
@@ -175,7 +175,7 @@ def main():
     torch.set_num_threads(1)
     path = result_path(args.out or ("mobile_sensitivity_sweep" if args.sweep else "mobile_sensitivity"))
     out = json.loads(path.read_text()) if path.exists() else {}
-    out.update({"benchmark": "mobile_sensitivity", "what": "Figure 4 of source 002",
+    out.update({"benchmark": "mobile_sensitivity", "what": "Figure 4 of [sources: mobile robot]",
                 "source": {"q_star_peak_m": 0.2, "tau_peak": 0.3, "tau_main": 0.1}})
 
     def save():

@@ -1,6 +1,6 @@
 """Sim-to-real tools, measured: robustness to perturbed dynamics, action smoothness, safety.
 
-Source: ``shared/seeds/001_b84bf64f9b2f86f0.txt``, sections 7 and 8. Every policy here was
+Source: [sources: parallel robots], sections 7 and 8. Every policy here was
 trained on the nominal simulator (or under the source's randomisation, the ``_dr``
 policies); each is then evaluated on a *perturbed* one, the stand-in for the real robot.
 

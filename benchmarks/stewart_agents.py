@@ -5,7 +5,7 @@
 
 For each trained row of ``course_lib/experiments/stewart.py`` (SAC, TD3, PPO, PPO+SIL, DQN)
 and for the IK+PD baseline, the deterministic policy runs ``--episodes`` episodes, with
-held-out seeds from 1000, on the circle it was trained on (source 001, section 5) and on two
+held-out seeds from 1000, on the circle it was trained on ([sources: parallel robots], section 5) and on two
 targets it never saw: a figure-eight and point-to-point moves. Reported per trajectory: the
 RMS position error (mm, mean over episodes), how many episodes ran their full 10 s (an early
 end means the platform fell or left the workspace) and the mean return; per row: the
@@ -117,7 +117,7 @@ def main(argv=None) -> int:
     result = {
         **header,
         "machine_note": header["machine"]["note"],  # chapter 08 quotes it
-        "source": "seed document 001_b84bf64f9b2f86f0.txt, sections 4-7 (the source trains SAC for 5e5 steps)",
+        "source": "[sources: parallel robots], sections 4-7 (the source trains SAC for 5e5 steps)",
         "protocol": {"episodes_per_trajectory": args.episodes, "first_seed": EVAL_SEED, "deterministic": True,
                      "trained_on": "circle", "unseen": ["figure_eight", "point_to_point"], "target_mm": TARGET_MM,
                      "reward": "source reward + PrecisionReward (course_lib/envs/stewart_rewards.py); RMS error in mm "

@@ -169,7 +169,7 @@ def plot(paths, results):
 def main():
     t_start = time.perf_counter()
     results = {**result_header("stewart_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
-               "source": "seed document 001_b84bf64f9b2f86f0.txt, sections 3 and 5",
+               "source": "[sources: parallel robots], sections 3 and 5",
                "episode_steps": StewartEnv().config.max_episode_steps,
                "ik_pd": {}, "variants": {}, "references": {}}
     paths = {}

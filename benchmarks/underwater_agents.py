@@ -1,6 +1,6 @@
 """Underwater robot, the source's Table 4 and Figures 4-5: scripted vs DQN vs PPO.
 
-Source: ``shared/seeds/003_cda46b6e70bc94c2.txt`` section 4 (20 test episodes; "success" there
+Source: [sources: underwater robot] section 4 (20 test episodes; "success" there
 is an episode return above 300; keyboard 10% / -1072.3, DQN 0% / -300.4, PPO 84% / 401.3).
 
 It evaluates the pretrained policies ``course_lib/checkpoints/underwater_<row>.pt`` (made by
@@ -168,7 +168,7 @@ def main():
     plot(curves, traces, table)
     out = {
         **header,
-        "what": "Table 4 of source 003 (20 test episodes) and on 100, learning curves of Figures 4-5",
+        "what": "Table 4 of [sources: underwater robot] (20 test episodes) and on 100, learning curves of Figures 4-5",
         "budget": {"episodes": list(EPISODES), "seeds": f"{SEED}..{SEED + max(EPISODES) - 1}",
                    "modes": {"deterministic": "argmax of the policy (PPO) or of Q (DQN)",
                              "sampled": "PPO samples its categorical policy; DQN is epsilon-greedy with "
@@ -192,7 +192,7 @@ def main():
 def results_page(out: dict) -> str:
     """Table 4 beside the source's, as a Markdown page."""
     src = out["source_table_4"]
-    lines = [f"# Underwater robot: Table 4 of source 003, measured ({out['date']})", "",
+    lines = [f"# Underwater robot: Table 4 of [sources: underwater robot], measured ({out['date']})", "",
              "Written by `python benchmarks/underwater_agents.py` on a shared 2-core CPU machine. Test seeds "
              f"{out['budget']['seeds']}. *success* = soft landing on the flag (`info['success']`); "
              "*return > 300* = the source's success test.", "",

@@ -1,6 +1,6 @@
 """The evaluation protocol: run a policy for many seeded episodes and report the metrics.
 
-This is the protocol of the mobile-robot source (``002_384f3e69d036e1ed.txt``, section
+This is the protocol of the mobile-robot source ([sources: mobile robot], section
 3.5), used by every chapter: success rate, mean episode length, collisions and total
 reward, plus the mean of any other numeric ``info`` metric an environment reports at
 the end of an episode (``distance``, ``landing_speed``, ...).

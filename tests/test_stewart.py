@@ -1,4 +1,4 @@
-"""Stewart platform (source 001, sections 3 and 5): model, MDP, trajectories, IK+PD baseline."""
+"""Stewart platform ([sources: parallel robots], sections 3 and 5): model, MDP, trajectories, IK+PD baseline."""
 import gymnasium as gym
 import mujoco
 import numpy as np

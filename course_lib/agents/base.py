@@ -110,7 +110,7 @@ class AgentConfig:
 
     seed: int = 0  # seeds the networks, the exploration noise and the environments
     num_envs: int = 1  # environment copies stepped together (gymnasium.vector.SyncVectorEnv)
-    normalize_obs: bool = False  # running mean/std normaliser (source 001_b84bf64f9b2f86f0.txt, 7.2)
+    normalize_obs: bool = False  # running mean/std normaliser ([sources: parallel robots], 7.2)
     obs_clip: float = 10.0  # normalised observations are clipped to +-obs_clip (as in sb3 VecNormalize)
     # torch threads while learning (restored afterwards). One is fastest for the small networks
     # of robot control, and much faster on a busy machine; None leaves torch's setting alone.

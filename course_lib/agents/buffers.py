@@ -3,7 +3,7 @@
 - ``compute_gae`` and ``RolloutBuffer``: one on-policy rollout and its advantages (PPO).
 - ``ReplayBuffer``: a ring of past transitions sampled uniformly (DQN, SAC, TD3).
 - ``SILBuffer``: a ring of past (state, action, discounted return) of finished episodes
-  (self-imitation, source ``002_384f3e69d036e1ed.txt`` section 3.3).
+  (self-imitation, [sources: mobile robot] section 3.3).
 
 Arrays are preallocated numpy arrays of shape (time, env, ...); batches come out as
 torch tensors that share their memory where they can.

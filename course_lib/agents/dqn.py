@@ -60,7 +60,7 @@ class DQNConfig(OffPolicyConfig):
 
     @classmethod
     def underwater(cls, **overrides: Any) -> "DQNConfig":
-        """The underwater source's DQN settings (003_cda46b6e70bc94c2.txt, table 3): learning
+        """The underwater source's DQN settings ([sources: underwater robot], table 3): learning
         rate 0.002, discount factor 0.9, epsilon 0.9. The source does not say how epsilon is
         used; we read it as the starting exploration rate (as in PyTorch's DQN tutorial,
         EPS_START = 0.9), decaying to epsilon_end."""

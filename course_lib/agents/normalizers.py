@@ -1,6 +1,6 @@
 """A running mean/std observation normaliser.
 
-Source ``001_b84bf64f9b2f86f0.txt`` section 7.2: "Always normalize observations to roughly
+Source [sources: parallel robots] section 7.2: "Always normalize observations to roughly
 [-1, 1] or zero mean with unit variance ... Use a running mean/std normalizer". Positions in
 metres and velocities in m/s have very different scales; the network sees
 ``clip((obs - mean) / sqrt(var + eps), -clip, clip)`` instead.

@@ -1,6 +1,6 @@
 """Proximal Policy Optimisation (Schulman et al., 2017), for discrete and continuous actions.
 
-Pseudocode (chapter 05, and the humanoid source ``000_1e32a4d35084a9ae.txt``)::
+Pseudocode (chapter 05, and the humanoid [sources: humanoid])::
 
     repeat:
         collect n_steps steps in each env with the current policy
@@ -55,7 +55,7 @@ class PPOConfig(AgentConfig):
     critic_hidden: tuple[int, ...] = (64, 64)  # hidden layer sizes of the value network
     activation: str = "tanh"
     log_std_init: float = 0.0  # continuous actions: initial log std of the Gaussian
-    sil: SILConfig | None = None  # self-imitation add-on (source 002_384f3e69d036e1ed.txt, 3.3); None: off
+    sil: SILConfig | None = None  # self-imitation add-on ([sources: mobile robot], 3.3); None: off
 
     def __post_init__(self):
         if isinstance(self.sil, dict):  # read back from a checkpoint
@@ -86,7 +86,7 @@ class PPOConfig(AgentConfig):
 
     @classmethod
     def humanoid(cls, **overrides: Any) -> "PPOConfig":
-        """The humanoid source's settings (000_1e32a4d35084a9ae.txt): "learning rate 1e-5
+        """The humanoid source's settings ([sources: humanoid]): "learning rate 1e-5
         (adaptive)", entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
         [512, 256, 128], critic [768, 256, 128]. The source gives no activation; ELU is our choice."""
         base = dict(learning_rate=1e-5, lr_schedule="adaptive", entropy_coef=0.001, gamma=0.994, gae_lambda=0.9,
@@ -96,7 +96,7 @@ class PPOConfig(AgentConfig):
 
     @classmethod
     def underwater(cls, **overrides: Any) -> "PPOConfig":
-        """The underwater source's PPO settings (003_cda46b6e70bc94c2.txt, table 3): actor
+        """The underwater source's PPO settings ([sources: underwater robot], table 3): actor
         learning rate 3e-4, critic learning rate 1e-3, gamma 0.99, clipping factor 0.2."""
         base = dict(learning_rate=3e-4, critic_learning_rate=1e-3, gamma=0.99, clip_coef=0.2)
         return cls(**{**base, **overrides})

@@ -27,7 +27,7 @@ from course_lib.agents.networks import SquashedGaussianPolicy, TwinQ, adam, para
 @dataclasses.dataclass
 class SACConfig(OffPolicyConfig):
     """SAC settings. Network, learning rate, gamma, batch and buffer are the Stewart source's
-    (001_b84bf64f9b2f86f0.txt, section 5.2); the rest are stable-baselines3's defaults."""
+    ([sources: parallel robots], section 5.2); the rest are stable-baselines3's defaults."""
 
     learning_rate: float = 3e-4  # Stewart source 5.2: "3 x 10^-4, standard for SAC"
     hidden: tuple[int, ...] = (256, 256)  # Stewart source 5.2: policy network MLP [256, 256]

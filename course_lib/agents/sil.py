@@ -1,5 +1,5 @@
 """Self-imitation learning (Oh et al., 2018) as an add-on to PPO, exactly as the mobile-robot
-source gives it (``002_384f3e69d036e1ed.txt``, section 3.3)::
+source gives it ([sources: mobile robot], section 3.3)::
 
     after each PPO rollout:
         split the rollout into episodes; for each finished episode store (s_t, a_t, R_t),
@@ -39,7 +39,7 @@ from course_lib.agents.networks import clip_grad_norm
 
 @dataclasses.dataclass
 class SILConfig:
-    """Self-imitation settings; every default is the source's (002_384f3e69d036e1ed.txt, 3.3)."""
+    """Self-imitation settings; every default is the source's ([sources: mobile robot], 3.3)."""
 
     gamma: float = 0.99  # discount of the stored returns R_t
     capacity: int = 100_000  # ring buffer size, "capacity ~1e5 transitions"

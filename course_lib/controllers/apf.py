@@ -1,6 +1,6 @@
 """Artificial potential field (APF) controller for the mobile robot, the source's section 3.4.
 
-Source: ``002_384f3e69d036e1ed.txt``. The goal attracts, obstacles seen by the IR
+Source: [sources: mobile robot]. The goal attracts, obstacles seen by the IR
 sensors repel, and the robot steers along the sum of the forces::
 
     from course_lib.controllers.apf import APFController
@@ -56,7 +56,7 @@ STATE_SOURCES = ("odometry", "observation")
 
 @dataclass
 class APFConfig:
-    """Every APF parameter. Source: 002_384f3e69d036e1ed.txt, section 3.4 ("Hyperparameters for reproducibility")."""
+    """Every APF parameter. Source: [sources: mobile robot], section 3.4 ("Hyperparameters for reproducibility")."""
 
     zeta: float = 0.5  # attraction gain (conic potential)
     eta: float = 1.0  # repulsion gain

@@ -1,4 +1,4 @@
-"""IK + PD: the classical baseline for the Stewart platform (source 001, sections 1 and 5).
+"""IK + PD: the classical baseline for the Stewart platform ([sources: parallel robots], sections 1 and 5).
 
 Each control step:
 

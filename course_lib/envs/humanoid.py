@@ -1,6 +1,6 @@
 """The humanoid: stand, then walk forward, through PD-controlled joints.
 
-Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (reward shaping for humanoid PPO).
+Source: [sources: humanoid] (reward shaping for humanoid PPO).
 
 The robot (``assets/humanoid.xml``, written for the course) is a compact humanoid,
 1.4 m and 45 kg, with 18 actuated joints: six per leg (hip yaw, roll, pitch; knee;

@@ -1,6 +1,6 @@
 """Reward shaping for the humanoid: one small function per reward term.
 
-Source: ``shared/seeds/000_1e32a4d35084a9ae.txt``, section "Reward Shaping". The source
+Source: [sources: humanoid], section "Reward Shaping". The source
 names the terms and how they are mixed, but gives no formulas, so the formulas here are
 the course's choices (the usual ones of legged-robot RL), each with its width as a named
 field of :class:`RewardConfig`.

@@ -1,6 +1,6 @@
 """MobileNav: an e-puck-like differential-drive robot that drives to a goal among obstacles.
 
-The task of the mobile-robot source (``002_384f3e69d036e1ed.txt``, sections 3.1 and
+The task of the mobile-robot source ([sources: mobile robot], sections 3.1 and
 3.4), moved from Webots to a 2-D pymunk world::
 
     import gymnasium as gym, course_lib
@@ -88,7 +88,7 @@ ROBOT_TYPE, OBSTACLE_TYPE = 1, 2  # pymunk collision types
 
 @dataclass
 class MobileNavConfig:
-    """Every constant of the task. Source: 002_384f3e69d036e1ed.txt (sections 3.1, 3.4)."""
+    """Every constant of the task. Source: [sources: mobile robot] (sections 3.1, 3.4)."""
 
     # robot
     wheel_radius: float = 0.0205  # source 3.4: R (m)

@@ -1,6 +1,6 @@
 """Obstacle maps for the mobile robot (``course_lib/MobileNav-v0``), generated from a seed.
 
-The source (``002_384f3e69d036e1ed.txt``, sections 4.2-4.3) uses "a medium-complexity
+The source ([sources: mobile robot], sections 4.2-4.3) uses "a medium-complexity
 map with several static obstacles", a training set of N = 5 random maps and 100
 held-out test maps. It does not give the maps, so this module makes them:
 

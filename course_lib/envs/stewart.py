@@ -1,6 +1,6 @@
 """Stewart platform: a 6-DOF parallel robot that tracks a moving target pose.
 
-Source: ``shared/seeds/001_b84bf64f9b2f86f0.txt`` ("RL for parallel robots"),
+Source: [sources: parallel robots] ("RL for parallel robots"),
 sections 3 (the MDP) and 5 (the worked example). The robot is generated from a few
 geometry numbers (``StewartConfig``) as a MuJoCo model:
 
@@ -53,7 +53,7 @@ from gymnasium import spaces
 from course_lib.envs.base import CourseEnv, make_config, wrap_angle
 from course_lib.envs.trajectories import TRAJECTORIES, TrajectoryConfig, make_trajectory
 
-SOURCE = "shared/seeds/001_b84bf64f9b2f86f0.txt"
+SOURCE = "[sources: parallel robots]"
 
 
 @dataclass

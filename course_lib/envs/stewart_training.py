@@ -1,6 +1,6 @@
 """The Stewart platform's training and deployment wrappers.
 
-- ``TrajectoryCurriculum``: the platform's three phases (source 001, 7.4): hold a point, a slow
+- ``TrajectoryCurriculum``: the platform's three phases ([sources: parallel robots], 7.4): hold a point, a slow
   trajectory, full speed with noise (``CurriculumStage``, ``STEWART_STAGES``).
 - ``stewart_near_limits``: a monitor that says when the platform is close to its workspace limits.
 - ``stewart_safety_layer``: the platform behind a :class:`~course_lib.envs.wrappers.SafetyLayer`

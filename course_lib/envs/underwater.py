@@ -1,6 +1,6 @@
 """The underwater thruster robot: land softly on a flag on the seabed, through waypoints.
 
-Source: ``shared/seeds/003_cda46b6e70bc94c2.txt`` (ME5406 project 2, "Continuous
+Source: [sources: underwater robot] (ME5406 project 2, "Continuous
 Control for Underwater Exploration Robot"). A 2-D water column, simulated in pymunk:
 
 - The robot (a box) is dropped at rest from the top middle. Gravity pulls it down,

@@ -1,6 +1,6 @@
 """The humanoid rows of the experiment matrix: standing under pushes, then walking.
 
-Source: ``shared/seeds/000_1e32a4d35084a9ae.txt`` (PPO with an adaptive learning rate from
+Source: [sources: humanoid] (PPO with an adaptive learning rate from
 1e-5, entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
 [512, 256, 128], critic [768, 256, 128]: :meth:`PPOConfig.humanoid`). Chapter 09 and
 ``benchmarks/humanoid_agents.py`` use these rows.
@@ -106,13 +106,13 @@ def humanoid_rows() -> list[Experiment]:
             robot="humanoid", algo="ppo", task="stand_dr", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(domain_randomized, config=RANDOMIZATION, push_body="torso"),),
             config=_ppo(), total_steps=400_000,
-            notes="The standing row trained under domain randomisation (source 001, 7.5): masses and inertias "
+            notes="The standing row trained under domain randomisation ([sources: parallel robots], 7.5): masses and inertias "
                   "+-20%, friction x0.7-1.3, sensor noise 0.01, actuator delay 1-3 steps, plus the pushes."),
         Experiment(
             robot="humanoid", algo="ppo", task="stand_smooth", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(ActionRatePenalty, weight=RATE_PENALTY),),
             config=_ppo(), total_steps=400_000,
-            notes=f"The standing row with an action-rate penalty (source 001, 7.3), weight {RATE_PENALTY}."),
+            notes=f"The standing row with an action-rate penalty ([sources: parallel robots], 7.3), weight {RATE_PENALTY}."),
         walk_row(),
         Experiment(
             robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),

@@ -1,6 +1,6 @@
 """The mobile-robot rows of the experiment matrix: PPO, PPO+SIL and the rest on MobileNav.
 
-Source: ``shared/seeds/002_384f3e69d036e1ed.txt`` (section 3: PPO with lr 3e-4, gamma 0.99,
+Source: [sources: mobile robot] (section 3: PPO with lr 3e-4, gamma 0.99,
 lambda 0.95, clip 0.2, 10 epochs; SIL as in :class:`SILConfig`; trained on 5 maps, tested on
 100 held-out maps). Chapters 05 and 06 and the mobile benchmarks use these rows.
 

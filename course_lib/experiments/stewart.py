@@ -1,6 +1,6 @@
 """The Stewart platform rows of the experiment matrix: every algorithm tracking the circle.
 
-Source: ``shared/seeds/001_b84bf64f9b2f86f0.txt``, section 5 (the worked example: SAC,
+Source: [sources: parallel robots], section 5 (the worked example: SAC,
 MLP [256, 256], learning rate 3e-4, gamma 0.99, batch 256, 10^6 replay, 5e5 steps) and
 section 7.1 (reward engineering). Chapters 07 (SAC) and 08 (TD3) use these rows, and
 ``benchmarks/stewart_agents.py`` fills the results table from their checkpoints.
@@ -89,7 +89,7 @@ def stewart_rows() -> list[Experiment]:
             wrappers=(PrecisionReward, functools.partial(domain_randomized, config=STEWART_RANDOMIZATION,
                                                          push_body="platform")),
             config=ppo_config(),
-            notes="The PPO row trained under domain randomisation (source 001, 7.5; STEWART_RANDOMIZATION): masses "
+            notes="The PPO row trained under domain randomisation ([sources: parallel robots], 7.5; STEWART_RANDOMIZATION): masses "
                   "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps."),
         Experiment(
             robot="stewart", algo="ppo", task="curriculum", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS),

@@ -1,6 +1,6 @@
 """The underwater robot rows of the experiment matrix: DQN and PPO landing softly on the flag.
 
-Source: ``shared/seeds/003_cda46b6e70bc94c2.txt`` (table 3: PPO actor lr 3e-4, critic lr
+Source: [sources: underwater robot] (table 3: PPO actor lr 3e-4, critic lr
 1e-3, gamma 0.99, clip 0.2; DQN lr 0.002, gamma 0.9, epsilon 0.9). Chapters 04 (DQN) and
 05 (PPO) and ``benchmarks/underwater_agents.py`` use these rows.
 

@@ -1,4 +1,4 @@
-"""The live training panel of the Stewart chapter: watch the agent learn (source 001, section 6).
+"""The live training panel of the Stewart chapter: watch the agent learn ([sources: parallel robots], section 6).
 
 On the left, the Stewart platform in meshcat tracking its target (the gold ring; the red dot
 is the platform centre). On the right, the reward curve, growing as training goes on. Above

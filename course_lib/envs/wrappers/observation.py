@@ -101,7 +101,7 @@ class RunningMeanStd:
 
 
 class ObservationNormalization(gym.ObservationWrapper, RecordConstructorArgs):
-    """(obs - mean) / std, clipped, with a running mean and variance (source 001, 7.2).
+    """(obs - mean) / std, clipped, with a running mean and variance ([sources: parallel robots], 7.2).
 
     While ``update`` is true every observation refines the statistics; ``freeze()`` stops
     that, which is what a deployed policy needs: a real robot's controller must not drift

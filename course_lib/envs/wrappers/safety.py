@@ -1,4 +1,4 @@
-"""A safety layer between a policy and a robot (source 001, section 8: "safety layers ...
+"""A safety layer between a policy and a robot ([sources: parallel robots], section 8: "safety layers ...
 override the RL policy"): clips the command and hands control to a safe fallback near the
 workspace limits. The Stewart platform's monitor and fallback are in :mod:`course_lib.envs.stewart_training`.
 """
@@ -14,7 +14,7 @@ from course_lib.envs.wrappers._checks import check_box
 
 
 class SafetyLayer(gym.Wrapper, RecordConstructorArgs):
-    """Guards between the policy and the robot (source 001, section 8: "workspace limits and
+    """Guards between the policy and the robot ([sources: parallel robots], section 8: "workspace limits and
     force constraints that override the RL policy when necessary").
 
     1. **Force limit**: each command is clipped to ``[-max_action, max_action]``.
