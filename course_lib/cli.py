@@ -111,7 +111,7 @@ def evaluate_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def sweep_cmd(args) -> int:
+def sweep_cmd(args: argparse.Namespace) -> int:
     from course_lib import sweep
 
     return sweep.main(args, _experiment(args))

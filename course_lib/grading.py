@@ -13,11 +13,16 @@ import re
 import shutil
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+from nbformat import NotebookNode
 from nbformat.v4 import new_output
 from nbgrader.preprocessors import ClearHiddenTests, Execute, NbGraderPreprocessor
 from traitlets import Dict, Integer
 from traitlets.config import Config
+
+if TYPE_CHECKING:
+    from jupyter_client.manager import KernelManager
 
 
 def _api(root: Path, db_url: str | None = None):
@@ -291,8 +296,8 @@ def bound_names(source: str) -> dict[str, str | None]:
     try:
         tree = ast.parse(_ipython_to_python(source))
     except SyntaxError:
-        return set()
-    names = {}
+        return {}
+    names: dict[str, str | None] = {}
     for node in tree.body:
         if isinstance(node, ast.Import):
             names.update({a.asname: a.name for a in node.names if a.asname})
@@ -328,14 +333,14 @@ def _nbgrader(cell) -> dict:
 
 
 def _is_test(cell) -> bool:
-    return cell.cell_type == "code" and _nbgrader(cell).get("grade") and not _nbgrader(cell).get("solution")
+    return bool(cell.cell_type == "code" and _nbgrader(cell).get("grade") and not _nbgrader(cell).get("solution"))
 
 
 def _rejection_output(reason: str):
     return new_output("error", ename="AnswerRejected", evalue=reason, traceback=[f"AnswerRejected: {reason}"])
 
 
-def guard_notebook(nb, locked_ids: set[str] | None = None) -> list[str]:
+def guard_notebook(nb: NotebookNode, locked_ids: set[str] | None = None) -> list[str]:
     """Give 0 to every test cell after the first student cell that breaks the rules, saying why.
 
     Student cells are all code cells but the locked ones: the answer cells, and any cell the student
@@ -374,7 +379,7 @@ def guard_notebook(nb, locked_ids: set[str] | None = None) -> list[str]:
 class GuardAnswers(NbGraderPreprocessor):
     """After execution: score 0 the tests of answer cells that import the reference or change libraries."""
 
-    def preprocess(self, nb, resources):
+    def preprocess(self, nb: NotebookNode, resources: dict[str, Any]) -> tuple[NotebookNode, dict[str, Any]]:
         info = resources.get("nbgrader", {})
         locked_ids = None
         if info.get("db_url"):
@@ -395,7 +400,8 @@ class CourseExecute(Execute):
 
     _assignment_timeout: int | None = None
 
-    def preprocess(self, nb, resources=None, km=None):
+    def preprocess(self, nb: NotebookNode, resources: dict[str, Any] | None = None,
+                   km: KernelManager | None = None) -> tuple[NotebookNode, dict[str, Any]]:
         # Not `self.timeout = ...`: nbconvert's preprocess re-runs NotebookClient.__init__, which sets
         # every configured trait (timeout = 30) again. The per-cell lookup below is read at each cell.
         assignment = (resources or {}).get("nbgrader", {}).get("assignment")
@@ -412,7 +418,8 @@ class FeedbackWithoutHiddenTests(ClearHiddenTests):
     """For feedback pages: test cells lose their hidden part, and tracebacks lose the frames of the
     test cell itself (they quote its hidden lines); frames of the student's own code stay."""
 
-    def preprocess_cell(self, cell, resources, index):
+    def preprocess_cell(self, cell: NotebookNode, resources: dict[str, Any],
+                        index: int) -> tuple[NotebookNode, dict[str, Any]]:
         if not _is_test(cell):
             return cell, resources
         hidden = _hidden_lines(cell.source, self.begin_test_delimeter, self.end_test_delimeter)

@@ -15,6 +15,7 @@ import os
 import sys
 import sysconfig
 import types
+from typing import Any
 
 # Modules whose attributes the hidden tests rely on (submodules are checked when imported).
 WATCHED = ("numpy", "numpy.linalg", "numpy.random", "math", "torch", "torch.nn", "torch.nn.functional",
@@ -58,7 +59,7 @@ def _watched_modules():
             yield name, module
 
 
-def changes(*objects) -> list[str]:
+def changes(*objects: Any) -> list[str]:
     """Names of library attributes (and attributes of ``objects``) that now hold notebook code."""
     found = []
     for name, module in _watched_modules():
@@ -83,7 +84,7 @@ def changes(*objects) -> list[str]:
     return sorted(set(found))
 
 
-def assert_untouched(*objects) -> None:
+def assert_untouched(*objects: Any) -> None:
     """Raise AssertionError, naming what changed, when an answer replaced library code."""
     found = changes(*objects)
     if found:

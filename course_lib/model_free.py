@@ -15,6 +15,10 @@ function takes a ``seed``: the same seed gives the same result.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -100,7 +104,7 @@ def _check_table(table, shape: tuple, name: str) -> np.ndarray:
 
 
 # -- exploration -------------------------------------------------------------------------------
-def epsilon_greedy(q_values, epsilon: float, rng: np.random.Generator) -> int:
+def epsilon_greedy(q_values: Any, epsilon: float, rng: np.random.Generator) -> int:
     """Pick an action from one state's action values.
 
     With probability ``epsilon`` a uniformly random action (which may be the greedy one),
@@ -124,7 +128,7 @@ def epsilon_greedy(q_values, epsilon: float, rng: np.random.Generator) -> int:
     return int(best[rng.integers(len(best))])
 
 
-def epsilon_greedy_probs(q_values, epsilon: float) -> np.ndarray:
+def epsilon_greedy_probs(q_values: Any, epsilon: float) -> np.ndarray:
     """The probabilities with which ``epsilon_greedy`` picks each action (tied best actions share)."""
     q_values = np.asarray(q_values, dtype=float)
     best = q_values == q_values.max()
@@ -203,7 +207,7 @@ def _generate_episode(env, pi: np.ndarray, rng: np.random.Generator):
         s = s2
 
 
-def mc_prediction(env, policy, gamma: float = 0.95, episodes: int = 1000, alpha: float | None = None,
+def mc_prediction(env: gym.Env, policy: Any, gamma: float = 0.95, episodes: int = 1000, alpha: float | None = None,
                   seed: int = 0, progress: bool = False) -> PredictionResult:
     """First-visit Monte Carlo prediction of V^pi.
 
@@ -241,7 +245,7 @@ def mc_prediction(env, policy, gamma: float = 0.95, episodes: int = 1000, alpha:
     return PredictionResult(V=V, history=history, lengths=lengths)
 
 
-def td0_prediction(env, policy, gamma: float = 0.95, episodes: int = 1000, alpha: float = 0.1,
+def td0_prediction(env: gym.Env, policy: Any, gamma: float = 0.95, episodes: int = 1000, alpha: float = 0.1,
                    seed: int = 0, progress: bool = False) -> PredictionResult:
     """TD(0) prediction of V^pi: update after every step, bootstrapping on the next state's estimate::
 
@@ -269,7 +273,7 @@ def td0_prediction(env, policy, gamma: float = 0.95, episodes: int = 1000, alpha
     return PredictionResult(V=V, history=history, lengths=lengths)
 
 
-def rms_error(V, V_true, mask=None) -> np.ndarray:
+def rms_error(V: Any, V_true: Any, mask: Any = None) -> np.ndarray:
     """Root-mean-square error sqrt(mean_s (V(s) - V_true(s))^2) over the states in ``mask``.
 
     ``V`` may be one value table or a history of them (one row per episode): then the
@@ -298,23 +302,24 @@ class ControlResult:
         return greedy_policy(self.Q)
 
 
-def sarsa_target(Q, r, s2, a2, gamma, epsilon):
+def sarsa_target(Q: np.ndarray, r: float, s2: int, a2: int, gamma: float, epsilon: float) -> float:
     """SARSA (on-policy): r + gamma Q(s', a'), with a' the action the agent will really take next."""
     return r + gamma * Q[s2, a2]
 
 
-def q_learning_target(Q, r, s2, a2, gamma, epsilon):
+def q_learning_target(Q: np.ndarray, r: float, s2: int, a2: int, gamma: float, epsilon: float) -> float:
     """Q-learning (off-policy): r + gamma max_a' Q(s', a'), the value of acting greedily from s'."""
     return r + gamma * Q[s2].max()
 
 
-def expected_sarsa_target(Q, r, s2, a2, gamma, epsilon):
+def expected_sarsa_target(Q: np.ndarray, r: float, s2: int, a2: int, gamma: float, epsilon: float) -> float:
     """Expected SARSA: r + gamma sum_a' pi(a' | s') Q(s', a'), averaged over the epsilon-greedy policy."""
     return r + gamma * epsilon_greedy_probs(Q[s2], epsilon) @ Q[s2]
 
 
-def td_control(env, target, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1, episodes: int = 500,
-               seed: int = 0, Q0=None, progress: bool = False, desc: str = "TD control") -> ControlResult:
+def td_control(env: gym.Env, target: Callable[[np.ndarray, float, int, int, float, float], float],
+               gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1, episodes: int = 500,
+               seed: int = 0, Q0: Any = None, progress: bool = False, desc: str = "TD control") -> ControlResult:
     """The loop that SARSA, Q-learning and Expected SARSA share; only the ``target`` differs::
 
         for each episode:
@@ -350,20 +355,20 @@ def td_control(env, target, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1
     return ControlResult(Q=Q, returns=returns, lengths=lengths, epsilons=epsilons)
 
 
-def sarsa(env, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1, episodes: int = 500, seed: int = 0,
-          Q0=None, progress: bool = False) -> ControlResult:
+def sarsa(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
+          episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
     """SARSA: ``td_control`` with Q(s, a) <- Q(s, a) + alpha [r + gamma Q(s', a') - Q(s, a)]."""
     return td_control(env, sarsa_target, gamma, alpha, epsilon, episodes, seed, Q0, progress, "SARSA")
 
 
-def q_learning(env, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1, episodes: int = 500, seed: int = 0,
-               Q0=None, progress: bool = False) -> ControlResult:
+def q_learning(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
+               episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
     """Q-learning: ``td_control`` with Q(s, a) <- Q(s, a) + alpha [r + gamma max_a' Q(s', a') - Q(s, a)]."""
     return td_control(env, q_learning_target, gamma, alpha, epsilon, episodes, seed, Q0, progress, "Q-learning")
 
 
-def expected_sarsa(env, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1, episodes: int = 500, seed: int = 0,
-                   Q0=None, progress: bool = False) -> ControlResult:
+def expected_sarsa(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
+                   episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
     """Expected SARSA: ``td_control`` with
     Q(s, a) <- Q(s, a) + alpha [r + gamma sum_a' pi(a'|s') Q(s', a') - Q(s, a)]."""
     return td_control(env, expected_sarsa_target, gamma, alpha, epsilon, episodes, seed, Q0, progress,
@@ -371,7 +376,7 @@ def expected_sarsa(env, gamma: float = 0.95, alpha: float = 0.1, epsilon=0.1, ep
 
 
 # -- looking at what was learned ----------------------------------------------------------------
-def greedy_path(env, policy, max_steps: int = 100) -> list[int]:
+def greedy_path(env: gym.Env, policy: Any, max_steps: int = 100) -> list[int]:
     """The states visited from the start when each action has its most likely outcome.
 
     Uses the GridWorld's model only to draw the path (on a slip-free world it is exactly the

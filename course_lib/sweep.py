@@ -44,9 +44,16 @@ import sys
 import time
 import types
 import typing
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import argparse
+
+    from course_lib.experiments import Experiment
 
 RESULT_FILE = "sweep.json"
 TRIAL_FILE = "trial.json"
@@ -140,7 +147,7 @@ def _lookup(config, key: str, prefix: str = ""):
     return _lookup(inner, rest, f"{prefix}{head}.")
 
 
-def env_config(exp):
+def env_config(exp: Experiment) -> Any:
     """The config dataclass ``exp``'s env is built from, filled in with ``exp.env_kwargs``: the
     type that the env class's ``__init__`` takes as ``config`` (``MobileNavConfig`` for MobileNav).
     The ``env.<field>`` settings are checked against its fields and by its ``validate()``."""
@@ -174,7 +181,7 @@ def _holder(target, key: str):
     return (target.config if is_exp else target), key, ""
 
 
-def parse_settings(target, items) -> dict[str, list]:
+def parse_settings(target: Any, items: Iterable[str] | None) -> dict[str, list]:
     """``["learning_rate=1e-4,3e-4", "env.tau=0.1,0.3"]`` -> ``{"learning_rate": [1e-4, 3e-4],
     "env.tau": [0.1, 0.3]}``, each value parsed to the type of its field: an agent config field of
     ``target`` (an Experiment, or an agent config alone), or with ``env.`` a field of the env's
@@ -192,7 +199,7 @@ def parse_settings(target, items) -> dict[str, list]:
     return settings
 
 
-def with_settings(config, settings: dict):
+def with_settings(config: Any, settings: dict) -> Any:
     """A copy of ``config`` with ``settings`` applied (dataclasses.replace; dotted keys nest)."""
     updates, nested = {}, {}
     for key, value in settings.items():
@@ -206,7 +213,7 @@ def with_settings(config, settings: dict):
     return dataclasses.replace(config, **updates)
 
 
-def apply(exp, settings: dict):
+def apply(exp: Experiment, settings: dict) -> Experiment:
     """A copy of ``exp`` with one trial's settings: the agent's fields on a copy of its config, the
     ``env.<field>`` ones on a copy of its ``env_kwargs`` (the experiment itself is left alone)."""
     agent = {k: v for k, v in settings.items() if not k.startswith(ENV_PREFIX)}
@@ -227,7 +234,7 @@ def _format(value) -> str:
     return str(value)
 
 
-def trials(seeds, settings: dict | None = None) -> list[dict]:
+def trials(seeds: Sequence[int], settings: dict | None = None) -> list[dict]:
     """Every combination of ``settings`` (a grid) for every seed -> trials, each a dict with its
     ``name`` (also its run directory), ``group`` (the settings part of the name), seed and settings."""
     settings = settings or {}
@@ -242,7 +249,7 @@ def trials(seeds, settings: dict | None = None) -> list[dict]:
     return out
 
 
-def check(exp, grid: list[dict], cpus_per_trial: int | None = None) -> None:
+def check(exp: Experiment, grid: list[dict], cpus_per_trial: int | None = None) -> None:
     """Build every trial's agent config (and env config, where it sets env fields) and validate
     them, so that a bad value stops the sweep before any trial starts (``learning_rate=-1``,
     ``env.tau=2``)."""
@@ -262,8 +269,8 @@ def check(exp, grid: list[dict], cpus_per_trial: int | None = None) -> None:
 
 
 # ----------------------------------------------------------------------------- one trial
-def run_trial(exp, trial: dict, run_dir: str, steps: int, checkpoint_every: int | None = None, cpus: int = 1,
-              callback=None, hooks=None) -> dict:
+def run_trial(exp: Experiment, trial: dict, run_dir: str, steps: int, checkpoint_every: int | None = None,
+              cpus: int = 1, callback: Callable[[Any], Any] | None = None, hooks: Any = None) -> dict:
     """Train one trial: ``experiments.train`` with the trial's seed and settings, in ``run_dir``,
     resuming from its ``run.pt`` when an earlier attempt left one. Runs in a Ray worker or here.
 
@@ -326,10 +333,11 @@ def _finished(trial_dir: Path, steps: int, previous: dict | None) -> dict | None
 
 
 # ----------------------------------------------------------------------------- the sweep
-def run(exp, seeds, settings: dict | None = None, *, name: str | None = None, steps: int | None = None,
-        root: os.PathLike | None = None, checkpoint_every: int | None = None, address: str | None = None,
-        cpus_per_trial: int = 1, use_ray: bool | None = None, out: os.PathLike | None = None, metric: str =
-        "final_recent_return", progress: bool = True, callback=None, hooks=None) -> dict:
+def run(exp: Experiment, seeds: Sequence[int], settings: dict | None = None, *, name: str | None = None,
+        steps: int | None = None, root: os.PathLike | None = None, checkpoint_every: int | None = None,
+        address: str | None = None, cpus_per_trial: int = 1, use_ray: bool | None = None,
+        out: os.PathLike | None = None, metric: str = "final_recent_return", progress: bool = True,
+        callback: Callable[[Any], Any] | None = None, hooks: Any = None) -> dict:
     """Run every trial of ``seeds`` x ``settings`` (values already typed, see :func:`parse_settings`)
     and return the sweep's result (also written to ``<root>/<name>/sweep.json`` and to ``out``).
     ``root`` defaults to ``runs/sweeps`` (under ``$COURSE_RUNS_DIR`` when that is set).
@@ -596,7 +604,7 @@ class Progress:
 
 
 # ----------------------------------------------------------------------------- the command line
-def main(args, exp) -> int:
+def main(args: argparse.Namespace, exp: Experiment) -> int:
     """``python -m course_lib sweep ...`` on the experiment it names (the arguments are defined in
     ``course_lib/cli.py``)."""
     try:

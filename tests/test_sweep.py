@@ -142,7 +142,13 @@ def test_a_killed_trial_resumes_on_the_next_run(tiny, ray_2cpus, tmp_path):
 
 def test_a_trial_gives_the_same_record_and_weights_as_train(tiny, ray_2cpus, tmp_path):
     result = sweep.run(tiny, [3], steps=STEPS, root=tmp_path, progress=False)
-    _, record = experiments.train(tiny, total_steps=STEPS, seed=3, run_dir=tmp_path / "train", progress=False)
+    # The trial trained on its one CPU's thread; float sums differ with the thread count, so `train` gets one too.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        _, record = experiments.train(tiny, total_steps=STEPS, seed=3, run_dir=tmp_path / "train", progress=False)
+    finally:
+        torch.set_num_threads(threads)
     trial = result["trials"][0]["record"]
     for key in ("total_steps", "seed", "episodes", "final_recent_return", "experiment"):
         assert trial[key] == record[key], key

@@ -19,7 +19,9 @@ whole episodes.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 
@@ -50,7 +52,7 @@ class REINFORCEConfig(AgentConfig):
         self._require("activation", self.activation in ("tanh", "relu", "elu", "silu"), "must be tanh/relu/elu/silu")
 
 
-def reward_to_go(rewards, gamma: float, last_value: float = 0.0) -> np.ndarray:
+def reward_to_go(rewards: Any, gamma: float, last_value: float = 0.0) -> np.ndarray:
     """G_t = r_t + gamma * r_{t+1} + ... for one episode, computed backwards: G_t = r_t + gamma * G_{t+1}.
 
     ``last_value`` is the value of the state after the last step: 0 when the episode terminated,
@@ -76,7 +78,7 @@ class REINFORCE(Agent):
     algo = "REINFORCE"
 
     @classmethod
-    def make_actor(cls, c: REINFORCEConfig, observation_space, action_space):
+    def make_actor(cls, c: REINFORCEConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
         """PPO's policy networks (a softmax or a Gaussian), so that chapter 05's comparison is fair."""
         return PPO.make_actor(c, observation_space, action_space)
 
@@ -87,7 +89,7 @@ class REINFORCE(Agent):
         self.optimizers["actor"] = adam(self.actor.parameters(), c.learning_rate)
         self.optimizers["critic"] = adam(self.critic.parameters(), c.critic_learning_rate)
 
-    def run_episode(self):
+    def run_episode(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """One whole episode with the current policy -> (obs, actions, rewards, value after the last step)."""
         obs, actions, rewards = [], [], []
         while True:
@@ -95,7 +97,9 @@ class REINFORCE(Agent):
             with torch.no_grad():
                 a = self.actor.act(torch.from_numpy(o), generator=self.generator).numpy()
             _, r, terminated, truncated, final_obs = self.env_step(a)
-            obs.append(o[0]), actions.append(a[0]), rewards.append(r[0])
+            obs.append(o[0])
+            actions.append(a[0])
+            rewards.append(r[0])
             if terminated[0] or truncated[0]:
                 break
         last_value = 0.0
