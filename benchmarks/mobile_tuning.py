@@ -1,6 +1,6 @@
 """Mobile robot: how the course's PPO recipe was found, one change at a time.
 
-Each variant trains the PPO settings of ``course_lib/experiments/mobile.py`` (the source's: lr 3e-4,
+Each variant trains the PPO settings of ``course_lib/experiments/mobilenav.py`` (the source's: lr 3e-4,
 gamma 0.99, lambda 0.95, clip 0.2, 10 epochs; 8 envs x 256 steps; observation normalisation) with
 seed 0 on a fresh random map per episode, and every 250k steps measures success on the 100
 held-out test maps, with the deterministic policy (the source's protocol) and with the sampled
@@ -35,23 +35,18 @@ writes ``benchmarks/results/mobile_tuning.{json,png}``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import time
-from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import torch
 
 import course_lib
-from course_lib import experiments
 from course_lib.agents import PPO, SILConfig
-from course_lib.envs.wrappers import PreviousAction
-from course_lib.experiments.mobile import ENV_ID, ppo_config, test_map_options
-from course_lib.experiments.underwater import scale_reward
+from course_lib.envs.wrappers import PreviousAction, ScaleReward
+from course_lib.experiments.mobilenav import ENV_ID, ppo_config, test_map_options
+from course_lib.records import result_header, result_path, save_figure, write_result
 
-RESULTS = Path(__file__).resolve().parent / "results"
 PW10 = dict(map_set="random", progress_weight=10.0)
 SOFT = dict(PW10, proximity_penalty=1.0, collision_penalty=10.0)
 VARIANTS = {  # name: (env kwargs, PPO overrides, reward scale, previous action observed)
@@ -72,7 +67,7 @@ def run_variant(name: str, steps: int, eval_every: int, seed: int = 0) -> dict:
     env_kwargs, overrides, scale, previous = VARIANTS[name]
 
     def make():
-        env = scale_reward(gym.make(ENV_ID, **env_kwargs), scale)
+        env = ScaleReward(gym.make(ENV_ID, **env_kwargs), scale)
         return PreviousAction(env) if previous else env
 
     test_env = make()
@@ -117,7 +112,7 @@ def plot(out: dict) -> None:
     axes[1].set(xlabel="environment steps", title="sampled actions")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(RESULTS / "mobile_tuning.png", dpi=100)
+    save_figure(fig, "mobile_tuning", dpi=100)
 
 
 def main():
@@ -128,7 +123,7 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    path = RESULTS / "mobile_tuning.json"
+    path = result_path("mobile_tuning")
     names = list(VARIANTS)
     for i in args.variants:
         name = names[i - 1]
@@ -137,11 +132,11 @@ def main():
         # Read the file again just before writing: another seed may be running beside this one.
         out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
         out["variants"][key] = run
-        out.update({"benchmark": "benchmarks/mobile_tuning.py",
+        header = result_header("mobile_tuning", torch_threads=1)
+        out.update({"benchmark": "mobile_tuning",
                     "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
-                    "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                    "machine": {**experiments.machine(), "torch_threads": 1}})
-        path.write_text(json.dumps(out, indent=1))
+                    "date": header["date"], "machine": header["machine"]})
+        write_result("mobile_tuning", out)
         plot(out)
 
 

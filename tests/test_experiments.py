@@ -115,8 +115,9 @@ def test_exported_policy_is_small_and_loads(tiny):
 def test_record_holds_config_dataclasses_in_env_kwargs(tmp_path):
     # The walking row passes a RewardConfig to its env: the run's record must still be written.
     from course_lib.envs.humanoid_rewards import RewardConfig
+    from course_lib.records import write_record
 
-    out = experiments.write_record(tmp_path / "walk.pt", {"env_kwargs": {"reward": RewardConfig(velocity_sigma=0.3)}})
+    out = write_record(tmp_path / "walk.pt", {"env_kwargs": {"reward": RewardConfig(velocity_sigma=0.3)}})
     saved = json.loads(out.read_text())["env_kwargs"]["reward"]
     assert saved["type"] == "RewardConfig" and saved["velocity_sigma"] == 0.3
 
@@ -124,7 +125,8 @@ def test_record_holds_config_dataclasses_in_env_kwargs(tmp_path):
 def test_walking_measure_reports_a_standing_robot_as_not_walking():
     import numpy as np
 
-    from course_lib.experiments.humanoid import measure_walking, walk_row
+    from course_lib.analysis import measure_walking
+    from course_lib.experiments.humanoid import walk_row
 
     env = walk_row(total_steps=1000, assist={}).make_env()  # the walking test: no helping hand
     result = measure_walking(lambda obs: np.zeros(18, np.float32), env, episodes=1)
@@ -139,7 +141,7 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
 
     import gymnasium as gym
 
-    from course_lib.envs.wrappers import ProgressCurriculum
+    from course_lib.envs.wrappers import ProgressCurriculum, find_curricula
 
     class Curriculum(gym.Wrapper):
         def set_curriculum_progress(self, progress):
@@ -152,5 +154,5 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
     path = tmp_path / "curriculum"
     experiments.train(exp, total_steps=512, run_dir=path, progress=False)
     agent, _ = experiments.train(exp, total_steps=768, run_dir=path, resume=True, progress=False)
-    curriculum = agent.envs.envs[0].get_wrapper_attr("resume_at").__self__
+    (curriculum,) = find_curricula(agent.envs.envs[0])
     assert curriculum.played == 768  # 512 before the interruption + 256 after, not 256 from a restart

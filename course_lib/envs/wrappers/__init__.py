@@ -8,7 +8,8 @@
 - :mod:`.perturbations`: ``DomainRandomization``, ``RandomPushes``, ``FixedPerturbation`` and the
   source's full recipe, ``RandomizationConfig`` / ``domain_randomized`` (7.5).
 - :mod:`.recording`: ``ActionRecorder`` (the actions that reach the robot, to measure smoothness).
-- :mod:`.curriculum`: ``ProgressCurriculum`` (curriculum progress from the steps played).
+- :mod:`.curriculum`: ``ProgressCurriculum`` (curriculum progress from the steps played), the
+  ``Curriculum`` and ``ProgressFollower`` protocols and ``find_curricula`` (typed, not by attribute name).
 - :mod:`.safety`: ``SafetyLayer`` (a force limit and a fallback controller near the limits).
 - :mod:`.rewards`: ``ScaleReward`` (every reward times a constant, for training).
 - :mod:`.stack`: the wrapper stack of an env as plain data (``wrapper_stack``) and the env built
@@ -19,8 +20,10 @@ Robot-only wrappers live beside their robot and are re-exported here, so that
 records name their wrappers that way):
 
 - :mod:`course_lib.envs.stewart_training`: ``TrajectoryCurriculum`` (``CurriculumStage``,
-  ``STEWART_STAGES``), ``PrecisionReward``, ``stewart_near_limits``, ``stewart_safety_layer``.
+  ``STEWART_STAGES``), ``stewart_near_limits``, ``stewart_safety_layer``.
 - :mod:`course_lib.envs.humanoid_gait`: ``GaitClock``, ``AssistForce``.
+- :mod:`course_lib.envs.stewart_rewards`: ``PrecisionReward`` (the Stewart rows' reward shaping,
+  beside the robot's rewards as ``humanoid_rewards`` is beside the humanoid's).
 
 Each wrapper draws its randomness from the wrapped env's seeded generator, so
 ``reset(seed=...)`` still makes a run reproducible. Nothing here imports the agents, the
@@ -29,7 +32,8 @@ controllers or the experiments: the envs are the bottom layer.
 from __future__ import annotations
 
 from course_lib.envs.wrappers.actions import ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction
-from course_lib.envs.wrappers.curriculum import ProgressCurriculum
+from course_lib.envs.wrappers.curriculum import (Curriculum, ProgressCurriculum, ProgressFollower, env_chain,
+                                                 find_curricula, find_progress_follower)
 from course_lib.envs.wrappers.observation import (ObservationNoise, ObservationNormalization, PreviousAction,
                                                   RunningMeanStd)
 from course_lib.envs.wrappers.perturbations import (DomainRandomization, FixedPerturbation, RandomizationConfig,
@@ -43,7 +47,7 @@ from course_lib.envs.wrappers.safety import SafetyLayer
 _ROBOT_WRAPPERS = {
     "AssistForce": "course_lib.envs.humanoid_gait", "GaitClock": "course_lib.envs.humanoid_gait",
     "CurriculumStage": "course_lib.envs.stewart_training", "STEWART_STAGES": "course_lib.envs.stewart_training",
-    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_training",
+    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_rewards",
     "stewart_near_limits": "course_lib.envs.stewart_training",
     "stewart_safety_layer": "course_lib.envs.stewart_training",
 }
@@ -62,10 +66,10 @@ def __dir__():
 
 
 __all__ = [
-    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "CurriculumStage",
-    "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock", "ObservationNoise",
-    "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "RandomPushes",
-    "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "ScaleReward", "TrajectoryCurriculum",
-    "domain_randomized",
+    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "Curriculum",
+    "CurriculumStage", "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock",
+    "ObservationNoise", "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "ProgressFollower",
+    "RandomPushes", "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "ScaleReward",
+    "TrajectoryCurriculum", "domain_randomized", "env_chain", "find_curricula", "find_progress_follower",
     "stewart_near_limits", "stewart_safety_layer",
 ]
