@@ -1,0 +1,306 @@
+"""The robot x algorithm matrix (issue 13): every cell's figure against its aim, in one file and one picture.
+
+Rows: the five algorithms (DQN, PPO, PPO+SIL, SAC, TD3). Columns: the four robots, the
+humanoid twice (standing under pushes, and walking). Each cell holds
+
+- the figure of the cell's shipped checkpoint (``course_lib/checkpoints/<robot>_<algo>[_<task>].pt``)
+  and its aim (the issue's, :data:`AIMS`), met or not;
+- the training steps, wall-clock and number of training seeds from the checkpoint's record
+  and the result files (every shipped checkpoint is one seed; the issue asks for 3 per cell,
+  and ``training_seeds`` says where that is not done; where a benchmark trained the row over
+  more seeds, ``seed_runs`` holds their figures);
+- the figure that the robot's own benchmark reported (``reported``) and which file it came from.
+
+Without ``--measure`` the figures are the ones the result files report (on their own
+episode counts). With ``--measure`` each checkpoint is measured again here, on held-out
+seeds from 1000 (the mobile robot: held-out test map ``i`` for episode ``i``), with the
+deterministic policy, through ``course_lib.experiments.evaluate_checkpoint`` (the walking
+column through ``course_lib.analysis.measure_walking``, the walking benchmark's test: a
+0.5 m/s command, no helping hand)::
+
+    python benchmarks/matrix.py                        # the result files' figures -> benchmarks/results/matrix.{json,png}
+    python benchmarks/matrix.py --measure              # measured again, 100 episodes per cell
+    python benchmarks/matrix.py --measure --episodes 20
+
+Set ``COURSE_RESULTS_DIR`` to write somewhere else than the course's shipped results.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import course_lib  # noqa: F401  (registers the environments)
+from course_lib import experiments
+from course_lib.records import SHIPPED_RESULTS_DIR, result_header, results_dir, save_figure, write_result
+from course_lib.results import markdown_table
+from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix
+
+EVAL_SEED = 1000
+STEWART_MAX_STEPS = 1000  # a full-length Stewart episode: 10 s at 100 Hz
+
+
+@dataclasses.dataclass(frozen=True)
+class Aim:
+    """A column of the matrix: which robot (and task), the figure measured and the issue's aim for it."""
+
+    robot: str
+    task: str | None
+    label: str
+    metric: str
+    unit: str
+    aim: float
+    higher_is_better: bool
+    text: str
+
+    def met(self, figure: float | None, full_fraction: float | None = None) -> bool | None:
+        if figure is None or not np.isfinite(figure):
+            return None
+        ok = figure >= self.aim if self.higher_is_better else figure <= self.aim
+        return bool(ok and (full_fraction is None or full_fraction >= 1.0))
+
+    def score(self, figure: float | None, full_fraction: float | None = None) -> float | None:
+        """The figure against its aim, 1 at the aim and more above it: figure / aim (aim / figure
+        where lower is better), times the share of full-length episodes where that counts."""
+        if figure is None or not np.isfinite(figure):
+            return None
+        ratio = figure / self.aim if self.higher_is_better else self.aim / max(figure, 1e-9)
+        return float(ratio * (1.0 if full_fraction is None else full_fraction))
+
+
+AIMS = {
+    "underwater": Aim("underwater", None, "underwater\n(soft landings)", "success_rate", "", 0.95, True,
+                      "at least 95% soft landings"),
+    "mobilenav": Aim("mobilenav", None, "mobile robot\n(held-out maps)", "success_rate", "", 0.80, True,
+                     "at least 0.80 success on held-out maps"),
+    "stewart": Aim("stewart", None, "Stewart\n(circle, RMS)", "rms_position_mm", " mm", 5.0, False,
+                   "at most 5 mm RMS on the circle, every episode full length"),
+    "humanoid_stand": Aim("humanoid", "stand", "humanoid stand\n(100 N pushes)", "survived", "", 0.95, True,
+                          "at least 95% survive 10 s with 100 N pushes every 2 s"),
+    "humanoid_walk": Aim("humanoid", "walk", "humanoid walk\n(0.5 m/s command)", "mean_speed", " m/s", 0.3, True,
+                         "at least 0.3 m/s mean speed over 10 s"),
+}
+# Cells that the issue does not ask for: a reason instead of a figure.
+NOT_ASKED = {("humanoid_walk", "dqn"): "no walking row for DQN: the issue lets DQN miss on the humanoid (an "
+                                       "18-joint action space discretised), and asks for no DQN walking row"}
+
+
+# -- what the result files report ---------------------------------------------------------
+def _load(name: str) -> dict | None:
+    """A result file: from ``$COURSE_RESULTS_DIR`` where a rerun wrote it there, else the shipped one."""
+    for folder in (results_dir(), SHIPPED_RESULTS_DIR):
+        if (folder / name).exists():
+            return json.loads((folder / name).read_text())
+    return None
+
+
+def _record(exp) -> dict:
+    path = exp.checkpoint.with_suffix(".json")
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def reported(column: str, algo: str) -> dict | None:
+    """The cell's figure as its benchmark's result file reports it: figure, episodes, file (None if none does)."""
+    name = experiments.get(AIMS[column].robot, algo, AIMS[column].task).name
+    if column == "underwater":
+        row = (_load("underwater_agents.json") or {}).get("table", {}).get(name)
+        if row:
+            ev = row["deterministic"]["100"]
+            return {"figure": ev["success_rate"], "episodes": ev["episodes"], "file": "underwater_agents.json"}
+    elif column == "mobilenav":
+        row = (_load("mobile_agents.json") or {}).get("table", {}).get(name)
+        if row:
+            return {"figure": row["test"]["success_rate"], "episodes": 100, "file": "mobile_agents.json"}
+    elif column == "stewart":
+        row = (_load("stewart_agents.json") or {}).get("rows", {}).get(algo)
+        if row:
+            circle = row["eval"]["circle"]
+            return {"figure": circle["rms_position_mm"], "episodes": circle["episodes"],
+                    "full_fraction": circle["full_episodes"] / circle["episodes"], "file": "stewart_agents.json"}
+    elif column == "humanoid_stand":
+        if algo == "ppo" and _load("humanoid_agents.json"):
+            ev = _load("humanoid_agents.json")["ppo"]
+            return {"figure": ev["survived"], "episodes": ev["episodes"], "file": "humanoid_agents.json"}
+        row = (_load("humanoid_matrix.json") or {}).get("rows", {}).get(algo)
+        if row and "survived" in row:
+            return {"figure": row["survived"], "episodes": row["episodes"], "file": "humanoid_matrix.json"}
+    elif column == "humanoid_walk":
+        row = (_load("humanoid_matrix.json") or {}).get("walking", {}).get(algo)
+        if row and "mean_speed" in row:
+            return {"figure": row["mean_speed"], "episodes": 10, "file": "humanoid_matrix.json"}
+    return None
+
+
+def seed_runs(column: str, algo: str) -> dict | None:
+    """Where a benchmark trained the row over several seeds: each seed's final figure (the
+    shipped checkpoint is one of them). None where only one seed was trained."""
+    if column == "mobilenav" and algo in ("ppo", "ppo_sil"):
+        data = _load("mobile_seeds.json")
+        if data and algo in data.get("table_3", {}):
+            return {"seeds": data["seeds"][algo], "figures": data["table_3"][algo]["final_test_success"],
+                    "file": "mobile_seeds.json", "what": "held-out success after 8e5 steps, 100 test maps"}
+    if column == "humanoid_walk" and algo == "ppo":
+        seeds, figures, files = [], [], []
+        for suffix in ("", "_s1", "_s2"):
+            name = f"humanoid_walk_assist50_fade05_3M{suffix}.json"
+            data = _load(name)
+            if data and data.get("final_test"):
+                seeds.append(data["seed"])
+                figures.append(float(np.mean([e["mean_speed"] for e in data["final_test"]["episodes"]])))
+                files.append(name)
+        if len(seeds) > 1:
+            return {"seeds": seeds, "figures": figures, "file": ", ".join(files),
+                    "what": "mean speed of each seed's kept policy (chosen on validation seeds 2000-2002), "
+                            "10 test episodes from seed 1000"}
+    return None
+
+
+# -- measuring again -----------------------------------------------------------------------
+def measure(column: str, exp, episodes: int) -> dict:
+    """The cell's checkpoint on held-out episodes from seed 1000, deterministic policy."""
+    start = time.perf_counter()
+    if column == "humanoid_walk":
+        from course_lib.agents import load_policy
+        from course_lib.analysis import measure_walking
+        from course_lib.experiments.humanoid import walk_row
+
+        env = walk_row(assist={}).make_env()  # the walking benchmark's test env: no helping hand
+        try:
+            r = measure_walking(load_policy(exp.checkpoint, env), env, episodes=episodes, seed=EVAL_SEED)
+        finally:
+            env.close()
+        out = {"figure": r["mean_speed"], "walked": r["walked"], "mean_seconds": r["mean_seconds"],
+               "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)"}
+    else:
+        if column == "humanoid_stand":
+            from course_lib.experiments.humanoid import EVAL_PUSHES
+
+            # Trained under 120 N pushes; the aim is measured under 100 N (EVAL_PUSHES).
+            exp = dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, **EVAL_PUSHES})
+        r = experiments.evaluate_checkpoint(exp, episodes=episodes, seed=EVAL_SEED, progress=False)
+        out = {"via": "course_lib.experiments.evaluate_checkpoint", "mean_return": r.mean_return,
+               "mean_steps": r.mean_steps}
+        if column in ("underwater", "mobilenav"):
+            out["figure"] = r.success_rate
+        elif column == "stewart":
+            out["figure"] = 1000 * r.extra["rms_position_error"]
+            out["full_fraction"] = float(np.mean([n >= STEWART_MAX_STEPS for n in r.lengths]))
+        else:  # standing: up at the end of the 10 s (the env ends an episode when the robot falls)
+            out["figure"] = 1.0 - r.extra["fallen"]
+            out["mean_time_s"] = r.extra["time"]
+    out["episodes"], out["seeds"] = episodes, f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}"
+    out["eval_wall_s"] = round(time.perf_counter() - start, 1)
+    return out
+
+
+# -- the cells -----------------------------------------------------------------------------
+def cell(column: str, algo: str, episodes: int | None) -> dict:
+    """One cell: its figure (measured again when ``episodes`` is given, else as reported), aim, met, training."""
+    aim = AIMS[column]
+    out: dict = {"column": column, "robot": aim.robot, "task": aim.task, "algo": algo, "metric": aim.metric,
+                 "aim": aim.aim, "aim_text": aim.text, "higher_is_better": aim.higher_is_better}
+    if (column, algo) in NOT_ASKED:
+        return {**out, "missing": NOT_ASKED[(column, algo)], "met": None, "not_asked": True}
+    try:
+        exp = experiments.get(aim.robot, algo, aim.task)
+    except ValueError:
+        return {**out, "missing": f"no experiment row {aim.robot}/{algo}/{aim.task} in course_lib.experiments",
+                "met": None}
+    out["experiment"] = exp.name
+    if not exp.checkpoint.exists():
+        task = f" --task {aim.task}" if aim.task else ""
+        return {**out, "missing": f"no checkpoint {exp.checkpoint.name}: train it with python -m course_lib train "
+                                  f"--robot {aim.robot} --algo {algo}{task}", "met": None}
+    record = _record(exp)
+    runs = seed_runs(column, algo)
+    out.update(checkpoint=f"course_lib/checkpoints/{exp.checkpoint.name}", training_steps=record.get("total_steps"),
+               wall_clock_s=record.get("wall_clock_s"), training_seed=record.get("seed"),
+               training_seeds=len(runs["seeds"]) if runs else 1, trained_on=record.get("date"),
+               notes=exp.notes)
+    if runs:
+        out["seed_runs"] = {**runs, "mean": float(np.mean(runs["figures"])),
+                            "range": [float(min(runs["figures"])), float(max(runs["figures"]))]}
+        out["seeds_note"] = (f"{len(runs['seeds'])} training seeds in {runs['file']}; the shipped checkpoint is "
+                             f"seed {record.get('seed')}'s")
+    else:
+        out["seeds_note"] = "1 training seed (the issue asks for at least 3): the spread over seeds is not measured"
+    out["reported"] = reported(column, algo)
+    source = measure(column, exp, episodes) if episodes else out["reported"]
+    if source is None:
+        return {**out, "missing": "no result file reports this cell; run with --measure", "met": None}
+    out["figure"], out["full_fraction"] = source["figure"], source.get("full_fraction")
+    out["figure_from"] = "measured here" if episodes else f"reported in {source['file']}"
+    out["episodes"] = source["episodes"]
+    if episodes:
+        out["measured"] = source
+    out["met"] = aim.met(out["figure"], out["full_fraction"])
+    out["score"] = aim.score(out["figure"], out["full_fraction"])
+    return out
+
+
+def build(episodes: int | None) -> dict:
+    cells = {}
+    for algo in ALGOS:
+        for column in AIMS:
+            c = cell(column, algo, episodes)
+            cells[f"{column}/{algo}"] = c
+            shown = "-" if c.get("figure") is None else f"{c['figure']:.3g}"
+            print(f"{column:15s} {algo:8s} figure {shown:>7s}  met {c['met']}  {c.get('missing', '')}", flush=True)
+    return cells
+
+
+def summary(cells: dict) -> dict:
+    """Counts over the 20 cells of the four robots (the humanoid standing), and over the walking rows apart."""
+    def count(group):
+        return {"cells": len(group), "met": sum(c["met"] is True for c in group),
+                "missed": sum(c["met"] is False for c in group), "missing": sum("missing" in c for c in group),
+                "with_3_seeds": sum(c.get("training_seeds", 0) >= 3 for c in group)}
+
+    asked = [c for c in cells.values() if not c.get("not_asked")]
+    return {**count([c for c in asked if c["column"] != "humanoid_walk"]),
+            "walking": count([c for c in asked if c["column"] == "humanoid_walk"])}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--measure", action="store_true", help="measure every checkpoint again (else: the result files)")
+    parser.add_argument("--episodes", type=int, default=100, help="held-out episodes per cell with --measure")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    import torch
+
+    torch.set_num_threads(1)
+    episodes = args.episodes if args.measure else None
+    start = time.perf_counter()
+    header = result_header("matrix", budget={"measured": args.measure, "episodes": episodes,
+                                             "policy": "deterministic", "first_seed": EVAL_SEED},
+                           seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}" if args.measure else "as reported",
+                           torch_threads=1)
+    cells = build(episodes)
+    result = {**header, "aims": {k: dataclasses.asdict(a) for k, a in AIMS.items()},
+              "protocol": {"underwater": "evaluate_checkpoint: success rate (soft landing on the flag)",
+                           "mobilenav": "evaluate_checkpoint: success rate, episode i on held-out test map i",
+                           "stewart": "evaluate_checkpoint: mean per-episode RMS position error on the circle (mm) "
+                                      "and the share of full-length (1000-step) episodes",
+                           "humanoid_stand": "evaluate_checkpoint under EVAL_PUSHES (100 N, 0.1 s, every 2 s): share "
+                                             "of 10 s episodes the robot is still up at the end",
+                           "humanoid_walk": "measure_walking: mean forward speed over 10 s at a 0.5 m/s command, no "
+                                            "helping hand"},
+              "cells": cells, "summary": summary(cells), "wall_s": round(time.perf_counter() - start, 1)}
+    path = write_result("matrix", result)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    save_figure(plot_matrix(result), "matrix")
+    print(markdown_table(matrix_rows(result)))
+    print(f"wrote {path} and {Path(path).with_suffix('.png')}: {result['summary']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
