@@ -59,6 +59,18 @@ def test_release_holds_no_solutions_or_hidden_tests(path):
             assert "raise NotImplementedError" in cell.source
 
 
+def _manual_points(assignment: str) -> float:
+    """Points of the answers a teacher grades by hand (nbgrader: graded cells that are not code
+    tests, i.e. written answers); the autograder gives them 0 until a teacher has read them."""
+    points = 0.0
+    for path in (ROOT / "solutions" / assignment).rglob("*.ipynb"):
+        for cell in nbformat.read(path, as_version=4).cells:
+            meta = cell.metadata.get("nbgrader", {})
+            if meta.get("grade") and meta.get("solution"):
+                points += float(meta.get("points", 0))
+    return points
+
+
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_autograde_scores_blank_zero_and_solution_full(generated, assignment):
     course, db_url = generated
@@ -67,7 +79,22 @@ def test_autograde_scores_blank_zero_and_solution_full(generated, assignment):
     blank = grading.autograde(course, assignment, "blank_student", course / "exercises" / assignment, db_url)
     assert blank == 0, f"an untouched release scored {blank}/{total}"
     full = grading.autograde(course, assignment, "model_student", course / "solutions" / assignment, db_url)
-    assert full == total, f"the solution scored {full}/{total}"
+    manual = _manual_points(assignment)
+    assert full == total - manual, f"the solution scored {full}/{total} ({manual} of them graded by hand)"
+
+
+def test_written_answers_wait_for_a_teacher(generated):
+    """Assignment 11's written answer counts toward the total, but the autograder leaves it to a teacher."""
+    course, db_url = generated
+    assert _manual_points("11_matrix") == 2
+    from nbgrader.api import Gradebook
+
+    grading.autograde(course, "11_matrix", "written_student", course / "solutions" / "11_matrix", db_url)
+    with Gradebook(db_url) as gb:
+        submission = gb.find_submission_notebook("11_matrix", "11_matrix", "written_student")
+        assert submission.needs_manual_grade
+        grade = gb.find_grade("choose_algorithm", "11_matrix", "11_matrix", "written_student")
+        assert grade.max_score == 2 and grade.auto_score is None
 
 
 def test_a_wrong_answer_loses_its_points(generated, tmp_path):

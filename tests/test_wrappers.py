@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction,
+from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction, IncrementalAction,
                                       DomainRandomization, ObservationNoise, PreviousAction, RandomPushes)
 
 
@@ -339,3 +339,56 @@ def test_stack_round_trip_keeps_tuples_and_config_dataclasses():
     assert decode(plain) == {**value, "noise": 0.5}
     with pytest.raises(TypeError, match="function is not plain data"):
         encode(lambda r: r)
+
+
+class _Six(gym.Env):
+    """Six continuous commands; remembers the last one it received."""
+
+    observation_space = gym.spaces.Box(-2, 2, (2,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (6,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.ones(2, np.float32), {}
+
+    def step(self, a):
+        self.last = np.array(a, dtype=np.float64)
+        return np.ones(2, np.float32), 0.0, False, False, {}
+
+
+def test_incremental_action_axes_nudges_one_leg_and_clips():
+    env = IncrementalAction(_Six(), steps=(0.5, 0.1), mode="axes", initial=0.2)
+    assert env.action_space.n == 1 + 2 * 6 * 2
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (8,) and np.allclose(obs, [1, 1, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2])
+    assert np.allclose(env.observation_space.low[2:], -1) and np.allclose(env.observation_space.high[:2], 2)
+    env.step(0)  # hold
+    assert np.allclose(env.unwrapped.last, 0.2)
+    for _ in range(3):
+        env.step(2)  # leg 0 by +0.5, clipped at 1
+    assert np.allclose(env.unwrapped.last, [1.0, 0.2, 0.2, 0.2, 0.2, 0.2])
+    env.step(1 + 12 + 2 * 5)  # the second step size (0.1), leg 5 down
+    obs, *_ = env.step(0)
+    assert np.allclose(env.unwrapped.last, [1.0, 0.2, 0.2, 0.2, 0.2, 0.1]) and np.allclose(obs[2:], env.unwrapped.last)
+    env.reset(seed=1)
+    assert np.allclose(env.command, 0.2)
+    with pytest.raises(ValueError, match="integer in 0..24"):
+        env.step(25)
+
+
+def test_incremental_action_grid_and_its_record():
+    from course_lib.envs.wrappers.stack import build_env, wrapper_stack
+
+    grid = IncrementalAction(_Six(), steps=(0.02,))
+    assert grid.action_space.n == 3 ** 6
+    assert np.allclose(grid.menu[0], 0) and np.allclose(grid.menu[-1], 0.02)  # hold first; every leg moves at once
+    with pytest.raises(ValueError, match="max_actions"):
+        IncrementalAction(_Six(), steps=(0.02, 0.2))
+    with pytest.raises(ValueError, match="positive"):
+        IncrementalAction(_Six(), steps=(0.0,))
+    env = IncrementalAction(gym.make("course_lib/Stewart-v0"), steps=(0.05, 0.005), mode="axes", initial=0.2)
+    stack = wrapper_stack(env)
+    assert stack[-1]["name"] == "IncrementalAction" and stack[-1]["interface"] is True
+    again = build_env("course_lib/Stewart-v0", {}, stack[-1:])  # rebuilt from its class name and recorded args
+    assert again.action_space == env.action_space and again.observation_space == env.observation_space
+    assert np.allclose(again.menu, env.menu)

@@ -1,6 +1,7 @@
 """Wrappers that change how an agent meets a robot, one idea each, one module per theme.
 
-- :mod:`.actions`: ``DiscretizeAction`` (a continuous robot for a discrete agent), ``ActionLowPass``
+- :mod:`.actions`: ``DiscretizeAction`` (a continuous robot for a discrete agent, absolute levels),
+  ``IncrementalAction`` (the same, by per-leg increments of a held command), ``ActionLowPass``
   (smooth motors), ``ActionRatePenalty`` (a penalty on the change of action), ``ActionDelay``
   (the command arrives 1..k steps late).
 - :mod:`.observation`: ``ObservationNoise`` (sensor noise), ``PreviousAction`` (a one-step memory),
@@ -31,7 +32,8 @@ controllers or the experiments: the envs are the bottom layer.
 """
 from __future__ import annotations
 
-from course_lib.envs.wrappers.actions import ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction
+from course_lib.envs.wrappers.actions import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction,
+                                              IncrementalAction)
 from course_lib.envs.wrappers.curriculum import (Curriculum, ProgressCurriculum, ProgressFollower, env_chain,
                                                  find_curricula, find_progress_follower)
 from course_lib.envs.wrappers.observation import (ObservationNoise, ObservationNormalization, PreviousAction,
@@ -68,7 +70,7 @@ def __dir__():
 __all__ = [
     "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "Curriculum",
     "CurriculumStage", "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock",
-    "ObservationNoise", "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "ProgressFollower",
+    "IncrementalAction",     "ObservationNoise", "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum", "ProgressFollower",
     "RandomPushes", "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer", "ScaleReward",
     "TrajectoryCurriculum", "domain_randomized", "env_chain", "find_curricula", "find_progress_follower",
     "stewart_near_limits", "stewart_safety_layer",

@@ -1,6 +1,7 @@
 """Wrappers on the commands: a discrete menu for a continuous robot, smoothing, a rate penalty, a delay.
 
 - ``DiscretizeAction``: a continuous robot for a discrete agent (DQN), as a fixed menu of actions.
+- ``IncrementalAction``: the same by increments of a held command (precision set by the step).
 - ``ActionLowPass``: a first-order low-pass filter on the commands (smooth motors).
 - ``ActionRatePenalty``: a reward penalty on the change of action per step.
 - ``ActionDelay``: the command reaches the actuators 1..k steps late, as over a real bus.
@@ -16,6 +17,17 @@ from gymnasium import spaces
 from gymnasium.utils import RecordConstructorArgs
 
 from course_lib.envs.wrappers._checks import check_box
+
+
+def menu_index(action, size: int, what: str) -> int:
+    """``action`` as an index into a menu of ``size`` entries, or a ValueError saying what was wrong."""
+    try:
+        index = int(action)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} action must be an integer index, got {action!r}") from None
+    if not 0 <= index < size or index != action:
+        raise ValueError(f"{what} action must be an integer in 0..{size - 1}, got {action!r}")
+    return index
 
 
 class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
@@ -61,13 +73,7 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
         self.action_space = spaces.Discrete(len(self.menu))
 
     def action(self, action):
-        try:
-            index = int(action)
-        except (TypeError, ValueError):
-            raise ValueError(f"discretised action must be an integer index, got {action!r}") from None
-        if not 0 <= index < len(self.menu) or index != action:
-            raise ValueError(f"discretised action must be an integer in 0..{len(self.menu) - 1}, got {action!r}")
-        return self.menu[index]
+        return self.menu[menu_index(action, len(self.menu), "discretised")]
 
 
 class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
@@ -153,3 +159,81 @@ class ActionDelay(gym.Wrapper, RecordConstructorArgs):
     def step(self, action):
         self._queue.append(action)
         return self.env.step(self._queue.popleft())
+
+
+class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
+    """A discrete agent that nudges a held command: action ``i`` *adds* ``menu[i]`` to the command
+    the robot keeps receiving, and the observation gets that command appended.
+
+    ``DiscretizeAction`` offers a few absolute levels (-1, 0, +1 per leg on the Stewart platform:
+    bang-bang force control, which cannot hold the platform still between the levels). Here
+    the levels are per-leg *increments*: with a step of 0.02 every command of the box is
+    reachable to within 0.01, so the precision is set by the step, not by the size of the menu.
+    The price is time: a command moves at most ``max(steps)`` per step, so the step sizes
+    trade precision against how fast the command can follow.
+
+    - ``mode="grid"``: every leg moves at once, each by ``-s``, 0 or ``+s`` for each ``s`` in
+      ``steps`` (``(1 + 2 len(steps)) ** dims`` actions; 729 for 6 legs and one step size).
+    - ``mode="axes"``: hold (action 0), or one leg at a time by ``-s`` or ``+s``, in the order
+      leg 0 ``-s``, leg 0 ``+s``, leg 1 ``-s``, ... for each ``s`` in ``steps``
+      (``1 + 2 dims len(steps)`` actions).
+
+    The command starts each episode at ``initial`` (default: the centre of the box) and is
+    clipped to the action bounds. The observation is ``[obs, command]``: the held command is
+    part of the state, so the agent needs to see it.
+    """
+
+    def __init__(self, env, steps=(0.02,), mode: str = "grid", initial=None, max_actions: int = 4096):
+        steps = tuple(float(s) for s in np.atleast_1d(steps))
+        RecordConstructorArgs.__init__(self, steps=steps, mode=mode, initial=initial, max_actions=max_actions)
+        super().__init__(env)
+        check_box(env, "IncrementalAction")
+        obs_space, act_space = env.observation_space, env.action_space
+        if not isinstance(obs_space, spaces.Box) or len(obs_space.shape) != 1:
+            raise ValueError(f"IncrementalAction needs a flat Box observation, got {obs_space}")
+        if not steps or min(steps) <= 0:
+            raise ValueError(f"steps must be positive increments, got {steps}")
+        self.low, self.high = act_space.low.astype(np.float64), act_space.high.astype(np.float64)
+        if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
+            raise ValueError("IncrementalAction needs a bounded action space")
+        dims = self.low.shape[0]
+        nonzero = [sign * s for s in steps for sign in (-1.0, 1.0)]
+        if mode == "grid":
+            count = (1 + len(nonzero)) ** dims
+            if count > max_actions:
+                raise ValueError(f"a grid of {1 + len(nonzero)} increments over {dims} dimensions is {count} actions "
+                                 f"(more than max_actions={max_actions}); use mode='axes' or fewer step sizes")
+            menu = np.array(list(itertools.product([0.0, *nonzero], repeat=dims)))
+        elif mode == "axes":
+            rows = [np.zeros(dims)]
+            for s in steps:
+                for d in range(dims):
+                    for sign in (-1.0, 1.0):
+                        row = np.zeros(dims)
+                        row[d] = sign * s
+                        rows.append(row)
+            menu = np.array(rows)
+        else:
+            raise ValueError(f"mode must be 'grid' or 'axes', got {mode!r}")
+        start = (self.low + self.high) / 2 if initial is None else np.broadcast_to(np.asarray(initial, float), (dims,))
+        self.initial = np.clip(start, self.low, self.high)
+        self.menu = menu
+        self.command = self.initial.copy()
+        self.action_space = spaces.Discrete(len(menu))
+        self.observation_space = spaces.Box(np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
+                                            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
+                                            dtype=np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.command = self.initial.copy()
+        return self._join(obs), info
+
+    def step(self, action):
+        index = menu_index(action, len(self.menu), "incremental")
+        self.command = np.clip(self.command + self.menu[index], self.low, self.high)
+        obs, reward, terminated, truncated, info = self.env.step(self.command.astype(self.env.action_space.dtype))
+        return self._join(obs), reward, terminated, truncated, info
+
+    def _join(self, obs):
+        return np.concatenate([np.asarray(obs, np.float32), self.command.astype(np.float32)])
