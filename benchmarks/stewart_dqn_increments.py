@@ -4,8 +4,8 @@ The course's DQN row (``stewart_dqn``) sees the platform through ``DiscretizeAct
 mode="axes")``: 13 absolute force levels, one leg at a time at -F_max, 0 or +F_max. No menu
 entry holds the platform up (that takes about 0.2 F_max per leg), so it drops the platform in
 every episode. Here the only change is the discretisation: ``IncrementalAction`` with
-``mode="axes"``, steps of 0.05 and 0.005 (25 actions: hold, or one leg nudged by one of
-four increments), the held command starting at 0.2 F_max (near what holds the platform
+``mode="axes"``, steps of 0.1 and 0.01 (``--increments``; 25 actions: hold, or one leg nudged
+by one of four increments), the held command starting at 0.2 F_max (near what holds the platform
 up) and appended to the observation. Same DQN settings, same reward (``PrecisionReward``).
 
 Measured, on the same 20 held-out circle episodes (seeds 1000..), deterministic policy:
@@ -16,7 +16,7 @@ Measured, on the same 20 held-out circle episodes (seeds 1000..), deterministic 
 - the menu's ceiling: IK+PD followed through the same menu (each step, the increment that
   brings the held command closest to IK+PD's), i.e. the precision the discretisation allows.
 
-    python benchmarks/stewart_dqn_increments.py --steps 120000   # -> benchmarks/results/stewart_dqn_increments.json
+    python benchmarks/stewart_dqn_increments.py --steps 150000   # -> benchmarks/results/stewart_dqn_increments_150k.json
 
 The run lives in ``runs/stewart_dqn_increments/``; the course's checkpoints are not touched.
 """
@@ -37,17 +37,17 @@ from course_lib.envs.wrappers import IncrementalAction, PrecisionReward
 from course_lib.evaluate import evaluate
 from course_lib.records import result_header, write_result
 
-STEPS, INITIAL = (0.05, 0.005), 0.2
+STEPS, INITIAL = (0.1, 0.01), 0.2  # the first run (60k steps) had (0.05, 0.005): its ceiling was 5.8 mm, 17/20 full
 EVAL_SEED, VALIDATION_SEED = 1000, 2000
 
 
-def increments_row(total_steps: int) -> experiments.Experiment:
+def increments_row(total_steps: int, steps=STEPS) -> experiments.Experiment:
     """The stewart_dqn row with its DiscretizeAction replaced by IncrementalAction (not registered)."""
     row = experiments.get("stewart", "dqn")
     return dataclasses.replace(
         row, task="increments", total_steps=total_steps,
-        wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=STEPS, mode="axes", initial=INITIAL)),
-        notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={STEPS}, mode='axes', "
+        wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=steps, mode="axes", initial=INITIAL)),
+        notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={steps}, mode='axes', "
               f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes'); {total_steps} steps.")
 
 
@@ -76,10 +76,12 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=120_000)
     p.add_argument("--eval-every", type=int, default=20_000)
     p.add_argument("--episodes", type=int, default=20, help="held-out circle episodes of the final test")
+    p.add_argument("--increments", type=float, nargs="+", default=list(STEPS), help="the menu's step sizes")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    exp, old = increments_row(args.steps), experiments.get("stewart", "dqn")
-    header = result_header("stewart_dqn_increments",
+    exp, old = increments_row(args.steps, tuple(args.increments)), experiments.get("stewart", "dqn")
+    name = f"stewart_dqn_increments_{args.steps // 1000}k"
+    header = result_header(name,
                            budget={"total_steps": args.steps, "eval_every": args.eval_every,
                                    "validation_episodes": 2, "test_episodes": args.episodes},
                            seeds={"train": exp.config.seed, "validation": f"{VALIDATION_SEED}..",
@@ -111,13 +113,13 @@ def main(argv=None) -> int:
                              "test": circle(load_policy(old.checkpoint, old_env), old_env, args.episodes, EVAL_SEED)}
     rows["menu_ceiling"] = {"label": "IK+PD followed through the increments menu (no learning)",
                             "test": circle(MenuFollowsIKPD(eval_env), eval_env, args.episodes, EVAL_SEED)}
-    for name, row in rows.items():
+    for label, row in rows.items():
         t = row["test"]
-        print(f"{name:15s} rms {t['rms_position_mm']:7.2f} mm  full {t['full_episodes']}/{t['episodes']}", flush=True)
+        print(f"{label:15s} rms {t['rms_position_mm']:7.2f} mm  full {t['full_episodes']}/{t['episodes']}", flush=True)
     result = {**header, "experiment": exp.name, "notes": exp.notes, "wrappers": record["wrappers"],
               "aim": "at most 5 mm RMS on the circle, every episode full length (issue 13)",
               "rows": rows, "validation_curve": curve, "wall_s": round(time.perf_counter() - start, 1)}
-    write_result("stewart_dqn_increments", result)
+    write_result(name, result)
     return 0
 
 
