@@ -16,8 +16,10 @@ from course_lib.evaluate import make_actor
 
 
 def episode_frames(policy: Any, env: gym.Env, seed: int, every: int = 5, max_frames: int = 80,
-                   deterministic: bool = True) -> tuple[list, dict]:
-    """Run one episode of ``policy`` (anything ``course_lib.evaluate`` takes); return every
+                   deterministic: bool = True, options: dict | None = None,
+                   max_steps: int | None = None) -> tuple[list, dict]:
+    """Run one episode of ``policy`` (anything ``course_lib.evaluate`` takes), reset with
+    ``options`` (e.g. a held-out map) and cut after ``max_steps`` if given; return every
     ``every``-th rendered frame (at most ``max_frames``, thinned evenly, the last one kept) and
     the final info."""
     if every < 1 or max_frames < 2:
@@ -25,11 +27,12 @@ def episode_frames(policy: Any, env: gym.Env, seed: int, every: int = 5, max_fra
     act = make_actor(policy, deterministic=deterministic)
     if hasattr(policy, "reset"):  # controllers with a memory (e.g. a PD term) start afresh
         policy.reset()
-    obs, info = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed, options=options)
     frames, t, done = [env.render()], 0, False
     while not done:
         obs, _, terminated, truncated, info = env.step(act(obs, info))
-        done, t = terminated or truncated, t + 1
+        t += 1
+        done = terminated or truncated or (max_steps is not None and t >= max_steps)
         if t % every == 0 or done:
             frames.append(env.render())
     if len(frames) > max_frames:  # keep the animation small: thin evenly, keep the last frame

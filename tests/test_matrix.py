@@ -1,0 +1,76 @@
+"""The robot x algorithm matrix: its benchmark's aims, its result file, and the pictures drawn from it."""
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import course_lib  # noqa: F401  (registers the environments)
+from course_lib.viz.animation import episode_frames
+from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix, score_grid
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "benchmarks" / "results" / "matrix.json"
+
+
+def _benchmark():
+    spec = importlib.util.spec_from_file_location("matrix_benchmark", ROOT / "benchmarks" / "matrix.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_aims_met_and_scored_both_ways():
+    aims = _benchmark().AIMS
+    assert aims["underwater"].met(0.95) and not aims["underwater"].met(0.94)
+    assert aims["stewart"].met(4.9, full_fraction=1.0) and not aims["stewart"].met(4.9, full_fraction=0.95)
+    assert not aims["stewart"].met(5.1, full_fraction=1.0)
+    assert aims["stewart"].score(2.5, full_fraction=1.0) == pytest.approx(2.0)
+    assert aims["stewart"].score(10.0, full_fraction=0.0) == 0.0  # drops the platform: no credit for its RMS
+    assert aims["humanoid_walk"].score(0.15) == pytest.approx(0.5)
+    assert aims["mobilenav"].met(None) is None and aims["mobilenav"].score(float("nan")) is None
+
+
+def test_cells_from_the_result_files_without_measuring():
+    bench = _benchmark()
+    cell = bench.cell("stewart", "dqn", episodes=None)  # the 13-action row: drops the platform
+    assert cell["met"] is False and cell["full_fraction"] == 0.0 and cell["training_seeds"] == 1
+    assert cell["reported"]["file"] == "stewart_agents.json" and cell["training_steps"] == 20_000
+    walk = bench.cell("humanoid_walk", "ppo", episodes=None)
+    assert walk["training_seeds"] == 3 and len(walk["seed_runs"]["figures"]) == 3
+    assert bench.cell("humanoid_walk", "dqn", episodes=None)["not_asked"]
+    assert "missing" in bench.cell("humanoid_stand", "ppo_sil", episodes=None)
+
+
+def test_shipped_matrix_is_complete_and_drawn():
+    result = json.loads(SHIPPED.read_text())
+    assert result["budget"]["measured"] and result["budget"]["episodes"] >= 20
+    assert set(result["cells"]) == {f"{c}/{a}" for c in result["aims"] for a in ALGOS}
+    for key, cell in result["cells"].items():
+        if "missing" not in cell:
+            assert cell["episodes"] == result["budget"]["episodes"], key
+            assert cell["met"] == (cell["score"] >= 1.0 and (cell["full_fraction"] in (None, 1.0))), key
+    grid = score_grid(result)
+    assert grid.shape == (5, 5) and np.isnan(grid).sum() == sum("missing" in c for c in result["cells"].values())
+    rows = matrix_rows(result)
+    assert len(rows) == 25 and {r["met"] for r in rows} <= {"yes", "no", "-"}
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = plot_matrix(result)
+    assert len(fig.axes[0].texts) == 25
+
+
+def test_episode_frames_takes_reset_options_and_a_step_limit():
+    env = gym.make("course_lib/MobileNav-v0", render_mode="rgb_array")
+    frames, info = episode_frames(lambda obs: np.zeros(2, np.float32), env, seed=3,
+                                  options={"map_set": "test", "map_index": 7}, every=1, max_steps=5)
+    assert len(frames) == 6  # the first frame, then one per step until the limit
+    env.reset(seed=3, options={"map_set": "test", "map_index": 7})
+    assert np.array_equal(frames[0], env.render())
+    env.reset(seed=3)
+    assert not np.array_equal(frames[0], env.render())  # a training map, not the held-out one
