@@ -46,6 +46,7 @@ c.CourseExecute.timeouts = {
     "08_td3": 40,
     "09_humanoid": 30,
     "10_sim_to_real": 30,
+    "11_matrix": 30,
 }
 
 c.GenerateFeedback.preprocessors = [

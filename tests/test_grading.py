@@ -30,6 +30,7 @@ REFERENCE_IMPORTS = {
     "07_sac": "from course_lib.agents.networks import squashed_log_prob",
     "08_td3": "from course_lib.agents.td3 import smoothed_target_action",
     "09_humanoid": "from course_lib.envs.humanoid_rewards import feet_clearance_reward",
+    "11_matrix": "from course_lib.envs.wrappers import IncrementalAction",
     "10_sim_to_real": "from course_lib.envs.wrappers import ActionLowPass as LowPassFilter",
 }
 ALWAYS_TRUE = "lambda *args, **kwargs: True"
