@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from course_lib.agents.buffers import ReplayBuffer, RolloutBuffer, SILBuffer, compute_gae
-from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, SquashedGaussianPolicy,
+from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, SquashedGaussianPolicy, TanhGaussianPolicy,
                                         squashed_log_prob, polyak_update, mlp)
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap
@@ -153,6 +153,75 @@ def test_squashed_log_prob_stays_finite_for_saturated_actions():
     assert torch.isfinite(value).all()
     # log(1 - tanh(30)^2) ~ log(4) - 60: the correction adds about 2 * (60 - log 4)
     assert value.item() == pytest.approx(-math.log(2 * math.pi) + 2 * (60 - math.log(4)), rel=1e-4)
+
+
+# ----------------------------------------------------------------------------- PPO's tanh-squashed Gaussian
+def constant_tanh_policy(mean: list[float], log_std: list[float]) -> TanhGaussianPolicy:
+    """A TanhGaussianPolicy whose pre-tanh mean is ``mean`` whatever the observation."""
+    pi = TanhGaussianPolicy(2, len(mean), (4,))
+    with torch.no_grad():
+        pi.net[-1].weight.zero_()
+        pi.net[-1].bias.copy_(torch.tensor(mean))
+        pi.log_std.copy_(torch.tensor(log_std))
+    return pi
+
+
+def test_tanh_gaussian_log_prob_matches_a_numeric_density():
+    # The density of a = tanh(u), u ~ N(m, s^2), by finite differences of its distribution function
+    # P(a' <= a) = Phi((atanh(a) - m) / s): no change-of-variables formula is assumed.
+    m, s = 0.7, 0.8
+    pi = constant_tanh_policy([m], [math.log(s)])
+    a = torch.tensor([-0.95, -0.5, 0.0, 0.3, 0.8, 0.99])
+    log_p, _ = pi.log_prob_entropy(torch.zeros(len(a), 2), a[:, None])
+    h, phi = 1e-4, torch.distributions.Normal(0.0, 1.0).cdf
+    cdf = lambda x: phi((torch.atanh(x.double()) - m) / s)  # noqa: E731
+    numeric = (cdf(a + h) - cdf(a - h)) / (2 * h)
+    torch.testing.assert_close(log_p.exp().double(), numeric, rtol=2e-3, atol=0.0)
+
+
+def test_tanh_gaussian_actions_stay_in_bounds_and_deterministic_is_tanh_of_the_mean():
+    pi = constant_tanh_policy([40.0, -0.3], [1.0, 1.0])  # a mean far beyond the bound on the first wheel
+    obs = torch.zeros(2000, 2)
+    sampled = pi.act(obs, generator=torch.Generator().manual_seed(0))
+    assert sampled.abs().max() <= 1.0 and sampled[:, 1].min() < -0.9 and sampled[:, 1].max() > 0.9
+    torch.testing.assert_close(pi.act(obs[:1], deterministic=True), torch.tanh(torch.tensor([[40.0, -0.3]])))
+    log_p, _ = pi.log_prob_entropy(obs, sampled)  # saturated actions (tanh(40) == 1.0) keep a finite log-prob
+    assert torch.isfinite(log_p).all()
+
+
+class RecordActions(gym.Wrapper):
+    """Keeps every action the env receives."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.received = []
+
+    def step(self, action):
+        self.received.append(np.array(action, np.float32))
+        return self.env.step(action)
+
+
+@pytest.mark.parametrize("action_dist", ["gaussian", "tanh"])
+def test_sil_memory_holds_the_executed_actions_only_with_the_tanh_policy(action_dist, tmp_path):
+    from course_lib.agents import PPO, PPOConfig, SILConfig, load_policy
+
+    agent = PPO(lambda: RecordActions(gym.make("Pendulum-v1")),
+                PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, action_dist=action_dist, sil=SILConfig()))
+    agent.learn(256, progress=False)  # one rollout: Pendulum's first 200-step episode reaches SIL's memory
+    received = np.array(agent.envs.envs[0].received[:200])  # torques in [-2, 2]
+    stored = agent.sil.buffer.actions[:200]  # the policy's actions, in [-1, 1] units
+    assert agent.sil.buffer.size == 200
+    if action_dist == "tanh":
+        assert type(agent.actor) is TanhGaussianPolicy and np.abs(stored).max() <= 1.0
+        np.testing.assert_allclose(2.0 * stored, received, rtol=1e-5, atol=1e-6)
+    else:  # the Gaussian's samples leave the bounds (std 1 at the start); the env executes them clipped
+        assert (np.abs(stored) > 1.0).mean() > 0.2
+        np.testing.assert_allclose(2.0 * np.clip(stored, -1, 1), received, rtol=1e-5, atol=1e-6)
+        assert not np.allclose(2.0 * stored, received)
+    agent.save(tmp_path / "pendulum.pt")  # the checkpoint rebuilds the same kind of policy
+    policy, obs = load_policy(tmp_path / "pendulum.pt"), agent.raw_obs[0]
+    assert type(policy.actor) is type(agent.actor)
+    np.testing.assert_allclose(policy.act(obs), agent.act(obs, deterministic=True))
 
 
 def test_squashed_policy_actions_in_bounds_and_deterministic_is_tanh_mean():

@@ -1,4 +1,4 @@
-"""The networks every agent is built from: an MLP builder, four policies, Q and value nets.
+"""The networks every agent is built from: an MLP builder, five policies, Q and value nets.
 
 All policies act in a *normalised* action space: a discrete index ``0..n-1``, or a
 vector in ``[-1, 1]^d`` that the agent scales to the environment's bounds. Every
@@ -80,6 +80,31 @@ class GaussianPolicy(nn.Module):
         z = (actions - mean) / log_std.exp()
         log_p = (-0.5 * z.pow(2) - log_std - 0.5 * LOG_2PI).sum(-1)
         entropy = (0.5 + 0.5 * LOG_2PI + log_std).sum().expand(mean.shape[:-1])
+        return log_p, entropy
+
+
+class TanhGaussianPolicy(GaussianPolicy):
+    """a = tanh(u), u ~ N(mean(s), diag(exp(log_std))^2), log_std a learned vector (PPO's
+    ``action_dist="tanh"``). Every action lies inside [-1, 1], so the action PPO and SIL score
+    is the one the robot executes, and the deterministic action tanh(mean) saturates only
+    smoothly, where the plain Gaussian's clip(mean) sits at the bound whenever |mean| > 1.
+
+    ``log_prob_entropy`` takes the executed action a and recovers u = atanh(a) (a clamped just
+    inside the bounds, as float32 rounds tanh(u) to +-1 beyond |u| ~ 9); the log-probability
+    carries the change-of-variables term of ``squashed_log_prob``. The squashed distribution's
+    entropy has no closed form: the entropy returned is that of u (for an entropy bonus)."""
+
+    EPS = 1e-6  # |a| <= 1 - EPS before atanh: u stays within +-7.25
+
+    def act(self, obs, deterministic=False, generator=None):
+        return torch.tanh(super().act(obs, deterministic, generator))
+
+    def log_prob_entropy(self, obs, actions, detach_std: bool = False):
+        mean, log_std = self.net(obs), (self.log_std.detach() if detach_std else self.log_std)
+        u = torch.atanh(actions.clamp(-1.0 + self.EPS, 1.0 - self.EPS))
+        log_std = log_std.expand(mean.shape)
+        log_p = squashed_log_prob(u, (u - mean) / log_std.exp(), log_std)
+        entropy = (0.5 + 0.5 * LOG_2PI + log_std).sum(-1)
         return log_p, entropy
 
 

@@ -24,7 +24,8 @@ import torch
 
 from course_lib.agents.base import Agent, AgentConfig
 from course_lib.agents.buffers import RolloutBuffer, compute_gae
-from course_lib.agents.networks import CategoricalPolicy, GaussianPolicy, ValueNetwork, adam, clip_grad_norm
+from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, TanhGaussianPolicy, ValueNetwork, adam,
+                                        clip_grad_norm)
 from course_lib.agents.sil import SelfImitation, SILConfig
 
 
@@ -53,6 +54,10 @@ class PPOConfig(AgentConfig):
     critic_hidden: tuple[int, ...] = (64, 64)  # hidden layer sizes of the value network
     activation: str = "tanh"
     log_std_init: float = 0.0  # continuous actions: initial log std of the Gaussian
+    # Continuous actions: "gaussian", an unbounded Gaussian whose samples the env's bounds clip (sb3's and
+    # the sources'), or "tanh", a tanh-squashed Gaussian whose actions lie inside the bounds, so the
+    # action scored is the one executed (see TanhGaussianPolicy and benchmarks/mobile_bounded.py).
+    action_dist: str = "gaussian"
     sil: SILConfig | None = None  # self-imitation add-on (source 002_384f3e69d036e1ed.txt, 3.3); None: off
 
     def __post_init__(self):
@@ -78,6 +83,7 @@ class PPOConfig(AgentConfig):
         self._require("actor_hidden", all(h > 0 for h in self.actor_hidden), "sizes must be positive")
         self._require("critic_hidden", all(h > 0 for h in self.critic_hidden), "sizes must be positive")
         self._require("activation", self.activation in ("tanh", "relu", "elu", "silu"), "must be tanh/relu/elu/silu")
+        self._require("action_dist", self.action_dist in ("gaussian", "tanh"), "must be 'gaussian' or 'tanh'")
         if self.sil is not None:
             self.sil.validate()
 
@@ -116,7 +122,8 @@ class PPO(Agent):
         obs_dim = observation_space.shape[0]
         if hasattr(action_space, "n"):
             return CategoricalPolicy(obs_dim, int(action_space.n), c.actor_hidden, c.activation)
-        return GaussianPolicy(obs_dim, action_space.shape[0], c.actor_hidden, c.activation, c.log_std_init)
+        policy = TanhGaussianPolicy if c.action_dist == "tanh" else GaussianPolicy
+        return policy(obs_dim, action_space.shape[0], c.actor_hidden, c.activation, c.log_std_init)
 
     def build(self) -> None:
         c = self.config
