@@ -1,0 +1,234 @@
+"""Mobile robot: PPO and PPO+SIL with a bounded action distribution, over seeds (issue 14).
+
+The registered rows (``course_lib/experiments/mobile.py``) use an unbounded Gaussian whose
+actions the env clips; on the held-out maps the shipped policies' means lie outside the bounds
+on 61-89% of steps (``mobile_action_bounds.json``), so PPO's ratios and SIL's imitated actions
+are those of actions never executed. Each variant here changes one thing in a registered row:
+
+- ``ppo_tanh`` / ``ppo_sil_tanh``: ``PPOConfig.action_dist="tanh"``, a tanh-squashed Gaussian
+  (the action scored is the one executed; deterministic action tanh(mean));
+- ``ppo`` / ``ppo_sil``: the rows as registered, rerun under this protocol (for the kept policy).
+
+Protocol (``benchmarks/mobile_seeds.py``'s, plus a validation set): every ``--eval-every`` steps
+the deterministic policy's success on the 100 held-out test maps (episode i on test map i), and
+on 100 validation maps (random-set maps ``VALIDATION_MAPS + i``, neither test maps nor, but for a
+negligible chance, training maps); the policy with the best validation success is kept. The
+final policy and the kept one are reported separately: the kept policy is chosen on validation
+maps, so its held-out success is not selected on the maps it is scored on. Wall-clock counts
+training only.
+
+Resumable: the results file is rewritten after every evaluation (a run in progress under
+``partial``), and the full training checkpoint every ``--eval-every`` steps, so an interrupted
+benchmark carries on where it stopped (a resumed run's envs restart their episodes)::
+
+    python benchmarks/mobile_bounded.py --variants ppo_sil_tanh ppo_tanh --seeds 0 1 2
+
+writes ``benchmarks/results/mobile_bounded.{json,png}``; policies go to ``runs/mobile_bounded/``.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import course_lib
+from course_lib import experiments
+from course_lib.agents.checkpoint import read_checkpoint
+from course_lib.experiments.mobile import test_map_options
+
+RESULTS = Path(__file__).resolve().parent / "results"
+OUT = RESULTS / "mobile_bounded.json"
+RUNS = Path("runs") / "mobile_bounded"
+VALIDATION_MAPS = 1_000_000  # validation map i is random-set map VALIDATION_MAPS + i
+SUCCESS_TARGET = 0.8
+# The mobile-robot navigation source: Table 1 (success, 100 episodes), Table 2 (5 training maps / 100 held-out
+# maps), Table 3 (aggregated environment steps to 80% success).
+SOURCE = {"PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
+          "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000}}
+VARIANTS = {  # name: (registered row, PPOConfig overrides, SILConfig overrides)
+    "ppo_tanh": ("ppo", {"action_dist": "tanh"}, {}),
+    "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}, {}),
+    "ppo": ("ppo", {}, {}),
+    "ppo_sil": ("ppo_sil", {}, {}),
+}
+
+
+def variant(name: str) -> experiments.Experiment:
+    base_name, overrides, sil_overrides = VARIANTS[name]
+    base = experiments.get("mobilenav", base_name)
+    config = dataclasses.replace(base.config, **overrides)
+    if sil_overrides:
+        config = dataclasses.replace(config, sil=dataclasses.replace(config.sil, **sil_overrides))
+    changed = {**overrides, **{f"sil.{k}": v for k, v in sil_overrides.items()}}
+    return dataclasses.replace(base, config=config, notes=base.notes + (f" Changed: {changed}." if changed else ""))
+
+
+def validation_map_options(i: int) -> dict:
+    return {"map_set": "random", "map_index": VALIDATION_MAPS + i}
+
+
+def success(policy, env, options, episodes: int, deterministic: bool = True) -> float:
+    return course_lib.evaluate(policy, env, episodes=episodes, seed=0, reset_options=options, progress=False,
+                               deterministic=deterministic).success_rate
+
+
+def load() -> dict:
+    return json.loads(OUT.read_text()) if OUT.exists() else {"runs": {}}
+
+
+def save(out: dict) -> None:
+    out.update({"benchmark": "benchmarks/mobile_bounded.py", "source": SOURCE,
+                "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                "machine": {**experiments.machine(), "torch_threads": 1,
+                            "note": "2-core machine shared with other jobs; one training process at a time"}})
+    summarise(out)
+    tmp = OUT.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(out, indent=1))
+    tmp.replace(OUT)
+
+
+def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, out: dict) -> dict:
+    exp = variant(name)
+    key = f"{name} s{seed}"
+    RUNS.mkdir(parents=True, exist_ok=True)
+    policy_file, kept_file = RUNS / f"{name}_s{seed}.pt", RUNS / f"{name}_s{seed}_kept.pt"
+    run_file = policy_file.with_name(policy_file.stem + ".run.pt")
+    partial = out.setdefault("partial", {}).get(key)
+    resume = partial is not None and run_file.exists()
+    if resume:  # keep the curve up to the checkpoint the run resumes from
+        at = read_checkpoint(run_file)["step"]
+        run = partial
+        for k in ("steps", "train_s", "test_success", "test_success_sampled", "validation_success"):
+            run[k] = [v for v, s in zip(run[k], run["steps"]) if s <= at]
+        run["resumed_at"] = run.get("resumed_at", []) + [at]
+        print(f"{key}: resuming at step {at}", flush=True)
+    else:
+        run = {"variant": name, "seed": seed, "total_steps": steps, "eval_every": eval_every,
+               "config": exp.config.to_dict(), "steps": [], "train_s": [], "test_success": [],
+               "test_success_sampled": [], "validation_success": [], "kept": None}
+    eval_env = exp.make_env()
+    clock = {"start": time.perf_counter(), "eval": 0.0, "before": run["train_s"][-1] if run["train_s"] else 0.0,
+             "next": (len(run["steps"]) + 1) * eval_every}
+
+    def evaluate_now(agent):
+        t = time.perf_counter()
+        policy = agent.policy()
+        run["steps"].append(int(agent.step))
+        run["train_s"].append(round(clock["before"] + t - clock["start"] - clock["eval"], 1))
+        run["test_success"].append(success(policy, eval_env, test_map_options, episodes))
+        run["test_success_sampled"].append(success(policy, eval_env, test_map_options, episodes // 2, False))
+        run["validation_success"].append(success(policy, eval_env, validation_map_options, episodes))
+        best = run["kept"]
+        if best is None or run["validation_success"][-1] > best["validation_success"]:
+            agent.save(kept_file)
+            run["kept"] = {"step": int(agent.step), "validation_success": run["validation_success"][-1],
+                           "test_success": run["test_success"][-1], "policy_file": str(kept_file)}
+        out["partial"][key] = run
+        save(out)
+        clock["eval"] += time.perf_counter() - t
+        print(f"  {key}: step {agent.step:>7d}  train {run['train_s'][-1]:5.0f} s  held-out {run['test_success'][-1]:.2f}"
+              f" (sampled {run['test_success_sampled'][-1]:.2f})  validation {run['validation_success'][-1]:.2f}",
+              flush=True)
+
+    def callback(agent):
+        if agent.step >= clock["next"]:
+            evaluate_now(agent)
+            clock["next"] += eval_every
+
+    agent, _ = experiments.train(exp, total_steps=steps, seed=seed, checkpoint=policy_file, checkpoint_every=eval_every,
+                                 resume=resume, callback=callback, progress=False)
+    if not run["steps"] or run["steps"][-1] != agent.step:
+        evaluate_now(agent)
+    eval_env.close()
+    experiments.export_policy(kept_file, kept_file)  # the kept policy without its optimiser state
+    run["policy_file"] = str(policy_file)
+    del out["partial"][key]
+    return run
+
+
+def first_reaching(run: dict, target: float = SUCCESS_TARGET):
+    return next((s for s, v in zip(run["steps"], run["test_success"]) if v >= target), None)
+
+
+def summarise(out: dict) -> None:
+    table = {}
+    for name in VARIANTS:
+        runs = [r for r in out["runs"].values() if r["variant"] == name]
+        if not runs:
+            continue
+        final = [r["test_success"][-1] for r in runs]
+        kept = [r["kept"]["test_success"] for r in runs]
+        table[name] = {"seeds": [r["seed"] for r in runs], "steps": runs[0]["total_steps"],
+                       "final_test_success": final, "final_mean": round(float(np.mean(final)), 3),
+                       "final_range": [min(final), max(final)],
+                       "final_sampled_success": [r["test_success_sampled"][-1] for r in runs],
+                       "kept_test_success": kept, "kept_mean": round(float(np.mean(kept)), 3),
+                       "kept_step": [r["kept"]["step"] for r in runs],
+                       "peak_test_success": [max(r["test_success"]) for r in runs],
+                       "steps_to_80": [first_reaching(r) for r in runs],
+                       "train_s": [r["train_s"][-1] for r in runs]}
+    out["table"] = table
+
+
+def plot(out: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for i, name in enumerate(VARIANTS):
+        runs = [r for r in out["runs"].values() if r["variant"] == name]
+        if not runs:
+            continue
+        n = min(len(r["steps"]) for r in runs)
+        for r in runs:
+            ax.plot(r["steps"], r["test_success"], color=f"C{i}", lw=0.7, alpha=0.4)
+        mean = np.mean([r["test_success"][:n] for r in runs], 0)
+        ax.plot(runs[0]["steps"][:n], mean, "o-", color=f"C{i}", label=f"{name} (mean of {len(runs)} seeds)")
+    ax.axhline(SOURCE["PPO+SIL"]["test_maps"], color="C2", ls=":", lw=1, label="source PPO+SIL, held-out maps")
+    ax.axhline(SOURCE["PPO"]["test_maps"], color="gray", ls=":", lw=1, label="source PPO, held-out maps")
+    ax.set(xlabel="environment steps", ylabel="success on 100 held-out maps", ylim=(0, 1.02),
+           title="Bounded (tanh) vs clipped Gaussian actions; thin lines: seeds")
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(OUT.with_suffix(".png"), dpi=100)
+    plt.close(fig)
+
+
+def main():
+    global OUT
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--variants", nargs="+", default=["ppo_sil_tanh", "ppo_tanh"], choices=list(VARIANTS))
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--steps", type=int, default=800_000)
+    parser.add_argument("--eval-every", type=int, default=100_000)
+    parser.add_argument("--eval-episodes", type=int, default=100)
+    parser.add_argument("--out", type=Path, default=OUT, help="results file (a smoke test writes elsewhere)")
+    args = parser.parse_args()
+    OUT = args.out
+    torch.set_num_threads(1)
+    out = load()
+    for seed in args.seeds:  # seeds outermost: an interrupted benchmark has every variant at the same seeds
+        for name in args.variants:
+            key = f"{name} s{seed}"
+            if key in out["runs"] and out["runs"][key]["total_steps"] == args.steps:
+                print(f"{key}: done already (final {out['runs'][key]['test_success'][-1]:.2f})")
+                continue
+            print(f"{key}: training {args.steps} steps", flush=True)
+            out["runs"][key] = run_one(name, seed, args.steps, args.eval_every, args.eval_episodes, out)
+            save(out)
+            plot(out)
+    for name, t in out.get("table", {}).items():
+        print(f"{name:14s} seeds {t['seeds']}: final {t['final_test_success']} (mean {t['final_mean']}), "
+              f"kept {t['kept_test_success']}, steps to 80% {t['steps_to_80']}")
+
+
+if __name__ == "__main__":
+    main()
