@@ -89,6 +89,48 @@ def test_sil_keeps_only_positive_advantages():
     assert positive.item() == pytest.approx(0.5 * (9 + 0 + 2500) / 3)
 
 
+def test_sil_losses_weigh_each_sample():
+    log_prob, values = torch.tensor([-1.0, -2.0]), torch.tensor([0.0, 0.0])
+    returns, weights = torch.tensor([2.0, 4.0]), torch.tensor([0.5, 1.0])
+    policy_loss, value_loss = sil_losses(log_prob, values, returns, 10.0, 50.0, weights=weights)
+    assert policy_loss.item() == pytest.approx(-(0.5 * 2 * -1.0 + 1.0 * 4 * -2.0) / 2)
+    assert value_loss.item() == pytest.approx(0.5 * (0.5 * 4 + 16) / 2)
+
+
+def test_sil_prioritised_replay_draws_by_priority_with_importance_weights():
+    buf = SILBuffer(100, 0.0, (1,), (), np.int64)
+    buf.add_rollout(np.arange(4, dtype=np.float32).reshape(4, 1, 1), np.zeros((4, 1), np.int64), col([1, 2, 3, 4]),
+                    col([1, 1, 1, 1]))  # four one-step episodes
+    buf.update_priorities(np.arange(4), [1.0, 1.0, 1.0, 7.0])
+    _, _, _, weights, idx = buf.sample(20_000, np.random.default_rng(0), alpha=1.0, beta=0.5)
+    np.testing.assert_allclose(np.bincount(idx, minlength=4) / len(idx), [0.1, 0.1, 0.1, 0.7], atol=0.01)
+    # w_i = (N P(i))^-beta / max_j (N P(j))^-beta: 1 for the rarely drawn steps, (0.1 / 0.7)^0.5 for the frequent one
+    np.testing.assert_allclose(weights[idx == 3], (0.1 / 0.7) ** 0.5, rtol=1e-6)
+    np.testing.assert_allclose(weights[idx != 3], 1.0, rtol=1e-6)
+    # a new step gets the largest priority so far; uniform sampling (alpha 0) weighs every step 1
+    buf.add_rollout(np.zeros((1, 1, 1), np.float32), np.zeros((1, 1), np.int64), col([0]), col([1]))
+    assert buf.priority[4] == 7.0
+    _, _, _, weights, _ = buf.sample(8, np.random.default_rng(0))
+    assert (weights.numpy() == 1.0).all()
+    again = SILBuffer(100, 0.0, (1,), (), np.int64)
+    again.load_state_dict(buf.state_dict())  # priorities survive a checkpoint
+    np.testing.assert_array_equal(again.priority[:5], buf.priority[:5])
+
+
+def test_sil_oh2018_preset_updates_priorities_and_scales_the_loss():
+    from course_lib.agents import PPO, PPOConfig, SILConfig
+
+    config = SILConfig.oh2018(min_size=100)
+    assert (config.priority_alpha, config.value_coef, config.loss_weight, config.positive_value_only) == (0.6, 0.01,
+                                                                                                       0.1, True)
+    with pytest.raises(ValueError, match="loss_weight"):
+        SILConfig(loss_weight=-1.0).validate()
+    agent = PPO("Pendulum-v1", PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, sil=config))
+    agent.learn(256, progress=False)  # one rollout, then 10 prioritised SIL updates on its 200-step episode
+    assert agent.sil.buffer.size == 200 and len(agent.log.losses["sil/p"]["value"]) == 1
+    assert not np.allclose(agent.sil.buffer.priority[:200], 1.0)  # priorities now hold sampled steps' (R - V)+
+
+
 def test_mean_only_imitation_leaves_the_std_alone():
     from course_lib.agents.networks import GaussianPolicy
 

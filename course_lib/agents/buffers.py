@@ -126,6 +126,10 @@ class SILBuffer:
         self.obs = np.zeros((capacity, *obs_shape), np.float32)
         self.actions = np.zeros((capacity, *action_shape), action_dtype)
         self.returns = np.zeros(capacity, np.float32)
+        # Prioritised replay (Oh et al., 2018; used by ``sample`` when alpha > 0): a step's priority is its
+        # last clipped advantage (R - V)+; a new step gets the largest priority seen, so it is sampled soon.
+        self.priority = np.ones(capacity, np.float64)
+        self.max_priority = 1.0
         self.capacity, self.gamma, self.pos, self.size = capacity, gamma, 0, 0
         self.pending: dict[int, list] = {}
 
@@ -151,22 +155,40 @@ class SILBuffer:
             returns[t] = running
         idx = (self.pos + np.arange(len(rewards))) % self.capacity
         self.obs[idx], self.actions[idx], self.returns[idx] = obs, actions, returns
+        self.priority[idx] = self.max_priority
         self.pos = int((self.pos + len(rewards)) % self.capacity)
         self.size = min(self.size + len(rewards), self.capacity)
 
-    def sample(self, batch_size: int, rng: np.random.Generator):
-        idx = rng.integers(0, self.size, batch_size)
+    def sample(self, batch_size: int, rng: np.random.Generator, alpha: float = 0.0, beta: float = 0.0):
+        """A batch (obs, actions, returns, importance weights, indices). ``alpha`` = 0: uniform (weights 1);
+        ``alpha`` > 0: step i drawn with probability P(i) ~ priority_i^alpha, and weighted by
+        (size * P(i))^-beta / max_j (size * P(j))^-beta, which undoes the bias of that choice in part."""
+        if alpha == 0.0:
+            idx, weights = rng.integers(0, self.size, batch_size), np.ones(batch_size, np.float32)
+        else:
+            p = self.priority[:self.size] ** alpha
+            p /= p.sum()
+            idx = rng.choice(self.size, batch_size, p=p)
+            weights = ((self.size * p[idx]) ** -beta / (self.size * p.min()) ** -beta).astype(np.float32)
         return (torch.from_numpy(self.obs[idx]), torch.from_numpy(self.actions[idx]),
-                torch.from_numpy(self.returns[idx]))
+                torch.from_numpy(self.returns[idx]), torch.from_numpy(weights), idx)
+
+    def update_priorities(self, idx: np.ndarray, priorities: np.ndarray) -> None:
+        priorities = np.maximum(np.asarray(priorities, np.float64), 1e-6)
+        self.priority[idx] = priorities
+        self.max_priority = max(self.max_priority, float(priorities.max()))
 
     def state_dict(self) -> dict:
         n = self.size
         return {"pos": self.pos, "size": n, "obs": torch.from_numpy(self.obs[:n].copy()),
                 "actions": torch.from_numpy(self.actions[:n].copy()),
-                "returns": torch.from_numpy(self.returns[:n].copy())}
+                "returns": torch.from_numpy(self.returns[:n].copy()),
+                "priority": torch.from_numpy(self.priority[:n].copy()), "max_priority": self.max_priority}
 
     def load_state_dict(self, state: dict) -> None:
         n = state["size"]
         self.obs[:n], self.actions[:n] = state["obs"].numpy(), state["actions"].numpy()
         self.returns[:n] = state["returns"].numpy()
+        if "priority" in state:  # memories saved before prioritised replay existed keep priority 1
+            self.priority[:n], self.max_priority = state["priority"].numpy(), state["max_priority"]
         self.pos, self.size = state["pos"], n

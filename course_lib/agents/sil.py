@@ -16,14 +16,16 @@ PPO's own data collection and clipped updates are unchanged. The memory keeps ra
 normalises them when it samples (with ``normalize_obs`` on, the statistics move on while old steps
 stay in memory). Use it with ``PPO(env, PPOConfig(sil=SILConfig()))``.
 
-Two options beyond the source, both off by default, for the instability that chapter 06
+Options beyond the source, all off by default, for the instability that chapter 06
 diagnoses (SIL imitates old, noisy actions, which widens the policy):
 
 - ``imitate_std=False``: the imitation loss moves the mean only; the action spread stays PPO's;
 - ``weight_schedule="linear"``: the SIL loss weight falls from 1 to 0 over training, so SIL
   speeds up the start and plain PPO finishes;
 - ``successful_only=True``: the memory keeps only episodes that reached the goal, so the
-  early steps of an episode that ended in a crash are never imitated, however well they paid.
+  early steps of an episode that ended in a crash are never imitated, however well they paid;
+- ``SILConfig.oh2018()``: SIL as its paper's PPO code gives it: prioritised replay by (R - V)+,
+  importance weights, a one-sided value loss of weight 0.01, the SIL loss x0.1.
 """
 from __future__ import annotations
 
@@ -59,6 +61,22 @@ class SILConfig:
     weight_schedule: str = "constant"
     # True: remember only episodes that reached the goal (info["is_success"] or info["success"]).
     successful_only: bool = False
+    # Prioritised replay (Oh et al., 2018): sample steps in proportion to (R - V)+ ^ priority_alpha, weighted by
+    # importance weights of exponent priority_beta. 0: uniform sampling, the source's.
+    priority_alpha: float = 0.0
+    priority_beta: float = 0.1
+    # The SIL loss is multiplied by this (Oh et al.'s PPO+SIL code: 0.1; the source: 1).
+    loss_weight: float = 1.0
+
+    @classmethod
+    def oh2018(cls, **overrides) -> "SILConfig":
+        """Self-imitation as Oh, Guo, Singh and Lee (ICML 2018) give it for PPO (their ppo2_sil code for
+        MuJoCo): prioritised replay (alpha 0.6, beta 0.1), a one-sided value loss of weight 0.01, batch 512, a
+        5e4-step memory, 10 updates per rollout, the SIL loss x0.1. Their advantage clip (1) is in units of
+        their normalised reward; this course's SIL sees the env's reward, so the source's clip (10) stays."""
+        base = dict(priority_alpha=0.6, priority_beta=0.1, value_coef=0.01, positive_value_only=True, batch_size=512,
+                    capacity=50_000, updates_per_rollout=10, loss_weight=0.1)
+        return cls(**{**base, **overrides})
 
     def validate(self) -> None:
         for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
@@ -72,23 +90,26 @@ class SILConfig:
         if self.weight_schedule not in ("constant", "linear"):
             raise ValueError(f"SILConfig.weight_schedule = {self.weight_schedule!r} is invalid: use 'constant' or "
                              "'linear'")
-        if self.value_coef < 0:
-            raise ValueError(f"SILConfig.value_coef = {self.value_coef!r} is invalid: it must be >= 0")
+        for name in ("value_coef", "priority_alpha", "priority_beta", "loss_weight"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"SILConfig.{name} = {getattr(self, name)!r} is invalid: it must be >= 0")
 
 
 def sil_losses(log_prob, values, returns, advantage_clip: float, return_clip: float,
-               positive_value_only: bool = False):
+               positive_value_only: bool = False, weights=None):
     """The two SIL losses of a batch. Only positive advantages count: an action that did
     worse than expected (R < V) gets zero weight. The weight is a constant (no gradient
     flows through V into the policy loss). ``positive_value_only``: the value loss too counts
-    only R > V (Oh et al., 2018), instead of the source's two-sided fit."""
+    only R > V (Oh et al., 2018), instead of the source's two-sided fit. ``weights``: per-sample
+    importance weights (prioritised replay); None: all 1."""
+    weights = torch.ones_like(returns) if weights is None else weights
     advantage = (returns - values).detach().clamp(0.0, advantage_clip)
-    policy_loss = -(advantage * log_prob).mean()
+    policy_loss = -(weights * advantage * log_prob).mean()
     target = returns.clamp(-return_clip, return_clip)
     error = target - values
     if positive_value_only:
         error = error.clamp(min=0.0)
-    value_loss = 0.5 * error.pow(2).mean()
+    value_loss = 0.5 * (weights * error.pow(2)).mean()
     return policy_loss, value_loss
 
 
@@ -115,19 +136,24 @@ class SelfImitation:
         if self.buffer.size < c.min_size:
             return
         weight = 1.0 if c.weight_schedule == "constant" else max(0.0, 1.0 - agent.step / max(1, agent.total_steps))
+        weight *= c.loss_weight
         if weight == 0.0:
             return
         optimizer = agent.optimizers["main"]
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):
-            obs, actions, returns = self.buffer.sample(c.batch_size, agent.rng)
+            obs, actions, returns, weights, idx = self.buffer.sample(c.batch_size, agent.rng, c.priority_alpha,
+                                                                     c.priority_beta)
             # The memory holds raw observations, normalised here with today's statistics: a step stored
             # 100k steps ago, normalised then, would reach the networks on a scale they no longer use.
             obs = torch.as_tensor(agent.normalize(obs.numpy()), dtype=torch.float32)
             log_prob, _ = (agent.actor.log_prob_entropy(obs, actions) if c.imitate_std
                            else agent.actor.log_prob_entropy(obs, actions, detach_std=True))
-            policy_loss, value_loss = sil_losses(log_prob, agent.critic(obs), returns,
-                                                 c.advantage_clip, c.return_clip, c.positive_value_only)
+            values = agent.critic(obs)
+            policy_loss, value_loss = sil_losses(log_prob, values, returns, c.advantage_clip, c.return_clip,
+                                                 c.positive_value_only, weights)
+            if c.priority_alpha > 0:  # a step's priority: its clipped advantage, as the policy loss weighs it
+                self.buffer.update_priorities(idx, (returns - values).detach().clamp(0.0, c.advantage_clip).numpy())
             optimizer.zero_grad(set_to_none=True)
             (weight * (policy_loss + c.value_coef * value_loss)).backward()
             clip_grad_norm(params, c.max_grad_norm)
