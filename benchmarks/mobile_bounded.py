@@ -7,7 +7,9 @@ are those of actions never executed. Each variant here changes one thing in a re
 
 - ``ppo_tanh`` / ``ppo_sil_tanh``: ``PPOConfig.action_dist="tanh"``, a tanh-squashed Gaussian
   (the action scored is the one executed; deterministic action tanh(mean));
-- ``ppo`` / ``ppo_sil``: the rows as registered, rerun under this protocol (for the kept policy).
+- ``ppo`` / ``ppo_sil``: the rows as registered, rerun under this protocol (for the kept policy);
+- ``ppo_sil_oh2018`` / ``ppo_sil_tanh_oh2018``: SIL as its paper's PPO code gives it
+  (``SILConfig.oh2018()``: prioritised replay by (R - V)+, value weight 0.01, SIL loss x0.1).
 
 Protocol (``benchmarks/mobile_seeds.py``'s, plus a validation set): every ``--eval-every`` steps
 the deterministic policy's success on the 100 held-out test maps (episode i on test map i), and
@@ -39,6 +41,7 @@ import torch
 
 import course_lib
 from course_lib import experiments
+from course_lib.agents import SILConfig
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.experiments.mobile import test_map_options
 
@@ -51,22 +54,21 @@ SUCCESS_TARGET = 0.8
 # maps), Table 3 (aggregated environment steps to 80% success).
 SOURCE = {"PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
           "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000}}
-VARIANTS = {  # name: (registered row, PPOConfig overrides, SILConfig overrides)
-    "ppo_tanh": ("ppo", {"action_dist": "tanh"}, {}),
-    "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}, {}),
-    "ppo": ("ppo", {}, {}),
-    "ppo_sil": ("ppo_sil", {}, {}),
+VARIANTS = {  # name: (registered row, PPOConfig overrides)
+    "ppo_tanh": ("ppo", {"action_dist": "tanh"}),
+    "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}),
+    "ppo": ("ppo", {}),
+    "ppo_sil": ("ppo_sil", {}),
+    "ppo_sil_oh2018": ("ppo_sil", {"sil": SILConfig.oh2018()}),
+    "ppo_sil_tanh_oh2018": ("ppo_sil", {"action_dist": "tanh", "sil": SILConfig.oh2018()}),
 }
 
 
 def variant(name: str) -> experiments.Experiment:
-    base_name, overrides, sil_overrides = VARIANTS[name]
+    base_name, overrides = VARIANTS[name]
     base = experiments.get("mobilenav", base_name)
     config = dataclasses.replace(base.config, **overrides)
-    if sil_overrides:
-        config = dataclasses.replace(config, sil=dataclasses.replace(config.sil, **sil_overrides))
-    changed = {**overrides, **{f"sil.{k}": v for k, v in sil_overrides.items()}}
-    return dataclasses.replace(base, config=config, notes=base.notes + (f" Changed: {changed}." if changed else ""))
+    return dataclasses.replace(base, config=config, notes=base.notes + (f" Changed: {overrides}." if overrides else ""))
 
 
 def validation_map_options(i: int) -> dict:

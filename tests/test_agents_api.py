@@ -243,6 +243,20 @@ def test_checkpoint_for_another_env_is_refused(tmp_path):
         other.load_state(path)
 
 
+def test_a_checkpoint_older_than_a_config_field_resumes_at_its_default(tmp_path):
+    from course_lib.agents import SILConfig
+    from course_lib.agents.checkpoint import read_checkpoint, write_checkpoint
+
+    path = tmp_path / "old.pt"
+    PPO("CartPole-v1", PPOConfig(n_steps=64, sil=SILConfig())).save(path)
+    data = read_checkpoint(path)
+    del data["config"]["action_dist"], data["config"]["sil"]["loss_weight"]  # as written before those fields existed
+    write_checkpoint(data, path)
+    PPO("CartPole-v1", PPOConfig(n_steps=64, sil=SILConfig())).load_state(path)  # the defaults: it resumes
+    with pytest.raises(ValueError, match=r"fields \['sil'\]"):
+        PPO("CartPole-v1", PPOConfig(n_steps=64, sil=SILConfig(loss_weight=0.1))).load_state(path)
+
+
 def test_a_kill_during_save_leaves_the_previous_checkpoint_whole(tmp_path, monkeypatch):
     agent = make("DQN")
     path = tmp_path / "run.pt"

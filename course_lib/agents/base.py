@@ -337,8 +337,10 @@ class Agent:
         if data["algo"] != self.algo:
             raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent, not {self.algo}")
         check_compatible(data, self.observation_space, self.action_space, self.env_id, path)
-        mine = self.config.to_dict()
-        diff = sorted(k for k in set(mine) | set(data["config"]) if mine.get(k) != data["config"].get(k))
+        # The checkpoint's config with today's defaults for fields added since it was written (a run started
+        # before a new option existed still resumes, as long as this agent leaves that option at its default).
+        mine, theirs = self.config.to_dict(), type(self.config).from_dict(data["config"]).to_dict()
+        diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
         if diff:
             raise ValueError(f"checkpoint {path!r} was trained with a different config (fields {diff}); "
                              f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
