@@ -26,6 +26,15 @@ benchmark carries on where it stopped (a resumed run's envs restart their episod
     python benchmarks/mobile_bounded.py --variants ppo_sil_tanh ppo_tanh --seeds 0 1 2
 
 writes ``benchmarks/results/mobile_bounded.{json,png}``; policies go to ``runs/mobile_bounded/``.
+
+Measured (800k steps, seeds 0-2; the table is ``table`` in the results file): neither change holds.
+With the tanh policy, PPO+SIL still peaks early (0.86-0.93 held-out at 300-600k) and falls (final
+0.48 / 0.82 / 0.33; seed 1 passed through 0.01 at 700k), although its outputs are now never outside
+the bounds and saturated (|a| >= 0.99) on at most 7% of steps (``mobile_action_bounds_tanh.json``,
+median |a| 0.91-0.97); its validation-kept policies score 0.82 / 0.84 / 0.93. PPO
+alone learns more slowly with it (see ``ppo_tanh``). Oh et al.'s SIL settings fall harder (0.85-0.86
+peaks, 0.00 final on seeds 0 and 1). In every SIL run the policy's std ends at 0.66-1.11, where PPO
+alone narrows it to 0.40-0.53: the fall is not the clipping.
 """
 from __future__ import annotations
 
