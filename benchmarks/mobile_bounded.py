@@ -203,6 +203,12 @@ def plot(out: dict) -> None:
             ax.plot(r["steps"], r["test_success"], color=f"C{i}", lw=0.7, alpha=0.4)
         mean = np.mean([r["test_success"][:n] for r in runs], 0)
         ax.plot(runs[0]["steps"][:n], mean, "o-", color=f"C{i}", label=f"{name} (mean of {len(runs)} seeds)")
+    seeds_file = RESULTS / "mobile_seeds.json"  # the registered (Gaussian) rows, same protocol without validation
+    for name, curves in (json.loads(seeds_file.read_text())["curves"].items() if seeds_file.exists() else []):
+        if name in ("ppo", "ppo_sil"):
+            n = min(len(c["steps"]) for c in curves)
+            ax.plot(curves[0]["steps"][:n], np.mean([c["test_success"][:n] for c in curves], 0), "--",
+                    color="k" if name == "ppo" else "C3", label=f"{name}, Gaussian (mobile_seeds, {len(curves)} seeds)")
     ax.axhline(SOURCE["PPO+SIL"]["test_maps"], color="C2", ls=":", lw=1, label="source PPO+SIL, held-out maps")
     ax.axhline(SOURCE["PPO"]["test_maps"], color="gray", ls=":", lw=1, label="source PPO, held-out maps")
     ax.set(xlabel="environment steps", ylabel="success on 100 held-out maps", ylim=(0, 1.02),
