@@ -32,8 +32,9 @@ With the tanh policy, PPO+SIL still peaks early (0.86-0.93 held-out at 300-600k)
 0.48 / 0.82 / 0.33; seed 1 passed through 0.01 at 700k), although its outputs are now never outside
 the bounds and saturated (|a| >= 0.99) on at most 7% of steps (``mobile_action_bounds_tanh.json``,
 median |a| 0.91-0.97); its validation-kept policies score 0.82 / 0.84 / 0.93. PPO
-alone learns more slowly with it (see ``ppo_tanh``). Oh et al.'s SIL settings fall harder (0.85-0.86
-peaks, 0.00 final on seeds 0 and 1). In every SIL run the policy's std ends at 0.66-1.11, where PPO
+alone gets worse with it (final 0.30 / 0.69 / 0.83; the Gaussian row's same seeds in
+``mobile_seeds.json``: 0.83 / 0.77 / 0.71). Oh et al.'s SIL settings fall harder (0.75-0.86
+peaks, final 0.00 / 0.00 / 0.03). In every SIL run the policy's std ends at 0.66-1.11, where PPO
 alone narrows it to 0.40-0.53: the fall is not the clipping.
 """
 from __future__ import annotations
