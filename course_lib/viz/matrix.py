@@ -13,6 +13,8 @@ it, green at or above it, grey where a cell has no checkpoint.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 ALGOS = ("dqn", "ppo", "ppo_sil", "sac", "td3")
@@ -73,7 +75,7 @@ def score_grid(result: dict) -> np.ndarray:
     return grid
 
 
-def plot_matrix(result: dict, ax=None):
+def plot_matrix(result: dict, ax: Any = None) -> Any:
     """The heat map of ``result`` (the dict of ``matrix.json``). Returns the figure."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm

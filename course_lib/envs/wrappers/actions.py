@@ -20,7 +20,7 @@ from gymnasium.utils import RecordConstructorArgs
 from course_lib.envs.wrappers._checks import check_box
 
 
-def menu_index(action, size: int, what: str) -> int:
+def menu_index(action: Any, size: int, what: str) -> int:
     """``action`` as an index into a menu of ``size`` entries, or a ValueError saying what was wrong."""
     try:
         index = int(action)
@@ -225,12 +225,12 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
                                             np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
                                             dtype=np.float32)
 
-    def reset(self, **kwargs):
+    def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)
         self.command = self.initial.copy()
         return self._join(obs), info
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple:
         index = menu_index(action, len(self.menu), "incremental")
         self.command = np.clip(self.command + self.menu[index], self.low, self.high)
         obs, reward, terminated, truncated, info = self.env.step(self.command.astype(self.env.action_space.dtype))
