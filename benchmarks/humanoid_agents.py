@@ -29,6 +29,7 @@ the standing pose, and how far the torso tilts.
     python benchmarks/humanoid_agents.py ablations --from-scratch --steps 150000   # -> humanoid_ablations_scratch.*
     python benchmarks/humanoid_agents.py matrix      # -> benchmarks/results/humanoid_matrix.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,8 +56,12 @@ torch.set_num_threads(1)
 ENV_ID = "course_lib/HumanoidStand-v0"
 EVAL_SEED = 1000
 ABLATION_STEPS = 50_000  # steps of training on, from the trained agent, per ablation
-ABLATIONS = {"full reward": {}, "without pose": {"pose": 0.0}, "without upright": {"upright": 0.0},
-             "without alive": {"alive": 0.0}}
+ABLATIONS = {
+    "full reward": {},
+    "without pose": {"pose": 0.0},
+    "without upright": {"upright": 0.0},
+    "without alive": {"alive": 0.0},
+}
 
 
 def standing_episodes(act, episodes, seed=EVAL_SEED, make_env=None, **env_kwargs):
@@ -73,17 +78,26 @@ def standing_episodes(act, episodes, seed=EVAL_SEED, make_env=None, **env_kwargs
             tilt.append(info["tilt"])
             if terminated or truncated:
                 break
-        out.append({"time_s": round(info["time"], 3), "survived": bool(truncated and not terminated),
-                    "joint_rms_dev_rad": float(np.mean(dev)), "mean_tilt_rad": float(np.mean(tilt))})
+        out.append(
+            {
+                "time_s": round(info["time"], 3),
+                "survived": bool(truncated and not terminated),
+                "joint_rms_dev_rad": float(np.mean(dev)),
+                "mean_tilt_rad": float(np.mean(tilt)),
+            }
+        )
     env.close()
     return out
 
 
 def summarize(rows):
-    return {"episodes": len(rows), "survived": float(np.mean([r["survived"] for r in rows])),
-            "mean_time_s": float(np.mean([r["time_s"] for r in rows])),
-            "joint_rms_dev_rad": float(np.mean([r["joint_rms_dev_rad"] for r in rows])),
-            "mean_tilt_rad": float(np.mean([r["mean_tilt_rad"] for r in rows]))}
+    return {
+        "episodes": len(rows),
+        "survived": float(np.mean([r["survived"] for r in rows])),
+        "mean_time_s": float(np.mean([r["time_s"] for r in rows])),
+        "joint_rms_dev_rad": float(np.mean([r["joint_rms_dev_rad"] for r in rows])),
+        "mean_tilt_rad": float(np.mean([r["mean_tilt_rad"] for r in rows])),
+    }
 
 
 def stand(episodes):
@@ -94,8 +108,12 @@ def stand(episodes):
     pd = PDStandController(gym.make(ENV_ID)).act
     record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
     results = {
-        **result_header("humanoid_agents_stand", budget={"episodes": episodes}, seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}",
-                        torch_threads=1),
+        **result_header(
+            "humanoid_agents_stand",
+            budget={"episodes": episodes},
+            seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}",
+            torch_threads=1,
+        ),
         "env_id": ENV_ID,
         "checkpoint": str(exp.checkpoint.relative_to(exp.checkpoint.parents[2])),
         "training": {k: record.get(k) for k in ("total_steps", "seed", "wall_clock_s", "env_kwargs", "date", "notes")},
@@ -120,13 +138,25 @@ def stand(episodes):
     window = 50
     smooth = np.convolve(lengths, np.ones(window) / window, mode="valid") * gym.make(ENV_ID).unwrapped.dt
     fig, ax = plt.subplots(figsize=(6.5, 3.5))
-    ax.plot(steps[window - 1:], smooth, label=f"training episodes (stochastic, {TRAIN_PUSHES['push_force']:.0f} N)")
-    ax.axhline(10 * results["ppo"]["survived"], color="tab:green", ls="--",
-               label=f"deterministic, 100 N: {results['ppo']['survived']:.0%} survive")
-    ax.axhline(10 * results["pd_stand"]["survived"], color="tab:red", ls=":",
-               label=f"PD stand, 100 N: {results['pd_stand']['survived']:.0%} survive")
-    ax.set(xlabel="env steps", ylabel="episode length (s) / 10 x survival", ylim=(0, 10.5),
-           title=f"PPO standing under pushes ({record.get('wall_clock_s', 0) / 60:.0f} min, shared 2-core machine)")
+    ax.plot(steps[window - 1 :], smooth, label=f"training episodes (stochastic, {TRAIN_PUSHES['push_force']:.0f} N)")
+    ax.axhline(
+        10 * results["ppo"]["survived"],
+        color="tab:green",
+        ls="--",
+        label=f"deterministic, 100 N: {results['ppo']['survived']:.0%} survive",
+    )
+    ax.axhline(
+        10 * results["pd_stand"]["survived"],
+        color="tab:red",
+        ls=":",
+        label=f"PD stand, 100 N: {results['pd_stand']['survived']:.0%} survive",
+    )
+    ax.set(
+        xlabel="env steps",
+        ylabel="episode length (s) / 10 x survival",
+        ylim=(0, 10.5),
+        title=f"PPO standing under pushes ({record.get('wall_clock_s', 0) / 60:.0f} min, shared 2-core machine)",
+    )
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     save_figure(fig, "humanoid_agents")
@@ -137,18 +167,29 @@ def ablations(episodes, steps, from_scratch=False):
     start = time.time()
     base = experiments.get("humanoid", "ppo", "stand")
     if not from_scratch and not base.run_checkpoint.exists():
-        raise FileNotFoundError(f"no full checkpoint at {base.run_checkpoint}: train the standing row first "
-                                "(python -m course_lib train --robot humanoid --algo ppo --task stand)")
+        raise FileNotFoundError(
+            f"no full checkpoint at {base.run_checkpoint}: train the standing row first "
+            "(python -m course_lib train --robot humanoid --algo ppo --task stand)"
+        )
     name = "humanoid_ablations_scratch" if from_scratch else "humanoid_ablations"
-    results = {**result_header(name, seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}", torch_threads=1),
-               "env_id": ENV_ID,
-               "design": ("each run trains from scratch with one term removed" if from_scratch else
-                          "each run starts from the trained standing agent and trains on with one term removed"),
-               "budget": {"train_on_steps_each": steps,
-                          "start_checkpoint": None if from_scratch else str(base.run_checkpoint),
-                          "eval_episodes": episodes, "first_eval_seed": EVAL_SEED, "train_pushes": TRAIN_PUSHES,
-                          "eval_pushes": EVAL_PUSHES},
-               "runs": {}}
+    results = {
+        **result_header(name, seeds=f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}", torch_threads=1),
+        "env_id": ENV_ID,
+        "design": (
+            "each run trains from scratch with one term removed"
+            if from_scratch
+            else "each run starts from the trained standing agent and trains on with one term removed"
+        ),
+        "budget": {
+            "train_on_steps_each": steps,
+            "start_checkpoint": None if from_scratch else str(base.run_checkpoint),
+            "eval_episodes": episodes,
+            "first_eval_seed": EVAL_SEED,
+            "train_pushes": TRAIN_PUSHES,
+            "eval_pushes": EVAL_PUSHES,
+        },
+        "runs": {},
+    }
     for label, scales in ABLATIONS.items():
         reward = dataclasses.replace(RewardConfig(), **scales)
         make = lambda reward=reward: gym.make(ENV_ID, **TRAIN_PUSHES, reward=reward)  # noqa: E731
@@ -162,8 +203,12 @@ def ablations(episodes, steps, from_scratch=False):
         lengths = agent.log.episodes["length"][-20:]
         policy = agent.policy()
         rows = standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes)
-        results["runs"][label] = {"scales_changed": scales, "train_wall_s": round(train_s, 1),
-                                  "final_mean_episode_steps": float(np.mean(lengths)), **summarize(rows)}
+        results["runs"][label] = {
+            "scales_changed": scales,
+            "train_wall_s": round(train_s, 1),
+            "final_mean_episode_steps": float(np.mean(lengths)),
+            **summarize(rows),
+        }
         print(label, results["runs"][label], flush=True)
         agent.close()
     results["wall_time_s"] = round(time.time() - start, 1)
@@ -176,33 +221,49 @@ def ablations(episodes, steps, from_scratch=False):
 
     labels = list(results["runs"])
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
-    for ax, key, title in zip(axes, ("survived", "joint_rms_dev_rad", "mean_tilt_rad"),
-                              ("survived 10 s (100 N pushes)", "RMS joint drift from pose (rad)", "mean torso tilt (rad)")):
+    for ax, key, title in zip(
+        axes,
+        ("survived", "joint_rms_dev_rad", "mean_tilt_rad"),
+        ("survived 10 s (100 N pushes)", "RMS joint drift from pose (rad)", "mean torso tilt (rad)"),
+    ):
         ax.bar(labels, [results["runs"][k][key] for k in labels], color=["tab:green"] + ["tab:orange"] * 3)
         ax.set_title(title, fontsize=9)
         ax.tick_params(axis="x", labelrotation=25, labelsize=8)
-    fig.suptitle(f"Standing reward ablations: {results['design']}, {steps} steps (shared 2-core machine)",
-                 fontsize=9)
+    fig.suptitle(f"Standing reward ablations: {results['design']}, {steps} steps (shared 2-core machine)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, name)
 
 
 def matrix(episodes):
-    header, start = result_header("humanoid_matrix", budget={"episodes": episodes, "walking_episodes": 10},
-                                  seeds=f"{EVAL_SEED}..", torch_threads=1), time.time()
+    header, start = (
+        result_header(
+            "humanoid_matrix",
+            budget={"episodes": episodes, "walking_episodes": 10},
+            seeds=f"{EVAL_SEED}..",
+            torch_threads=1,
+        ),
+        time.time(),
+    )
     rows = {}
     for exp in experiments.rows("humanoid", "stand"):  # ppo, sac, td3, dqn
         algo = exp.algo
         if not exp.checkpoint.exists():
-            rows[algo] = {"missing": f"no checkpoint; train it: python -m course_lib train --robot humanoid "
-                                     f"--algo {algo} --task stand"}
+            rows[algo] = {
+                "missing": f"no checkpoint; train it: python -m course_lib train --robot humanoid "
+                f"--algo {algo} --task stand"
+            }
             continue
         record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
         policy = load_policy(exp.checkpoint)
         make = lambda exp=exp: exp.make_env(**EVAL_PUSHES)  # noqa: E731  (DQN keeps its discretising wrapper)
         result = summarize(standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes, make_env=make))
-        rows[algo] = {**result, "train_steps": record.get("total_steps"), "train_wall_s": record.get("wall_clock_s"),
-                      "final_recent_return": record.get("final_recent_return"), "notes": exp.notes}
+        rows[algo] = {
+            **result,
+            "train_steps": record.get("total_steps"),
+            "train_wall_s": record.get("wall_clock_s"),
+            "final_recent_return": record.get("final_recent_return"),
+            "notes": exp.notes,
+        }
         print(algo, rows[algo], flush=True)
     pd = PDStandController(gym.make(ENV_ID)).act
     rows["pd_stand"] = summarize(standing_episodes(pd, episodes))
@@ -212,22 +273,35 @@ def matrix(episodes):
     for exp in experiments.rows("humanoid", "walk"):  # ppo, sac, td3
         algo = exp.algo
         if not exp.checkpoint.exists():
-            walking[algo] = {"missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} "
-                                        "--task walk (PPO: benchmarks/humanoid_walk.py)"}
+            walking[algo] = {
+                "missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} "
+                "--task walk (PPO: benchmarks/humanoid_walk.py)"
+            }
             continue
         record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
         result = measure_walking(load_policy(exp.checkpoint, test_env), test_env, episodes=10, seed=EVAL_SEED)
-        walking[algo] = {**{k: result[k] for k in ("mean_seconds", "mean_speed", "walked")},
-                         "train_steps": record.get("total_steps"), "train_wall_s": record.get("wall_clock_s"),
-                         "notes": exp.notes}
+        walking[algo] = {
+            **{k: result[k] for k in ("mean_seconds", "mean_speed", "walked")},
+            "train_steps": record.get("total_steps"),
+            "train_wall_s": record.get("wall_clock_s"),
+            "notes": exp.notes,
+        }
         print(algo, "walk", walking[algo], flush=True)
-    walking["pd_stand"] = {k: v for k, v in measure_walking(PDStandController(test_env).act, test_env, episodes=10,
-                                                            seed=EVAL_SEED).items() if k != "episodes"}
-    results = {**header, "env_id": ENV_ID, "walking": walking,
-               "walking_test": "10 episodes of 10 s at a 0.5 m/s command, seeds from 1000, no helping hand; walked = "
-                               "up for 10 s at a mean speed of at least 0.5 m/s",
-               "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES}, "rows": rows,
-               "eval_wall_s": round(time.time() - start, 1)}
+    walking["pd_stand"] = {
+        k: v
+        for k, v in measure_walking(PDStandController(test_env).act, test_env, episodes=10, seed=EVAL_SEED).items()
+        if k != "episodes"
+    }
+    results = {
+        **header,
+        "env_id": ENV_ID,
+        "walking": walking,
+        "walking_test": "10 episodes of 10 s at a 0.5 m/s command, seeds from 1000, no helping hand; walked = "
+        "up for 10 s at a mean speed of at least 0.5 m/s",
+        "eval": {"episodes": episodes, "first_seed": EVAL_SEED, "pushes": EVAL_PUSHES},
+        "rows": rows,
+        "eval_wall_s": round(time.time() - start, 1),
+    }
     write_result("humanoid_matrix", results, indent=2)
 
 
@@ -236,8 +310,11 @@ def main():
     parser.add_argument("what", nargs="?", default="stand", choices=("stand", "ablations", "matrix"))
     parser.add_argument("--episodes", type=int, default=None, help="evaluation episodes (stand 100, ablations 20)")
     parser.add_argument("--steps", type=int, default=ABLATION_STEPS, help="ablations: steps of training on per run")
-    parser.add_argument("--from-scratch", action="store_true",
-                        help="ablations: train each run from scratch (-> humanoid_ablations_scratch.json)")
+    parser.add_argument(
+        "--from-scratch",
+        action="store_true",
+        help="ablations: train each run from scratch (-> humanoid_ablations_scratch.json)",
+    )
     args = parser.parse_args()
     if args.what == "stand":
         stand(args.episodes or 100)

@@ -13,6 +13,7 @@
 
     python benchmarks/humanoid_baselines.py    # writes benchmarks/results/humanoid_baselines.{json,png}
 """
+
 from __future__ import annotations
 
 import os
@@ -63,8 +64,13 @@ def stand_times(policy_factory, **env_kwargs):
 
 def summary(times, episode_s):
     t = np.array(times)
-    return {"times_s": times, "mean_s": float(t.mean()), "min_s": float(t.min()), "max_s": float(t.max()),
-            "full_episodes": float(np.mean(t >= episode_s - 1e-9))}
+    return {
+        "times_s": times,
+        "mean_s": float(t.mean()),
+        "min_s": float(t.min()),
+        "max_s": float(t.max()),
+        "full_episodes": float(np.mean(t >= episode_s - 1e-9)),
+    }
 
 
 def step_rate():
@@ -103,7 +109,9 @@ def step_rate():
     raw, env_t, wrapped_t = map(np.array, (raw, env_t, wrapped_t))
     per = 1e6 / RATE_STEPS
     return {
-        "env_steps_per_block": RATE_STEPS, "blocks": RATE_BLOCKS, "physics_steps_per_env_step": skip,
+        "env_steps_per_block": RATE_STEPS,
+        "blocks": RATE_BLOCKS,
+        "physics_steps_per_env_step": skip,
         "raw_mj_step_us_per_env_step": float(np.median(raw) * per),
         "env_step_us": float(np.median(env_t) * per),
         "gym_make_env_step_us": float(np.median(wrapped_t) * per),
@@ -128,15 +136,23 @@ def plot(results):
     hi = [r["max_s"] - r["mean_s"] for r in rows]
     ax1.errorbar(forces, mean, yerr=[lo, hi], marker="o", capsize=3, label="PD stand (min-max)")
     ax1.axhline(results["random_policy"]["mean_s"], color="grey", ls="--", label="random policy")
-    ax1.set(xlabel=f"push force (N), every {PUSH_INTERVAL_S:g} s for {PUSH_DURATION_S:g} s",
-            ylabel="time standing (s)", ylim=(0, 10.5), title=f"PD stand, {len(SEEDS)} episodes of 10 s")
+    ax1.set(
+        xlabel=f"push force (N), every {PUSH_INTERVAL_S:g} s for {PUSH_DURATION_S:g} s",
+        ylabel="time standing (s)",
+        ylim=(0, 10.5),
+        title=f"PD stand, {len(SEEDS)} episodes of 10 s",
+    )
     ax1.legend(loc="upper right")
     r = results["step_rate"]
-    ax2.bar(["raw mj_step x4", "env.step", "gym.make env.step"],
-            [r["raw_mj_step_us_per_env_step"], r["env_step_us"], r["gym_make_env_step_us"]],
-            color=["grey", "tab:blue", "tab:cyan"])
-    ax2.set(ylabel="microseconds per env step (20 ms of robot time)",
-            title=f"env / physics = {r['ratio_env_over_physics']:.2f} (aim <= 1.5)")
+    ax2.bar(
+        ["raw mj_step x4", "env.step", "gym.make env.step"],
+        [r["raw_mj_step_us_per_env_step"], r["env_step_us"], r["gym_make_env_step_us"]],
+        color=["grey", "tab:blue", "tab:cyan"],
+    )
+    ax2.set(
+        ylabel="microseconds per env step (20 ms of robot time)",
+        title=f"env / physics = {r['ratio_env_over_physics']:.2f} (aim <= 1.5)",
+    )
     fig.suptitle("Humanoid baselines (shared 2-core machine)", fontsize=10)
     fig.tight_layout()
     return fig
@@ -150,30 +166,46 @@ def main():
     results = {
         **result_header("humanoid_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
         "env_id": ENV_ID,
-        "budget": {"seeds": SEEDS, "episode_s": episode_s, "control_hz": 1.0 / probe.dt,
-                   "push_interval_s": PUSH_INTERVAL_S, "push_duration_s": PUSH_DURATION_S,
-                   "push_forces_n": PUSH_FORCES, "robot_mass_kg": probe.weight / 9.81},
+        "budget": {
+            "seeds": SEEDS,
+            "episode_s": episode_s,
+            "control_hz": 1.0 / probe.dt,
+            "push_interval_s": PUSH_INTERVAL_S,
+            "push_duration_s": PUSH_DURATION_S,
+            "push_forces_n": PUSH_FORCES,
+            "robot_mass_kg": probe.weight / 9.81,
+        },
         "unperturbed": summary(stand_times(pd), episode_s),
-        "pushes": {str(f): summary(stand_times(pd, push_interval_s=PUSH_INTERVAL_S, push_force=f,
-                                               push_duration_s=PUSH_DURATION_S), episode_s)
-                   for f in PUSH_FORCES},
+        "pushes": {
+            str(f): summary(
+                stand_times(pd, push_interval_s=PUSH_INTERVAL_S, push_force=f, push_duration_s=PUSH_DURATION_S),
+                episode_s,
+            )
+            for f in PUSH_FORCES
+        },
         "random_policy": summary(stand_times(RandomPolicy), episode_s),
         "step_rate": step_rate(),
     }
     results["wall_time_s"] = round(time.time() - start, 1)
     path = write_result("humanoid_baselines", results, indent=2)
     save_figure(plot(results), "humanoid_baselines")
-    print(f"PD stand unperturbed: mean {results['unperturbed']['mean_s']:.2f} s, "
-          f"full episodes {results['unperturbed']['full_episodes']:.0%}")
+    print(
+        f"PD stand unperturbed: mean {results['unperturbed']['mean_s']:.2f} s, "
+        f"full episodes {results['unperturbed']['full_episodes']:.0%}"
+    )
     for f in PUSH_FORCES:
         p = results["pushes"][str(f)]
-        print(f"  pushes of {f:5.0f} N: mean {p['mean_s']:.2f} s (min {p['min_s']:.2f}), "
-              f"full episodes {p['full_episodes']:.0%}")
+        print(
+            f"  pushes of {f:5.0f} N: mean {p['mean_s']:.2f} s (min {p['min_s']:.2f}), "
+            f"full episodes {p['full_episodes']:.0%}"
+        )
     print(f"random policy: mean {results['random_policy']['mean_s']:.2f} s")
     r = results["step_rate"]
-    print(f"step: raw physics {r['raw_mj_step_us_per_env_step']:.1f} us, env {r['env_step_us']:.1f} us "
-          f"(ratio {r['ratio_env_over_physics']:.2f}), gym.make {r['gym_make_env_step_us']:.1f} us "
-          f"(ratio {r['ratio_gym_make_over_physics']:.2f})")
+    print(
+        f"step: raw physics {r['raw_mj_step_us_per_env_step']:.1f} us, env {r['env_step_us']:.1f} us "
+        f"(ratio {r['ratio_env_over_physics']:.2f}), gym.make {r['gym_make_env_step_us']:.1f} us "
+        f"(ratio {r['ratio_gym_make_over_physics']:.2f})"
+    )
     print(f"wrote {path} in {results['wall_time_s']} s")
 
 

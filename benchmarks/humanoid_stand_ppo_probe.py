@@ -20,6 +20,7 @@ unperturbed for 10 s, so the unperturbed evaluation alone shows nothing learned.
 
     python benchmarks/humanoid_stand_ppo_probe.py   # writes benchmarks/results/humanoid_stand_ppo_probe.{json,png}
 """
+
 from __future__ import annotations
 
 import time
@@ -41,8 +42,15 @@ ENV_ID = "course_lib/HumanoidStand-v0"
 TOTAL_STEPS = 200_000
 SEED = 0
 EVAL_SEEDS = list(range(100, 110))
-SETTINGS = dict(n_steps=512, batch_size=256, n_epochs=5, learning_rate=3e-4, gamma=0.99, gae_lambda=0.95,
-                policy_kwargs=dict(log_std_init=-1.0, net_arch=[128, 128]))
+SETTINGS = dict(
+    n_steps=512,
+    batch_size=256,
+    n_epochs=5,
+    learning_rate=3e-4,
+    gamma=0.99,
+    gae_lambda=0.95,
+    policy_kwargs=dict(log_std_init=-1.0, net_arch=[128, 128]),
+)
 N_ENVS = 4
 
 
@@ -119,20 +127,34 @@ def main():
     steps, secs = zip(*curve.points)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(steps, secs, label="training episodes (stochastic policy)")
-    ax.axhline(results["eval_mean_s"], color="tab:green", ls="--",
-               label=f"final deterministic policy: {results['eval_mean_s']:.1f} s")
-    ax.axhline(results["eval_pushed_mean_s"]["ppo"], color="tab:red", ls=":",
-               label=f"same, 100 N pushes: {results['eval_pushed_mean_s']['ppo']:.1f} s "
-                     f"(PD stand {results['eval_pushed_mean_s']['pd_stand']:.1f} s)")
-    ax.set(xlabel="env steps", ylabel="mean time standing (s)", ylim=(0, 10.5),
-           title="SB3 PPO probe on HumanoidStand-v0 (shared 2-core machine)")
+    ax.axhline(
+        results["eval_mean_s"],
+        color="tab:green",
+        ls="--",
+        label=f"final deterministic policy: {results['eval_mean_s']:.1f} s",
+    )
+    ax.axhline(
+        results["eval_pushed_mean_s"]["ppo"],
+        color="tab:red",
+        ls=":",
+        label=f"same, 100 N pushes: {results['eval_pushed_mean_s']['ppo']:.1f} s "
+        f"(PD stand {results['eval_pushed_mean_s']['pd_stand']:.1f} s)",
+    )
+    ax.set(
+        xlabel="env steps",
+        ylabel="mean time standing (s)",
+        ylim=(0, 10.5),
+        title="SB3 PPO probe on HumanoidStand-v0 (shared 2-core machine)",
+    )
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     save_figure(fig, "humanoid_stand_ppo_probe")
-    print(f"trained {TOTAL_STEPS} steps in {train_s:.0f} s: mean episode {results['first_mean_episode_s']:.2f} s "
-          f"-> {results['last_mean_episode_s']:.2f} s; deterministic eval {results['eval_mean_s']:.2f} s "
-          f"({results['eval_full_episodes']:.0%} full episodes); with 100 N pushes: PPO "
-          f"{results['eval_pushed_mean_s']['ppo']:.2f} s, PD stand {results['eval_pushed_mean_s']['pd_stand']:.2f} s")
+    print(
+        f"trained {TOTAL_STEPS} steps in {train_s:.0f} s: mean episode {results['first_mean_episode_s']:.2f} s "
+        f"-> {results['last_mean_episode_s']:.2f} s; deterministic eval {results['eval_mean_s']:.2f} s "
+        f"({results['eval_full_episodes']:.0%} full episodes); with 100 N pushes: PPO "
+        f"{results['eval_pushed_mean_s']['ppo']:.2f} s, PD stand {results['eval_pushed_mean_s']['pd_stand']:.2f} s"
+    )
 
 
 if __name__ == "__main__":

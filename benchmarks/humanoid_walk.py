@@ -17,6 +17,7 @@ file is rewritten after every evaluation, so an interrupted run keeps its curve.
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --promote   # how the course's file was made
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --commands  # its kept policy at 0.3/0.5/0.8 m/s
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,25 +44,66 @@ LINEAR = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocity=2.0
 # None), and why.
 VARIANTS = {
     "row": (WALK_REWARD, WALK_ASSIST, WALK_CLOCK, "the registered walking row (WALK_REWARD, WALK_ASSIST, WALK_CLOCK)"),
-    "gaussian": (dict(velocity_sigma=0.25, stand_weight_end=0.2), None, None,
-                 "the first walking reward: gaussian velocity kernel, sigma 0.25 m/s"),
-    "linear": (LINEAR, None, None,
-               "linear (tent) velocity kernel of slope 1 per m/s, velocity scale 2 (57% of the walking group)"),
-    "assist50": (LINEAR, dict(force=50.0), None, "linear, plus a helping hand of at most 50 N, gone at 70% of training"),
-    "assist50_fade05": (LINEAR, dict(force=50.0, fade=0.5), None,
-                        "as assist50, with the hand gone at half of training instead of 70%"),
-    "assist50_fade05_end04": (dict(LINEAR, stand_weight_end=0.4), dict(force=50.0, fade=0.5), None,
-                              "as assist50_fade05, with the curriculum ending at a standing share of 0.4 (not 0.2)"),
-    "assist100": (LINEAR, dict(force=100.0), None,
-                  "linear, plus a helping hand of at most 100 N, gone at 70% of training"),
-    "clock": (LINEAR, None, dict(period_s=0.8, weight=0.5),
-              "linear, plus a gait clock (period 0.8 s) and its swing/stance reward at weight 0.5"),
-    "clock_stand": (dict(LINEAR, stand_weight_start=0.5), None, dict(period_s=0.8, weight=0.5),
-                    "as clock, with the standing share starting at 0.5 instead of the source's 0.8"),
-    "reference": (LINEAR, None, dict(period_s=0.8, weight=0.3, reference=dict(lift=0.3, sweep=0.15)),
-                  "linear, plus a gait clock whose stepping gait plays under the policy (its action corrects it)"),
-    "assist_clock": (dict(LINEAR, stand_weight_start=0.5), dict(force=50.0), dict(period_s=0.8, weight=0.5),
-                     "clock_stand plus the 50 N helping hand of assist50"),
+    "gaussian": (
+        dict(velocity_sigma=0.25, stand_weight_end=0.2),
+        None,
+        None,
+        "the first walking reward: gaussian velocity kernel, sigma 0.25 m/s",
+    ),
+    "linear": (
+        LINEAR,
+        None,
+        None,
+        "linear (tent) velocity kernel of slope 1 per m/s, velocity scale 2 (57% of the walking group)",
+    ),
+    "assist50": (
+        LINEAR,
+        dict(force=50.0),
+        None,
+        "linear, plus a helping hand of at most 50 N, gone at 70% of training",
+    ),
+    "assist50_fade05": (
+        LINEAR,
+        dict(force=50.0, fade=0.5),
+        None,
+        "as assist50, with the hand gone at half of training instead of 70%",
+    ),
+    "assist50_fade05_end04": (
+        dict(LINEAR, stand_weight_end=0.4),
+        dict(force=50.0, fade=0.5),
+        None,
+        "as assist50_fade05, with the curriculum ending at a standing share of 0.4 (not 0.2)",
+    ),
+    "assist100": (
+        LINEAR,
+        dict(force=100.0),
+        None,
+        "linear, plus a helping hand of at most 100 N, gone at 70% of training",
+    ),
+    "clock": (
+        LINEAR,
+        None,
+        dict(period_s=0.8, weight=0.5),
+        "linear, plus a gait clock (period 0.8 s) and its swing/stance reward at weight 0.5",
+    ),
+    "clock_stand": (
+        dict(LINEAR, stand_weight_start=0.5),
+        None,
+        dict(period_s=0.8, weight=0.5),
+        "as clock, with the standing share starting at 0.5 instead of the source's 0.8",
+    ),
+    "reference": (
+        LINEAR,
+        None,
+        dict(period_s=0.8, weight=0.3, reference=dict(lift=0.3, sweep=0.15)),
+        "linear, plus a gait clock whose stepping gait plays under the policy (its action corrects it)",
+    ),
+    "assist_clock": (
+        dict(LINEAR, stand_weight_start=0.5),
+        dict(force=50.0),
+        dict(period_s=0.8, weight=0.5),
+        "clock_stand plus the 50 N helping hand of assist50",
+    ),
 }
 
 
@@ -72,11 +114,17 @@ def main() -> None:
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/<label>/")
-    parser.add_argument("--promote", action="store_true",
-                        help="do not train: copy this finished run's best policy to the course's walking checkpoint "
-                             "(the row's WALK_* settings must be this variant's)")
-    parser.add_argument("--commands", action="store_true",
-                        help="do not train: test this finished run's kept policy at several commanded speeds")
+    parser.add_argument(
+        "--promote",
+        action="store_true",
+        help="do not train: copy this finished run's best policy to the course's walking checkpoint "
+        "(the row's WALK_* settings must be this variant's)",
+    )
+    parser.add_argument(
+        "--commands",
+        action="store_true",
+        help="do not train: test this finished run's kept policy at several commanded speeds",
+    )
     args = parser.parse_args()
 
     reward, assist, clock, why = VARIANTS[args.variant]
@@ -101,14 +149,25 @@ def main() -> None:
     test_env = walk_row(reward, steps, assist={}, clock=clock).make_env()  # the test walks alone: no helping hand
     start = time.perf_counter()
     result = dict(
-        **result_header("humanoid_walk", budget={"steps": steps, "eval_every": args.eval_every},
-                        seeds={"train": args.seed, "validation": VALIDATION_SEED, "test": TEST_SEED}, torch_threads=1),
-        variant=args.variant, why=why, reward=dataclasses.asdict(
-            exp.env_kwargs["reward"]), assist=assist, clock=clock, steps=steps, seed=args.seed, eval_every=args.eval_every,
+        **result_header(
+            "humanoid_walk",
+            budget={"steps": steps, "eval_every": args.eval_every},
+            seeds={"train": args.seed, "validation": VALIDATION_SEED, "test": TEST_SEED},
+            torch_threads=1,
+        ),
+        variant=args.variant,
+        why=why,
+        reward=dataclasses.asdict(exp.env_kwargs["reward"]),
+        assist=assist,
+        clock=clock,
+        steps=steps,
+        seed=args.seed,
+        eval_every=args.eval_every,
         curve_test=f"validation: deterministic policy, 3 episodes of 10 s at a 0.5 m/s command, seeds "
-                   f"{VALIDATION_SEED}-{VALIDATION_SEED + 2}; the best of these (walked, then mean speed) is kept",
+        f"{VALIDATION_SEED}-{VALIDATION_SEED + 2}; the best of these (walked, then mean speed) is kept",
         final_test_protocol=f"the kept policy and the last one, 10 held-out episodes, seeds {TEST_SEED}-{TEST_SEED + 9}",
-        curve=[])
+        curve=[],
+    )
     next_eval, best = [0], [None]
     if args.resume and out.exists():  # carry on the interrupted run's curve and its kept policy
         previous = json.loads(out.read_text())
@@ -123,12 +182,18 @@ def main() -> None:
         next_eval[0] = agent.step + args.eval_every
         walk = measure_walking(agent.policy(), test_env, seed=VALIDATION_SEED)
         progress = min(1.0, agent.step / steps)
-        result["curve"].append(dict(
-            step=agent.step, wall_clock_s=time.perf_counter() - start,
-            stand_weight=rw.curriculum_stand_weight(progress, exp.env_kwargs["reward"]),
-            recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
-            mean_seconds=walk["mean_seconds"], mean_speed=walk["mean_speed"], walked=walk["walked"],
-            episodes=walk["episodes"]))
+        result["curve"].append(
+            dict(
+                step=agent.step,
+                wall_clock_s=time.perf_counter() - start,
+                stand_weight=rw.curriculum_stand_weight(progress, exp.env_kwargs["reward"]),
+                recent_return=float(agent.log.recent_return()) if len(agent.log) else None,
+                mean_seconds=walk["mean_seconds"],
+                mean_speed=walk["mean_speed"],
+                walked=walk["walked"],
+                episodes=walk["episodes"],
+            )
+        )
         result["machine"]["load_average_now"] = load_average()
         score = (walk["walked"], walk["mean_seconds"] >= 10.0, walk["mean_speed"])
         if best[0] is None or score > best[0]:  # keep the best policy seen on the validation seeds
@@ -137,15 +202,27 @@ def main() -> None:
             experiments.export_policy(best_path.with_name(experiments.RUN_FILE), best_path)
             result["best"] = dict(step=agent.step, path=str(best_path), validation=walk)
         write_result(label, result, indent=2)
-        print(f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
-              f"walked {walk['walked']:.2f}", flush=True)
+        print(
+            f"step {agent.step}: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
+            f"walked {walk['walked']:.2f}",
+            flush=True,
+        )
 
-    _, record = experiments.train(exp, total_steps=steps, seed=args.seed, run_dir=run_dir, resume=args.resume,
-                                  callback=evaluate, checkpoint_every=args.eval_every)
-    result.update(wall_clock_s=record["wall_clock_s"], checkpoint=str(checkpoint),
-                  final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
-                  last_policy_test=measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10,
-                                                   seed=TEST_SEED))
+    _, record = experiments.train(
+        exp,
+        total_steps=steps,
+        seed=args.seed,
+        run_dir=run_dir,
+        resume=args.resume,
+        callback=evaluate,
+        checkpoint_every=args.eval_every,
+    )
+    result.update(
+        wall_clock_s=record["wall_clock_s"],
+        checkpoint=str(checkpoint),
+        final_test=measure_walking(load_policy(best_path, test_env), test_env, episodes=10, seed=TEST_SEED),
+        last_policy_test=measure_walking(load_policy(checkpoint, test_env), test_env, episodes=10, seed=TEST_SEED),
+    )
     write_result(label, result, indent=2)
     save_figure(plot(result), label, dpi=100)
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
@@ -161,22 +238,39 @@ def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> 
     for command in commands:
         walk = measure_walking(policy, env, episodes=10, seed=TEST_SEED, command=command)
         result["commands_test"][str(command)] = {k: walk[k] for k in ("mean_seconds", "mean_speed", "walked")}
-        print(f"command {command} m/s: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
-              f"walked {walk['walked']:.1f}")
+        print(
+            f"command {command} m/s: up {walk['mean_seconds']:.1f} s, {walk['mean_speed']:.2f} m/s, "
+            f"walked {walk['walked']:.1f}"
+        )
     write_result(out.stem, result, indent=2)
 
 
 def promote(exp, row, out: Path, best_path: Path) -> None:
     """The course's walking checkpoint is the kept policy of a finished run of the row's recipe."""
     result = json.loads(out.read_text())
-    if (exp.env_kwargs["reward"] != row.env_kwargs["reward"] or result["steps"] != row.total_steps
-            or [repr(w) for w in exp.wrappers] != [repr(w) for w in row.wrappers]):
+    if (
+        exp.env_kwargs["reward"] != row.env_kwargs["reward"]
+        or result["steps"] != row.total_steps
+        or [repr(w) for w in exp.wrappers] != [repr(w) for w in row.wrappers]
+    ):
         raise SystemExit(f"{out.name} is not the registered walking row's recipe; set WALK_* to it first")
-    record = {"experiment": row.name, "env_id": row.env_id, "env_kwargs": row.env_kwargs, "algo": row.algo,
-              "task": row.task, "total_steps": result["steps"], "seed": result["seed"],
-              "wall_clock_s": result["wall_clock_s"], "kept_at_step": result["best"]["step"],
-              "selection": result["curve_test"], "final_test": result["final_test"], "machine": result["machine"],
-              "date": result["date"], "made_by": f"benchmarks/humanoid_walk.py ({out.name})", "notes": row.notes}
+    record = {
+        "experiment": row.name,
+        "env_id": row.env_id,
+        "env_kwargs": row.env_kwargs,
+        "algo": row.algo,
+        "task": row.task,
+        "total_steps": result["steps"],
+        "seed": result["seed"],
+        "wall_clock_s": result["wall_clock_s"],
+        "kept_at_step": result["best"]["step"],
+        "selection": result["curve_test"],
+        "final_test": result["final_test"],
+        "machine": result["machine"],
+        "date": result["date"],
+        "made_by": f"benchmarks/humanoid_walk.py ({out.name})",
+        "notes": row.notes,
+    }
     write_record(best_path, record)  # the kept policy's own record, which promote copies with it
     experiments.promote(row, best_path.parent)
 

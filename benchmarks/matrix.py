@@ -24,6 +24,7 @@ column through ``course_lib.analysis.measure_walking``, the walking benchmark's 
 
 Set ``COURSE_RESULTS_DIR`` to write somewhere else than the course's shipped results.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -73,20 +74,55 @@ class Aim:
 
 
 AIMS = {
-    "underwater": Aim("underwater", None, "underwater\n(soft landings)", "success_rate", "", 0.95, True,
-                      "at least 95% soft landings"),
-    "mobilenav": Aim("mobilenav", None, "mobile robot\n(held-out maps)", "success_rate", "", 0.80, True,
-                     "at least 0.80 success on held-out maps"),
-    "stewart": Aim("stewart", None, "Stewart\n(circle, RMS)", "rms_position_mm", " mm", 5.0, False,
-                   "at most 5 mm RMS on the circle, every episode full length"),
-    "humanoid_stand": Aim("humanoid", "stand", "humanoid stand\n(100 N pushes)", "survived", "", 0.95, True,
-                          "at least 95% survive 10 s with 100 N pushes every 2 s"),
-    "humanoid_walk": Aim("humanoid", "walk", "humanoid walk\n(0.5 m/s command)", "mean_speed", " m/s", 0.3, True,
-                         "at least 0.3 m/s mean speed over 10 s"),
+    "underwater": Aim(
+        "underwater", None, "underwater\n(soft landings)", "success_rate", "", 0.95, True, "at least 95% soft landings"
+    ),
+    "mobilenav": Aim(
+        "mobilenav",
+        None,
+        "mobile robot\n(held-out maps)",
+        "success_rate",
+        "",
+        0.80,
+        True,
+        "at least 0.80 success on held-out maps",
+    ),
+    "stewart": Aim(
+        "stewart",
+        None,
+        "Stewart\n(circle, RMS)",
+        "rms_position_mm",
+        " mm",
+        5.0,
+        False,
+        "at most 5 mm RMS on the circle, every episode full length",
+    ),
+    "humanoid_stand": Aim(
+        "humanoid",
+        "stand",
+        "humanoid stand\n(100 N pushes)",
+        "survived",
+        "",
+        0.95,
+        True,
+        "at least 95% survive 10 s with 100 N pushes every 2 s",
+    ),
+    "humanoid_walk": Aim(
+        "humanoid",
+        "walk",
+        "humanoid walk\n(0.5 m/s command)",
+        "mean_speed",
+        " m/s",
+        0.3,
+        True,
+        "at least 0.3 m/s mean speed over 10 s",
+    ),
 }
 # Cells that the course does not ask for: a reason instead of a figure.
-NOT_ASKED = {("humanoid_walk", "dqn"): "no walking row for DQN: the course lets DQN miss on the humanoid (an "
-                                       "18-joint action space discretised), and asks for no DQN walking row"}
+NOT_ASKED = {
+    ("humanoid_walk", "dqn"): "no walking row for DQN: the course lets DQN miss on the humanoid (an "
+    "18-joint action space discretised), and asks for no DQN walking row"
+}
 
 
 # -- what the result files report ---------------------------------------------------------
@@ -119,8 +155,12 @@ def reported(column: str, algo: str) -> dict | None:
         row = (_load("stewart_agents.json") or {}).get("rows", {}).get(algo)
         if row:
             circle = row["eval"]["circle"]
-            return {"figure": circle["rms_position_mm"], "episodes": circle["episodes"],
-                    "full_fraction": circle["full_episodes"] / circle["episodes"], "file": "stewart_agents.json"}
+            return {
+                "figure": circle["rms_position_mm"],
+                "episodes": circle["episodes"],
+                "full_fraction": circle["full_episodes"] / circle["episodes"],
+                "file": "stewart_agents.json",
+            }
     elif column == "humanoid_stand":
         if algo == "ppo" and _load("humanoid_agents.json"):
             ev = _load("humanoid_agents.json")["ppo"]
@@ -141,8 +181,12 @@ def seed_runs(column: str, algo: str) -> dict | None:
     if column == "mobilenav" and algo in ("ppo", "ppo_sil"):
         data = _load("mobile_seeds.json")
         if data and algo in data.get("table_3", {}):
-            return {"seeds": data["seeds"][algo], "figures": data["table_3"][algo]["final_test_success"],
-                    "file": "mobile_seeds.json", "what": "held-out success after 8e5 steps, 100 test maps"}
+            return {
+                "seeds": data["seeds"][algo],
+                "figures": data["table_3"][algo]["final_test_success"],
+                "file": "mobile_seeds.json",
+                "what": "held-out success after 8e5 steps, 100 test maps",
+            }
     if column == "humanoid_walk" and algo == "ppo":
         seeds, figures, files = [], [], []
         for suffix in ("", "_s1", "_s2"):
@@ -153,9 +197,13 @@ def seed_runs(column: str, algo: str) -> dict | None:
                 figures.append(float(np.mean([e["mean_speed"] for e in data["final_test"]["episodes"]])))
                 files.append(name)
         if len(seeds) > 1:
-            return {"seeds": seeds, "figures": figures, "file": ", ".join(files),
-                    "what": "mean speed of each seed's kept policy (chosen on validation seeds 2000-2002), "
-                            "10 test episodes from seed 1000"}
+            return {
+                "seeds": seeds,
+                "figures": figures,
+                "file": ", ".join(files),
+                "what": "mean speed of each seed's kept policy (chosen on validation seeds 2000-2002), "
+                "10 test episodes from seed 1000",
+            }
     return None
 
 
@@ -173,8 +221,12 @@ def measure(column: str, exp, episodes: int) -> dict:
             r = measure_walking(load_policy(exp.checkpoint, env), env, episodes=episodes, seed=EVAL_SEED)
         finally:
             env.close()
-        out = {"figure": r["mean_speed"], "walked": r["walked"], "mean_seconds": r["mean_seconds"],
-               "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)"}
+        out = {
+            "figure": r["mean_speed"],
+            "walked": r["walked"],
+            "mean_seconds": r["mean_seconds"],
+            "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)",
+        }
     else:
         if column == "humanoid_stand":
             from course_lib.experiments.humanoid import EVAL_PUSHES
@@ -182,8 +234,11 @@ def measure(column: str, exp, episodes: int) -> dict:
             # Trained under 120 N pushes; the aim is measured under 100 N (EVAL_PUSHES).
             exp = dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, **EVAL_PUSHES})
         r = experiments.evaluate_checkpoint(exp, episodes=episodes, seed=EVAL_SEED, progress=False)
-        out = {"via": "course_lib.experiments.evaluate_checkpoint", "mean_return": r.mean_return,
-               "mean_steps": r.mean_steps}
+        out = {
+            "via": "course_lib.experiments.evaluate_checkpoint",
+            "mean_return": r.mean_return,
+            "mean_steps": r.mean_steps,
+        }
         if column in ("underwater", "mobilenav"):
             out["figure"] = r.success_rate
         elif column == "stewart":
@@ -201,31 +256,56 @@ def measure(column: str, exp, episodes: int) -> dict:
 def cell(column: str, algo: str, episodes: int | None) -> dict:
     """One cell: its figure (measured again when ``episodes`` is given, else as reported), aim, met, training."""
     aim = AIMS[column]
-    out: dict = {"column": column, "robot": aim.robot, "task": aim.task, "algo": algo, "metric": aim.metric,
-                 "aim": aim.aim, "aim_text": aim.text, "higher_is_better": aim.higher_is_better}
+    out: dict = {
+        "column": column,
+        "robot": aim.robot,
+        "task": aim.task,
+        "algo": algo,
+        "metric": aim.metric,
+        "aim": aim.aim,
+        "aim_text": aim.text,
+        "higher_is_better": aim.higher_is_better,
+    }
     if (column, algo) in NOT_ASKED:
         return {**out, "missing": NOT_ASKED[(column, algo)], "met": None, "not_asked": True}
     try:
         exp = experiments.get(aim.robot, algo, aim.task)
     except ValueError:
-        return {**out, "missing": f"no experiment row {aim.robot}/{algo}/{aim.task} in course_lib.experiments",
-                "met": None}
+        return {
+            **out,
+            "missing": f"no experiment row {aim.robot}/{algo}/{aim.task} in course_lib.experiments",
+            "met": None,
+        }
     out["experiment"] = exp.name
     if not exp.checkpoint.exists():
         task = f" --task {aim.task}" if aim.task else ""
-        return {**out, "missing": f"no checkpoint {exp.checkpoint.name}: train it with python -m course_lib train "
-                                  f"--robot {aim.robot} --algo {algo}{task}", "met": None}
+        return {
+            **out,
+            "missing": f"no checkpoint {exp.checkpoint.name}: train it with python -m course_lib train "
+            f"--robot {aim.robot} --algo {algo}{task}",
+            "met": None,
+        }
     record = _record(exp)
     runs = seed_runs(column, algo)
-    out.update(checkpoint=f"course_lib/checkpoints/{exp.checkpoint.name}", training_steps=record.get("total_steps"),
-               wall_clock_s=record.get("wall_clock_s"), training_seed=record.get("seed"),
-               training_seeds=len(runs["seeds"]) if runs else 1, trained_on=record.get("date"),
-               notes=exp.notes)
+    out.update(
+        checkpoint=f"course_lib/checkpoints/{exp.checkpoint.name}",
+        training_steps=record.get("total_steps"),
+        wall_clock_s=record.get("wall_clock_s"),
+        training_seed=record.get("seed"),
+        training_seeds=len(runs["seeds"]) if runs else 1,
+        trained_on=record.get("date"),
+        notes=exp.notes,
+    )
     if runs:
-        out["seed_runs"] = {**runs, "mean": float(np.mean(runs["figures"])),
-                            "range": [float(min(runs["figures"])), float(max(runs["figures"]))]}
-        out["seeds_note"] = (f"{len(runs['seeds'])} training seeds in {runs['file']}; the shipped checkpoint is "
-                             f"seed {record.get('seed')}'s")
+        out["seed_runs"] = {
+            **runs,
+            "mean": float(np.mean(runs["figures"])),
+            "range": [float(min(runs["figures"])), float(max(runs["figures"]))],
+        }
+        out["seeds_note"] = (
+            f"{len(runs['seeds'])} training seeds in {runs['file']}; the shipped checkpoint is "
+            f"seed {record.get('seed')}'s"
+        )
     else:
         out["seeds_note"] = "1 training seed (the course asks for at least 3): the spread over seeds is not measured"
     out["reported"] = reported(column, algo)
@@ -255,19 +335,28 @@ def build(episodes: int | None) -> dict:
 
 def summary(cells: dict) -> dict:
     """Counts over the 20 cells of the four robots (the humanoid standing), and over the walking rows apart."""
+
     def count(group):
-        return {"cells": len(group), "met": sum(c["met"] is True for c in group),
-                "missed": sum(c["met"] is False for c in group), "missing": sum("missing" in c for c in group),
-                "with_3_seeds": sum(c.get("training_seeds", 0) >= 3 for c in group)}
+        return {
+            "cells": len(group),
+            "met": sum(c["met"] is True for c in group),
+            "missed": sum(c["met"] is False for c in group),
+            "missing": sum("missing" in c for c in group),
+            "with_3_seeds": sum(c.get("training_seeds", 0) >= 3 for c in group),
+        }
 
     asked = [c for c in cells.values() if not c.get("not_asked")]
-    return {**count([c for c in asked if c["column"] != "humanoid_walk"]),
-            "walking": count([c for c in asked if c["column"] == "humanoid_walk"])}
+    return {
+        **count([c for c in asked if c["column"] != "humanoid_walk"]),
+        "walking": count([c for c in asked if c["column"] == "humanoid_walk"]),
+    }
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--measure", action="store_true", help="measure every checkpoint again (else: the result files)")
+    parser.add_argument(
+        "--measure", action="store_true", help="measure every checkpoint again (else: the result files)"
+    )
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes per cell with --measure")
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -277,21 +366,29 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     episodes = args.episodes if args.measure else None
     start = time.perf_counter()
-    header = result_header("matrix", budget={"measured": args.measure, "episodes": episodes,
-                                             "policy": "deterministic", "first_seed": EVAL_SEED},
-                           seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}" if args.measure else "as reported",
-                           torch_threads=1)
+    header = result_header(
+        "matrix",
+        budget={"measured": args.measure, "episodes": episodes, "policy": "deterministic", "first_seed": EVAL_SEED},
+        seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}" if args.measure else "as reported",
+        torch_threads=1,
+    )
     cells = build(episodes)
-    result = {**header, "aims": {k: dataclasses.asdict(a) for k, a in AIMS.items()},
-              "protocol": {"underwater": "evaluate_checkpoint: success rate (soft landing on the flag)",
-                           "mobilenav": "evaluate_checkpoint: success rate, episode i on held-out test map i",
-                           "stewart": "evaluate_checkpoint: mean per-episode RMS position error on the circle (mm) "
-                                      "and the share of full-length (1000-step) episodes",
-                           "humanoid_stand": "evaluate_checkpoint under EVAL_PUSHES (100 N, 0.1 s, every 2 s): share "
-                                             "of 10 s episodes the robot is still up at the end",
-                           "humanoid_walk": "measure_walking: mean forward speed over 10 s at a 0.5 m/s command, no "
-                                            "helping hand"},
-              "cells": cells, "summary": summary(cells), "wall_s": round(time.perf_counter() - start, 1)}
+    result = {
+        **header,
+        "aims": {k: dataclasses.asdict(a) for k, a in AIMS.items()},
+        "protocol": {
+            "underwater": "evaluate_checkpoint: success rate (soft landing on the flag)",
+            "mobilenav": "evaluate_checkpoint: success rate, episode i on held-out test map i",
+            "stewart": "evaluate_checkpoint: mean per-episode RMS position error on the circle (mm) "
+            "and the share of full-length (1000-step) episodes",
+            "humanoid_stand": "evaluate_checkpoint under EVAL_PUSHES (100 N, 0.1 s, every 2 s): share "
+            "of 10 s episodes the robot is still up at the end",
+            "humanoid_walk": "measure_walking: mean forward speed over 10 s at a 0.5 m/s command, no helping hand",
+        },
+        "cells": cells,
+        "summary": summary(cells),
+        "wall_s": round(time.perf_counter() - start, 1),
+    }
     path = write_result("matrix", result)
     import matplotlib
 

@@ -22,6 +22,7 @@ values over seeds with their ``mean``, ``std`` (n - 1) and ``ci95`` (95 % t-inte
 mean). ``benchmarks/matrix.py``, which collects the matrix from the result files, can read this
 file.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,17 +58,27 @@ class HeldOut:
 
     def metrics(self, agent, trial, run_dir):
         exp = sweep.apply(self.exp, trial["settings"])
-        result = experiments.evaluate_checkpoint(exp, checkpoint=Path(run_dir) / experiments.POLICY_FILE,
-                                                 episodes=self.episodes, progress=False)
+        result = experiments.evaluate_checkpoint(
+            exp, checkpoint=Path(run_dir) / experiments.POLICY_FILE, episodes=self.episodes, progress=False
+        )
         return {f"held_out_{k}": float(getattr(result, k)) for k in HELD_OUT}
 
 
 def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | None) -> dict:
     """One cell's seeds as one sweep, and its entry in the result file."""
-    result = sweep.run(exp, seeds, steps=steps, name=f"{exp.name}-{steps}", root=experiments.runs_dir() / "sweeps" /
-                       "matrix", hooks=HeldOut(exp, episodes), address=address, metric="held_out_mean_return")
-    finished = sorted((t for t in result["trials"] if t["status"] == "finished" and t["seed"] in seeds),
-                      key=lambda t: t["seed"])
+    result = sweep.run(
+        exp,
+        seeds,
+        steps=steps,
+        name=f"{exp.name}-{steps}",
+        root=experiments.runs_dir() / "sweeps" / "matrix",
+        hooks=HeldOut(exp, episodes),
+        address=address,
+        metric="held_out_mean_return",
+    )
+    finished = sorted(
+        (t for t in result["trials"] if t["status"] == "finished" and t["seed"] in seeds), key=lambda t: t["seed"]
+    )
     failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
     if failed:
         print(f"{exp.name}: trials {failed} did not finish; run the same command again to resume them")
@@ -76,26 +87,41 @@ def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | 
         values = [t["record"][f"held_out_{key}"] for t in finished]
         if values and all(math.isfinite(v) for v in values):  # success_rate is NaN where the env has no success
             held_out[key] = statistics(values)
-    return {"experiment": exp.name, "robot": exp.robot, "algo": exp.algo, "task": exp.task,
-            "seeds": [t["seed"] for t in finished], "steps": steps,
-            "trained_steps": [t["record"]["total_steps"] for t in finished],
-            "episodes": episodes, "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
-                                          "from 1000, the cell's eval options; returns in the units of the cell's env "
-                                          "with its wrappers (a ScaleReward wrapper scales them)",
-            "wrappers": finished[0]["record"]["wrappers"] if finished else None,
-            "wall_clock_s": result["wall_clock_s"],
-            "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
-            "per_seed": [{"seed": t["seed"], **{k: t["record"][f"held_out_{k}"] for k in HELD_OUT}} for t in finished],
-            "held_out": held_out, "failed": failed, "scheduler": result["scheduler"],
-            "cpus_per_trial": result["cpus_per_trial"], "sweep_dir": os.path.relpath(result["sweep_dir"]),
-            "machine_at_start": result["machine_at_start"], "machine_at_end": result["machine_at_end"],
-            "notes": exp.notes}
+    return {
+        "experiment": exp.name,
+        "robot": exp.robot,
+        "algo": exp.algo,
+        "task": exp.task,
+        "seeds": [t["seed"] for t in finished],
+        "steps": steps,
+        "trained_steps": [t["record"]["total_steps"] for t in finished],
+        "episodes": episodes,
+        "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
+        "from 1000, the cell's eval options; returns in the units of the cell's env "
+        "with its wrappers (a ScaleReward wrapper scales them)",
+        "wrappers": finished[0]["record"]["wrappers"] if finished else None,
+        "wall_clock_s": result["wall_clock_s"],
+        "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
+        "per_seed": [{"seed": t["seed"], **{k: t["record"][f"held_out_{k}"] for k in HELD_OUT}} for t in finished],
+        "held_out": held_out,
+        "failed": failed,
+        "scheduler": result["scheduler"],
+        "cpus_per_trial": result["cpus_per_trial"],
+        "sweep_dir": os.path.relpath(result["sweep_dir"]),
+        "machine_at_start": result["machine_at_start"],
+        "machine_at_end": result["machine_at_end"],
+        "notes": exp.notes,
+    }
 
 
 def statistics(values: list[float]) -> dict:
     """Mean, standard deviation (n - 1) and 95 % t-interval over seeds, as the sweep gives them."""
-    stats = sweep.summarise([{"group": "g", "seed": i, "settings": {}, "status": "finished", "record": {"v": v}}
-                             for i, v in enumerate(values)])
+    stats = sweep.summarise(
+        [
+            {"group": "g", "seed": i, "settings": {}, "status": "finished", "record": {"v": v}}
+            for i, v in enumerate(values)
+        ]
+    )
     return stats["g"]["metrics"]["v"]
 
 
@@ -113,13 +139,24 @@ def plot(out: dict, path: Path) -> None:
     for ax, cell in zip(axes[0], cells):
         m = cell["held_out"]["mean_return"]
         ax.scatter(np.zeros(len(m["values"])), m["values"], color="C0", alpha=0.6, label="seeds")
-        ax.errorbar(0, m["mean"], yerr=[[m["mean"] - m["ci95"][0]], [m["ci95"][1] - m["mean"]]], fmt="o", color="C1",
-                    ms=8, capsize=6, label="mean, 95% interval")
+        ax.errorbar(
+            0,
+            m["mean"],
+            yerr=[[m["mean"] - m["ci95"][0]], [m["ci95"][1] - m["mean"]]],
+            fmt="o",
+            color="C1",
+            ms=8,
+            capsize=6,
+            label="mean, 95% interval",
+        )
         success = cell["held_out"].get("success_rate")
         lo, hi = success["ci95"] if success else (0, 0)
         shown = f"\nsuccess {success['mean']:.2f} [{lo:.2f}, {hi:.2f}]" if success else ""
-        ax.set(xticks=[], title=f"{cell['experiment']}\n{cell['steps']} steps, {len(cell['seeds'])} seeds{shown}",
-               ylabel="held-out mean return")
+        ax.set(
+            xticks=[],
+            title=f"{cell['experiment']}\n{cell['steps']} steps, {len(cell['seeds'])} seeds{shown}",
+            ylabel="held-out mean return",
+        )
         ax.title.set_fontsize(9)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
@@ -144,8 +181,13 @@ def main() -> int:
         parser.error(str(err))
     path = result_path(args.out)
     out = json.loads(path.read_text()) if path.exists() else {}
-    out.update({"benchmark": "benchmarks/matrix_train.py", "what": "robot x algorithm cells trained over seeds "
-                "through course_lib.sweep, each trial's final policy evaluated on held-out episodes"})
+    out.update(
+        {
+            "benchmark": "benchmarks/matrix_train.py",
+            "what": "robot x algorithm cells trained over seeds "
+            "through course_lib.sweep, each trial's final policy evaluated on held-out episodes",
+        }
+    )
     out.setdefault("cells", {})
     for exp in cells:
         steps = args.steps or exp.total_steps
@@ -160,8 +202,11 @@ def main() -> int:
         write_result(path.stem, out)
         plot(out, path)
         for key, m in cell["held_out"].items():
-            print(f"{exp.name}: held-out {key} {m['mean']:.3g} +- {m['std']:.3g} (95% [{m['ci95'][0]:.3g}, "
-                  f"{m['ci95'][1]:.3g}], seeds {cell['seeds']}); sweep {cell['wall_clock_s']:.0f} s", flush=True)
+            print(
+                f"{exp.name}: held-out {key} {m['mean']:.3g} +- {m['std']:.3g} (95% [{m['ci95'][0]:.3g}, "
+                f"{m['ci95'][1]:.3g}], seeds {cell['seeds']}); sweep {cell['wall_clock_s']:.0f} s",
+                flush=True,
+            )
     print(f"wrote {path}")
     return 0
 

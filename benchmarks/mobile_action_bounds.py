@@ -15,6 +15,7 @@ counted too: a sample outside the bounds is executed clipped).
 
 writes ``benchmarks/results/mobile_action_bounds.json`` (or ``--out``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,11 +55,15 @@ def drive(policy, env, episodes: int, deterministic: bool, seed: int = 0) -> dic
             done = terminated or truncated
         successes.append(bool(info.get("success")))
     outputs, taken = np.array(outputs), np.array(taken)
-    res = {"episodes": episodes, "steps": len(outputs), "success_rate": float(np.mean(successes)),
-           "output_outside_bounds": [round(float(v), 4) for v in (np.abs(outputs) > 1.0).mean(0)],
-           "output_saturated": [round(float(v), 4) for v in (np.clip(np.abs(outputs), 0, 1) >= SATURATED).mean(0)],
-           "output_abs_median": [round(float(v), 3) for v in np.median(np.abs(outputs), 0)],
-           "output_abs_p90": [round(float(v), 3) for v in np.percentile(np.abs(outputs), 90, 0)]}
+    res = {
+        "episodes": episodes,
+        "steps": len(outputs),
+        "success_rate": float(np.mean(successes)),
+        "output_outside_bounds": [round(float(v), 4) for v in (np.abs(outputs) > 1.0).mean(0)],
+        "output_saturated": [round(float(v), 4) for v in (np.clip(np.abs(outputs), 0, 1) >= SATURATED).mean(0)],
+        "output_abs_median": [round(float(v), 3) for v in np.median(np.abs(outputs), 0)],
+        "output_abs_p90": [round(float(v), 3) for v in np.percentile(np.abs(outputs), 90, 0)],
+    }
     if not deterministic:
         res["sample_outside_bounds"] = [round(float(v), 4) for v in (np.abs(taken) > 1.0).mean(0)]
     return res
@@ -75,20 +80,26 @@ def main():
     torch.set_num_threads(1)
     env = experiments.get("mobilenav", "ppo").make_env()
     header = result_header("mobile_action_bounds", torch_threads=1)
-    out = {"benchmark": "benchmarks/mobile_action_bounds.py",
-           "what": "fraction of held-out-map steps where the policy's deterministic output (Gaussian mean) lies "
-                   "outside the action bounds [-1, 1], per action dimension [left wheel, right wheel]; "
-                   f"saturated: |clip(output)| >= {SATURATED}",
-           "eval": "episode i on held-out test map i; deterministic and sampled policy",
-           **{k: header[k] for k in ("date", "machine")}, "checkpoints": {}}
+    out = {
+        "benchmark": "benchmarks/mobile_action_bounds.py",
+        "what": "fraction of held-out-map steps where the policy's deterministic output (Gaussian mean) lies "
+        "outside the action bounds [-1, 1], per action dimension [left wheel, right wheel]; "
+        f"saturated: |clip(output)| >= {SATURATED}",
+        "eval": "episode i on held-out test map i; deterministic and sampled policy",
+        **{k: header[k] for k in ("date", "machine")},
+        "checkpoints": {},
+    }
     for path in args.checkpoints:
         policy = load_policy(path, env)
         name = Path(path).name
         out["checkpoints"][name] = {
             "step": policy.metadata.get("step"),
-            "std": [round(float(v), 3) for v in policy.actor.log_std.detach().exp()] if hasattr(policy.actor, "log_std") else None,
+            "std": [round(float(v), 3) for v in policy.actor.log_std.detach().exp()]
+            if hasattr(policy.actor, "log_std")
+            else None,
             "deterministic": drive(policy, env, args.episodes, deterministic=True),
-            "sampled": drive(policy, env, args.sampled_episodes, deterministic=False)}
+            "sampled": drive(policy, env, args.sampled_episodes, deterministic=False),
+        }
         print(name, json.dumps(out["checkpoints"][name]), flush=True)
     env.close()
     write_result(args.out, out)

@@ -12,6 +12,7 @@ APF controller with ``course_lib.evaluate``, with the protocol of ``mobile_basel
 
     python benchmarks/mobile_agents.py     # writes benchmarks/results/mobile_agents.{json,png}
 """
+
 from __future__ import annotations
 
 import json
@@ -33,12 +34,35 @@ from course_lib.records import result_header, save_figure, write_result
 EPISODES, SEED = 100, 0
 ALGOS = tuple(e.algo for e in experiments.rows("mobilenav"))  # ppo, ppo_sil, sac, td3, dqn
 # Table 1 (success .. total_reward) and Table 2 (train_success, test_success, drop in %).
-SOURCE = {"APF": {"success": 0.65, "mean_steps": 260, "collisions": 0.6, "total_reward": 40,
-                  "train_success": 0.67, "test_success": 0.43, "drop": 36},
-          "PPO": {"success": 0.80, "mean_steps": 280, "collisions": 0.3, "total_reward": 80,
-                  "train_success": 0.83, "test_success": 0.70, "drop": 16},
-          "PPO+SIL": {"success": 0.92, "mean_steps": 190, "collisions": 0.1, "total_reward": 95,
-                      "train_success": 0.93, "test_success": 0.82, "drop": 12}}
+SOURCE = {
+    "APF": {
+        "success": 0.65,
+        "mean_steps": 260,
+        "collisions": 0.6,
+        "total_reward": 40,
+        "train_success": 0.67,
+        "test_success": 0.43,
+        "drop": 36,
+    },
+    "PPO": {
+        "success": 0.80,
+        "mean_steps": 280,
+        "collisions": 0.3,
+        "total_reward": 80,
+        "train_success": 0.83,
+        "test_success": 0.70,
+        "drop": 16,
+    },
+    "PPO+SIL": {
+        "success": 0.92,
+        "mean_steps": 190,
+        "collisions": 0.1,
+        "total_reward": 95,
+        "train_success": 0.93,
+        "test_success": 0.82,
+        "drop": 12,
+    },
+}
 
 
 def train_options(i: int) -> dict:
@@ -50,8 +74,13 @@ def test_options(i: int) -> dict:
 
 
 def summarise(r) -> dict:
-    return {"success_rate": r.success_rate, "mean_steps": r.mean_steps, "mean_steps_success": r.mean_steps_success,
-            "collisions": r.collisions, "mean_return": r.mean_return}
+    return {
+        "success_rate": r.success_rate,
+        "mean_steps": r.mean_steps,
+        "mean_steps_success": r.mean_steps_success,
+        "collisions": r.collisions,
+        "mean_return": r.mean_return,
+    }
 
 
 def main():
@@ -78,23 +107,37 @@ def main():
         env = gym.make(ENV_ID) if exp is None else exp.make_env(**SOURCE_REWARD)
         table[name] = {}
         for split, options in (("train", train_options), ("test", test_options)):
-            r = course_lib.evaluate(policy, env, episodes=EPISODES, seed=SEED, reset_options=options, progress=False,
-                                    name=f"{name} {split}")
+            r = course_lib.evaluate(
+                policy, env, episodes=EPISODES, seed=SEED, reset_options=options, progress=False, name=f"{name} {split}"
+            )
             table[name][split] = summarise(r)
             s = table[name][split]
-            print(f"{name:20s} {split:5s}: success {s['success_rate']:.2f}  steps {s['mean_steps']:.0f}  "
-                  f"collisions {s['collisions']:.2f}  return {s['mean_return']:.1f}", flush=True)
+            print(
+                f"{name:20s} {split:5s}: success {s['success_rate']:.2f}  steps {s['mean_steps']:.0f}  "
+                f"collisions {s['collisions']:.2f}  return {s['mean_return']:.1f}",
+                flush=True,
+            )
         train, test = table[name]["train"]["success_rate"], table[name]["test"]["success_rate"]
         table[name]["drop_percent"] = round(100 * (train - test) / train, 1) if train > 0 else None  # Table 2
         if name in ("mobilenav_ppo", "mobilenav_ppo_sil"):
             # The Gaussian policies also with sampled actions (the source tests deterministically): with SIL the
             # mean action can fail where the distribution still works (chapter 06, section 8).
             policy = load_policy(exp.checkpoint, env)  # a fresh sampling stream, from the policy's seed
-            r = course_lib.evaluate(policy, env, episodes=EPISODES, seed=SEED, reset_options=test_options,
-                                    progress=False, deterministic=False, name=f"{name} test sampled")
+            r = course_lib.evaluate(
+                policy,
+                env,
+                episodes=EPISODES,
+                seed=SEED,
+                reset_options=test_options,
+                progress=False,
+                deterministic=False,
+                name=f"{name} test sampled",
+            )
             table[name]["test_sampled"] = summarise(r)
-            print(f"{name:20s} test, sampled actions: success {r.success_rate:.2f}  collisions {r.collisions:.2f}",
-                  flush=True)
+            print(
+                f"{name:20s} test, sampled actions: success {r.success_rate:.2f}  collisions {r.collisions:.2f}",
+                flush=True,
+            )
         env.close()
 
     import matplotlib
@@ -115,8 +158,9 @@ def main():
     for name, log in logs.items():
         success = np.array([bool(s) for s in log.episodes["success"]], float)
         axes[1].plot(log.steps, smooth(success, 100), label=name.replace("mobilenav_", ""))
-    axes[1].set(xlabel="environment steps", ylabel="training success (mean of 100 episodes)",
-                title="learning curves (one seed)")
+    axes[1].set(
+        xlabel="environment steps", ylabel="training success (mean of 100 episodes)", title="learning curves (one seed)"
+    )
     axes[1].legend()
     fig.tight_layout()
     save_figure(fig, "mobile_agents", dpi=100)
@@ -124,12 +168,19 @@ def main():
     out = {
         **header,
         "what": "Tables 1-2 of [sources: mobile robot]: APF vs the trained rows on the 5 training maps and 100 held-out maps",
-        "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
-                   "train": "episode i on training map i % 5", "test": "episode i on held-out test map i",
-                   "policy": "deterministic; test_sampled: the PPO rows with sampled actions"},
-        "source": SOURCE, "table": table,
-        "training_records": {k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date",
-                                                       "notes")} for k, v in records.items()},
+        "budget": {
+            "episodes": EPISODES,
+            "seeds": f"{SEED}..{SEED + EPISODES - 1}",
+            "train": "episode i on training map i % 5",
+            "test": "episode i on held-out test map i",
+            "policy": "deterministic; test_sampled: the PPO rows with sampled actions",
+        },
+        "source": SOURCE,
+        "table": table,
+        "training_records": {
+            k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date", "notes")}
+            for k, v in records.items()
+        },
         "seeds": "one training run per row (seed 0); benchmarks/mobile_seeds.py trains the PPO rows over seeds",
         "wall_seconds": round(time.perf_counter() - started, 1),
     }

@@ -8,6 +8,7 @@ APF success 0.67 on the 5 training maps, 0.43 on 100 held-out maps) with
 
 Writes ``benchmarks/results/mobile_baselines.json`` and ``mobile_baselines.png``.
 """
+
 from __future__ import annotations
 
 import os
@@ -32,8 +33,16 @@ ENV_ID = "course_lib/MobileNav-v0"
 EPISODES = 100  # source 4.2-4.3: 100 evaluation episodes
 SEED = 0
 RATE_STEPS = 50_000
-SOURCE = {"APF": {"train_success": 0.67, "test_success": 0.43, "table1_success": 0.65, "table1_mean_steps": 260,
-                  "table1_collisions": 0.6, "table1_total_reward": 40}}
+SOURCE = {
+    "APF": {
+        "train_success": 0.67,
+        "test_success": 0.43,
+        "table1_success": 0.65,
+        "table1_mean_steps": 260,
+        "table1_collisions": 0.6,
+        "table1_total_reward": 40,
+    }
+}
 
 
 def cpu_name() -> str:
@@ -85,17 +94,27 @@ def main() -> None:
     torch.set_num_threads(1)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
-    header = result_header("mobile_baselines", seeds=f"episode i uses seed {SEED} + i", cpu=cpu_name(), cores_used=1,
-                           note="2-core machine shared with other engineers' jobs while measuring; step rates are "
-                                "lower bounds")
+    header = result_header(
+        "mobile_baselines",
+        seeds=f"episode i uses seed {SEED} + i",
+        cpu=cpu_name(),
+        cores_used=1,
+        note="2-core machine shared with other engineers' jobs while measuring; step rates are lower bounds",
+    )
     t0 = time.perf_counter()
 
     results = {}
     for variant, kwargs in (("APF", {}), ("APF (GPS+IMU state)", {"state_source": "observation"})):
         for split, options in (("train", train_options), ("test", test_options)):
             results[(variant, split)] = course_lib.evaluate(
-                APFController(**kwargs), ENV_ID, episodes=EPISODES, seed=SEED, reset_options=options,
-                name=f"{variant} {split}", progress=False)
+                APFController(**kwargs),
+                ENV_ID,
+                episodes=EPISODES,
+                seed=SEED,
+                reset_options=options,
+                name=f"{variant} {split}",
+                progress=False,
+            )
             print(results[(variant, split)])
     apf_train, apf_test = results[("APF", "train")], results[("APF", "test")]
     per_map_train = [float(np.mean(apf_train.successes[i::5])) for i in range(5)]
@@ -105,24 +124,32 @@ def main() -> None:
 
     out = {
         **header,
-        "env": ENV_ID, "episodes": EPISODES,
-        "protocol": {"train": "episode i on training map i % 5 (20 episodes per map)",
-                     "test": "episode i on held-out test map i (100 maps, one episode each)",
-                     "collisions": "mean collision events per episode (= fraction of episodes ending in contact)"},
+        "env": ENV_ID,
+        "episodes": EPISODES,
+        "protocol": {
+            "train": "episode i on training map i % 5 (20 episodes per map)",
+            "test": "episode i on held-out test map i (100 maps, one episode each)",
+            "collisions": "mean collision events per episode (= fraction of episodes ending in contact)",
+        },
         "results": {f"{v} {s}": r.to_dict() for (v, s), r in results.items()},
         "apf_train_success_per_map": per_map_train,
         "apf_success_drop_percent": 100 * (1 - apf_test.success_rate / apf_train.success_rate)
-        if apf_train.success_rate else None,
-        "step_rate": {"steps_per_second": rate, "steps": RATE_STEPS, "actions": "uniform random",
-                      "sensors": 8, "target": 5000},
+        if apf_train.success_rate
+        else None,
+        "step_rate": {
+            "steps_per_second": rate,
+            "steps": RATE_STEPS,
+            "actions": "uniform random",
+            "sensors": 8,
+            "target": 5000,
+        },
         "source": SOURCE,
         "wall_time_s": time.perf_counter() - t0,
     }
     path = write_result("mobile_baselines", out)
 
     # -- the figure: success against the source, and APF paths on three test maps ----------
-    fig, axes = plt.subplot_mosaic([["a", "a", "a", "b", "b", "b"], ["c", "c", "d", "d", "e", "e"]],
-                                   figsize=(13, 6.5))
+    fig, axes = plt.subplot_mosaic([["a", "a", "a", "b", "b", "b"], ["c", "c", "d", "d", "e", "e"]], figsize=(13, 6.5))
     ax = axes["a"]
     labels = ["train (5 maps)", "test (100 maps)"]
     ours = [apf_train.success_rate, apf_test.success_rate]

@@ -37,6 +37,7 @@ alone gets worse with it (final 0.30 / 0.69 / 0.83; the Gaussian row's same seed
 peaks, final 0.00 / 0.00 / 0.03). In every SIL run the policy's std ends at 0.66-1.11, where PPO
 alone narrows it to 0.40-0.53: the fall is not the clipping.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,8 +62,10 @@ VALIDATION_MAPS = 1_000_000  # validation map i is random-set map VALIDATION_MAP
 SUCCESS_TARGET = 0.8
 # The mobile-robot navigation source: Table 1 (success, 100 episodes), Table 2 (5 training maps / 100 held-out
 # maps), Table 3 (aggregated environment steps to 80% success).
-SOURCE = {"PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
-          "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000}}
+SOURCE = {
+    "PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
+    "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000},
+}
 VARIANTS = {  # name: (registered row, PPOConfig overrides)
     "ppo_tanh": ("ppo", {"action_dist": "tanh"}),
     "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}),
@@ -85,8 +88,9 @@ def validation_map_options(i: int) -> dict:
 
 
 def success(policy, env, options, episodes: int, deterministic: bool = True) -> float:
-    return course_lib.evaluate(policy, env, episodes=episodes, seed=0, reset_options=options, progress=False,
-                               deterministic=deterministic).success_rate
+    return course_lib.evaluate(
+        policy, env, episodes=episodes, seed=0, reset_options=options, progress=False, deterministic=deterministic
+    ).success_rate
 
 
 def load() -> dict:
@@ -94,10 +98,17 @@ def load() -> dict:
 
 
 def save(out: dict) -> None:
-    header = result_header("mobile_bounded", torch_threads=1,
-                           note="2-core machine shared with other jobs; one training process at a time")
-    out.update({"benchmark": "benchmarks/mobile_bounded.py", "source": SOURCE, "date": header["date"],
-                "machine": header["machine"]})
+    header = result_header(
+        "mobile_bounded", torch_threads=1, note="2-core machine shared with other jobs; one training process at a time"
+    )
+    out.update(
+        {
+            "benchmark": "benchmarks/mobile_bounded.py",
+            "source": SOURCE,
+            "date": header["date"],
+            "machine": header["machine"],
+        }
+    )
     summarise(out)
     write_result(OUT.stem, out)
 
@@ -118,12 +129,26 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         run["resumed_at"] = run.get("resumed_at", []) + [at]
         print(f"{key}: resuming at step {at}", flush=True)
     else:
-        run = {"variant": name, "seed": seed, "total_steps": steps, "eval_every": eval_every,
-               "config": exp.config.to_dict(), "steps": [], "train_s": [], "test_success": [],
-               "test_success_sampled": [], "validation_success": [], "kept": None}
+        run = {
+            "variant": name,
+            "seed": seed,
+            "total_steps": steps,
+            "eval_every": eval_every,
+            "config": exp.config.to_dict(),
+            "steps": [],
+            "train_s": [],
+            "test_success": [],
+            "test_success_sampled": [],
+            "validation_success": [],
+            "kept": None,
+        }
     eval_env = exp.make_env()
-    clock = {"start": time.perf_counter(), "eval": 0.0, "before": run["train_s"][-1] if run["train_s"] else 0.0,
-             "next": (len(run["steps"]) + 1) * eval_every}
+    clock = {
+        "start": time.perf_counter(),
+        "eval": 0.0,
+        "before": run["train_s"][-1] if run["train_s"] else 0.0,
+        "next": (len(run["steps"]) + 1) * eval_every,
+    }
 
     def evaluate_now(agent):
         t = time.perf_counter()
@@ -136,22 +161,36 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         best = run["kept"]
         if best is None or run["validation_success"][-1] > best["validation_success"]:
             agent.save(kept_file)
-            run["kept"] = {"step": int(agent.step), "validation_success": run["validation_success"][-1],
-                           "test_success": run["test_success"][-1], "policy_file": str(kept_file)}
+            run["kept"] = {
+                "step": int(agent.step),
+                "validation_success": run["validation_success"][-1],
+                "test_success": run["test_success"][-1],
+                "policy_file": str(kept_file),
+            }
         out["partial"][key] = run
         save(out)
         clock["eval"] += time.perf_counter() - t
-        print(f"  {key}: step {agent.step:>7d}  train {run['train_s'][-1]:5.0f} s  held-out {run['test_success'][-1]:.2f}"
-              f" (sampled {run['test_success_sampled'][-1]:.2f})  validation {run['validation_success'][-1]:.2f}",
-              flush=True)
+        print(
+            f"  {key}: step {agent.step:>7d}  train {run['train_s'][-1]:5.0f} s  held-out {run['test_success'][-1]:.2f}"
+            f" (sampled {run['test_success_sampled'][-1]:.2f})  validation {run['validation_success'][-1]:.2f}",
+            flush=True,
+        )
 
     def callback(agent):
         if agent.step >= clock["next"]:
             evaluate_now(agent)
             clock["next"] += eval_every
 
-    agent, _ = experiments.train(exp, total_steps=steps, seed=seed, checkpoint=policy_file, checkpoint_every=eval_every,
-                                 resume=resume, callback=callback, progress=False)
+    agent, _ = experiments.train(
+        exp,
+        total_steps=steps,
+        seed=seed,
+        checkpoint=policy_file,
+        checkpoint_every=eval_every,
+        resume=resume,
+        callback=callback,
+        progress=False,
+    )
     if not run["steps"] or run["steps"][-1] != agent.step:
         evaluate_now(agent)
     eval_env.close()
@@ -173,15 +212,20 @@ def summarise(out: dict) -> None:
             continue
         final = [r["test_success"][-1] for r in runs]
         kept = [r["kept"]["test_success"] for r in runs]
-        table[name] = {"seeds": [r["seed"] for r in runs], "steps": runs[0]["total_steps"],
-                       "final_test_success": final, "final_mean": round(float(np.mean(final)), 3),
-                       "final_range": [min(final), max(final)],
-                       "final_sampled_success": [r["test_success_sampled"][-1] for r in runs],
-                       "kept_test_success": kept, "kept_mean": round(float(np.mean(kept)), 3),
-                       "kept_step": [r["kept"]["step"] for r in runs],
-                       "peak_test_success": [max(r["test_success"]) for r in runs],
-                       "steps_to_80": [first_reaching(r) for r in runs],
-                       "train_s": [r["train_s"][-1] for r in runs]}
+        table[name] = {
+            "seeds": [r["seed"] for r in runs],
+            "steps": runs[0]["total_steps"],
+            "final_test_success": final,
+            "final_mean": round(float(np.mean(final)), 3),
+            "final_range": [min(final), max(final)],
+            "final_sampled_success": [r["test_success_sampled"][-1] for r in runs],
+            "kept_test_success": kept,
+            "kept_mean": round(float(np.mean(kept)), 3),
+            "kept_step": [r["kept"]["step"] for r in runs],
+            "peak_test_success": [max(r["test_success"]) for r in runs],
+            "steps_to_80": [first_reaching(r) for r in runs],
+            "train_s": [r["train_s"][-1] for r in runs],
+        }
     out["table"] = table
 
 
@@ -202,15 +246,24 @@ def plot(out: dict) -> None:
         mean = np.mean([r["test_success"][:n] for r in runs], 0)
         ax.plot(runs[0]["steps"][:n], mean, "o-", color=f"C{i}", label=f"{name} (mean of {len(runs)} seeds)")
     seeds_file = result_path("mobile_seeds")  # the registered (Gaussian) rows, same protocol without validation
-    for name, curves in (json.loads(seeds_file.read_text())["curves"].items() if seeds_file.exists() else []):
+    for name, curves in json.loads(seeds_file.read_text())["curves"].items() if seeds_file.exists() else []:
         if name in ("ppo", "ppo_sil"):
             n = min(len(c["steps"]) for c in curves)
-            ax.plot(curves[0]["steps"][:n], np.mean([c["test_success"][:n] for c in curves], 0), "--",
-                    color="k" if name == "ppo" else "C3", label=f"{name}, Gaussian (mobile_seeds, {len(curves)} seeds)")
+            ax.plot(
+                curves[0]["steps"][:n],
+                np.mean([c["test_success"][:n] for c in curves], 0),
+                "--",
+                color="k" if name == "ppo" else "C3",
+                label=f"{name}, Gaussian (mobile_seeds, {len(curves)} seeds)",
+            )
     ax.axhline(SOURCE["PPO+SIL"]["test_maps"], color="C2", ls=":", lw=1, label="source PPO+SIL, held-out maps")
     ax.axhline(SOURCE["PPO"]["test_maps"], color="gray", ls=":", lw=1, label="source PPO, held-out maps")
-    ax.set(xlabel="environment steps", ylabel="success on 100 held-out maps", ylim=(0, 1.02),
-           title="Bounded (tanh) vs clipped Gaussian actions; thin lines: seeds")
+    ax.set(
+        xlabel="environment steps",
+        ylabel="success on 100 held-out maps",
+        ylim=(0, 1.02),
+        title="Bounded (tanh) vs clipped Gaussian actions; thin lines: seeds",
+    )
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(OUT.with_suffix(".png"), dpi=100)
@@ -225,8 +278,11 @@ def main():
     parser.add_argument("--steps", type=int, default=800_000)
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--eval-episodes", type=int, default=100)
-    parser.add_argument("--out", default="mobile_bounded",
-                        help="result name (a smoke test: COURSE_RESULTS_DIR=/tmp/x to write elsewhere)")
+    parser.add_argument(
+        "--out",
+        default="mobile_bounded",
+        help="result name (a smoke test: COURSE_RESULTS_DIR=/tmp/x to write elsewhere)",
+    )
     args = parser.parse_args()
     OUT = result_path(args.out)
     torch.set_num_threads(1)
@@ -242,8 +298,10 @@ def main():
             save(out)
             plot(out)
     for name, t in out.get("table", {}).items():
-        print(f"{name:14s} seeds {t['seeds']}: final {t['final_test_success']} (mean {t['final_mean']}), "
-              f"kept {t['kept_test_success']}, steps to 80% {t['steps_to_80']}")
+        print(
+            f"{name:14s} seeds {t['seeds']}: final {t['final_test_success']} (mean {t['final_mean']}), "
+            f"kept {t['kept_test_success']}, steps to 80% {t['steps_to_80']}"
+        )
 
 
 if __name__ == "__main__":

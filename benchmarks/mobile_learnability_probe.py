@@ -21,6 +21,7 @@ drawn fresh each episode (``map_set="random"``), a larger budget, evaluation on 
 
 Writes ``benchmarks/results/mobile_learnability_probe[_maps].json`` and ``.png``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,11 +49,18 @@ N_ENVS = 6  # source 3.2
 SEED = 0
 # arena -> (env settings for training, budget in aggregated env steps, variants, evaluation)
 ARENAS = {
-    "open": ({"maps": OPEN}, 120_000,
-             {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
-             {"episodes": 20, "reset_options": None}),
-    "maps": ({"map_set": "random"}, 300_000, {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
-             {"episodes": 100, "reset_options": lambda i: {"map_set": "test", "map_index": i}}),
+    "open": (
+        {"maps": OPEN},
+        120_000,
+        {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
+        {"episodes": 20, "reset_options": None},
+    ),
+    "maps": (
+        {"map_set": "random"},
+        300_000,
+        {"source reward": {}, "progress_weight=10": {"progress_weight": 10.0}},
+        {"episodes": 100, "reset_options": lambda i: {"map_set": "test", "map_index": i}},
+    ),
 }
 
 
@@ -81,8 +89,13 @@ def run(env_kwargs: dict, budget: int, overrides: dict, evaluation: dict) -> dic
         model.learn(CHUNK, reset_num_timesteps=False)
         recent = [r for env in venv.envs for r in env.get_episode_rewards()[-10:]]
         wins = [s for env in venv.envs for s in env.successes[-10:]]
-        curve.append({"steps": (k + 1) * CHUNK, "mean_episode_return": float(np.mean(recent)) if recent else None,
-                      "training_success_rate": float(np.mean(wins)) if wins else None})
+        curve.append(
+            {
+                "steps": (k + 1) * CHUNK,
+                "mean_episode_return": float(np.mean(recent)) if recent else None,
+                "training_success_rate": float(np.mean(wins)) if wins else None,
+            }
+        )
         print(overrides, curve[-1], flush=True)
     venv.training = False
 
@@ -90,11 +103,21 @@ def run(env_kwargs: dict, budget: int, overrides: dict, evaluation: dict) -> dic
         def act(self, obs, deterministic=True):
             return model.predict(venv.normalize_obs(obs), deterministic=deterministic)[0]
 
-    result = course_lib.evaluate(Policy(), MobileNavEnv(**kwargs), episodes=evaluation["episodes"], seed=10_000,
-                                 reset_options=evaluation["reset_options"], progress=False,
-                                 name=str(overrides or "source"))
-    return {"overrides": overrides, "curve": curve, "train_wall_s": time.perf_counter() - start,
-            "eval": {k: v for k, v in result.to_dict().items() if not isinstance(v, list)}}
+    result = course_lib.evaluate(
+        Policy(),
+        MobileNavEnv(**kwargs),
+        episodes=evaluation["episodes"],
+        seed=10_000,
+        reset_options=evaluation["reset_options"],
+        progress=False,
+        name=str(overrides or "source"),
+    )
+    return {
+        "overrides": overrides,
+        "curve": curve,
+        "train_wall_s": time.perf_counter() - start,
+        "eval": {k: v for k, v in result.to_dict().items() if not isinstance(v, list)},
+    }
 
 
 def main() -> None:
@@ -104,29 +127,39 @@ def main() -> None:
     env_kwargs, budget, variants, evaluation = ARENAS[arena]
     torch.set_num_threads(1)
     stem = "mobile_learnability_probe" + ("" if arena == "open" else f"_{arena}")
-    header = result_header(stem, budget={"env_steps": budget, "n_envs": N_ENVS}, seeds={"train": SEED, "eval": "10000+"},
-                           torch_threads=1)
+    header = result_header(
+        stem, budget={"env_steps": budget, "n_envs": N_ENVS}, seeds={"train": SEED, "eval": "10000+"}, torch_threads=1
+    )
     runs = {name: run(env_kwargs, budget, overrides, evaluation) for name, overrides in variants.items()}
     out = {
         **header,
-        "setup": {"algorithm": "stable-baselines3 PPO, default hyperparameters, MlpPolicy",
-                  "n_envs": N_ENVS, "budget_env_steps": budget, "seed": SEED,
-                  "arena": "empty (walls only)" if arena == "open" else "obstacle maps, a fresh random map per episode",
-                  "obs_normalisation": "VecNormalize(norm_reward=False)",
-                  "eval": f"{evaluation['episodes']} deterministic episodes, seeds 10000+"
-                          + ("" if arena == "open" else ", episode i on held-out test map i")},
+        "setup": {
+            "algorithm": "stable-baselines3 PPO, default hyperparameters, MlpPolicy",
+            "n_envs": N_ENVS,
+            "budget_env_steps": budget,
+            "seed": SEED,
+            "arena": "empty (walls only)" if arena == "open" else "obstacle maps, a fresh random map per episode",
+            "obs_normalisation": "VecNormalize(norm_reward=False)",
+            "eval": f"{evaluation['episodes']} deterministic episodes, seeds 10000+"
+            + ("" if arena == "open" else ", episode i on held-out test map i"),
+        },
         "runs": runs,
     }
     baselines = result_path("mobile_baselines")
     if arena == "maps" and baselines.exists():  # for scale: the APF on the same 100 test maps
         out["apf_test_success_from_mobile_baselines"] = json.loads(baselines.read_text())["results"]["APF test"][
-            "success_rate"]
+            "success_rate"
+        ]
     write_result(stem, out)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for name, r in runs.items():
         steps = [c["steps"] for c in r["curve"]]
-        ax.plot(steps, [c["training_success_rate"] for c in r["curve"]], "o-",
-                label=f"{name}: eval success {r['eval']['success_rate']:.2f}")
+        ax.plot(
+            steps,
+            [c["training_success_rate"] for c in r["curve"]],
+            "o-",
+            label=f"{name}: eval success {r['eval']['success_rate']:.2f}",
+        )
     ax.set_xlabel("env steps (6 envs together)")
     ax.set_ylabel("success, last 10 episodes per env")
     ax.set_ylim(-0.05, 1.05)

@@ -23,6 +23,7 @@ an interrupted benchmark resumes::
 writes ``benchmarks/results/mobile_seeds.{json,png}`` (Figure 1, Table 3) and
 ``benchmarks/results/mobile_sil_updates.{json,png}`` (Figure 3).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -74,8 +75,11 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, eval_episodes: in
         curve["wall_s"].append(round(t - clock["start"] - clock["eval"], 1))
         curve["test_success"].append(held_out_success(agent.policy(), eval_env, eval_episodes))
         clock["eval"] += time.perf_counter() - t
-        print(f"  {name} seed {seed}: step {agent.step:>8d}  train {curve['wall_s'][-1]:6.0f} s  "
-              f"held-out success {curve['test_success'][-1]:.2f}", flush=True)
+        print(
+            f"  {name} seed {seed}: step {agent.step:>8d}  train {curve['wall_s'][-1]:6.0f} s  "
+            f"held-out success {curve['test_success'][-1]:.2f}",
+            flush=True,
+        )
 
     def callback(agent):
         if agent.step >= clock["next"]:
@@ -83,8 +87,9 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, eval_episodes: in
             clock["next"] += eval_every
 
     run_dir = RUNS / f"mobilenav_{name}_s{seed}"
-    agent, record = experiments.train(exp, total_steps=steps, seed=seed, run_dir=run_dir, callback=callback,
-                                      progress=False)
+    agent, record = experiments.train(
+        exp, total_steps=steps, seed=seed, run_dir=run_dir, callback=callback, progress=False
+    )
     if not curve["steps"] or curve["steps"][-1] != agent.step:
         evaluate_now(agent)
     eval_env.close()
@@ -103,8 +108,11 @@ class HeldOut:
 
     def start(self, trial, run_dir):
         path = Path(run_dir) / "held_out.json"
-        self.curve = (json.loads(path.read_text()) if path.exists() else
-                      {"seed": trial["seed"], "steps": [], "wall_s": [], "test_success": [], "train_s": 0.0})
+        self.curve = (
+            json.loads(path.read_text())
+            if path.exists()
+            else {"seed": trial["seed"], "steps": [], "wall_s": [], "test_success": [], "train_s": 0.0}
+        )
         self.env, self.mark = row(self.name).make_env(), time.perf_counter()
 
     def _evaluate(self, agent, run_dir):
@@ -114,8 +122,11 @@ class HeldOut:
         self.curve["wall_s"].append(round(self.curve["train_s"], 1))
         self.curve["test_success"].append(held_out_success(agent.policy(), self.env, self.episodes))
         write_json(Path(run_dir) / "held_out.json", self.curve)
-        print(f"  {self.name} seed {self.curve['seed']}: step {agent.step:>8d}  train {self.curve['wall_s'][-1]:6.0f} s"
-              f"  held-out success {self.curve['test_success'][-1]:.2f}", flush=True)
+        print(
+            f"  {self.name} seed {self.curve['seed']}: step {agent.step:>8d}  train {self.curve['wall_s'][-1]:6.0f} s"
+            f"  held-out success {self.curve['test_success'][-1]:.2f}",
+            flush=True,
+        )
         self.mark = time.perf_counter()
 
     def callback(self, agent, trial, run_dir):
@@ -134,13 +145,21 @@ def run_sweep(args, steps: int, path: Path, out: dict) -> None:
     out["sweeps"] = {}
     for name in args.rows:
         label = f"mobile_seeds_{name}_{steps}_eval{args.eval_every}x{args.eval_episodes}"
-        result = sweep.run(row(name), args.seeds, steps=steps, name=label,
-                           hooks=HeldOut(name, args.eval_every, args.eval_episodes), address=args.address,
-                           metric="final_test_success")
+        result = sweep.run(
+            row(name),
+            args.seeds,
+            steps=steps,
+            name=label,
+            hooks=HeldOut(name, args.eval_every, args.eval_episodes),
+            address=args.address,
+            metric="final_test_success",
+        )
         finished = [t for t in result["trials"] if t["status"] == "finished"]
         out["curves"][name] = [{**t["record"]["curve"], "run_dir": os.path.relpath(t["run_dir"])} for t in finished]
-        out["sweeps"][name] = {k: result[k] for k in ("sweep", "scheduler", "wall_clock_s", "cpus_per_trial",
-                                                      "machine_at_start", "machine_at_end")}
+        out["sweeps"][name] = {
+            k: result[k]
+            for k in ("sweep", "scheduler", "wall_clock_s", "cpus_per_trial", "machine_at_start", "machine_at_end")
+        }
         out["sweeps"][name]["final_test_success"] = result["groups"]["default"]["metrics"]["final_test_success"]
         failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
         if failed:
@@ -171,9 +190,13 @@ def summarise(out: dict) -> None:
     out["table_3"] = {}
     for name, curves in out["curves"].items():
         hits = [first_reaching(c, SUCCESS_TARGET) for c in curves]
-        out["table_3"][name] = {"steps_to_80": [h[0] for h in hits], "wall_s_to_80": [h[1] for h in hits],
-                                "reached": sum(h[0] is not None for h in hits), "runs": len(curves),
-                                "final_test_success": [c["test_success"][-1] for c in curves]}
+        out["table_3"][name] = {
+            "steps_to_80": [h[0] for h in hits],
+            "wall_s_to_80": [h[1] for h in hits],
+            "reached": sum(h[0] is not None for h in hits),
+            "runs": len(curves),
+            "final_test_success": [c["test_success"][-1] for c in curves],
+        }
 
 
 def plot(out: dict, path: Path) -> None:
@@ -189,20 +212,37 @@ def plot(out: dict, path: Path) -> None:
         ax.plot(steps, mean, label=f"{name} ({len(curves)} seeds)")
         ax.fill_between(steps, lo, hi, alpha=0.2)
     ax.axhline(SUCCESS_TARGET, color="gray", ls=":", lw=1)
-    ax.set(xlabel="environment steps", ylabel="success on 100 held-out maps", ylim=(0, 1.02),
-           title="Figure 1, measured: mean and 95% band over seeds")
+    ax.set(
+        xlabel="environment steps",
+        ylabel="success on 100 held-out maps",
+        ylim=(0, 1.02),
+        title="Figure 1, measured: mean and 95% band over seeds",
+    )
     ax.legend()
     fig.tight_layout()
     save_figure(fig, path.stem, dpi=100)
-    sil_name = (path.stem.replace("mobile_seeds", "mobile_sil_updates") if "mobile_seeds" in path.stem
-                else path.stem + "_sil_updates")
+    sil_name = (
+        path.stem.replace("mobile_seeds", "mobile_sil_updates")
+        if "mobile_seeds" in path.stem
+        else path.stem + "_sil_updates"
+    )
 
-    updates = {str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
-               for n, curves in out["curves"].items()}
-    sil = {"benchmark": "mobile_seeds", "what": "Figure 3 of [sources: mobile robot]: held-out success at the "
-           "end of training against SIL updates per rollout", "date": out["date"], "machine": out["machine"],
-           "budget": out["budget"], "seeds": out["seeds"], "updates": sorted(int(k) for k in updates), "runs": updates,
-           "source": SOURCE_FIGURE_3}
+    updates = {
+        str(SIL_UPDATES[n]): [{"seed": c["seed"], "test_success": c["test_success"][-1]} for c in curves]
+        for n, curves in out["curves"].items()
+    }
+    sil = {
+        "benchmark": "mobile_seeds",
+        "what": "Figure 3 of [sources: mobile robot]: held-out success at the "
+        "end of training against SIL updates per rollout",
+        "date": out["date"],
+        "machine": out["machine"],
+        "budget": out["budget"],
+        "seeds": out["seeds"],
+        "updates": sorted(int(k) for k in updates),
+        "runs": updates,
+        "source": SOURCE_FIGURE_3,
+    }
     write_result(sil_name, sil)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for k in sil["updates"]:
@@ -210,8 +250,12 @@ def plot(out: dict, path: Path) -> None:
         ax.scatter([k] * len(values), values, color="C0", alpha=0.5)
         ax.errorbar(k, np.mean(values), fmt="o", color="C0", ms=9)
     ax.plot([int(k) for k in SOURCE_FIGURE_3], list(SOURCE_FIGURE_3.values()), "s--", color="C1", label="source")
-    ax.set(xlabel="SIL updates per rollout", ylabel="held-out success at the end", ylim=(0, 1.02),
-           title="Figure 3, measured (dots: seeds)")
+    ax.set(
+        xlabel="SIL updates per rollout",
+        ylabel="held-out success at the end",
+        ylim=(0, 1.02),
+        title="Figure 3, measured (dots: seeds)",
+    )
     ax.legend()
     fig.tight_layout()
     save_figure(fig, sil_name, dpi=100)
@@ -224,33 +268,52 @@ def main():
     parser.add_argument("--steps", type=int, default=None, help="training steps per run (default: the row's)")
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--eval-episodes", type=int, default=100)
-    parser.add_argument("--promote", action="store_true",
-                        help="make the seed-0 runs of ppo and ppo_sil the course's checkpoints")
+    parser.add_argument(
+        "--promote", action="store_true", help="make the seed-0 runs of ppo and ppo_sil the course's checkpoints"
+    )
     parser.add_argument("--sweep", action="store_true", help="run each row's seeds through course_lib.sweep (Ray)")
     parser.add_argument("--address", default=None, help="with --sweep: a Ray cluster (auto or ray://HOST:10001)")
-    parser.add_argument("--out", default=None, help="result file name in benchmarks/results (default: "
-                                                    "mobile_seeds.json, with --sweep mobile_seeds_sweep.json)")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="result file name in benchmarks/results (default: "
+        "mobile_seeds.json, with --sweep mobile_seeds_sweep.json)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     path = result_path(args.out or ("mobile_seeds_sweep" if args.sweep else "mobile_seeds"))
     steps = args.steps or row("ppo").total_steps
-    budget = {"total_steps": steps, "eval_every": args.eval_every, "eval_episodes": args.eval_episodes, "seeds": args.seeds,
-              "eval": "deterministic policy, episode i on held-out test map i"}
+    budget = {
+        "total_steps": steps,
+        "eval_every": args.eval_every,
+        "eval_episodes": args.eval_episodes,
+        "seeds": args.seeds,
+        "eval": "deterministic policy, episode i on held-out test map i",
+    }
     out = json.loads(path.read_text()) if path.exists() else {}
     if out.get("budget", {}).get("total_steps") != steps or out.get("budget", {}).get("eval_every") != args.eval_every:
         out = {}  # a different budget: start over
-    out.update({"benchmark": "mobile_seeds",
-                "what": "Figure 1 and Table 3 of [sources: mobile robot]: held-out success along training, over seeds",
-                "budget": budget, "source_table_3": SOURCE_TABLE_3})
+    out.update(
+        {
+            "benchmark": "mobile_seeds",
+            "what": "Figure 1 and Table 3 of [sources: mobile robot]: held-out success along training, over seeds",
+            "budget": budget,
+            "source_table_3": SOURCE_TABLE_3,
+        }
+    )
     out.setdefault("curves", {})
     out.setdefault("configs", {})
     for name in args.rows:
         exp = row(name)
-        out["configs"][name] = {"env_kwargs": exp.env_kwargs, "config": exp.config.to_dict(), "notes": exp.notes,
-                                "wrappers": [getattr(w, "__name__", repr(w)) for w in exp.wrappers]}
+        out["configs"][name] = {
+            "env_kwargs": exp.env_kwargs,
+            "config": exp.config.to_dict(),
+            "notes": exp.notes,
+            "wrappers": [getattr(w, "__name__", repr(w)) for w in exp.wrappers],
+        }
     if args.sweep:
         run_sweep(args, steps, path, out)
-    for seed in ([] if args.sweep else args.seeds):  # seeds outermost: an interrupted run has every row's seeds
+    for seed in [] if args.sweep else args.seeds:  # seeds outermost: an interrupted run has every row's seeds
         for name in args.rows:
             done = [c for c in out["curves"].get(name, []) if c["seed"] == seed]
             if done:
@@ -270,8 +333,10 @@ def main():
             if seed == 0 and name in ("ppo", "ppo_sil") and args.promote:
                 experiments.promote(experiments.get("mobilenav", name), curve["run_dir"])
     for name, t in out.get("table_3", {}).items():
-        print(f"{name:10s} reached {SUCCESS_TARGET:.0%} in {t['reached']}/{t['runs']} runs; steps {t['steps_to_80']}; "
-              f"final held-out success {t['final_test_success']}")
+        print(
+            f"{name:10s} reached {SUCCESS_TARGET:.0%} in {t['reached']}/{t['runs']} runs; steps {t['steps_to_80']}; "
+            f"final held-out success {t['final_test_success']}"
+        )
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ in ``runs/sweeps/mobile_sensitivity_tau_<steps>/env.tau=<tau>-seed<k>/``; a reru
 trials and resumes interrupted ones. The file keeps each seed's success and, per tau, the mean,
 standard deviation and 95 % t-interval over seeds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,8 +55,14 @@ EPISODES = 100
 def q_star_point(q_star: float) -> tuple[float, float]:
     env = gym.make(ENV_ID)
     apf = APFController(q_star=q_star)
-    train = course_lib.evaluate(apf, env, episodes=EPISODES, seed=0, progress=False,
-                                reset_options=lambda i: {"map_set": "train", "map_index": i % 5})
+    train = course_lib.evaluate(
+        apf,
+        env,
+        episodes=EPISODES,
+        seed=0,
+        progress=False,
+        reset_options=lambda i: {"map_set": "train", "map_index": i % 5},
+    )
     test = course_lib.evaluate(apf, env, episodes=EPISODES, seed=0, progress=False, reset_options=test_map_options)
     env.close()
     return train.success_rate, test.success_rate
@@ -92,15 +99,34 @@ def ppo_row():
 def tau_sweep(args, seeds: list[int]) -> dict:
     """The tau points x seeds as one sweep (``env.tau``), summarised per tau over the seeds asked for."""
     label = f"mobile_sensitivity_tau_{args.tau_steps}"
-    result = sweep.run(ppo_row(), seeds, {"env.tau": list(args.taus)}, steps=args.tau_steps, name=label,
-                       hooks=HeldOut(), address=args.address, metric="test_success")
+    result = sweep.run(
+        ppo_row(),
+        seeds,
+        {"env.tau": list(args.taus)},
+        steps=args.tau_steps,
+        name=label,
+        hooks=HeldOut(),
+        address=args.address,
+        metric="test_success",
+    )
     asked = [t for t in result["trials"] if t["settings"].get("env.tau") in args.taus and t["seed"] in seeds]
     groups = sweep.summarise(asked)
-    t = {"values": [], "test_success": [], "std": [], "ci95": [], "per_seed": [], "seeds": seeds,
-         "train_wall_s": [], "budget_steps": args.tau_steps, "episodes": EPISODES,
-         "training_env": ppo_row().env_kwargs, "sweep": {k: result[k] for k in ("sweep", "scheduler", "wall_clock_s",
-                                                                            "cpus_per_trial", "machine_at_start",
-                                                                            "machine_at_end")}}
+    t = {
+        "values": [],
+        "test_success": [],
+        "std": [],
+        "ci95": [],
+        "per_seed": [],
+        "seeds": seeds,
+        "train_wall_s": [],
+        "budget_steps": args.tau_steps,
+        "episodes": EPISODES,
+        "training_env": ppo_row().env_kwargs,
+        "sweep": {
+            k: result[k]
+            for k in ("sweep", "scheduler", "wall_clock_s", "cpus_per_trial", "machine_at_start", "machine_at_end")
+        },
+    }
     for tau in sorted(args.taus):
         g = groups.get(f"env.tau={tau:g}")
         if g is None:
@@ -113,13 +139,18 @@ def tau_sweep(args, seeds: list[int]) -> dict:
         t["ci95"].append(m["ci95"])
         t["per_seed"].append(dict(zip(g["seeds"], m["values"])))
         t["train_wall_s"].append(round(wall["mean"], 1))
-        print(f"tau = {tau}: PPO held-out success {m['mean']:.2f} +- {m['std']:.2f} over seeds {g['seeds']} "
-              f"(95% [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}])", flush=True)
+        print(
+            f"tau = {tau}: PPO held-out success {m['mean']:.2f} +- {m['std']:.2f} over seeds {g['seeds']} "
+            f"(95% [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}])",
+            flush=True,
+        )
     if args.tau_steps < FULL_TAU_STEPS or len(seeds) < 5:
-        t["note"] = (f"reduced budget: {args.tau_steps} steps per trial and {len(seeds)} seed(s) (the main benchmark "
-                     f"trains {FULL_TAU_STEPS} steps; the source averages over more seeds), on the shared 2-core "
-                     "machine; read the figures as a check of the pipeline and a rough trend, not the source's "
-                     "Figure 4")
+        t["note"] = (
+            f"reduced budget: {args.tau_steps} steps per trial and {len(seeds)} seed(s) (the main benchmark "
+            f"trains {FULL_TAU_STEPS} steps; the source averages over more seeds), on the shared 2-core "
+            "machine; read the figures as a check of the pipeline and a rough trend, not the source's "
+            "Figure 4"
+        )
     return t
 
 
@@ -149,8 +180,13 @@ def plot(out: dict, path: Path) -> None:
             axes[1].plot([value, value], [max(lo, 0), min(hi, 1)], color="C2", lw=1)
     seeds = f"seeds {t['seeds']}" if "seeds" in t else f"seed {t.get('seed', '?')}"
     axes[1].axvline(0.1, color="gray", ls=":", lw=1)
-    axes[1].set(xlabel="tau (proximity-penalty threshold on max p)", ylabel="PPO held-out success", ylim=(0, 1.02),
-                xscale="log", title=f"PPO: tau ({t.get('budget_steps', '?')} steps, {seeds})")
+    axes[1].set(
+        xlabel="tau (proximity-penalty threshold on max p)",
+        ylabel="PPO held-out success",
+        ylim=(0, 1.02),
+        xscale="log",
+        title=f"PPO: tau ({t.get('budget_steps', '?')} steps, {seeds})",
+    )
     if t.get("per_seed"):
         axes[1].legend(["mean over seeds, 95% interval; dots: seeds"], fontsize=8)
     fig.suptitle("Figure 4, measured")
@@ -167,16 +203,25 @@ def main():
     parser.add_argument("--seeds", nargs="+", type=int, default=None, help="with --sweep: seeds (default: --seed)")
     parser.add_argument("--taus", nargs="+", type=float, default=list(TAUS), help=f"tau values (default {TAUS})")
     parser.add_argument("--address", default=None, help="with --sweep: a Ray cluster (auto or ray://HOST:10001)")
-    parser.add_argument("--out", default=None, help="result file name in benchmarks/results (default: mobile_"
-                                                    "sensitivity.json, with --sweep mobile_sensitivity_sweep.json)")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="result file name in benchmarks/results (default: mobile_"
+        "sensitivity.json, with --sweep mobile_sensitivity_sweep.json)",
+    )
     args = parser.parse_args()
     if args.seeds and not args.sweep:
         parser.error("--seeds needs --sweep (without it, one --seed)")
     torch.set_num_threads(1)
     path = result_path(args.out or ("mobile_sensitivity_sweep" if args.sweep else "mobile_sensitivity"))
     out = json.loads(path.read_text()) if path.exists() else {}
-    out.update({"benchmark": "mobile_sensitivity", "what": "Figure 4 of [sources: mobile robot]",
-                "source": {"q_star_peak_m": 0.2, "tau_peak": 0.3, "tau_main": 0.1}})
+    out.update(
+        {
+            "benchmark": "mobile_sensitivity",
+            "what": "Figure 4 of [sources: mobile robot]",
+            "source": {"q_star_peak_m": 0.2, "tau_peak": 0.3, "tau_main": 0.1},
+        }
+    )
 
     def save():
         header = result_header("mobile_sensitivity", seeds=args.seeds or [args.seed], torch_threads=1)
@@ -201,9 +246,15 @@ def main():
     elif args.only in (None, "tau"):
         t = out.get("tau", {})
         if t.get("budget_steps") != args.tau_steps or t.get("seed") != args.seed:
-            t = {"values": [], "test_success": [], "train_wall_s": [], "budget_steps": args.tau_steps,
-                 "seed": args.seed, "episodes": EPISODES,
-                 "training_env": experiments.get("mobilenav", "ppo").env_kwargs}
+            t = {
+                "values": [],
+                "test_success": [],
+                "train_wall_s": [],
+                "budget_steps": args.tau_steps,
+                "seed": args.seed,
+                "episodes": EPISODES,
+                "training_env": experiments.get("mobilenav", "ppo").env_kwargs,
+            }
         for value in args.taus:
             if value in t["values"]:
                 print(f"tau = {value}: done already")

@@ -32,6 +32,7 @@ one (50 maps). The variants add, in order:
 
 writes ``benchmarks/results/mobile_tuning.{json,png}``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -76,13 +77,28 @@ def run_variant(name: str, steps: int, eval_every: int, seed: int = 0) -> dict:
 
     def callback(a):
         if a.step >= next_eval[0]:
-            det = course_lib.evaluate(a.policy(), test_env, episodes=100, seed=0, reset_options=test_map_options,
-                                      progress=False)
-            sampled = course_lib.evaluate(a.policy(), test_env, episodes=50, seed=0, reset_options=test_map_options,
-                                          progress=False, deterministic=False)
-            curve.append({"step": int(a.step), "wall_s": round(time.perf_counter() - start, 1),
-                          "test_success": det.success_rate, "test_success_sampled": sampled.success_rate,
-                          "collisions": det.collisions, "mean_steps": det.mean_steps})
+            det = course_lib.evaluate(
+                a.policy(), test_env, episodes=100, seed=0, reset_options=test_map_options, progress=False
+            )
+            sampled = course_lib.evaluate(
+                a.policy(),
+                test_env,
+                episodes=50,
+                seed=0,
+                reset_options=test_map_options,
+                progress=False,
+                deterministic=False,
+            )
+            curve.append(
+                {
+                    "step": int(a.step),
+                    "wall_s": round(time.perf_counter() - start, 1),
+                    "test_success": det.success_rate,
+                    "test_success_sampled": sampled.success_rate,
+                    "collisions": det.collisions,
+                    "mean_steps": det.mean_steps,
+                }
+            )
             print(name, curve[-1], flush=True)
             next_eval[0] += eval_every
 
@@ -90,8 +106,14 @@ def run_variant(name: str, steps: int, eval_every: int, seed: int = 0) -> dict:
     if curve[-1]["step"] != agent.step:
         next_eval[0] = 0
         callback(agent)
-    return {"env_kwargs": env_kwargs, "ppo_overrides": {k: repr(v) for k, v in overrides.items()},
-            "reward_scale": scale, "previous_action": previous, "seed": seed, "curve": curve}
+    return {
+        "env_kwargs": env_kwargs,
+        "ppo_overrides": {k: repr(v) for k, v in overrides.items()},
+        "reward_scale": scale,
+        "previous_action": previous,
+        "seed": seed,
+        "curve": curve,
+    }
 
 
 def plot(out: dict) -> None:
@@ -106,8 +128,12 @@ def plot(out: dict) -> None:
         axes[0].plot(steps, [c["test_success"] for c in run["curve"]], "o-", label=name)
         sampled = [c.get("test_success_sampled") for c in run["curve"]]
         if any(s is not None for s in sampled):
-            axes[1].plot([s for s, v in zip(steps, sampled) if v is not None], [v for v in sampled if v is not None],
-                         "o-", label=name)
+            axes[1].plot(
+                [s for s, v in zip(steps, sampled) if v is not None],
+                [v for v in sampled if v is not None],
+                "o-",
+                label=name,
+            )
     axes[0].set(xlabel="environment steps", ylabel="success on held-out maps", ylim=(0, 1), title="deterministic")
     axes[1].set(xlabel="environment steps", title="sampled actions")
     axes[0].legend(fontsize=8)
@@ -133,9 +159,14 @@ def main():
         out = json.loads(path.read_text()) if path.exists() else {"variants": {}}
         out["variants"][key] = run
         header = result_header("mobile_tuning", torch_threads=1)
-        out.update({"benchmark": "mobile_tuning",
-                    "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
-                    "date": header["date"], "machine": header["machine"]})
+        out.update(
+            {
+                "benchmark": "mobile_tuning",
+                "eval": "100 held-out maps deterministic, 50 sampled; episode i on test map i",
+                "date": header["date"],
+                "machine": header["machine"],
+            }
+        )
         write_result("mobile_tuning", out)
         plot(out)
 

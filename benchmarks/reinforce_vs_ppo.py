@@ -9,6 +9,7 @@ episode's step and return), its wall-clock time and a final deterministic evalua
 
     nice -n 10 python benchmarks/reinforce_vs_ppo.py   # writes benchmarks/results/reinforce_vs_ppo.{json,png}
 """
+
 from __future__ import annotations
 
 import time
@@ -38,21 +39,43 @@ def main():
             agent = cls(ENV_ID, config(seed=seed))
             log = agent.learn(TOTAL_STEPS, progress=False)
             seconds = time.perf_counter() - started
-            r = course_lib.evaluate(agent.policy(), ENV_ID, episodes=EVAL_EPISODES, seed=10_000, progress=False,
-                                    deterministic=True)
-            runs.setdefault(name, []).append({
-                "seed": seed, "steps": agent.step, "wall_clock_s": round(seconds, 1), "episodes": len(log),
-                "final_training_return_last20": log.recent_return(20), "eval_mean_return": r.mean_return,
-                "log": {"episodes": log.episodes, "losses": {}},  # TrainingLog.load reads it back
-                "config": agent.config.to_dict()})
-            print(f"{name:22s} seed {seed}: {seconds:5.1f} s, {len(log)} episodes, last 20 {log.recent_return(20):6.1f},"
-                  f" eval {r.mean_return:6.1f}", flush=True)
+            r = course_lib.evaluate(
+                agent.policy(), ENV_ID, episodes=EVAL_EPISODES, seed=10_000, progress=False, deterministic=True
+            )
+            runs.setdefault(name, []).append(
+                {
+                    "seed": seed,
+                    "steps": agent.step,
+                    "wall_clock_s": round(seconds, 1),
+                    "episodes": len(log),
+                    "final_training_return_last20": log.recent_return(20),
+                    "eval_mean_return": r.mean_return,
+                    "log": {"episodes": log.episodes, "losses": {}},  # TrainingLog.load reads it back
+                    "config": agent.config.to_dict(),
+                }
+            )
+            print(
+                f"{name:22s} seed {seed}: {seconds:5.1f} s, {len(log)} episodes, last 20 {log.recent_return(20):6.1f},"
+                f" eval {r.mean_return:6.1f}",
+                flush=True,
+            )
             agent.close()
-    header = result_header("reinforce_vs_ppo", budget={"total_steps": TOTAL_STEPS}, seeds=list(SEEDS),
-                           note="2-core machine shared with other jobs while measuring (nice -n 10)",
-                           torch=torch.__version__, torch_threads=1)
-    out = {**header, "env_id": ENV_ID, "total_steps": TOTAL_STEPS,
-           "eval": f"{EVAL_EPISODES} deterministic episodes, seeds 10000..", "measured_at": header["date"], "runs": runs}
+    header = result_header(
+        "reinforce_vs_ppo",
+        budget={"total_steps": TOTAL_STEPS},
+        seeds=list(SEEDS),
+        note="2-core machine shared with other jobs while measuring (nice -n 10)",
+        torch=torch.__version__,
+        torch_threads=1,
+    )
+    out = {
+        **header,
+        "env_id": ENV_ID,
+        "total_steps": TOTAL_STEPS,
+        "eval": f"{EVAL_EPISODES} deterministic episodes, seeds 10000..",
+        "measured_at": header["date"],
+        "runs": runs,
+    }
     write_result("reinforce_vs_ppo", out, indent=None)
     ax = plot_seeds({name: [r["log"] for r in rs] for name, rs in runs.items()}, window=20)
     ax.set(title=f"CartPole-v1, {TOTAL_STEPS} steps, seeds {list(SEEDS)}")

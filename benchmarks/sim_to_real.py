@@ -27,6 +27,7 @@ policies); each is then evaluated on a *perturbed* one, the stand-in for the rea
     python benchmarks/sim_to_real.py            # writes benchmarks/results/sim_to_real.{json,png}
     python benchmarks/sim_to_real.py --quick    # a smoke run with 2 episodes per cell
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,8 +45,16 @@ from course_lib.agents import load_policy
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.controllers.ik_pd import IKPDController
 from course_lib.controllers.pd_stand import PDStandController
-from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRecorder, FixedPerturbation,
-                                      ObservationNoise, RandomPushes, TrajectoryCurriculum, stewart_safety_layer)
+from course_lib.envs.wrappers import (
+    ActionDelay,
+    ActionLowPass,
+    ActionRecorder,
+    FixedPerturbation,
+    ObservationNoise,
+    RandomPushes,
+    TrajectoryCurriculum,
+    stewart_safety_layer,
+)
 from course_lib import experiments
 from course_lib.experiments.humanoid import EVAL_PUSHES
 from course_lib.records import result_header, save_figure, write_result
@@ -67,8 +76,14 @@ HUMANOID_CONDITIONS = {
     "delay 2 steps": ({}, [functools.partial(ActionDelay, delay=2)]),
     "noise 0.02": ({}, [functools.partial(ObservationNoise, std=0.02)]),
     "pushes 150 N": ({"push_force": 150.0}, []),
-    "all at once": ({}, [functools.partial(FixedPerturbation, mass_scale={"torso": 1.3}, friction_scale=0.5),
-                         functools.partial(ActionDelay, delay=2), functools.partial(ObservationNoise, std=0.02)]),
+    "all at once": (
+        {},
+        [
+            functools.partial(FixedPerturbation, mass_scale={"torso": 1.3}, friction_scale=0.5),
+            functools.partial(ActionDelay, delay=2),
+            functools.partial(ObservationNoise, std=0.02),
+        ],
+    ),
 }
 STEWART_CONDITIONS = {
     "nominal": ({}, []),
@@ -99,31 +114,42 @@ def run_episodes(make_env, make_policy, episodes, seed=SEED):
             if terminated or truncated:
                 break
         actions = np.array(recorder.actions)
-        rows.append({"steps": steps, "ended_early": bool(terminated), "rms_error_mm": 1000 * np.sqrt(sq_error / steps),
-                     "action_change": recorder.mean_action_change(), "override_share": overrides / steps,
-                     "max_abs_command": float(np.abs(actions).max())})
+        rows.append(
+            {
+                "steps": steps,
+                "ended_early": bool(terminated),
+                "rms_error_mm": 1000 * np.sqrt(sq_error / steps),
+                "action_change": recorder.mean_action_change(),
+                "override_share": overrides / steps,
+                "max_abs_command": float(np.abs(actions).max()),
+            }
+        )
         env.close()
     return rows
 
 
 def summary(rows, dt):
-    return {"episodes": len(rows),
-            "survived": float(np.mean([not r["ended_early"] for r in rows])),
-            "mean_time_s": float(np.mean([r["steps"] for r in rows]) * dt),
-            "rms_error_mm": float(np.mean([r["rms_error_mm"] for r in rows])),
-            "action_change": float(np.mean([r["action_change"] for r in rows])),
-            "override_share": float(np.mean([r["override_share"] for r in rows])),
-            "max_abs_command": float(np.max([r["max_abs_command"] for r in rows]))}
+    return {
+        "episodes": len(rows),
+        "survived": float(np.mean([not r["ended_early"] for r in rows])),
+        "mean_time_s": float(np.mean([r["steps"] for r in rows]) * dt),
+        "rms_error_mm": float(np.mean([r["rms_error_mm"] for r in rows])),
+        "action_change": float(np.mean([r["action_change"] for r in rows])),
+        "override_share": float(np.mean([r["override_share"] for r in rows])),
+        "max_abs_command": float(np.max([r["max_abs_command"] for r in rows])),
+    }
 
 
 def env_factory(env_id, kwargs, wrappers, outer=()):
     """Recorder innermost (it sees what the robot receives), then perturbations, then ``outer``."""
+
     def make():
         recorder = ActionRecorder(gym.make(env_id, **kwargs))
         env = recorder
         for wrap in list(wrappers) + list(outer):
             env = wrap(env)
         return env, recorder
+
     return make
 
 
@@ -149,8 +175,10 @@ class Random:
 
 def humanoid_policies():
     out = {"PD stand": lambda env: PDStandController(env)}
-    for name, label in (("humanoid_ppo_stand", "PPO (no randomisation)"),
-                        ("humanoid_ppo_stand_dr", "PPO (randomised)")):
+    for name, label in (
+        ("humanoid_ppo_stand", "PPO (no randomisation)"),
+        ("humanoid_ppo_stand_dr", "PPO (randomised)"),
+    ):
         path = CHECKPOINTS / f"{name}.pt"
         if path.exists():
             policy = Fixed(load_policy(path))
@@ -194,9 +222,15 @@ def main():
     name = "sim_to_real_quick" if args.quick else "sim_to_real"
     h_dt = gym.make(HUMANOID).unwrapped.dt
     s_dt = gym.make(STEWART).unwrapped.config.dt
-    results = {**result_header(name, seeds=f"{SEED}..", torch_threads=1),
-               "budget": {"humanoid_episodes_per_cell": n_h, "stewart_episodes_per_cell": n_s, "first_seed": SEED,
-                          "humanoid_pushes": EVAL_PUSHES}}
+    results = {
+        **result_header(name, seeds=f"{SEED}..", torch_threads=1),
+        "budget": {
+            "humanoid_episodes_per_cell": n_h,
+            "stewart_episodes_per_cell": n_s,
+            "first_seed": SEED,
+            "humanoid_pushes": EVAL_PUSHES,
+        },
+    }
 
     # 1. humanoid robustness
     table = {}
@@ -215,19 +249,23 @@ def main():
         for cond, (kwargs, wrappers) in STEWART_CONDITIONS.items():
             make = env_factory(STEWART, {**STEWART_KWARGS, **kwargs}, wrappers)
             table[label][cond] = summary(run_episodes(make, make_policy, n_s), s_dt)
-            print(f"stewart {label:12s} {cond:18s} rms {table[label][cond]['rms_error_mm']:.2f} mm "
-                  f"ended early {1 - table[label][cond]['survived']:.0%}", flush=True)
+            print(
+                f"stewart {label:12s} {cond:18s} rms {table[label][cond]['rms_error_mm']:.2f} mm "
+                f"ended early {1 - table[label][cond]['survived']:.0%}",
+                flush=True,
+            )
     results["stewart_robustness"] = table
     results["stewart_env_kwargs"] = STEWART_KWARGS
     results["stewart_checkpoints_skipped"] = skipped
 
     # 3. action smoothness (humanoid, under the evaluation pushes)
     smooth = {}
-    variants = [("PPO", "humanoid_ppo_stand", ()),
-                ("PPO + low-pass (alpha 0.5)", "humanoid_ppo_stand", (functools.partial(ActionLowPass, alpha=0.5),)),
-                ("PPO + rate penalty", "humanoid_ppo_stand_smooth", ()),
-                ("PPO + rate penalty + low-pass", "humanoid_ppo_stand_smooth",
-                 (functools.partial(ActionLowPass, alpha=0.5),))]
+    variants = [
+        ("PPO", "humanoid_ppo_stand", ()),
+        ("PPO + low-pass (alpha 0.5)", "humanoid_ppo_stand", (functools.partial(ActionLowPass, alpha=0.5),)),
+        ("PPO + rate penalty", "humanoid_ppo_stand_smooth", ()),
+        ("PPO + rate penalty + low-pass", "humanoid_ppo_stand_smooth", (functools.partial(ActionLowPass, alpha=0.5),)),
+    ]
     for label, name, outer in variants:
         path = CHECKPOINTS / f"{name}.pt"
         if not path.exists():
@@ -239,12 +277,17 @@ def main():
     results["humanoid_action_smoothness"] = smooth
     # The same filter on the Stewart platform, where sensor noise makes IK+PD's D term chatter.
     smooth = {}
-    for label, outer in (("IK+PD, noise 0.05", ()),
-                         ("IK+PD, noise 0.05 + low-pass (alpha 0.5)", (functools.partial(ActionLowPass, alpha=0.5),))):
+    for label, outer in (
+        ("IK+PD, noise 0.05", ()),
+        ("IK+PD, noise 0.05 + low-pass (alpha 0.5)", (functools.partial(ActionLowPass, alpha=0.5),)),
+    ):
         make = env_factory(STEWART, dict(STEWART_KWARGS), [functools.partial(ObservationNoise, std=0.05)], outer)
         smooth[label] = summary(run_episodes(make, lambda env: IKPDController(env), n_s), s_dt)
-        print(f"smoothness {label:42s} mean |da| {smooth[label]['action_change']:.4f} "
-              f"rms {smooth[label]['rms_error_mm']:.2f} mm", flush=True)
+        print(
+            f"smoothness {label:42s} mean |da| {smooth[label]['action_change']:.4f} "
+            f"rms {smooth[label]['rms_error_mm']:.2f} mm",
+            flush=True,
+        )
     results["stewart_action_smoothness"] = smooth
 
     # 4. the safety layer on the Stewart platform, with a random policy
@@ -259,10 +302,12 @@ def main():
     # 5. curriculum ladder and observation scales
     ladder = {}
     for k, stage in enumerate(("hold", "slow", "full")):
-        make = env_factory(STEWART, dict(STEWART_KWARGS), [],
-                           (functools.partial(TrajectoryCurriculum, stage=k, promote_below=None),))
+        make = env_factory(
+            STEWART, dict(STEWART_KWARGS), [], (functools.partial(TrajectoryCurriculum, stage=k, promote_below=None),)
+        )
         ladder[stage] = summary(run_episodes(make, lambda env: IKPDController(env), n_s), s_dt)
     results["stewart_curriculum_ikpd"] = ladder
+
     # Spread of the observation entries' std under IK+PD: raw SI units, the env's fixed scales
     # (typical sizes: 1 cm of error reads 1.0), and a running normaliser (the agents' RunningMeanStd,
     # as in ObservationNormalization: statistics learned on one episode, applied to the next).
@@ -279,13 +324,19 @@ def main():
     def spread(observations):
         std = observations.std(0)
         std = std[std > 1e-12]  # entries that never change here (e.g. the circle's target angles) say nothing
-        return {"min_std": float(std.min()), "max_std": float(std.max()),
-                "ratio_max_over_min": float(std.max() / std.min())}
+        return {
+            "min_std": float(std.min()),
+            "max_std": float(std.max()),
+            "ratio_max_over_min": float(std.max() / std.min()),
+        }
 
     rms = RunningMeanStd((24,))
     rms.update(episode_obs(False, SEED))
-    scales = {"raw": spread(episode_obs(False, SEED + 1)), "env scales": spread(episode_obs(True, SEED + 1)),
-              "running normaliser": spread(rms.normalize(episode_obs(False, SEED + 1)).astype(np.float64))}
+    scales = {
+        "raw": spread(episode_obs(False, SEED + 1)),
+        "env scales": spread(episode_obs(True, SEED + 1)),
+        "running normaliser": spread(rms.normalize(episode_obs(False, SEED + 1)).astype(np.float64)),
+    }
     results["stewart_observation_scales"] = scales
 
     results["wall_time_s"] = round(time.time() - start, 1)
@@ -301,8 +352,10 @@ def plot(results):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    for ax, key, metric, ylabel in ((axes[0], "humanoid_robustness", "survived", "humanoid: 10 s episodes survived"),
-                                    (axes[1], "stewart_robustness", "rms_error_mm", "Stewart: RMS position error (mm)")):
+    for ax, key, metric, ylabel in (
+        (axes[0], "humanoid_robustness", "survived", "humanoid: 10 s episodes survived"),
+        (axes[1], "stewart_robustness", "rms_error_mm", "Stewart: RMS position error (mm)"),
+    ):
         table = results[key]
         conds = list(next(iter(table.values())).keys())
         width = 0.8 / max(1, len(table))

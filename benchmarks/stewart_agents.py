@@ -21,6 +21,7 @@ run that learned most.
 
 Writes ``results/stewart_agents.json`` and ``results/stewart_agents.png``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,15 +58,30 @@ def evaluate_row(name, policy, env, episodes: int) -> dict:
     out = {}
     for traj in TRAJECTORIES:
         t0 = time.perf_counter()
-        r = evaluate(policy, env, episodes=episodes, seed=EVAL_SEED, progress=False, name=name,
-                     reset_options={"trajectory": traj})
+        r = evaluate(
+            policy,
+            env,
+            episodes=episodes,
+            seed=EVAL_SEED,
+            progress=False,
+            name=name,
+            reset_options={"trajectory": traj},
+        )
         full = int(sum(n >= env.unwrapped.config.max_episode_steps for n in r.lengths))
-        out[traj] = {"rms_position_mm": 1000 * r.extra["rms_position_error"],
-                     "rms_orientation_mrad": 1000 * r.extra["rms_orientation_error"],
-                     "full_episodes": full, "episodes": r.episodes, "mean_steps": r.mean_steps,
-                     "mean_return": r.mean_return, "eval_wall_s": time.perf_counter() - t0}
-        print(f"  {name:8s} {traj:15s} rms {out[traj]['rms_position_mm']:7.2f} mm  full {full}/{r.episodes}  "
-              f"return {r.mean_return:9.1f}", flush=True)
+        out[traj] = {
+            "rms_position_mm": 1000 * r.extra["rms_position_error"],
+            "rms_orientation_mrad": 1000 * r.extra["rms_orientation_error"],
+            "full_episodes": full,
+            "episodes": r.episodes,
+            "mean_steps": r.mean_steps,
+            "mean_return": r.mean_return,
+            "eval_wall_s": time.perf_counter() - t0,
+        }
+        print(
+            f"  {name:8s} {traj:15s} rms {out[traj]['rms_position_mm']:7.2f} mm  full {full}/{r.episodes}  "
+            f"return {r.mean_return:9.1f}",
+            flush=True,
+        )
     return out
 
 
@@ -75,10 +91,14 @@ def main(argv=None) -> int:
     p.add_argument("--train", action="store_true", help="retrain every row first (benchmarks/stewart_train.py)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    header = result_header("stewart_agents", budget={"episodes_per_trajectory": args.episodes},
-                           seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}", torch_threads=1,
-                           note="2-core machine shared with five other engineers' jobs while training and measuring: "
-                                "wall-clock figures are upper bounds for an idle machine")
+    header = result_header(
+        "stewart_agents",
+        budget={"episodes_per_trajectory": args.episodes},
+        seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}",
+        torch_threads=1,
+        note="2-core machine shared with five other engineers' jobs while training and measuring: "
+        "wall-clock figures are upper bounds for an idle machine",
+    )
     if args.train:
         for algo in ALGOS:
             subprocess.run([sys.executable, str(HERE / "stewart_train.py"), algo], check=True)
@@ -87,8 +107,12 @@ def main(argv=None) -> int:
     sac = experiments.get("stewart", "sac")
     env = sac.make_env()  # the same env settings and reward for IK+PD as for the learners
     print("IK+PD baseline", flush=True)
-    rows["ik_pd"] = {"label": LABELS["ik_pd"], "total_steps": 0, "wall_clock_s": 0.0,
-                     "eval": evaluate_row("ik_pd", IKPDController(env), env, args.episodes)}
+    rows["ik_pd"] = {
+        "label": LABELS["ik_pd"],
+        "total_steps": 0,
+        "wall_clock_s": 0.0,
+        "eval": evaluate_row("ik_pd", IKPDController(env), env, args.episodes),
+    }
     for algo in ALGOS:
         exp = experiments.get("stewart", algo)
         if not exp.checkpoint.exists():
@@ -97,31 +121,46 @@ def main(argv=None) -> int:
         record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
         row_env = exp.make_env()
         print(f"{algo}: {record['total_steps']} steps, {record['wall_clock_s']:.0f} s of training", flush=True)
-        rows[algo] = {"label": LABELS[algo], "total_steps": record["total_steps"],
-                      "wall_clock_s": record["wall_clock_s"], "trained_on": record.get("machine"),
-                      "trained_date": record.get("date"), "notes": exp.notes,
-                      "eval": evaluate_row(algo, load_policy(exp.checkpoint, row_env), row_env, args.episodes)}
+        rows[algo] = {
+            "label": LABELS[algo],
+            "total_steps": record["total_steps"],
+            "wall_clock_s": record["wall_clock_s"],
+            "trained_on": record.get("machine"),
+            "trained_date": record.get("date"),
+            "notes": exp.notes,
+            "eval": evaluate_row(algo, load_policy(exp.checkpoint, row_env), row_env, args.episodes),
+        }
         circle = rows[algo]["eval"]["circle"]
-        rows[algo]["reached_5mm_on_circle"] = bool(circle["rms_position_mm"] <= TARGET_MM
-                                                   and circle["full_episodes"] == circle["episodes"])
+        rows[algo]["reached_5mm_on_circle"] = bool(
+            circle["rms_position_mm"] <= TARGET_MM and circle["full_episodes"] == circle["episodes"]
+        )
         log = TrainingLog.load(exp.checkpoint)
         progress_path = result_path(f"stewart_{algo}_progress")
         progress = json.loads(progress_path.read_text()) if progress_path.exists() else None
         curves[algo] = {"steps": log.steps.tolist(), "returns": log.returns.tolist(), "progress": progress}
         rows[algo]["phases"] = training_phases(log.steps, log.returns)
         if progress and progress["rms_mm"]:
-            ok = [s for s, e, n in zip(progress["step"], progress["rms_mm"], progress["steps"])
-                  if e <= TARGET_MM and n >= 1000]
+            ok = [
+                s
+                for s, e, n in zip(progress["step"], progress["rms_mm"], progress["steps"])
+                if e <= TARGET_MM and n >= 1000
+            ]
             rows[algo]["first_step_at_or_below_5mm"] = ok[0] if ok else None
 
     result = {
         **header,
         "machine_note": header["machine"]["note"],  # chapter 08 quotes it
         "source": "[sources: parallel robots], sections 4-7 (the source trains SAC for 5e5 steps)",
-        "protocol": {"episodes_per_trajectory": args.episodes, "first_seed": EVAL_SEED, "deterministic": True,
-                     "trained_on": "circle", "unseen": ["figure_eight", "point_to_point"], "target_mm": TARGET_MM,
-                     "reward": "source reward + PrecisionReward (course_lib/envs/stewart_rewards.py); RMS error in mm "
-                               "is independent of the reward"},
+        "protocol": {
+            "episodes_per_trajectory": args.episodes,
+            "first_seed": EVAL_SEED,
+            "deterministic": True,
+            "trained_on": "circle",
+            "unseen": ["figure_eight", "point_to_point"],
+            "target_mm": TARGET_MM,
+            "reward": "source reward + PrecisionReward (course_lib/envs/stewart_rewards.py); RMS error in mm "
+            "is independent of the reward",
+        },
         "rows": rows,
         "curves": curves,
     }
@@ -134,10 +173,15 @@ def main(argv=None) -> int:
 def table(result) -> str:
     lines = [f"{'row':18s} {'steps':>8s} {'train s':>8s} " + " ".join(f"{t:>22s}" for t in TRAJECTORIES)]
     for key, row in result["rows"].items():
-        cells = [f"{row['eval'][t]['rms_position_mm']:8.2f} mm {row['eval'][t]['full_episodes']}/"
-                 f"{row['eval'][t]['episodes']} full" for t in TRAJECTORIES]
-        lines.append(f"{row['label']:18s} {row['total_steps']:8d} {row['wall_clock_s']:8.0f} " + " ".join(
-            f"{c:>22s}" for c in cells))
+        cells = [
+            f"{row['eval'][t]['rms_position_mm']:8.2f} mm {row['eval'][t]['full_episodes']}/"
+            f"{row['eval'][t]['episodes']} full"
+            for t in TRAJECTORIES
+        ]
+        lines.append(
+            f"{row['label']:18s} {row['total_steps']:8d} {row['wall_clock_s']:8.0f} "
+            + " ".join(f"{c:>22s}" for c in cells)
+        )
     return "\n".join(lines)
 
 
@@ -153,14 +197,18 @@ def plot(result):
     ph = result["rows"][best].get("phases", {}) if best else {}
     if ph:
         end = ph["final_step"]
-        for (a, b), name, color in (((0, ph["exploration_end_step"]), "exploration", "tab:red"),
-                                    ((ph["exploration_end_step"], ph["rapid_learning_end_step"]), "rapid learning",
-                                     "tab:orange"),
-                                    ((ph["rapid_learning_end_step"], end), "fine-tuning", "tab:green")):
+        for (a, b), name, color in (
+            ((0, ph["exploration_end_step"]), "exploration", "tab:red"),
+            ((ph["exploration_end_step"], ph["rapid_learning_end_step"]), "rapid learning", "tab:orange"),
+            ((ph["rapid_learning_end_step"], end), "fine-tuning", "tab:green"),
+        ):
             ax.axvspan(a, b, color=color, alpha=0.08)
             ax.text((a + b) / 2, 1.01, name, transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
-    ax.set(xlabel="environment steps", ylabel="training episode return (20-episode mean)",
-           title=f"learning curves (phases of the {LABELS.get(best, '')} run shaded)")
+    ax.set(
+        xlabel="environment steps",
+        ylabel="training episode return (20-episode mean)",
+        title=f"learning curves (phases of the {LABELS.get(best, '')} run shaded)",
+    )
     ax.legend(fontsize=8)
     ax = axes[1]
     for algo, c in result["curves"].items():
@@ -171,8 +219,11 @@ def plot(result):
     ax.axhline(TARGET_MM, color="k", ls="--", lw=1, label="5 mm aim")
     ax.axhline(ik, color="tab:gray", ls=":", lw=1.5, label=f"IK+PD ({ik:.1f} mm)")
     ax.set_yscale("log")
-    ax.set(xlabel="environment steps", ylabel="RMS position error on the circle (mm)",
-           title="tracking error during training (deterministic policy)")
+    ax.set(
+        xlabel="environment steps",
+        ylabel="RMS position error on the circle (mm)",
+        title="tracking error during training (deterministic policy)",
+    )
     ax.legend(fontsize=8)
     ax = axes[2]
     keys = list(result["rows"])
@@ -185,8 +236,9 @@ def plot(result):
     ax.set_yscale("log")
     ax.set(ylabel="RMS position error (mm, log)", title="trained on the circle; tested on all three")
     ax.legend(fontsize=8)
-    fig.suptitle("Stewart platform, every algorithm (shared 2-core machine; budgets in stewart_agents.json)",
-                 fontsize=10)
+    fig.suptitle(
+        "Stewart platform, every algorithm (shared 2-core machine; budgets in stewart_agents.json)", fontsize=10
+    )
     fig.tight_layout()
     return fig
 

@@ -16,6 +16,7 @@
 
     python benchmarks/stewart_baselines.py    # writes benchmarks/results/stewart_baselines.{json,png}
 """
+
 from __future__ import annotations
 
 import os
@@ -73,21 +74,32 @@ def episodes(make_policy, trajectory, env_kwargs=None, keep_path=False):
                 err.append(info["position_error"])
             if terminated or truncated:
                 break
-        rows.append({"seed": seed, "rms_position_mm": 1000 * info["rms_position_error"],
-                     "rms_orientation_mrad": 1000 * info["rms_orientation_error"],
-                     "return": total, "steps": info["episode_steps"], "terminated": bool(terminated)})
+        rows.append(
+            {
+                "seed": seed,
+                "rms_position_mm": 1000 * info["rms_position_error"],
+                "rms_orientation_mrad": 1000 * info["rms_orientation_error"],
+                "return": total,
+                "steps": info["episode_steps"],
+                "terminated": bool(terminated),
+            }
+        )
         if keep_path and seed == SEEDS[0]:
-            path = {"actual": np.array(xy), "target": env.targets[1:len(xy) + 1, :3].copy(), "error": np.array(err)}
+            path = {"actual": np.array(xy), "target": env.targets[1 : len(xy) + 1, :3].copy(), "error": np.array(err)}
     return rows, path
 
 
 def summary(rows):
     pos = [r["rms_position_mm"] for r in rows]
-    return {"rms_position_mm_mean": float(np.mean(pos)), "rms_position_mm_max": float(np.max(pos)),
-            "rms_orientation_mrad_mean": float(np.mean([r["rms_orientation_mrad"] for r in rows])),
-            "return_mean": float(np.mean([r["return"] for r in rows])),
-            "steps_mean": float(np.mean([r["steps"] for r in rows])),
-            "terminated": int(sum(r["terminated"] for r in rows)), "episodes": rows}
+    return {
+        "rms_position_mm_mean": float(np.mean(pos)),
+        "rms_position_mm_max": float(np.max(pos)),
+        "rms_orientation_mrad_mean": float(np.mean([r["rms_orientation_mrad"] for r in rows])),
+        "return_mean": float(np.mean([r["return"] for r in rows])),
+        "steps_mean": float(np.mean([r["steps"] for r in rows])),
+        "terminated": int(sum(r["terminated"] for r in rows)),
+        "episodes": rows,
+    }
 
 
 def step_rate():
@@ -131,12 +143,18 @@ def step_rate():
         env_us.append(1e6 * t_env)
         raw_us.append(1e6 * t_raw)
         made_us.append(1e6 * t_made)
-    return {"frame_skip": skip, "steps_per_block": RATE_STEPS, "blocks": RATE_BLOCKS,
-            "env_step_us_median": float(np.median(env_us)), "raw_mj_step_x5_us_median": float(np.median(raw_us)),
-            "gym_make_step_us_median": float(np.median(made_us)),
-            "ratio_env_over_physics_median": float(np.median(ratios)),
-            "ratio_gym_make_over_physics_median": float(np.median(ratios_made)),
-            "ratios": [round(r, 3) for r in ratios], "env_steps_per_s": float(1e6 / np.median(env_us))}
+    return {
+        "frame_skip": skip,
+        "steps_per_block": RATE_STEPS,
+        "blocks": RATE_BLOCKS,
+        "env_step_us_median": float(np.median(env_us)),
+        "raw_mj_step_x5_us_median": float(np.median(raw_us)),
+        "gym_make_step_us_median": float(np.median(made_us)),
+        "ratio_env_over_physics_median": float(np.median(ratios)),
+        "ratio_gym_make_over_physics_median": float(np.median(ratios_made)),
+        "ratios": [round(r, 3) for r in ratios],
+        "env_steps_per_s": float(1e6 / np.median(env_us)),
+    }
 
 
 def plot(paths, results):
@@ -168,10 +186,14 @@ def plot(paths, results):
 
 def main():
     t_start = time.perf_counter()
-    results = {**result_header("stewart_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
-               "source": "[sources: parallel robots], sections 3 and 5",
-               "episode_steps": StewartEnv().config.max_episode_steps,
-               "ik_pd": {}, "variants": {}, "references": {}}
+    results = {
+        **result_header("stewart_baselines", seeds=SEEDS, mujoco=mujoco.__version__),
+        "source": "[sources: parallel robots], sections 3 and 5",
+        "episode_steps": StewartEnv().config.max_episode_steps,
+        "ik_pd": {},
+        "variants": {},
+        "references": {},
+    }
     paths = {}
     ik = lambda env, seed: IKPDController(env)  # noqa: E731
     for name in TRAJECTORIES:
@@ -184,19 +206,24 @@ def main():
         ctrl = IKPDController(env)
         ctrl.mass = IKPDController(StewartEnv()).mass
         return ctrl
+
     rows, paths["circle_mismatch"] = episodes(mismatch, "circle", {"payload_mass": UNKNOWN_PAYLOAD}, keep_path=True)
     results["variants"][f"circle_unmodelled_{UNKNOWN_PAYLOAD:g}kg_payload"] = summary(rows)
-    rows, paths["circle_no_gravity"] = episodes(lambda env, seed: IKPDController(env, gravity_compensation=False),
-                                                "circle", keep_path=True)
+    rows, paths["circle_no_gravity"] = episodes(
+        lambda env, seed: IKPDController(env, gravity_compensation=False), "circle", keep_path=True
+    )
     results["variants"]["circle_no_gravity_compensation"] = summary(rows)
     rows, _ = episodes(ik, "circle", {"counterbalance": True})
     results["variants"]["circle_with_counterbalance_springs"] = summary(rows)
     results["references"]["zero_action_circle_with_counterbalance"] = summary(
-        episodes(lambda env, seed: _Zero(), "circle", {"counterbalance": True})[0])
+        episodes(lambda env, seed: _Zero(), "circle", {"counterbalance": True})[0]
+    )
     results["references"]["zero_action_circle"] = summary(episodes(lambda env, seed: _Zero(), "circle")[0])
     results["references"]["random_action_circle"] = summary(episodes(RandomPolicy, "circle")[0])
     for k, v in {**results["variants"], **results["references"]}.items():
-        print(f"{k:40s} RMS {v['rms_position_mm_mean']:.2f} mm, steps {v['steps_mean']:.0f}, terminated {v['terminated']}")
+        print(
+            f"{k:40s} RMS {v['rms_position_mm_mean']:.2f} mm, steps {v['steps_mean']:.0f}, terminated {v['terminated']}"
+        )
     results["step_rate"] = step_rate()
     print("step rate", {k: v for k, v in results["step_rate"].items() if k != "ratios"})
     results["wall_time_s"] = round(time.perf_counter() - t_start, 1)

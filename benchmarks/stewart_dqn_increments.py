@@ -20,6 +20,7 @@ Measured, on the same 20 held-out circle episodes (seeds 1000..), deterministic 
 
 The run lives in ``runs/stewart_dqn_increments/``; the course's checkpoints are not touched.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,17 +46,24 @@ def increments_row(total_steps: int, steps=STEPS) -> experiments.Experiment:
     """The stewart_dqn row with its DiscretizeAction replaced by IncrementalAction (not registered)."""
     row = experiments.get("stewart", "dqn")
     return dataclasses.replace(
-        row, task="increments", total_steps=total_steps,
+        row,
+        task="increments",
+        total_steps=total_steps,
         wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=steps, mode="axes", initial=INITIAL)),
         notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={steps}, mode='axes', "
-              f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes'); {total_steps} steps.")
+        f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes'); {total_steps} steps.",
+    )
 
 
 def circle(policy, env, episodes: int, seed: int) -> dict:
     r = evaluate(policy, env, episodes=episodes, seed=seed, progress=False, reset_options={"trajectory": "circle"})
-    return {"rms_position_mm": 1000 * r.extra["rms_position_error"],
-            "full_episodes": int(sum(n >= 1000 for n in r.lengths)), "episodes": r.episodes,
-            "mean_steps": r.mean_steps, "mean_return": r.mean_return}
+    return {
+        "rms_position_mm": 1000 * r.extra["rms_position_error"],
+        "full_episodes": int(sum(n >= 1000 for n in r.lengths)),
+        "episodes": r.episodes,
+        "mean_steps": r.mean_steps,
+        "mean_return": r.mean_return,
+    }
 
 
 class MenuFollowsIKPD:
@@ -66,7 +74,7 @@ class MenuFollowsIKPD:
         self.obs_size = env.env.observation_space.shape[0]
 
     def act(self, obs):
-        target = self.ikpd.act(obs[:self.obs_size])
+        target = self.ikpd.act(obs[: self.obs_size])
         reachable = np.clip(self.env.command + self.env.menu, self.env.low, self.env.high)
         return int(np.argmin(np.abs(reachable - target).sum(axis=1)))
 
@@ -81,11 +89,21 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     exp, old = increments_row(args.steps, tuple(args.increments)), experiments.get("stewart", "dqn")
     name = f"stewart_dqn_increments_{args.steps // 1000}k"
-    header = result_header(name,
-                           budget={"total_steps": args.steps, "eval_every": args.eval_every,
-                                   "validation_episodes": 2, "test_episodes": args.episodes},
-                           seeds={"train": exp.config.seed, "validation": f"{VALIDATION_SEED}..",
-                                  "test": f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}"}, torch_threads=1)
+    header = result_header(
+        name,
+        budget={
+            "total_steps": args.steps,
+            "eval_every": args.eval_every,
+            "validation_episodes": 2,
+            "test_episodes": args.episodes,
+        },
+        seeds={
+            "train": exp.config.seed,
+            "validation": f"{VALIDATION_SEED}..",
+            "test": f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}",
+        },
+        torch_threads=1,
+    )
     eval_env = exp.make_env()
     curve = {"step": [], "rms_mm": [], "mean_steps": [], "wall_s": []}
     start, next_eval = time.perf_counter(), [args.eval_every]
@@ -98,27 +116,46 @@ def main(argv=None) -> int:
             curve["rms_mm"].append(r["rms_position_mm"])
             curve["mean_steps"].append(r["mean_steps"])
             curve["wall_s"].append(round(time.perf_counter() - start, 1))
-            print(f"step {agent.step:>7d}  validation rms {r['rms_position_mm']:7.2f} mm  len {r['mean_steps']:6.0f}  "
-                  f"{curve['wall_s'][-1]:6.0f} s", flush=True)
+            print(
+                f"step {agent.step:>7d}  validation rms {r['rms_position_mm']:7.2f} mm  len {r['mean_steps']:6.0f}  "
+                f"{curve['wall_s'][-1]:6.0f} s",
+                flush=True,
+            )
         return True
 
     agent, record = experiments.train(exp, callback=callback, progress=False, checkpoint_every=args.eval_every)
     print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
-    rows = {"dqn_increments": {"label": f"DQN, {exp.make_env().action_space.n} per-leg increments",
-                               "total_steps": record["total_steps"], "wall_clock_s": record["wall_clock_s"],
-                               "test": circle(agent.policy(), eval_env, args.episodes, EVAL_SEED)}}
+    rows = {
+        "dqn_increments": {
+            "label": f"DQN, {exp.make_env().action_space.n} per-leg increments",
+            "total_steps": record["total_steps"],
+            "wall_clock_s": record["wall_clock_s"],
+            "test": circle(agent.policy(), eval_env, args.episodes, EVAL_SEED),
+        }
+    }
     old_env = old.make_env()
-    rows["dqn_13_levels"] = {"label": "DQN, 13 absolute levels (shipped stewart_dqn.pt)",
-                             "checkpoint": "course_lib/checkpoints/stewart_dqn.pt",
-                             "test": circle(load_policy(old.checkpoint, old_env), old_env, args.episodes, EVAL_SEED)}
-    rows["menu_ceiling"] = {"label": "IK+PD followed through the increments menu (no learning)",
-                            "test": circle(MenuFollowsIKPD(eval_env), eval_env, args.episodes, EVAL_SEED)}
+    rows["dqn_13_levels"] = {
+        "label": "DQN, 13 absolute levels (shipped stewart_dqn.pt)",
+        "checkpoint": "course_lib/checkpoints/stewart_dqn.pt",
+        "test": circle(load_policy(old.checkpoint, old_env), old_env, args.episodes, EVAL_SEED),
+    }
+    rows["menu_ceiling"] = {
+        "label": "IK+PD followed through the increments menu (no learning)",
+        "test": circle(MenuFollowsIKPD(eval_env), eval_env, args.episodes, EVAL_SEED),
+    }
     for label, row in rows.items():
         t = row["test"]
         print(f"{label:15s} rms {t['rms_position_mm']:7.2f} mm  full {t['full_episodes']}/{t['episodes']}", flush=True)
-    result = {**header, "experiment": exp.name, "notes": exp.notes, "wrappers": record["wrappers"],
-              "aim": "at most 5 mm RMS on the circle, every episode full length (issue 13)",
-              "rows": rows, "validation_curve": curve, "wall_s": round(time.perf_counter() - start, 1)}
+    result = {
+        **header,
+        "experiment": exp.name,
+        "notes": exp.notes,
+        "wrappers": record["wrappers"],
+        "aim": "at most 5 mm RMS on the circle, every episode full length (issue 13)",
+        "rows": rows,
+        "validation_curve": curve,
+        "wall_s": round(time.perf_counter() - start, 1),
+    }
     write_result(name, result)
     return 0
 

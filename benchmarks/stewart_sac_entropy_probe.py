@@ -17,6 +17,7 @@ Other settings of the same row can be probed the same way, each to its own resul
     python benchmarks/stewart_sac_entropy_probe.py --gamma 0.95 --alpha 0.1 --target-entropy -6 --tag gamma095
     # -> results/stewart_sac_probe_gamma095.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,12 +50,26 @@ def main(argv=None) -> int:
     agent = SAC(exp.make_env, config)
     eval_env = exp.make_env()
     out = "stewart_sac_entropy_probe" if args.tag is None else f"stewart_sac_probe_{args.tag}"
-    history = {**result_header(out, budget={"total_steps": args.steps, "eval_every": args.eval_every},
-                               seeds={"train": config.seed, "eval": "2000.."}, torch_threads=1),
-               "probe": "stewart_sac_entropy_probe", "target_entropy": args.target_entropy,
-               "row_target_entropy": -6.0, "changes": changes, "config": config.to_dict(), "env_kwargs": exp.env_kwargs,
-               "eval": "deterministic policy, 2 circle episodes, seeds 2000..", "step": [], "rms_mm": [],
-               "steps": [], "return": [], "wall_s": []}
+    history = {
+        **result_header(
+            out,
+            budget={"total_steps": args.steps, "eval_every": args.eval_every},
+            seeds={"train": config.seed, "eval": "2000.."},
+            torch_threads=1,
+        ),
+        "probe": "stewart_sac_entropy_probe",
+        "target_entropy": args.target_entropy,
+        "row_target_entropy": -6.0,
+        "changes": changes,
+        "config": config.to_dict(),
+        "env_kwargs": exp.env_kwargs,
+        "eval": "deterministic policy, 2 circle episodes, seeds 2000..",
+        "step": [],
+        "rms_mm": [],
+        "steps": [],
+        "return": [],
+        "wall_s": [],
+    }
     start = time.perf_counter()
     next_eval = [args.eval_every]
 
@@ -62,15 +77,20 @@ def main(argv=None) -> int:
         if a.step < next_eval[0]:
             return True
         next_eval[0] += args.eval_every
-        r = evaluate(a.policy(), eval_env, episodes=2, seed=2000, progress=False, reset_options={"trajectory": "circle"})
+        r = evaluate(
+            a.policy(), eval_env, episodes=2, seed=2000, progress=False, reset_options={"trajectory": "circle"}
+        )
         history["step"].append(a.step)
         history["rms_mm"].append(1000 * r.extra.get("rms_position_error", np.nan))
         history["steps"].append(r.mean_steps)
         history["return"].append(r.mean_return)
         history["wall_s"].append(time.perf_counter() - start)
         write_result(out, history)
-        print(f"step {a.step:>7d}  rms {history['rms_mm'][-1]:7.2f} mm  len {r.mean_steps:6.0f}  "
-              f"{history['wall_s'][-1]:6.0f} s", flush=True)
+        print(
+            f"step {a.step:>7d}  rms {history['rms_mm'][-1]:7.2f} mm  len {r.mean_steps:6.0f}  "
+            f"{history['wall_s'][-1]:6.0f} s",
+            flush=True,
+        )
         return True
 
     agent.learn(args.steps, callback=callback, progress=False)

@@ -15,6 +15,7 @@ own SAC (``course_lib.agents``), and the budget is far below the source's 5e5 st
                                                              # settings, reward wrapper and SAC settings as
                                                              # course_lib/experiments/stewart.py -> ..._row.*
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,8 +52,9 @@ def evaluate(act, seeds=EVAL_SEEDS):
             total += reward
             if terminated or truncated:
                 break
-        rows.append({"steps": info["episode_steps"], "rms_position_mm": 1000 * info["rms_position_error"],
-                     "return": total})
+        rows.append(
+            {"steps": info["episode_steps"], "rms_position_mm": 1000 * info["rms_position_error"], "return": total}
+        )
     return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
 
 
@@ -75,7 +77,9 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--steps", type=int, default=30_000)
     p.add_argument("--counterbalance", action="store_true", help="legs with counterbalance springs")
-    p.add_argument("--row", action="store_true", help="train on the course's SAC row (env settings, reward, SAC settings)")
+    p.add_argument(
+        "--row", action="store_true", help="train on the course's SAC row (env settings, reward, SAC settings)"
+    )
     args = p.parse_args()
     if args.counterbalance:
         ENV_KWARGS["counterbalance"] = True
@@ -90,26 +94,45 @@ def main():
     header = result_header(name, seeds={"train": SEED, "eval": EVAL_SEEDS}, torch_threads=1)
     t_start = time.perf_counter()
     rng = np.random.default_rng(0)
-    references = {"zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
-                  "random_action": evaluate(lambda o: rng.uniform(-1, 1, 6).astype(np.float32))}
+    references = {
+        "zero_action": evaluate(lambda o: np.zeros(6, dtype=np.float32)),
+        "random_action": evaluate(lambda o: rng.uniform(-1, 1, 6).astype(np.float32)),
+    }
     if row is None:
         env = StewartEnv(**ENV_KWARGS)
         settings = dict(learning_rate=3e-4, gamma=0.99, batch_size=256, buffer_size=1_000_000, learning_starts=2000)
     else:
         env, c = row.make_env(), row.config
-        settings = dict(learning_rate=c.learning_rate, gamma=c.gamma, batch_size=c.batch_size,
-                        buffer_size=c.buffer_size, learning_starts=c.learning_starts)
-    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0, **settings)
+        settings = dict(
+            learning_rate=c.learning_rate,
+            gamma=c.gamma,
+            batch_size=c.batch_size,
+            buffer_size=c.buffer_size,
+            learning_starts=c.learning_starts,
+        )
+    model = SAC(
+        "MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, seed=SEED, device="cpu", verbose=0, **settings
+    )
     history = []
     model.learn(total_timesteps=args.steps, callback=EvalCallback(history))
-    results = {**header, "env_kwargs": ENV_KWARGS,
-               "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
-               "training_env": "the course's SAC row (experiments.get('stewart', 'sac').make_env())" if row else "StewartEnv",
-               "sac_settings": settings,
-               "budget": {"total_steps": args.steps, "learning_starts": settings["learning_starts"], "eval_every": EVAL_EVERY,
-                          "eval_seeds": EVAL_SEEDS, "trajectory": "circle", "train_seed": SEED},
-               "references": references, "history": history,
-               "wall_time_s": round(time.perf_counter() - t_start, 1)}
+    results = {
+        **header,
+        "env_kwargs": ENV_KWARGS,
+        "algorithm": "stable-baselines3 SAC (reference implementation), source table 5.2 settings",
+        "training_env": "the course's SAC row (experiments.get('stewart', 'sac').make_env())" if row else "StewartEnv",
+        "sac_settings": settings,
+        "budget": {
+            "total_steps": args.steps,
+            "learning_starts": settings["learning_starts"],
+            "eval_every": EVAL_EVERY,
+            "eval_seeds": EVAL_SEEDS,
+            "trajectory": "circle",
+            "train_seed": SEED,
+        },
+        "references": references,
+        "history": history,
+        "wall_time_s": round(time.perf_counter() - t_start, 1),
+    }
     path = write_result(name, results, indent=2)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     steps = [h["step"] for h in history]
@@ -121,7 +144,9 @@ def main():
     axes[1].legend(fontsize=8)
     for ax in axes:
         ax.set_xlabel("training steps")
-    fig.suptitle(f"Stewart-v0 SAC probe {ENV_KWARGS or ''}, circle, held-out seeds (shared 2-core machine)", fontsize=10)
+    fig.suptitle(
+        f"Stewart-v0 SAC probe {ENV_KWARGS or ''}, circle, held-out seeds (shared 2-core machine)", fontsize=10
+    )
     fig.tight_layout()
     save_figure(fig, name)
     print(f"wrote {path} in {results['wall_time_s']} s")

@@ -11,6 +11,7 @@ circle episodes with held-out seeds and writes their RMS position error to
 ``benchmarks/results/stewart_<algo>_progress.json``: the learning curve in millimetres
 that ``benchmarks/stewart_agents.py`` plots beside the return curve.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,11 +40,23 @@ def main(argv=None) -> int:
     exp = experiments.get("stewart", args.algo)
     name = f"stewart_{args.algo}_progress"
     out = result_path(name)
-    history = json.loads(out.read_text()) if (args.resume and out.exists()) else {"step": [], "rms_mm": [],
-                                                                                  "return": [], "steps": [], "wall_s": []}
-    history.update(result_header(name, budget={"total_steps": args.steps or exp.total_steps,
-                                                "eval_every": args.eval_every, "eval_episodes": args.eval_episodes},
-                                 seeds={"train": exp.config.seed, "eval": "2000.."}, torch_threads=1))
+    history = (
+        json.loads(out.read_text())
+        if (args.resume and out.exists())
+        else {"step": [], "rms_mm": [], "return": [], "steps": [], "wall_s": []}
+    )
+    history.update(
+        result_header(
+            name,
+            budget={
+                "total_steps": args.steps or exp.total_steps,
+                "eval_every": args.eval_every,
+                "eval_episodes": args.eval_episodes,
+            },
+            seeds={"train": exp.config.seed, "eval": "2000.."},
+            torch_threads=1,
+        )
+    )
     eval_env = exp.make_env()
     start = time.perf_counter() - (history["wall_s"][-1] if history["wall_s"] else 0.0)
     next_eval = [history["step"][-1] + args.eval_every if history["step"] else args.eval_every]
@@ -52,24 +65,38 @@ def main(argv=None) -> int:
         if agent.step < next_eval[0]:
             return True
         next_eval[0] += args.eval_every
-        r = evaluate(agent.policy(), eval_env, episodes=args.eval_episodes, seed=2000, progress=False,
-                     reset_options={"trajectory": "circle"})
+        r = evaluate(
+            agent.policy(),
+            eval_env,
+            episodes=args.eval_episodes,
+            seed=2000,
+            progress=False,
+            reset_options={"trajectory": "circle"},
+        )
         rms = 1000 * r.extra.get("rms_position_error", np.nan)
         history["step"].append(agent.step)
         history["rms_mm"].append(float(rms))
         history["return"].append(float(r.mean_return))
         history["steps"].append(float(r.mean_steps))  # < 1000: it fell or left the workspace
         history["wall_s"].append(time.perf_counter() - start)
-        history.update(experiment=exp.name, eval_seed=2000, eval_episodes=args.eval_episodes,
-                       note="deterministic policy on circle episodes with seeds 2000.., during training; "
-                            "machine shared with other engineers")
+        history.update(
+            experiment=exp.name,
+            eval_seed=2000,
+            eval_episodes=args.eval_episodes,
+            note="deterministic policy on circle episodes with seeds 2000.., during training; "
+            "machine shared with other engineers",
+        )
         write_result(name, history)
-        print(f"step {agent.step:>7d}  rms {rms:7.2f} mm  return {r.mean_return:9.1f}  "
-              f"len {r.mean_steps:6.0f}  train recent {agent.log.recent_return():9.1f}  {history['wall_s'][-1]:6.0f} s", flush=True)
+        print(
+            f"step {agent.step:>7d}  rms {rms:7.2f} mm  return {r.mean_return:9.1f}  "
+            f"len {r.mean_steps:6.0f}  train recent {agent.log.recent_return():9.1f}  {history['wall_s'][-1]:6.0f} s",
+            flush=True,
+        )
         return True
 
-    _, record = experiments.train(exp, total_steps=args.steps, resume=args.resume, callback=callback, progress=False,
-                                  checkpoint_every=10_000)
+    _, record = experiments.train(
+        exp, total_steps=args.steps, resume=args.resume, callback=callback, progress=False, checkpoint_every=10_000
+    )
     print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
     if args.promote:
         experiments.promote(exp)

@@ -21,6 +21,7 @@ hovering near the drop height.
 writes ``benchmarks/results/underwater_agents.{json,png}`` (Table 4, the learning curves of
 Figures 4 and 5, and altitude traces of one test episode).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,9 +45,11 @@ from course_lib.records import result_header, result_path, save_figure, write_re
 SEED = 1000  # held-out test seeds (training resets with the agent's seed 0 and its own stream)
 EPISODES = (20, 100)
 ROWS = ("ppo", "ppo_sil", "dqn", "dqn_source", "dqn_source_gamma", "sac", "td3")  # experiment names after "underwater_"
-SOURCE_TABLE_4 = {"keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
-                  "DQN": {"success_rate": 0.0, "average_reward": -300.4},
-                  "PPO": {"success_rate": 0.84, "average_reward": 401.3}}
+SOURCE_TABLE_4 = {
+    "keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
+    "DQN": {"success_rate": 0.0, "average_reward": -300.4},
+    "PPO": {"success_rate": 0.84, "average_reward": 401.3},
+}
 
 
 class FreeFall:
@@ -59,7 +62,7 @@ class FreeFall:
 def row_experiment(row: str):
     """Row name -> experiment: "dqn_source" is underwater / dqn / source; "ppo_sil" is an algorithm of its own."""
     if row.startswith("ppo_sil"):
-        return experiments.get("underwater", "ppo_sil", row[len("ppo_sil_"):] or None)
+        return experiments.get("underwater", "ppo_sil", row[len("ppo_sil_") :] or None)
     algo, _, task = row.partition("_")
     return experiments.get("underwater", algo, task or None)
 
@@ -85,8 +88,11 @@ def outcome_counts(env, policy, episodes: int, seed: int) -> dict:
         else:
             ends["time_limit"] += 1
         heights.append(float(env.unwrapped.body.position.y))
-    return {"ends": ends, "mean_final_height_m": float(np.mean(heights)),
-            "drop_height_m": float(env.unwrapped.config.start_height)}
+    return {
+        "ends": ends,
+        "mean_final_height_m": float(np.mean(heights)),
+        "drop_height_m": float(env.unwrapped.config.start_height),
+    }
 
 
 def altitude_trace(env, policy, seed: int) -> list[float]:
@@ -101,23 +107,33 @@ def altitude_trace(env, policy, seed: int) -> list[float]:
 
 def summarise(result) -> dict:
     returns = np.array(result.returns)
-    return {"episodes": result.episodes, "success_rate": result.success_rate,
-            "return_above_300_rate": float(np.mean(returns > 300.0)), "mean_return": result.mean_return,
-            "std_return": result.std_return, "mean_steps": result.mean_steps, "crash_rate": result.collision_rate,
-            "mean_waypoints_passed": result.extra.get("waypoints_passed"),
-            "mean_landing_speed": result.extra.get("landing_speed")}
+    return {
+        "episodes": result.episodes,
+        "success_rate": result.success_rate,
+        "return_above_300_rate": float(np.mean(returns > 300.0)),
+        "mean_return": result.mean_return,
+        "std_return": result.std_return,
+        "mean_steps": result.mean_steps,
+        "crash_rate": result.collision_rate,
+        "mean_waypoints_passed": result.extra.get("waypoints_passed"),
+        "mean_landing_speed": result.extra.get("landing_speed"),
+    }
 
 
 def training_curve(log: TrainingLog) -> dict:
     """Per-episode returns in the env's units (the rows train on rewards x REWARD_SCALE)."""
-    return {"episode_end_step": log.steps.tolist(), "return": (log.returns / REWARD_SCALE).round(2).tolist(),
-            "success": [bool(s) for s in log.episodes["success"]]}
+    return {
+        "episode_end_step": log.steps.tolist(),
+        "return": (log.returns / REWARD_SCALE).round(2).tolist(),
+        "success": [bool(s) for s in log.episodes["success"]],
+    }
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train", action="store_true",
-                        help="train the rows whose course checkpoint is missing, and promote them to it")
+    parser.add_argument(
+        "--train", action="store_true", help="train the rows whose course checkpoint is missing, and promote them to it"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     header = result_header("underwater_agents", seeds=f"{SEED}..{SEED + max(EPISODES) - 1}", torch_threads=1)
@@ -152,15 +168,28 @@ def main():
             for n in EPISODES:
                 if mode == "sampled":  # a freshly loaded policy: its sampling stream starts from its seed
                     policy = load_policy(row_experiment(name.removeprefix("underwater_")).checkpoint, env_of[name])
-                r = course_lib.evaluate(policy, env_of[name], episodes=n, seed=SEED, progress=False, name=name,
-                                        deterministic=(mode == "deterministic"))
+                r = course_lib.evaluate(
+                    policy,
+                    env_of[name],
+                    episodes=n,
+                    seed=SEED,
+                    progress=False,
+                    name=name,
+                    deterministic=(mode == "deterministic"),
+                )
                 table[name][mode][str(n)] = summarise(r)
             s20, s100 = table[name][mode]["20"], table[name][mode]["100"]
-            print(f"{name:30s} {mode:13s} 20 ep: success {s20['success_rate']:.2f} (return>300 "
-                  f"{s20['return_above_300_rate']:.2f}) mean return {s20['mean_return']:7.1f} | 100 ep: success "
-                  f"{s100['success_rate']:.2f} mean return {s100['mean_return']:7.1f}", flush=True)
-    diagnosis = {name: outcome_counts(env_of[name], p, 20, SEED) for name, p in policies.items()
-                 if name.startswith("underwater_dqn") or name in ("underwater_ppo", "underwater_sac", "underwater_td3")}
+            print(
+                f"{name:30s} {mode:13s} 20 ep: success {s20['success_rate']:.2f} (return>300 "
+                f"{s20['return_above_300_rate']:.2f}) mean return {s20['mean_return']:7.1f} | 100 ep: success "
+                f"{s100['success_rate']:.2f} mean return {s100['mean_return']:7.1f}",
+                flush=True,
+            )
+    diagnosis = {
+        name: outcome_counts(env_of[name], p, 20, SEED)
+        for name, p in policies.items()
+        if name.startswith("underwater_dqn") or name in ("underwater_ppo", "underwater_sac", "underwater_td3")
+    }
     for name, d in diagnosis.items():
         print(f"{name:32s} how 20 episodes ended: {d['ends']}, final height {d['mean_final_height_m']:.1f} m")
     traces = {name: altitude_trace(env_of[name], p, SEED) for name, p in policies.items()}
@@ -169,19 +198,29 @@ def main():
     out = {
         **header,
         "what": "Table 4 of [sources: underwater robot] (20 test episodes) and on 100, learning curves of Figures 4-5",
-        "budget": {"episodes": list(EPISODES), "seeds": f"{SEED}..{SEED + max(EPISODES) - 1}",
-                   "modes": {"deterministic": "argmax of the policy (PPO) or of Q (DQN)",
-                             "sampled": "PPO samples its categorical policy; DQN is epsilon-greedy with "
-                                        "epsilon_end; seeded by the policy's seed"}},
+        "budget": {
+            "episodes": list(EPISODES),
+            "seeds": f"{SEED}..{SEED + max(EPISODES) - 1}",
+            "modes": {
+                "deterministic": "argmax of the policy (PPO) or of Q (DQN)",
+                "sampled": "PPO samples its categorical policy; DQN is epsilon-greedy with "
+                "epsilon_end; seeded by the policy's seed",
+            },
+        },
         "success_definitions": {
             "success_rate": "info['success']: touchdown at most max_landing_speed, within target_tolerance of the "
-                            "flag, tilt at most max_landing_tilt_deg",
-            "return_above_300_rate": "the source's (section 4.2): episode return above 300"},
+            "flag, tilt at most max_landing_tilt_deg",
+            "return_above_300_rate": "the source's (section 4.2): episode return above 300",
+        },
         "source_table_4": SOURCE_TABLE_4,
-        "table": table, "dqn_diagnosis_20_episodes": diagnosis,
-        "training_records": {k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date",
-                                                       "notes", "machine")} for k, v in records.items()},
-        "training_curves": curves, "altitude_traces": {k: [round(y, 3) for y in v] for k, v in traces.items()},
+        "table": table,
+        "dqn_diagnosis_20_episodes": diagnosis,
+        "training_records": {
+            k: {f: v.get(f) for f in ("total_steps", "seed", "wall_clock_s", "episodes", "date", "notes", "machine")}
+            for k, v in records.items()
+        },
+        "training_curves": curves,
+        "altitude_traces": {k: [round(y, 3) for y in v] for k, v in traces.items()},
         "wall_seconds": round(time.perf_counter() - started, 1),
     }
     path = write_result("underwater_agents", out)
@@ -192,24 +231,41 @@ def main():
 def results_page(out: dict) -> str:
     """Table 4 beside the source's, as a Markdown page."""
     src = out["source_table_4"]
-    lines = [f"# Underwater robot: Table 4 of [sources: underwater robot], measured ({out['date']})", "",
-             "Written by `python benchmarks/underwater_agents.py` on a shared 2-core CPU machine. Test seeds "
-             f"{out['budget']['seeds']}. *success* = soft landing on the flag (`info['success']`); "
-             "*return > 300* = the source's success test.", "",
-             "| method | episodes | success | return > 300 | mean return | source: success | source: mean return |",
-             "|---|---|---|---|---|---|---|"]
-    source_of = {"underwater_dqn_source": "DQN", "underwater_dqn": "DQN", "underwater_ppo": "PPO"}  # the source rows each measured row stands beside
-    lines.append(f"| keyboard (source only) | 20 | | | | {src['keyboard']['success_rate']:.0%} | "
-                 f"{src['keyboard']['average_reward']} |")
+    lines = [
+        f"# Underwater robot: Table 4 of [sources: underwater robot], measured ({out['date']})",
+        "",
+        "Written by `python benchmarks/underwater_agents.py` on a shared 2-core CPU machine. Test seeds "
+        f"{out['budget']['seeds']}. *success* = soft landing on the flag (`info['success']`); "
+        "*return > 300* = the source's success test.",
+        "",
+        "| method | episodes | success | return > 300 | mean return | source: success | source: mean return |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    source_of = {
+        "underwater_dqn_source": "DQN",
+        "underwater_dqn": "DQN",
+        "underwater_ppo": "PPO",
+    }  # the source rows each measured row stands beside
+    lines.append(
+        f"| keyboard (source only) | 20 | | | | {src['keyboard']['success_rate']:.0%} | "
+        f"{src['keyboard']['average_reward']} |"
+    )
     for name, modes in out["table"].items():
         for mode, by_n in modes.items():
             for n, r in by_n.items():
                 s = src.get(source_of.get(name, ""), None)
                 tail = f"{s['success_rate']:.0%} | {s['average_reward']} |" if s and n == "20" else " | |"
-                lines.append(f"| {name} ({mode}) | {n} | {r['success_rate']:.0%} | {r['return_above_300_rate']:.0%} | "
-                             f"{r['mean_return']:.1f} | {tail}")
-    lines += ["", "How the DQN rows' 20 test episodes ended (deterministic policy):", "",
-              "| row | ends | mean final height (m) |", "|---|---|---|"]
+                lines.append(
+                    f"| {name} ({mode}) | {n} | {r['success_rate']:.0%} | {r['return_above_300_rate']:.0%} | "
+                    f"{r['mean_return']:.1f} | {tail}"
+                )
+    lines += [
+        "",
+        "How the DQN rows' 20 test episodes ended (deterministic policy):",
+        "",
+        "| row | ends | mean final height (m) |",
+        "|---|---|---|",
+    ]
     for name, d in out["dqn_diagnosis_20_episodes"].items():
         lines.append(f"| {name} | {d['ends']} | {d['mean_final_height_m']:.1f} (drop height {d['drop_height_m']}) |")
     lines += ["", "Training runs:", "", "| row | steps | wall-clock (s) | episodes |", "|---|---|---|---|"]
@@ -227,8 +283,10 @@ def plot(curves, traces, table):
     from course_lib.viz.curves import smooth
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
-    for ax, prefix, title in ((axes[0], "underwater_dqn", "Figure 4: DQN learning curves"),
-                              (axes[1], "underwater_ppo", "Figure 5: PPO learning curve")):
+    for ax, prefix, title in (
+        (axes[0], "underwater_dqn", "Figure 4: DQN learning curves"),
+        (axes[1], "underwater_ppo", "Figure 5: PPO learning curve"),
+    ):
         for name, c in curves.items():
             if name == prefix or (prefix == "underwater_dqn" and name.startswith(prefix)):
                 ret = np.array(c["return"])

@@ -16,6 +16,7 @@ ends), raw and through ``gym.make``.
 
     python benchmarks/underwater_baselines.py            # writes benchmarks/results/underwater_baselines.{json,png}
 """
+
 from __future__ import annotations
 
 import os
@@ -32,9 +33,11 @@ from course_lib.records import result_header, save_figure, write_result
 EPISODES, SEED = 100, 0
 RATE_STEPS, RATE_REPEATS = 50_000, 3
 IDS = {"discrete": "course_lib/Underwater-v0", "continuous": "course_lib/UnderwaterContinuous-v0"}
-SOURCE_TABLE_4 = {"keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
-                  "DQN": {"success_rate": 0.0, "average_reward": -300.4},
-                  "PPO": {"success_rate": 0.84, "average_reward": 401.3}}
+SOURCE_TABLE_4 = {
+    "keyboard": {"success_rate": 0.10, "average_reward": -1072.3},
+    "DQN": {"success_rate": 0.0, "average_reward": -300.4},
+    "PPO": {"success_rate": 0.84, "average_reward": 401.3},
+}
 
 
 def policies(kind, env):
@@ -91,8 +94,9 @@ def trajectories(env_id, n=8):
             obs, _, terminated, truncated, info = env.step(ctl.act(obs))
             xy.append(tuple(base.body.position))
             done = terminated or truncated
-        paths.append({"xy": np.array(xy), "flag": base.target[0], "waypoints": base.waypoints.copy(),
-                      "success": info["success"]})
+        paths.append(
+            {"xy": np.array(xy), "flag": base.target[0], "waypoints": base.waypoints.copy(), "success": info["success"]}
+        )
     return paths
 
 
@@ -146,9 +150,13 @@ def main():
         pass
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
-    header = result_header("underwater_baselines", seeds=f"{SEED}..{SEED + EPISODES - 1}", cores_used=1,
-                           note="2-core machine shared with other engineers' jobs while measuring; "
-                                "step rates pinned to one core and may be lower than on an idle machine")
+    header = result_header(
+        "underwater_baselines",
+        seeds=f"{SEED}..{SEED + EPISODES - 1}",
+        cores_used=1,
+        note="2-core machine shared with other engineers' jobs while measuring; "
+        "step rates pinned to one core and may be lower than on an idle machine",
+    )
     started = time.perf_counter()
 
     results = {}
@@ -160,8 +168,10 @@ def main():
             r = course_lib.evaluate(policy, env_id, episodes=EPISODES, seed=SEED, progress=False, name=name)
             results[kind][name] = summarise(r, success_return)
             row = results[kind][name]
-            print(f"{kind:10s} {name:9s} success {row['success_rate']:.2f}  return>300 {row['return_above_300_rate']:.2f}"
-                  f"  mean return {row['mean_return']:8.1f}  steps {row['mean_steps']:6.1f}  crashes {row['crash_rate']:.2f}")
+            print(
+                f"{kind:10s} {name:9s} success {row['success_rate']:.2f}  return>300 {row['return_above_300_rate']:.2f}"
+                f"  mean return {row['mean_return']:8.1f}  steps {row['mean_steps']:6.1f}  crashes {row['crash_rate']:.2f}"
+            )
 
     rates = {}
     for kind, env_id in IDS.items():
@@ -174,12 +184,17 @@ def main():
     save_figure(plot(results, trajectories(IDS["discrete"]), config), "underwater_baselines")
     out = {
         **header,
-        "budget": {"episodes": EPISODES, "seeds": f"{SEED}..{SEED + EPISODES - 1}",
-                   "rate_steps": RATE_STEPS, "rate_repeats": RATE_REPEATS},
+        "budget": {
+            "episodes": EPISODES,
+            "seeds": f"{SEED}..{SEED + EPISODES - 1}",
+            "rate_steps": RATE_STEPS,
+            "rate_repeats": RATE_REPEATS,
+        },
         "success_definitions": {
             "success_rate": "info['success']: touchdown at most max_landing_speed, within target_tolerance of the flag, "
-                            "tilt at most max_landing_tilt_deg",
-            "return_above_300_rate": "the source's (section 4.2): episode return above 300"},
+            "tilt at most max_landing_tilt_deg",
+            "return_above_300_rate": "the source's (section 4.2): episode return above 300",
+        },
         "results": results,
         "steps_per_second": rates,
         "step_rate_target": 10_000,

@@ -5,6 +5,7 @@ Importing it registers the course's environments with gymnasium
 (torch agents, MuJoCo robots, plots) load only when first used, so that
 ``import course_lib`` stays fast.
 """
+
 from __future__ import annotations
 
 import importlib

@@ -12,6 +12,7 @@
 
 An unknown robot, algorithm or task is a one-line error naming the known ones (exit code 2).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,8 +51,10 @@ def list_experiments(args: argparse.Namespace) -> int:
     for robot in ROBOTS:
         for exp in (e for e in experiments.all_experiments() if e.robot == robot):
             mark = "checkpoint" if exp.checkpoint.exists() else "-"
-            print(f"  {exp.robot:10s} {exp.algo:8s} {exp.task or '':13s} {exp.env_id:36s} {exp.total_steps:>10,d} steps"
-                  f"  {mark}")
+            print(
+                f"  {exp.robot:10s} {exp.algo:8s} {exp.task or '':13s} {exp.env_id:36s} {exp.total_steps:>10,d} steps"
+                f"  {mark}"
+            )
     return 0
 
 
@@ -83,13 +86,19 @@ def train(args: argparse.Namespace) -> int:
     exp = _experiment(args)
     _, record = experiments.train(exp, total_steps=args.steps, seed=args.seed, run_dir=args.out, resume=args.resume)
     folder = Path(args.out) if args.out else exp.run_dir
-    extra = "" if record["total_steps"] == record["requested_steps"] else \
-        f" (asked for {record['requested_steps']:,}; the last rollout is always finished)"
-    print(f"trained {exp.name} for {record['total_steps']:,} steps{extra} in {record['wall_clock_s']:.0f} s; "
-          f"saved {folder / experiments.POLICY_FILE} (policy), {folder / experiments.RUN_FILE} (resumable) and "
-          f"{folder / 'policy.json'} (record). The course's checkpoint is unchanged; to replace it: "
-          f"python -m course_lib promote --robot {exp.robot} --algo {exp.algo}"
-          + (f" --task {exp.task}" if exp.task else "") + (f" --run-dir {folder}" if args.out else ""))
+    extra = (
+        ""
+        if record["total_steps"] == record["requested_steps"]
+        else f" (asked for {record['requested_steps']:,}; the last rollout is always finished)"
+    )
+    print(
+        f"trained {exp.name} for {record['total_steps']:,} steps{extra} in {record['wall_clock_s']:.0f} s; "
+        f"saved {folder / experiments.POLICY_FILE} (policy), {folder / experiments.RUN_FILE} (resumable) and "
+        f"{folder / 'policy.json'} (record). The course's checkpoint is unchanged; to replace it: "
+        f"python -m course_lib promote --robot {exp.robot} --algo {exp.algo}"
+        + (f" --task {exp.task}" if exp.task else "")
+        + (f" --run-dir {folder}" if args.out else "")
+    )
     return 0
 
 
@@ -125,8 +134,11 @@ def _experiment_args(p) -> None:
 
     p.add_argument("--robot", required=True, help="one of: " + ", ".join(ROBOTS))
     p.add_argument("--algo", required=True, help="one of: " + ", ".join(registry.names()))
-    p.add_argument("--task", default=None, help="the row's variant, if it has one (e.g. humanoid stand or walk); "
-                                                "python -m course_lib list shows them")
+    p.add_argument(
+        "--task",
+        default=None,
+        help="the row's variant, if it has one (e.g. humanoid stand or walk); python -m course_lib list shows them",
+    )
 
 
 def _positive_int(text: str) -> int:
@@ -149,8 +161,9 @@ def _seed(text: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m course_lib", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m course_lib", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("demo", help="a short headless run of the course, written to PNG files")
     p.add_argument("--out", default="outputs/demo", help="folder for the pictures (default: outputs/demo)")
@@ -165,8 +178,11 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=list_experiments)
     p = sub.add_parser("train", help="train one robot x algorithm experiment into runs/")
     _experiment_args(p)
-    p.add_argument("--out", default=None, help="the run's folder (default: runs/<robot>_<algo>[_<task>], "
-                                               "or under $COURSE_RUNS_DIR)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="the run's folder (default: runs/<robot>_<algo>[_<task>], or under $COURSE_RUNS_DIR)",
+    )
     p.add_argument("--steps", type=_positive_int, default=None, help="training budget (default: the experiment's)")
     p.add_argument("--seed", type=_seed, default=None, help="seed, 0 <= seed < 2**32 (default: the experiment's)")
     p.add_argument("--resume", action="store_true", help="continue the run in its folder if it has a run.pt")
@@ -177,8 +193,11 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=promote)
     p = sub.add_parser("evaluate", help="evaluate a trained experiment's checkpoint")
     _experiment_args(p)
-    p.add_argument("--checkpoint", default=None, help="policy file to evaluate (default: the course's checkpoint; "
-                                                       "a run's is runs/<name>/policy.pt)")
+    p.add_argument(
+        "--checkpoint",
+        default=None,
+        help="policy file to evaluate (default: the course's checkpoint; a run's is runs/<name>/policy.pt)",
+    )
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=1000, help="first evaluation seed (default 1000, unseen in training)")
     p.set_defaults(func=evaluate_cmd)
@@ -187,17 +206,27 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
     p.add_argument("--task", default=None, help="the variant, as for train")
     p.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,7 (default 0)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2",
-                   help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10; "
-                        "an env setting: env.tau=0.1,0.3)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="a config field and the values to try (repeat for a grid; nested: sil.updates_per_rollout=10; "
+        "an env setting: env.tau=0.1,0.3)",
+    )
     p.add_argument("--steps", type=int, default=None, help="training budget per trial (default: the experiment's)")
     p.add_argument("--checkpoint-every", type=int, default=None, help="steps between checkpoints (default: a tenth)")
     p.add_argument("--name", default=None, help="the sweep's name and folder under --root (default: the experiment's)")
-    p.add_argument("--root", default=None, help="where sweeps keep their trials (default: runs/sweeps, or "
-                                                "$COURSE_RUNS_DIR/sweeps)")
+    p.add_argument(
+        "--root", default=None, help="where sweeps keep their trials (default: runs/sweeps, or $COURSE_RUNS_DIR/sweeps)"
+    )
     p.add_argument("--out", default=None, help="also write the result file here (default: <root>/<name>/sweep.json)")
-    p.add_argument("--address", default=None, help="a Ray cluster: auto (on its head node) or ray://HOST:10001 "
-                                                   "(default: a local instance sized to this machine)")
+    p.add_argument(
+        "--address",
+        default=None,
+        help="a Ray cluster: auto (on its head node) or ray://HOST:10001 "
+        "(default: a local instance sized to this machine)",
+    )
     p.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial (default 1)")
     p.add_argument("--no-ray", action="store_true", help="run the trials one after another in this process")
     p.add_argument("--metric", default="final_recent_return", help="the record field the progress view ranks by")

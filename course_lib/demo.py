@@ -7,6 +7,7 @@ landing as a GIF (:func:`underwater_agent`), and drives the mobile robot's pretr
 policies on held-out maps beside the potential field (:func:`mobilenav_paths`). Everything
 is written to PNG and GIF files under ``out_dir``; nothing here trains for long.
 """
+
 from __future__ import annotations
 
 import os
@@ -94,7 +95,9 @@ def underwater_landing(out: Path) -> Path:
         outcome = "soft landing on the flag" if info.get("success") else "no soft landing"
         print(f"  {name}: {outcome}, return {total:.1f}, {len(frames) - 1} steps")
         result = evaluate(pilot, env_id, episodes=10, seed=1000, progress=True, name=name)
-        print(f"  {name} over 10 test episodes: success {result.success_rate:.0%}, mean return {result.mean_return:.1f}")
+        print(
+            f"  {name} over 10 test episodes: success {result.success_rate:.0%}, mean return {result.mean_return:.1f}"
+        )
     fig.tight_layout()
     path = out / "underwater_landing.png"
     fig.savefig(path, dpi=90)
@@ -131,8 +134,11 @@ def underwater_agent(out: Path, algo: str = "ppo", total_steps: int = 20_000) ->
     env = gym.make(exp.env_id, render_mode="rgb_array")
     frames, info = episode_frames(policy, env, seed=1000, deterministic=algo.startswith("dqn"))
     animate(frames).save(out / f"underwater_{algo}.gif", writer=PillowWriter(fps=10))
-    return {"policy": source, "success": bool(info["success"]),
-            "files": [f"underwater_{algo}_curve.png", f"underwater_{algo}.gif"]}
+    return {
+        "policy": source,
+        "success": bool(info["success"]),
+        "files": [f"underwater_{algo}_curve.png", f"underwater_{algo}.gif"],
+    }
 
 
 def mobilenav_paths(out: Path, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps: tuple[int, ...] = (0, 1, 2)) -> dict:
@@ -176,8 +182,9 @@ def mobilenav_paths(out: Path, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps
             ax.plot(xs, ys, color=color, label=name)
             if info["collision"]:
                 ax.plot(xs[-1], ys[-1], "rx", ms=10)
-            outcomes[f"{name} map {index}"] = ("success" if info["success"] else
-                                               "collision" if info["collision"] else "time limit")
+            outcomes[f"{name} map {index}"] = (
+                "success" if info["success"] else "collision" if info["collision"] else "time limit"
+            )
         plot_map(env.unwrapped.nav_map, ax=ax)
         ax.set_title(f"held-out map {index}")
         ax.legend(fontsize=8, loc="lower left")

@@ -44,6 +44,7 @@ Metric definitions:
 - ``extra``: for every other numeric (or boolean) key of the final ``info``, its mean
   over the episodes that report it.
 """
+
 from __future__ import annotations
 
 import html
@@ -104,9 +105,14 @@ class EvalResult:
     def to_dict(self) -> dict:
         """Everything, JSON-ready (for benchmark result files)."""
         return {
-            "name": self.name, "env_id": self.env_id, "seed": self.seed, **self.metrics(),
-            "returns": self.returns, "lengths": self.lengths,
-            "successes": self.successes, "collision_counts": self.collision_counts,
+            "name": self.name,
+            "env_id": self.env_id,
+            "seed": self.seed,
+            **self.metrics(),
+            "returns": self.returns,
+            "lengths": self.lengths,
+            "successes": self.successes,
+            "collision_counts": self.collision_counts,
         }
 
     def __str__(self) -> str:
@@ -196,8 +202,13 @@ def _collided(info: Mapping) -> bool:
 def _knows_env(policy, env_id: str) -> bool:
     """Can ``policy`` build ``env_id`` with its own wrappers (a loaded or live trained policy)?"""
     meta = getattr(policy, "metadata", None)
-    return (callable(getattr(policy, "make_env", None)) and isinstance(meta, dict) and meta.get("env_id") == env_id
-            and meta.get("wrappers") is not None and meta.get("env_kwargs") is not None)
+    return (
+        callable(getattr(policy, "make_env", None))
+        and isinstance(meta, dict)
+        and meta.get("env_id") == env_id
+        and meta.get("wrappers") is not None
+        and meta.get("env_kwargs") is not None
+    )
 
 
 def evaluate(
@@ -288,14 +299,21 @@ def evaluate(
 
     ok_lengths = [n for n, s in zip(lengths, successes) if s]
     return EvalResult(
-        name=name, env_id=env_id, episodes=episodes, seed=int(seed),
+        name=name,
+        env_id=env_id,
+        episodes=episodes,
+        seed=int(seed),
         success_rate=float(np.mean(successes)) if reported else float("nan"),
         mean_steps=float(np.mean(lengths)),
         mean_steps_success=float(np.mean(ok_lengths)) if ok_lengths else float("nan"),
         collisions=float(np.mean(counts)),
         collision_rate=float(np.mean([c > 0 for c in counts])),
-        mean_return=float(np.mean(returns)), std_return=float(np.std(returns)),
-        returns=returns, lengths=lengths, successes=successes, collision_counts=counts,
+        mean_return=float(np.mean(returns)),
+        std_return=float(np.std(returns)),
+        returns=returns,
+        lengths=lengths,
+        successes=successes,
+        collision_counts=counts,
         extra={k: float(np.mean(v)) for k, v in extras.items()},
     )
 
@@ -332,8 +350,10 @@ def _text_table(names: list[str], rows: list[dict], title: str | None = None) ->
     keys = _all_keys(rows)
     cells = [["metric", *names]] + [[k, *(_fmt(r[k]) if k in r else "" for r in rows)] for k in keys]
     widths = [max(len(row[c]) for row in cells) for c in range(len(cells[0]))]
-    lines = ["  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths)))
-             for row in cells]
+    lines = [
+        "  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths)))
+        for row in cells
+    ]
     lines.insert(1, "-" * len(lines[0]))
     return "\n".join(([title] if title else []) + lines)
 

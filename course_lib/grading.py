@@ -5,6 +5,7 @@
 the ``nbgrader`` command line (see docs/teaching.md); these helpers do the same steps
 from Python, for ``python -m course_lib release`` and for the grading tests.
 """
+
 from __future__ import annotations
 
 import ast
@@ -58,7 +59,9 @@ def generate_release(root: Path, ids: list[str] | None = None, db_url: str | Non
     for assignment_id in ids:
         result = api.generate_assignment(assignment_id, force=True, create=True)
         if not result["success"]:
-            raise RuntimeError(f"nbgrader could not release {assignment_id}:\n{result.get('error') or result.get('log')}")
+            raise RuntimeError(
+                f"nbgrader could not release {assignment_id}:\n{result.get('error') or result.get('log')}"
+            )
     return ids
 
 
@@ -72,7 +75,9 @@ def autograde(root: Path, assignment_id: str, student_id: str, notebook_dir: Pat
     api = _api(root, db_url)
     result = api.autograde(assignment_id, student_id, force=True, create=True)
     if not result["success"]:
-        raise RuntimeError(f"nbgrader could not autograde {student_id}/{assignment_id}:\n{result.get('error') or result.get('log')}")
+        raise RuntimeError(
+            f"nbgrader could not autograde {student_id}/{assignment_id}:\n{result.get('error') or result.get('log')}"
+        )
     from nbgrader.api import Gradebook
 
     with Gradebook(db_url) as gb:
@@ -105,15 +110,61 @@ def max_auto_score(root: Path, assignment_id: str, db_url: str) -> float:
 
 # Modules an answer cell may not import: the reference answers, and the tools that reach into
 # the interpreter, the kernel or the grader.
-FORBIDDEN_MODULES = ("course_lib", "sys", "builtins", "importlib", "ctypes", "gc", "inspect", "os", "subprocess",
-                     "signal", "threading", "multiprocessing", "IPython", "ipykernel", "nbgrader", "pytest")
+FORBIDDEN_MODULES = (
+    "course_lib",
+    "sys",
+    "builtins",
+    "importlib",
+    "ctypes",
+    "gc",
+    "inspect",
+    "os",
+    "subprocess",
+    "signal",
+    "threading",
+    "multiprocessing",
+    "IPython",
+    "ipykernel",
+    "nbgrader",
+    "pytest",
+)
 # Names that read or rewrite other code's namespaces or run code given as text.
-FORBIDDEN_NAMES = ("exec", "eval", "compile", "__import__", "setattr", "delattr", "globals", "locals", "vars",
-                   "get_ipython", "__builtins__", "breakpoint")
+FORBIDDEN_NAMES = (
+    "exec",
+    "eval",
+    "compile",
+    "__import__",
+    "setattr",
+    "delattr",
+    "globals",
+    "locals",
+    "vars",
+    "get_ipython",
+    "__builtins__",
+    "breakpoint",
+)
 # Attributes that expose a function's or a module's insides.
-FORBIDDEN_ATTRIBUTES = ("__dict__", "__globals__", "__code__", "__builtins__", "__class__", "__bases__", "__mro__",
-                        "__subclasses__", "__closure__", "__func__", "__self__", "__module__", "__defaults__",
-                        "__kwdefaults__", "__setattr__", "__delattr__", "__getattribute__", "__loader__", "__spec__")
+FORBIDDEN_ATTRIBUTES = (
+    "__dict__",
+    "__globals__",
+    "__code__",
+    "__builtins__",
+    "__class__",
+    "__bases__",
+    "__mro__",
+    "__subclasses__",
+    "__closure__",
+    "__func__",
+    "__self__",
+    "__module__",
+    "__defaults__",
+    "__kwdefaults__",
+    "__setattr__",
+    "__delattr__",
+    "__getattribute__",
+    "__loader__",
+    "__spec__",
+)
 
 
 # Magics a student may use freely (they time code or set up plots); the body of a timed cell is
@@ -170,9 +221,12 @@ class _Scope(ast.NodeVisitor):
         for node in _statements(body):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
                 self.owned.add(node.name)
-            elif isinstance(node, (ast.Assign, ast.AnnAssign)) and node.value is not None \
-                    and not _bare_reference(node.value):
-                for target in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+            elif (
+                isinstance(node, (ast.Assign, ast.AnnAssign))
+                and node.value is not None
+                and not _bare_reference(node.value)
+            ):
+                for target in node.targets if isinstance(node, ast.Assign) else [node.target]:
                     elements = target.elts if isinstance(target, (ast.Tuple, ast.List)) else [target]
                     self.owned.update(e.id for e in elements if isinstance(e, ast.Name))
         for node in body:
@@ -200,8 +254,11 @@ class _Scope(ast.NodeVisitor):
         if not self.top_level:
             allowed |= {"self", "cls"} & self.params if isinstance(target, ast.Attribute) else self.params
         if root is not None and root not in allowed:
-            self._add(node, f"changes `{ast.unparse(target)}`, which this cell did not create "
-                            "(answers may not change numpy, torch, course_lib or the objects the notebook gives)")
+            self._add(
+                node,
+                f"changes `{ast.unparse(target)}`, which this cell did not create "
+                "(answers may not change numpy, torch, course_lib or the objects the notebook gives)",
+            )
 
     def visit_Assign(self, node):
         for target in node.targets:
@@ -307,10 +364,17 @@ def bound_names(source: str) -> dict[str, str | None]:
         elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
             names[node.name] = None
         elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign, ast.For, ast.With)):
-            targets = node.targets if isinstance(node, ast.Assign) else \
-                [i.optional_vars for i in node.items if i.optional_vars] if isinstance(node, ast.With) else [node.target]
+            targets = (
+                node.targets
+                if isinstance(node, ast.Assign)
+                else [i.optional_vars for i in node.items if i.optional_vars]
+                if isinstance(node, ast.With)
+                else [node.target]
+            )
             for target in targets:
-                names.update({n.id: None for n in ast.walk(target) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)})
+                names.update(
+                    {n.id: None for n in ast.walk(target) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+                )
     return names
 
 
@@ -350,6 +414,7 @@ def guard_notebook(nb: NotebookNode, locked_ids: set[str] | None = None) -> list
     scores 0 (a test cell with an error output gets no points). Returns the reasons found. Later parts
     score 0 too, because what the cell changed or imported stays in the kernel for the rest of the run.
     """
+
     def is_locked(cell):
         if locked_ids is not None:
             return _nbgrader(cell).get("grade_id") in locked_ids and not _nbgrader(cell).get("solution")
@@ -400,8 +465,9 @@ class CourseExecute(Execute):
 
     _assignment_timeout: int | None = None
 
-    def preprocess(self, nb: NotebookNode, resources: dict[str, Any] | None = None,
-                   km: KernelManager | None = None) -> tuple[NotebookNode, dict[str, Any]]:
+    def preprocess(
+        self, nb: NotebookNode, resources: dict[str, Any] | None = None, km: KernelManager | None = None
+    ) -> tuple[NotebookNode, dict[str, Any]]:
         # Not `self.timeout = ...`: nbconvert's preprocess re-runs NotebookClient.__init__, which sets
         # every configured trait (timeout = 30) again. The per-cell lookup below is read at each cell.
         assignment = (resources or {}).get("nbgrader", {}).get("assignment")
@@ -418,8 +484,9 @@ class FeedbackWithoutHiddenTests(ClearHiddenTests):
     """For feedback pages: test cells lose their hidden part, and tracebacks lose the frames of the
     test cell itself (they quote its hidden lines); frames of the student's own code stay."""
 
-    def preprocess_cell(self, cell: NotebookNode, resources: dict[str, Any],
-                        index: int) -> tuple[NotebookNode, dict[str, Any]]:
+    def preprocess_cell(
+        self, cell: NotebookNode, resources: dict[str, Any], index: int
+    ) -> tuple[NotebookNode, dict[str, Any]]:
         if not _is_test(cell):
             return cell, resources
         hidden = _hidden_lines(cell.source, self.begin_test_delimeter, self.end_test_delimeter)
@@ -460,7 +527,6 @@ def _redact(traceback: list[str], execution_count, hidden: list[str]) -> list[st
 
 
 _REDACTED = "(a line of the test cell: not shown)"
-
 
 
 def cell_timeout(root: Path, assignment_id: str) -> int:

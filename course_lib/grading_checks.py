@@ -8,6 +8,7 @@ tricks that reading the source misses. It needs no snapshot taken before the stu
 a function is trusted when its code lives in an installed file (the standard library,
 site-packages or course_lib's own folder), and code written in a notebook cell does not.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,8 +19,19 @@ import types
 from typing import Any
 
 # Modules whose attributes the hidden tests rely on (submodules are checked when imported).
-WATCHED = ("numpy", "numpy.linalg", "numpy.random", "math", "torch", "torch.nn", "torch.nn.functional",
-           "torch.distributions", "torch.optim", "gymnasium", "course_lib")
+WATCHED = (
+    "numpy",
+    "numpy.linalg",
+    "numpy.random",
+    "math",
+    "torch",
+    "torch.nn",
+    "torch.nn.functional",
+    "torch.distributions",
+    "torch.optim",
+    "gymnasium",
+    "course_lib",
+)
 
 
 def _trusted_dirs() -> tuple[str, ...]:
@@ -79,8 +91,11 @@ def changes(*objects: Any) -> list[str]:
             parts.append(inner)
             inner = getattr(inner, "env", None)
         for part in parts:
-            found += [f"{type(part).__name__}.{k}" for k, v in list(getattr(part, "__dict__", {}).items())
-                      if _notebook_code(v)]
+            found += [
+                f"{type(part).__name__}.{k}"
+                for k, v in list(getattr(part, "__dict__", {}).items())
+                if _notebook_code(v)
+            ]
     return sorted(set(found))
 
 
@@ -89,6 +104,9 @@ def assert_untouched(*objects: Any) -> None:
     found = changes(*objects)
     if found:
         raise AssertionError(
-            "not graded: the notebook replaced " + ", ".join(found[:5]) + (" ..." if len(found) > 5 else "")
+            "not graded: the notebook replaced "
+            + ", ".join(found[:5])
+            + (" ..." if len(found) > 5 else "")
             + " with its own code. Answers may define their own functions but not change numpy, torch, "
-            "math, gymnasium, course_lib or the objects the tests give them.")
+            "math, gymnasium, course_lib or the objects the tests give them."
+        )

@@ -12,6 +12,7 @@ and keep one number per state (``V[s]``) or per state-action pair (``Q[s, a]``).
 The names and the update rules follow Sutton and Barto (2018), chapters 5 and 6. Every
 function takes a ``seed``: the same seed gives the same result.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -67,8 +68,9 @@ def _check_epsilons(epsilon, episodes: int) -> np.ndarray:
     if eps.ndim == 0:
         eps = np.full(episodes, float(eps))
     if eps.shape != (episodes,):
-        raise ValueError(f"epsilon must be a number or one value per episode (shape ({episodes},)), "
-                         f"got shape {eps.shape}")
+        raise ValueError(
+            f"epsilon must be a number or one value per episode (shape ({episodes},)), got shape {eps.shape}"
+        )
     if not np.all((eps >= 0.0) & (eps <= 1.0)):
         raise ValueError(f"epsilon must be a probability in [0, 1], got values from {eps.min()} to {eps.max()}")
     return eps
@@ -86,13 +88,21 @@ def _check_policy(policy, n_states: int, n_actions: int) -> np.ndarray:
     """A policy as a probability table pi[s, a], from one action per state or from such a table."""
     policy = np.asarray(policy)
     if policy.ndim == 1:
-        if policy.shape != (n_states,) or not np.issubdtype(policy.dtype, np.integer) \
-                or policy.min() < 0 or policy.max() >= n_actions:
-            raise ValueError(f"a deterministic policy must be {n_states} integer actions in 0..{n_actions - 1}, "
-                             f"got shape {policy.shape} and dtype {policy.dtype}")
+        if (
+            policy.shape != (n_states,)
+            or not np.issubdtype(policy.dtype, np.integer)
+            or policy.min() < 0
+            or policy.max() >= n_actions
+        ):
+            raise ValueError(
+                f"a deterministic policy must be {n_states} integer actions in 0..{n_actions - 1}, "
+                f"got shape {policy.shape} and dtype {policy.dtype}"
+            )
     elif policy.shape != (n_states, n_actions) or not np.allclose(policy.sum(axis=1), 1.0) or policy.min() < 0:
-        raise ValueError(f"a stochastic policy must be a table pi[s, a] of shape ({n_states}, {n_actions}) "
-                         f"whose rows are probabilities, got shape {policy.shape}")
+        raise ValueError(
+            f"a stochastic policy must be a table pi[s, a] of shape ({n_states}, {n_actions}) "
+            f"whose rows are probabilities, got shape {policy.shape}"
+        )
     return as_stochastic(policy, n_actions)
 
 
@@ -116,8 +126,9 @@ def epsilon_greedy(q_values: Any, epsilon: float, rng: np.random.Generator) -> i
     """
     q_values = np.asarray(q_values, dtype=float)
     if q_values.ndim != 1 or len(q_values) == 0:
-        raise ValueError(f"epsilon_greedy takes the action values of one state (a 1-D array), "
-                         f"got shape {q_values.shape}")
+        raise ValueError(
+            f"epsilon_greedy takes the action values of one state (a 1-D array), got shape {q_values.shape}"
+        )
     if not (isinstance(epsilon, (int, float, np.floating)) and 0.0 <= float(epsilon) <= 1.0):
         raise ValueError(f"epsilon must be a probability in [0, 1], got {epsilon!r}")
     if not isinstance(rng, np.random.Generator):
@@ -135,8 +146,9 @@ def epsilon_greedy_probs(q_values: Any, epsilon: float) -> np.ndarray:
     return epsilon / len(q_values) + (1.0 - epsilon) * best / best.sum()
 
 
-def epsilon_schedule(episodes: int, start: float = 1.0, end: float = 0.05, kind: str = "linear",
-                     decay_episodes: int | None = None) -> np.ndarray:
+def epsilon_schedule(
+    episodes: int, start: float = 1.0, end: float = 0.05, kind: str = "linear", decay_episodes: int | None = None
+) -> np.ndarray:
     """One exploration rate per episode: explore a lot first, then exploit more.
 
     - ``"constant"``: epsilon_k = start;
@@ -207,8 +219,15 @@ def _generate_episode(env, pi: np.ndarray, rng: np.random.Generator):
         s = s2
 
 
-def mc_prediction(env: gym.Env, policy: Any, gamma: float = 0.95, episodes: int = 1000, alpha: float | None = None,
-                  seed: int = 0, progress: bool = False) -> PredictionResult:
+def mc_prediction(
+    env: gym.Env,
+    policy: Any,
+    gamma: float = 0.95,
+    episodes: int = 1000,
+    alpha: float | None = None,
+    seed: int = 0,
+    progress: bool = False,
+) -> PredictionResult:
     """First-visit Monte Carlo prediction of V^pi.
 
     After each episode, walk back through it computing the return G_t = r_t + gamma G_{t+1};
@@ -245,8 +264,15 @@ def mc_prediction(env: gym.Env, policy: Any, gamma: float = 0.95, episodes: int 
     return PredictionResult(V=V, history=history, lengths=lengths)
 
 
-def td0_prediction(env: gym.Env, policy: Any, gamma: float = 0.95, episodes: int = 1000, alpha: float = 0.1,
-                   seed: int = 0, progress: bool = False) -> PredictionResult:
+def td0_prediction(
+    env: gym.Env,
+    policy: Any,
+    gamma: float = 0.95,
+    episodes: int = 1000,
+    alpha: float = 0.1,
+    seed: int = 0,
+    progress: bool = False,
+) -> PredictionResult:
     """TD(0) prediction of V^pi: update after every step, bootstrapping on the next state's estimate::
 
         V(s) <- V(s) + alpha [r + gamma V(s') - V(s)]
@@ -317,9 +343,18 @@ def expected_sarsa_target(Q: np.ndarray, r: float, s2: int, a2: int, gamma: floa
     return r + gamma * epsilon_greedy_probs(Q[s2], epsilon) @ Q[s2]
 
 
-def td_control(env: gym.Env, target: Callable[[np.ndarray, float, int, int, float, float], float],
-               gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1, episodes: int = 500,
-               seed: int = 0, Q0: Any = None, progress: bool = False, desc: str = "TD control") -> ControlResult:
+def td_control(
+    env: gym.Env,
+    target: Callable[[np.ndarray, float, int, int, float, float], float],
+    gamma: float = 0.95,
+    alpha: float = 0.1,
+    epsilon: float | np.ndarray = 0.1,
+    episodes: int = 500,
+    seed: int = 0,
+    Q0: Any = None,
+    progress: bool = False,
+    desc: str = "TD control",
+) -> ControlResult:
     """The loop that SARSA, Q-learning and Expected SARSA share; only the ``target`` differs::
 
         for each episode:
@@ -355,24 +390,47 @@ def td_control(env: gym.Env, target: Callable[[np.ndarray, float, int, int, floa
     return ControlResult(Q=Q, returns=returns, lengths=lengths, epsilons=epsilons)
 
 
-def sarsa(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
-          episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
+def sarsa(
+    env: gym.Env,
+    gamma: float = 0.95,
+    alpha: float = 0.1,
+    epsilon: float | np.ndarray = 0.1,
+    episodes: int = 500,
+    seed: int = 0,
+    Q0: Any = None,
+    progress: bool = False,
+) -> ControlResult:
     """SARSA: ``td_control`` with Q(s, a) <- Q(s, a) + alpha [r + gamma Q(s', a') - Q(s, a)]."""
     return td_control(env, sarsa_target, gamma, alpha, epsilon, episodes, seed, Q0, progress, "SARSA")
 
 
-def q_learning(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
-               episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
+def q_learning(
+    env: gym.Env,
+    gamma: float = 0.95,
+    alpha: float = 0.1,
+    epsilon: float | np.ndarray = 0.1,
+    episodes: int = 500,
+    seed: int = 0,
+    Q0: Any = None,
+    progress: bool = False,
+) -> ControlResult:
     """Q-learning: ``td_control`` with Q(s, a) <- Q(s, a) + alpha [r + gamma max_a' Q(s', a') - Q(s, a)]."""
     return td_control(env, q_learning_target, gamma, alpha, epsilon, episodes, seed, Q0, progress, "Q-learning")
 
 
-def expected_sarsa(env: gym.Env, gamma: float = 0.95, alpha: float = 0.1, epsilon: float | np.ndarray = 0.1,
-                   episodes: int = 500, seed: int = 0, Q0: Any = None, progress: bool = False) -> ControlResult:
+def expected_sarsa(
+    env: gym.Env,
+    gamma: float = 0.95,
+    alpha: float = 0.1,
+    epsilon: float | np.ndarray = 0.1,
+    episodes: int = 500,
+    seed: int = 0,
+    Q0: Any = None,
+    progress: bool = False,
+) -> ControlResult:
     """Expected SARSA: ``td_control`` with
     Q(s, a) <- Q(s, a) + alpha [r + gamma sum_a' pi(a'|s') Q(s', a') - Q(s, a)]."""
-    return td_control(env, expected_sarsa_target, gamma, alpha, epsilon, episodes, seed, Q0, progress,
-                      "Expected SARSA")
+    return td_control(env, expected_sarsa_target, gamma, alpha, epsilon, episodes, seed, Q0, progress, "Expected SARSA")
 
 
 # -- looking at what was learned ----------------------------------------------------------------

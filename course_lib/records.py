@@ -9,6 +9,7 @@
 Result files go to ``benchmarks/results/``, or to the folder named by the environment variable
 ``COURSE_RESULTS_DIR`` (to rerun a benchmark without touching the files the course ships).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -37,9 +38,14 @@ def load_average() -> list[float] | None:
 
 def machine(**extra: Any) -> dict:
     """The machine this process runs on, plus ``extra`` fields (e.g. ``torch_threads=1``)."""
-    return {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-            "cpu_count": os.cpu_count(), "python": platform.python_version(), "load_average": load_average(),
-            **extra}
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "load_average": load_average(),
+        **extra,
+    }
 
 
 def utc_now() -> str:
@@ -47,8 +53,9 @@ def utc_now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
-def result_header(benchmark: str, budget: dict | None = None, seeds: Any = None, note: str = SHARED_MACHINE_NOTE,
-                  **machine_extra: Any) -> dict:
+def result_header(
+    benchmark: str, budget: dict | None = None, seeds: Any = None, note: str = SHARED_MACHINE_NOTE, **machine_extra: Any
+) -> dict:
     """The first fields of every result file: which benchmark, when, on what machine (with the
     load before the run and ``note``), with what budget and seeds. Put the measurements after it:
     ``{**result_header("mobile_agents", budget={...}, seeds=[...]), "table": ...}``."""

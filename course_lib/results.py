@@ -7,6 +7,7 @@
 A running mean for noisy curves is :func:`course_lib.viz.curves.smooth`; the random policy
 that every controller must beat is :class:`course_lib.controllers.random_policy.RandomPolicy`.
 """
+
 from __future__ import annotations
 
 import json

@@ -3,6 +3,7 @@
 numpy's and torch's generators and gymnasium's ``reset(seed=...)`` all take any whole number in
 [0, 2**32); outside it they fail with errors of their own (or, for a huge seed, silently differ).
 """
+
 from __future__ import annotations
 
 import numpy as np

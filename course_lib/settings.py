@@ -4,6 +4,7 @@
 that the notebooks run in seconds under test. The test command sets it; a student
 running JupyterLab gets the full budgets.
 """
+
 from __future__ import annotations
 
 import os

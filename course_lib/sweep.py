@@ -30,6 +30,7 @@ or from Python (a notebook, a benchmark)::
 - One result file, ``<sweep dir>/sweep.json``: every trial's record and, per setting group, the
   mean, standard deviation and 95 % t-interval over seeds of each numeric metric (:func:`load`).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -101,8 +102,9 @@ def _parse_value(text: str, kind, key: str):
         parts = text.split("x")
         element = args[0] if args else str
         if len(args) > 1 and args[1] is not Ellipsis and len(parts) != len(args):
-            raise SweepError(f"--set {key}={text}: expected {len(args)} values joined by 'x', e.g. "
-                             + "x".join(["1"] * len(args)))
+            raise SweepError(
+                f"--set {key}={text}: expected {len(args)} values joined by 'x', e.g. " + "x".join(["1"] * len(args))
+            )
         return tuple(_parse_value(p, element, key) for p in parts)
     try:
         if kind is bool:
@@ -136,14 +138,17 @@ def _lookup(config, key: str, prefix: str = ""):
         hint = "; set seeds with --seeds" if head == "seed" else ""
         valid = ", ".join(prefix + k for k in sorted(fields) if k != "seed")
         more = "" if prefix else f"; an env setting is written {ENV_PREFIX}<field>"
-        raise SweepError(f"--set {prefix}{key}: {type(config).__name__} has no field {head!r}{hint}; "
-                         f"valid keys: {valid}{more}")
+        raise SweepError(
+            f"--set {prefix}{key}: {type(config).__name__} has no field {head!r}{hint}; valid keys: {valid}{more}"
+        )
     if not rest:
         return config, head, fields[head]
     inner = getattr(config, head)
     if not dataclasses.is_dataclass(inner):
-        raise SweepError(f"--set {prefix}{key}: {type(config).__name__}.{head} is {inner!r} in this experiment, "
-                         f"not a config with fields")
+        raise SweepError(
+            f"--set {prefix}{key}: {type(config).__name__}.{head} is {inner!r} in this experiment, "
+            f"not a config with fields"
+        )
     return _lookup(inner, rest, f"{prefix}{head}.")
 
 
@@ -161,8 +166,10 @@ def env_config(exp: Experiment) -> Any:
     hint = typing.get_type_hints(cls.__init__).get("config")
     kind = next((k for k in (typing.get_args(hint) or (hint,)) if dataclasses.is_dataclass(k)), None)
     if kind is None:
-        raise SweepError(f"--set {ENV_PREFIX}...: {exp.env_id} is not built from a config dataclass, so it has no "
-                         "env settings to sweep")
+        raise SweepError(
+            f"--set {ENV_PREFIX}...: {exp.env_id} is not built from a config dataclass, so it has no "
+            "env settings to sweep"
+        )
     try:
         return kind(**{**spec.kwargs, **exp.env_kwargs})
     except TypeError as err:
@@ -177,7 +184,7 @@ def _holder(target, key: str):
     if key.startswith(ENV_PREFIX):
         if not is_exp:
             raise SweepError(f"--set {key}: env settings need the experiment, not only its agent config")
-        return env_config(target), key[len(ENV_PREFIX):], ENV_PREFIX
+        return env_config(target), key[len(ENV_PREFIX) :], ENV_PREFIX
     return (target.config if is_exp else target), key, ""
 
 
@@ -217,7 +224,7 @@ def apply(exp: Experiment, settings: dict) -> Experiment:
     """A copy of ``exp`` with one trial's settings: the agent's fields on a copy of its config, the
     ``env.<field>`` ones on a copy of its ``env_kwargs`` (the experiment itself is left alone)."""
     agent = {k: v for k, v in settings.items() if not k.startswith(ENV_PREFIX)}
-    env = {k[len(ENV_PREFIX):]: v for k, v in settings.items() if k.startswith(ENV_PREFIX)}
+    env = {k[len(ENV_PREFIX) :]: v for k, v in settings.items() if k.startswith(ENV_PREFIX)}
     changes = {"config": with_settings(exp.config, agent)}
     if env:
         changed = with_settings(env_config(exp), env)  # nested keys (env.reward.w) replace the whole inner config
@@ -263,14 +270,24 @@ def check(exp: Experiment, grid: list[dict], cpus_per_trial: int | None = None) 
         except (ValueError, TypeError) as err:
             raise SweepError(f"trial {trial['name']}: {err}") from None
         if cpus_per_trial and (config.torch_threads or 0) > cpus_per_trial:
-            raise SweepError(f"trial {trial['name']} trains with torch_threads={config.torch_threads} on "
-                             f"{cpus_per_trial} CPU(s): give it --cpus-per-trial {config.torch_threads} or "
-                             f"--set torch_threads={cpus_per_trial}")
+            raise SweepError(
+                f"trial {trial['name']} trains with torch_threads={config.torch_threads} on "
+                f"{cpus_per_trial} CPU(s): give it --cpus-per-trial {config.torch_threads} or "
+                f"--set torch_threads={cpus_per_trial}"
+            )
 
 
 # ----------------------------------------------------------------------------- one trial
-def run_trial(exp: Experiment, trial: dict, run_dir: str, steps: int, checkpoint_every: int | None = None,
-              cpus: int = 1, callback: Callable[[Any], Any] | None = None, hooks: Any = None) -> dict:
+def run_trial(
+    exp: Experiment,
+    trial: dict,
+    run_dir: str,
+    steps: int,
+    checkpoint_every: int | None = None,
+    cpus: int = 1,
+    callback: Callable[[Any], Any] | None = None,
+    hooks: Any = None,
+) -> dict:
     """Train one trial: ``experiments.train`` with the trial's seed and settings, in ``run_dir``,
     resuming from its ``run.pt`` when an earlier attempt left one. Runs in a Ray worker or here.
 
@@ -294,15 +311,33 @@ def run_trial(exp: Experiment, trial: dict, run_dir: str, steps: int, checkpoint
         started, start = time.time(), time.perf_counter()
         if hasattr(hooks, "start"):
             hooks.start(trial, run_dir)
-        agent, _ = experiments.train(trial_exp, total_steps=steps, seed=trial["seed"], run_dir=run_dir,
-                                     checkpoint_every=checkpoint_every, resume=resume, progress=False,
-                                     callback=on_iteration)
+        agent, _ = experiments.train(
+            trial_exp,
+            total_steps=steps,
+            seed=trial["seed"],
+            run_dir=run_dir,
+            checkpoint_every=checkpoint_every,
+            resume=resume,
+            progress=False,
+            callback=on_iteration,
+        )
         record = json.loads((run_dir / experiments.POLICY_FILE).with_suffix(".json").read_text())  # as train wrote it
         if hasattr(hooks, "metrics"):
             record.update(hooks.metrics(agent, trial, run_dir))
-        result = {**trial, "status": "finished", "steps": steps, "resumed": resume, "run_dir": str(run_dir),
-                  "node": platform.node(), "pid": os.getpid(), "torch_threads": cpus, "started": started,
-                  "ended": time.time(), "trial_wall_clock_s": round(time.perf_counter() - start, 2), "record": record}
+        result = {
+            **trial,
+            "status": "finished",
+            "steps": steps,
+            "resumed": resume,
+            "run_dir": str(run_dir),
+            "node": platform.node(),
+            "pid": os.getpid(),
+            "torch_threads": cpus,
+            "started": started,
+            "ended": time.time(),
+            "trial_wall_clock_s": round(time.perf_counter() - start, 2),
+            "record": record,
+        }
         _write_json(run_dir / TRIAL_FILE, result)
         return result
     finally:
@@ -333,11 +368,24 @@ def _finished(trial_dir: Path, steps: int, previous: dict | None) -> dict | None
 
 
 # ----------------------------------------------------------------------------- the sweep
-def run(exp: Experiment, seeds: Sequence[int], settings: dict | None = None, *, name: str | None = None,
-        steps: int | None = None, root: os.PathLike | None = None, checkpoint_every: int | None = None,
-        address: str | None = None, cpus_per_trial: int = 1, use_ray: bool | None = None,
-        out: os.PathLike | None = None, metric: str = "final_recent_return", progress: bool = True,
-        callback: Callable[[Any], Any] | None = None, hooks: Any = None) -> dict:
+def run(
+    exp: Experiment,
+    seeds: Sequence[int],
+    settings: dict | None = None,
+    *,
+    name: str | None = None,
+    steps: int | None = None,
+    root: os.PathLike | None = None,
+    checkpoint_every: int | None = None,
+    address: str | None = None,
+    cpus_per_trial: int = 1,
+    use_ray: bool | None = None,
+    out: os.PathLike | None = None,
+    metric: str = "final_recent_return",
+    progress: bool = True,
+    callback: Callable[[Any], Any] | None = None,
+    hooks: Any = None,
+) -> dict:
     """Run every trial of ``seeds`` x ``settings`` (values already typed, see :func:`parse_settings`)
     and return the sweep's result (also written to ``<root>/<name>/sweep.json`` and to ``out``).
     ``root`` defaults to ``runs/sweeps`` (under ``$COURSE_RUNS_DIR`` when that is set).
@@ -359,22 +407,34 @@ def run(exp: Experiment, seeds: Sequence[int], settings: dict | None = None, *, 
         root = runs_dir() / "sweeps"
     sweep_dir = (Path(root) / name).resolve()
     result_path = sweep_dir / RESULT_FILE
-    spec = {"sweep": name, "experiment": exp.name, "robot": exp.robot, "algo": exp.algo, "task": exp.task,
-            "total_steps": steps}
+    spec = {
+        "sweep": name,
+        "experiment": exp.name,
+        "robot": exp.robot,
+        "algo": exp.algo,
+        "task": exp.task,
+        "total_steps": steps,
+    }
     old = load(result_path) if result_path.exists() else {}
     clash = {k: (old[k], v) for k, v in spec.items() if k in old and old[k] != v}
     if clash:
-        raise SweepError(f"sweep {name!r} in {sweep_dir} was run with other "
-                         + ", ".join(f"{k} ({a} there, {b} now)" for k, (a, b) in clash.items())
-                         + "; give this one another --name")
+        raise SweepError(
+            f"sweep {name!r} in {sweep_dir} was run with other "
+            + ", ".join(f"{k} ({a} there, {b} now)" for k, (a, b) in clash.items())
+            + "; give this one another --name"
+        )
     ray = _import_ray() if use_ray is not False else None
     if use_ray is None and ray is None:
         if address is not None:
-            raise SweepError(f"--address {address} needs Ray: pip install -e \".[cluster]\"")
-        print(f"Ray is not installed (pip install -e \".[cluster]\"): running the {len(grid)} trials one after "
-              f"another in this process", file=sys.stderr, flush=True)
+            raise SweepError(f'--address {address} needs Ray: pip install -e ".[cluster]"')
+        print(
+            f'Ray is not installed (pip install -e ".[cluster]"): running the {len(grid)} trials one after '
+            f"another in this process",
+            file=sys.stderr,
+            flush=True,
+        )
     elif use_ray and ray is None:
-        raise SweepError("Ray is not installed: pip install -e \".[cluster]\"")
+        raise SweepError('Ray is not installed: pip install -e ".[cluster]"')
 
     previous = {t["name"]: t for t in old.get("trials", [])}
     results = dict(previous)
@@ -388,10 +448,16 @@ def run(exp: Experiment, seeds: Sequence[int], settings: dict | None = None, *, 
             results[trial["name"]] = {**trial, "status": "pending", "run_dir": str(sweep_dir / trial["name"])}
     sweep_dir.mkdir(parents=True, exist_ok=True)
     scheduler = "sequential (in this process)" if ray is None else f"ray ({address or 'local instance'})"
-    summary = {**spec, "sweep_dir": str(sweep_dir), "checkpoint_every": checkpoint_every,
-               "cpus_per_trial": cpus_per_trial, "scheduler": scheduler,
-               "seeds": sorted({t["seed"] for t in results.values()}),
-               "settings": {k: list(v) for k, v in (settings or {}).items()}, "machine_at_start": _machine()}
+    summary = {
+        **spec,
+        "sweep_dir": str(sweep_dir),
+        "checkpoint_every": checkpoint_every,
+        "cpus_per_trial": cpus_per_trial,
+        "scheduler": scheduler,
+        "seeds": sorted({t["seed"] for t in results.values()}),
+        "settings": {k: list(v) for k, v in (settings or {}).items()},
+        "machine_at_start": _machine(),
+    }
     view = Progress(name, len(grid), metric, progress)
     for t in grid:
         if t not in todo:
@@ -399,9 +465,13 @@ def run(exp: Experiment, seeds: Sequence[int], settings: dict | None = None, *, 
     start = time.perf_counter()
 
     def save():
-        result = {**summary, "wall_clock_s": round(time.perf_counter() - start, 2), "machine_at_end": _machine(),
-                  "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                  "trials": sorted(results.values(), key=lambda t: t["name"])}
+        result = {
+            **summary,
+            "wall_clock_s": round(time.perf_counter() - start, 2),
+            "machine_at_end": _machine(),
+            "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "trials": sorted(results.values(), key=lambda t: t["name"]),
+        }
         result["groups"] = summarise(result["trials"])
         _write_json(result_path, result)
         if out is not None:
@@ -466,8 +536,9 @@ def _start_ray(ray, address) -> None:
         except Exception as err:  # noqa: BLE001  (Ray raises a bare Exception on a startup timeout)
             ray.shutdown()
             if attempt == 2 or address is not None:
-                raise SweepError(f"Ray did not start ({str(err).splitlines()[0]}); --no-ray runs the trials here, "
-                                 "one after another") from None
+                raise SweepError(
+                    f"Ray did not start ({str(err).splitlines()[0]}); --no-ray runs the trials here, one after another"
+                ) from None
             print(f"Ray did not start ({str(err).splitlines()[0]}); trying once more", file=sys.stderr, flush=True)
 
 
@@ -538,8 +609,10 @@ def table(result: dict, metric: str = "final_recent_return") -> str:
     for group, g in result["groups"].items():
         m = g["metrics"].get(metric)
         if m and "mean" in m:
-            lines.append(f"{group:40s} {metric} {m['mean']:10.2f} +- {m['std']:.2f}  "
-                         f"95% [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]  ({m['n']} seeds)")
+            lines.append(
+                f"{group:40s} {metric} {m['mean']:10.2f} +- {m['std']:.2f}  "
+                f"95% [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]  ({m['n']} seeds)"
+            )
         else:
             lines.append(f"{group:40s} {metric}: {m['values'] if m else 'none'}")
     return "\n".join(lines)
@@ -584,9 +657,11 @@ class Progress:
             if isinstance(value, (int, float)) and (self.best is None or value > self.best[0]):
                 self.best = (value, outcome["name"])
             shown = f"{value:.2f}" if isinstance(value, (int, float)) else value
-            line = (f"{'skipped' if skipped else 'finished'} {outcome['name']}: {self.metric} {shown}"
-                    + ("" if skipped else f" ({outcome['trial_wall_clock_s']:.0f} s"
-                       + (", resumed" if outcome.get("resumed") else "") + ")"))
+            line = f"{'skipped' if skipped else 'finished'} {outcome['name']}: {self.metric} {shown}" + (
+                ""
+                if skipped
+                else f" ({outcome['trial_wall_clock_s']:.0f} s" + (", resumed" if outcome.get("resumed") else "") + ")"
+            )
         if self.enabled:
             self._write(line)
         self.bar.set_postfix_str(self.status(), refresh=False)
@@ -610,17 +685,29 @@ def main(args: argparse.Namespace, exp: Experiment) -> int:
     try:
         seeds = parse_seeds(args.seeds)
         settings = parse_settings(exp, args.set)
-        result = run(exp, seeds, settings, name=args.name, steps=args.steps, root=args.root,
-                     checkpoint_every=args.checkpoint_every, address=args.address,
-                     cpus_per_trial=args.cpus_per_trial, use_ray=False if args.no_ray else None, out=args.out,
-                     metric=args.metric)
+        result = run(
+            exp,
+            seeds,
+            settings,
+            name=args.name,
+            steps=args.steps,
+            root=args.root,
+            checkpoint_every=args.checkpoint_every,
+            address=args.address,
+            cpus_per_trial=args.cpus_per_trial,
+            use_ray=False if args.no_ray else None,
+            out=args.out,
+            metric=args.metric,
+        )
     except SweepError as err:
         print(f"sweep: {err}", file=sys.stderr)
         return 2
     print(table(result, args.metric))
     path = Path(result["sweep_dir"]) / RESULT_FILE
-    print(f"{len(result['trials'])} trials in {result['wall_clock_s']:.0f} s ({result['scheduler']}); wrote {path}"
-          + (f" and {args.out}" if args.out else ""))
+    print(
+        f"{len(result['trials'])} trials in {result['wall_clock_s']:.0f} s ({result['scheduler']}); wrote {path}"
+        + (f" and {args.out}" if args.out else "")
+    )
     failed = [t["name"] for t in result["trials"] if t["status"] != "finished"]
     if failed:
         print(f"not finished: {', '.join(failed)}; run the same command again to resume them", file=sys.stderr)

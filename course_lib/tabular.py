@@ -10,6 +10,7 @@ A policy is either an array of actions, one per state (deterministic), or an arr
 ``pi[s, a]`` of probabilities (stochastic). Everything is a few lines of numpy, so each
 function reads like its Bellman equation.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -58,7 +59,9 @@ def greedy_policy(Q: np.ndarray) -> np.ndarray:
     return np.argmax(Q, axis=1)
 
 
-def policy_evaluation(P: np.ndarray, R: np.ndarray, policy: Any, gamma: float = 0.9, theta: float = 1e-10, max_iterations: int = 100_000) -> Any:
+def policy_evaluation(
+    P: np.ndarray, R: np.ndarray, policy: Any, gamma: float = 0.9, theta: float = 1e-10, max_iterations: int = 100_000
+) -> Any:
     """V^pi by repeated Bellman expectation backups, until the largest change is below theta."""
     P, R = np.asarray(P, float), np.asarray(R, float)
     _check_model(P, R, gamma)
@@ -85,8 +88,14 @@ class DPResult:
     deltas: list = field(default_factory=list)  # largest change of V in each sweep
 
 
-def value_iteration(P: np.ndarray, R: np.ndarray, gamma: float = 0.9, theta: float = 1e-8, max_iterations: int = 10_000,
-                    progress: bool = False) -> DPResult:
+def value_iteration(
+    P: np.ndarray,
+    R: np.ndarray,
+    gamma: float = 0.9,
+    theta: float = 1e-8,
+    max_iterations: int = 10_000,
+    progress: bool = False,
+) -> DPResult:
     """V(s) <- max_a [R(s, a) + gamma sum_s2 P(s2|s, a) V(s2)], sweep after sweep.
 
     Stops when no state's value changes by more than ``theta``; returns the values, the

@@ -1,5 +1,6 @@
 """The 2-D robots' experiment rows (chapters 04-06): the source presets, the reward scaling,
 the manual-control score, and a small learning run that must beat doing nothing."""
+
 import gymnasium as gym
 import numpy as np
 import pytest

@@ -2,6 +2,7 @@
 
 Every run here is a few hundred steps with tiny networks, so the file stays fast.
 """
+
 import os
 
 import gymnasium as gym
@@ -10,19 +11,45 @@ import pytest
 import torch
 
 import course_lib
-from course_lib.agents import (DQN, PPO, SAC, TD3, DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config,
-                               TrainingDiverged, load_policy)
+from course_lib.agents import (
+    DQN,
+    PPO,
+    SAC,
+    TD3,
+    DQNConfig,
+    PPOConfig,
+    SACConfig,
+    SILConfig,
+    TD3Config,
+    TrainingDiverged,
+    load_policy,
+)
 from course_lib.agents import checkpoint as ckpt_module
 
 TINY = {
-    "PPO": lambda **kw: (PPO, "CartPole-v1", PPOConfig(n_steps=64, num_minibatches=2, num_epochs=2,
-                                                       actor_hidden=(16,), critic_hidden=(16,), **kw)),
-    "PPO+SIL": lambda **kw: (PPO, "Pendulum-v1", PPOConfig(n_steps=100, num_minibatches=2, num_epochs=1,
-                                                           actor_hidden=(16,), critic_hidden=(16,),
-                                                           sil=SILConfig(min_size=200, updates_per_rollout=2,
-                                                                         batch_size=16), **kw)),
-    "DQN": lambda **kw: (DQN, "CartPole-v1", DQNConfig(hidden=(16,), learning_starts=50, train_freq=4,
-                                                       gradient_steps=1, batch_size=16, **kw)),
+    "PPO": lambda **kw: (
+        PPO,
+        "CartPole-v1",
+        PPOConfig(n_steps=64, num_minibatches=2, num_epochs=2, actor_hidden=(16,), critic_hidden=(16,), **kw),
+    ),
+    "PPO+SIL": lambda **kw: (
+        PPO,
+        "Pendulum-v1",
+        PPOConfig(
+            n_steps=100,
+            num_minibatches=2,
+            num_epochs=1,
+            actor_hidden=(16,),
+            critic_hidden=(16,),
+            sil=SILConfig(min_size=200, updates_per_rollout=2, batch_size=16),
+            **kw,
+        ),
+    ),
+    "DQN": lambda **kw: (
+        DQN,
+        "CartPole-v1",
+        DQNConfig(hidden=(16,), learning_starts=50, train_freq=4, gradient_steps=1, batch_size=16, **kw),
+    ),
     "SAC": lambda **kw: (SAC, "Pendulum-v1", SACConfig(hidden=(16,), learning_starts=50, batch_size=16, **kw)),
     "TD3": lambda **kw: (TD3, "Pendulum-v1", TD3Config(hidden=(16,), learning_starts=50, batch_size=16, **kw)),
 }
@@ -54,7 +81,7 @@ def test_sil_memory_keeps_raw_observations_under_normalisation():
     # The normaliser's statistics move on; the memory must not freeze old normalised values.
     agent = make("PPO+SIL", normalize_obs=True)
     agent.learn(STEPS, progress=False)
-    stored = agent.sil.buffer.obs[:agent.sil.buffer.size]
+    stored = agent.sil.buffer.obs[: agent.sil.buffer.size]
     assert np.abs(stored[:, :2]).max() <= 1.0 + 1e-6  # Pendulum's cos/sin: raw values, not z-scores
     assert np.abs(stored[:, 2]).max() <= 8.0 + 1e-6
     assert np.abs(stored).max() > 0.5
@@ -62,9 +89,17 @@ def test_sil_memory_keeps_raw_observations_under_normalisation():
 
 def test_sil_options_change_what_the_sil_step_moves():
     def sil_step(**options):
-        agent = PPO("Pendulum-v1", PPOConfig(n_steps=100, num_minibatches=2, num_epochs=1, actor_hidden=(16,),
-                                             critic_hidden=(16,), sil=SILConfig(min_size=200, updates_per_rollout=2,
-                                                                                batch_size=16, **options)))
+        agent = PPO(
+            "Pendulum-v1",
+            PPOConfig(
+                n_steps=100,
+                num_minibatches=2,
+                num_epochs=1,
+                actor_hidden=(16,),
+                critic_hidden=(16,),
+                sil=SILConfig(min_size=200, updates_per_rollout=2, batch_size=16, **options),
+            ),
+        )
         agent.learn(STEPS, progress=False)  # the memory fills
         before = {k: v.detach().clone() for k, v in agent.actor.named_parameters()}
         agent.sil.update()  # one SIL stage on its own
@@ -142,40 +177,52 @@ def test_continuous_agents_respect_a_non_symmetric_box(name):
     assert a.shape == (3,) and np.all((a >= 0) & (a <= 1))
 
 
-@pytest.mark.parametrize("config, field", [
-    (lambda: PPOConfig(learning_rate=-1e-3), "learning_rate"),
-    (lambda: PPOConfig(num_minibatches=0), "num_minibatches"),
-    (lambda: PPOConfig(n_steps=8, num_minibatches=16), "num_minibatches"),
-    (lambda: PPOConfig(gamma=1.5), "gamma"),
-    (lambda: PPOConfig(lr_schedule="cosine"), "lr_schedule"),
-    (lambda: PPOConfig(learning_rate=float("nan")), "learning_rate"),
-    (lambda: PPOConfig(sil=SILConfig(batch_size=0)), "batch_size"),
-    (lambda: DQNConfig(epsilon_end=2.0), "epsilon_end"),
-    (lambda: DQNConfig(batch_size=0), "batch_size"),
-    (lambda: SACConfig(tau=0.0), "tau"),
-    (lambda: TD3Config(policy_delay=0), "policy_delay"),
-    (lambda: TD3Config(hidden=(0, 64)), "hidden"),
-    (lambda: PPOConfig(num_minibatches=2.5), r"PPOConfig.num_minibatches = 2.5 is invalid: it must be an integer"),
-    (lambda: PPOConfig(n_steps="64"), r"PPOConfig.n_steps = '64' is invalid: it must be an integer"),
-    (lambda: PPOConfig(actor_hidden=(64.5,)), r"actor_hidden = \(64.5,\) is invalid: it must be a tuple of integers"),
-    (lambda: PPOConfig(normalize_obs=1), r"normalize_obs = 1 is invalid: it must be True or False"),
-    (lambda: PPOConfig(learning_rate="fast"), r"learning_rate = 'fast' is invalid: it must be a number"),
-    (lambda: PPOConfig(adaptive_lr_bounds=(1e-5,)), r"adaptive_lr_bounds .* a tuple of 2"),
-    (lambda: PPOConfig(sil=SILConfig(capacity=1e5)), r"SILConfig.capacity = 100000.0 is invalid: it must be an int"),
-    (lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)),
-     r"batch_size = 256 .* capacity = 100"),
-    (lambda: DQNConfig(batch_size=512, buffer_size=100), r"DQNConfig.batch_size = 512 .* buffer_size = 100"),
-    (lambda: SACConfig(batch_size=512, buffer_size=100), r"SACConfig.batch_size = 512 .* buffer_size = 100"),
-    (lambda: TD3Config(batch_size=512, buffer_size=100), r"TD3Config.batch_size = 512 .* buffer_size = 100"),
-    (lambda: TD3Config(train_freq=True), r"train_freq = True is invalid: it must be an integer"),
-])
+@pytest.mark.parametrize(
+    "config, field",
+    [
+        (lambda: PPOConfig(learning_rate=-1e-3), "learning_rate"),
+        (lambda: PPOConfig(num_minibatches=0), "num_minibatches"),
+        (lambda: PPOConfig(n_steps=8, num_minibatches=16), "num_minibatches"),
+        (lambda: PPOConfig(gamma=1.5), "gamma"),
+        (lambda: PPOConfig(lr_schedule="cosine"), "lr_schedule"),
+        (lambda: PPOConfig(learning_rate=float("nan")), "learning_rate"),
+        (lambda: PPOConfig(sil=SILConfig(batch_size=0)), "batch_size"),
+        (lambda: DQNConfig(epsilon_end=2.0), "epsilon_end"),
+        (lambda: DQNConfig(batch_size=0), "batch_size"),
+        (lambda: SACConfig(tau=0.0), "tau"),
+        (lambda: TD3Config(policy_delay=0), "policy_delay"),
+        (lambda: TD3Config(hidden=(0, 64)), "hidden"),
+        (lambda: PPOConfig(num_minibatches=2.5), r"PPOConfig.num_minibatches = 2.5 is invalid: it must be an integer"),
+        (lambda: PPOConfig(n_steps="64"), r"PPOConfig.n_steps = '64' is invalid: it must be an integer"),
+        (
+            lambda: PPOConfig(actor_hidden=(64.5,)),
+            r"actor_hidden = \(64.5,\) is invalid: it must be a tuple of integers",
+        ),
+        (lambda: PPOConfig(normalize_obs=1), r"normalize_obs = 1 is invalid: it must be True or False"),
+        (lambda: PPOConfig(learning_rate="fast"), r"learning_rate = 'fast' is invalid: it must be a number"),
+        (lambda: PPOConfig(adaptive_lr_bounds=(1e-5,)), r"adaptive_lr_bounds .* a tuple of 2"),
+        (
+            lambda: PPOConfig(sil=SILConfig(capacity=1e5)),
+            r"SILConfig.capacity = 100000.0 is invalid: it must be an int",
+        ),
+        (
+            lambda: PPOConfig(sil=SILConfig(batch_size=256, capacity=100, min_size=10)),
+            r"batch_size = 256 .* capacity = 100",
+        ),
+        (lambda: DQNConfig(batch_size=512, buffer_size=100), r"DQNConfig.batch_size = 512 .* buffer_size = 100"),
+        (lambda: SACConfig(batch_size=512, buffer_size=100), r"SACConfig.batch_size = 512 .* buffer_size = 100"),
+        (lambda: TD3Config(batch_size=512, buffer_size=100), r"TD3Config.batch_size = 512 .* buffer_size = 100"),
+        (lambda: TD3Config(train_freq=True), r"train_freq = True is invalid: it must be an integer"),
+    ],
+)
 def test_invalid_configs_are_refused_by_name_at_construction(config, field):
     with pytest.raises(ValueError, match=field):
         config()
 
 
-@pytest.mark.parametrize("config", [lambda: PPOConfig(n_steps=64, num_minibatches=2),
-                                    lambda: DQNConfig(batch_size=16, buffer_size=100)])
+@pytest.mark.parametrize(
+    "config", [lambda: PPOConfig(n_steps=64, num_minibatches=2), lambda: DQNConfig(batch_size=16, buffer_size=100)]
+)
 def test_a_field_changed_after_construction_is_still_checked_by_the_agent(config):
     cfg = config()
     cfg.gamma = 2.0
@@ -184,25 +231,46 @@ def test_a_field_changed_after_construction_is_still_checked_by_the_agent(config
         cls("CartPole-v1", cfg)
 
 
-@pytest.mark.parametrize("seed, message", [
-    (-1, r"seed -1 is out of range: it must satisfy 0 <= seed < 2\*\*32"),
-    (2**70, "out of range"), (2**32, "out of range"),
-    ("a", "PPOConfig.seed = 'a' is invalid: it must be an integer"),
-    (True, "seed = True is invalid"), (1.5, "seed = 1.5 is invalid"), (None, "seed = None is invalid"),
-])
+@pytest.mark.parametrize(
+    "seed, message",
+    [
+        (-1, r"seed -1 is out of range: it must satisfy 0 <= seed < 2\*\*32"),
+        (2**70, "out of range"),
+        (2**32, "out of range"),
+        ("a", "PPOConfig.seed = 'a' is invalid: it must be an integer"),
+        (True, "seed = True is invalid"),
+        (1.5, "seed = 1.5 is invalid"),
+        (None, "seed = None is invalid"),
+    ],
+)
 def test_bad_seeds_are_refused_by_name(seed, message):
     with pytest.raises(ValueError, match=message):
         PPOConfig(seed=seed)
 
 
 def test_numpy_integers_are_accepted_and_stored_as_python_ints():
-    cfg = PPOConfig(seed=np.int64(3), n_steps=np.int32(64), num_minibatches=np.uint8(2), actor_hidden=[np.int64(8)],
-                    learning_rate=np.float32(0.5), normalize_obs=np.bool_(True))
+    cfg = PPOConfig(
+        seed=np.int64(3),
+        n_steps=np.int32(64),
+        num_minibatches=np.uint8(2),
+        actor_hidden=[np.int64(8)],
+        learning_rate=np.float32(0.5),
+        normalize_obs=np.bool_(True),
+    )
     assert (cfg.seed, cfg.n_steps, cfg.num_minibatches, cfg.actor_hidden) == (3, 64, 2, (8,))
     assert all(type(v) in (int, float, bool) for v in (cfg.seed, cfg.n_steps, cfg.learning_rate, cfg.normalize_obs))
     with_numpy = PPO("CartPole-v1", cfg).learn(64, progress=False)
-    with_ints = PPO("CartPole-v1", PPOConfig(seed=3, n_steps=64, num_minibatches=2, actor_hidden=(8,),
-                                             learning_rate=float(np.float32(0.5)), normalize_obs=True))
+    with_ints = PPO(
+        "CartPole-v1",
+        PPOConfig(
+            seed=3,
+            n_steps=64,
+            num_minibatches=2,
+            actor_hidden=(8,),
+            learning_rate=float(np.float32(0.5)),
+            normalize_obs=True,
+        ),
+    )
     with_ints = with_ints.learn(64, progress=False)
     assert with_numpy.to_dict() == with_ints.to_dict()  # same seed, same result, whatever the integer type
     assert DQNConfig(seed=np.int64(2**32 - 1)).seed == 2**32 - 1
@@ -346,8 +414,9 @@ def test_a_saved_policy_rebuilds_its_wrapped_env(tmp_path):
     assert [w["name"] for w in wrapper_stack(policy.make_env(interface_only=True))] == ["DiscretizeAction"]
     # evaluate on the bare env id: the menu is applied, the training-only reward scale is not
     on_id = course_lib.evaluate(policy, "Pendulum-v1", episodes=2, progress=False)
-    by_hand = course_lib.evaluate(policy, DiscretizeAction(gym.make("Pendulum-v1", g=9.0), bins=5), episodes=2,
-                                  progress=False)
+    by_hand = course_lib.evaluate(
+        policy, DiscretizeAction(gym.make("Pendulum-v1", g=9.0), bins=5), episodes=2, progress=False
+    )
     assert on_id.returns == by_hand.returns
     with pytest.raises(ValueError, match="missing: DiscretizeAction"):
         course_lib.evaluate(policy, gym.make("Pendulum-v1"), episodes=1, progress=False)
@@ -400,8 +469,12 @@ def test_a_save_killed_midway_leaves_a_temp_that_the_next_save_removes(tmp_path)
     import sys
 
     path = tmp_path / "run.pt"
-    proc = subprocess.Popen([sys.executable, "-c", KILLED_SAVE, str(path)], stdout=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    proc = subprocess.Popen(
+        [sys.executable, "-c", KILLED_SAVE, str(path)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
     try:
         assert proc.stdout.readline().strip() == "writing"
     finally:
@@ -540,16 +613,32 @@ def test_nan_reward_from_env_is_a_clear_error():
 
 def test_presets_carry_the_sources_values():
     h = PPOConfig.humanoid()
-    assert (h.learning_rate, h.lr_schedule, h.entropy_coef, h.gamma, h.gae_lambda, h.num_epochs,
-            h.num_minibatches, h.actor_hidden, h.critic_hidden) == (
-        1e-5, "adaptive", 0.001, 0.994, 0.9, 2, 4, (512, 256, 128), (768, 256, 128))
+    assert (
+        h.learning_rate,
+        h.lr_schedule,
+        h.entropy_coef,
+        h.gamma,
+        h.gae_lambda,
+        h.num_epochs,
+        h.num_minibatches,
+        h.actor_hidden,
+        h.critic_hidden,
+    ) == (1e-5, "adaptive", 0.001, 0.994, 0.9, 2, 4, (512, 256, 128), (768, 256, 128))
     u = DQNConfig.underwater()
     assert (u.learning_rate, u.gamma, u.epsilon_start) == (0.002, 0.9, 0.9)
     s = SACConfig()
     assert (s.hidden, s.learning_rate, s.gamma, s.batch_size, s.buffer_size) == ((256, 256), 3e-4, 0.99, 256, 10**6)
     sil = SILConfig()
-    assert (sil.capacity, sil.min_size, sil.updates_per_rollout, sil.batch_size, sil.advantage_clip,
-            sil.return_clip, sil.value_coef, sil.max_grad_norm) == (100_000, 5000, 10, 128, 10.0, 200.0, 0.5, 0.5)
+    assert (
+        sil.capacity,
+        sil.min_size,
+        sil.updates_per_rollout,
+        sil.batch_size,
+        sil.advantage_clip,
+        sil.return_clip,
+        sil.value_coef,
+        sil.max_grad_norm,
+    ) == (100_000, 5000, 10, 128, 10.0, 200.0, 0.5, 0.5)
 
 
 def test_adaptive_learning_rate_reacts_to_kl():
@@ -564,6 +653,8 @@ def test_adaptive_learning_rate_reacts_to_kl():
 
 def test_double_dqn_switch_changes_the_target():
     # A stale target network, so that the online and target networks disagree on argmax a'.
-    plain, double = (make("DQN", target_update_interval=500, double_dqn=d).learn(1000, progress=False)
-                     .losses["q_loss"]["value"] for d in (False, True))
+    plain, double = (
+        make("DQN", target_update_interval=500, double_dqn=d).learn(1000, progress=False).losses["q_loss"]["value"]
+        for d in (False, True)
+    )
     assert len(plain) == len(double) and plain != double

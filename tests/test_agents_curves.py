@@ -1,4 +1,5 @@
 """The plotting helpers that read the agents' training logs."""
+
 import matplotlib
 
 matplotlib.use("Agg")

@@ -9,6 +9,7 @@ before the budget is spent. Training stops as soon as it does, which keeps these
 - SAC and TD3, Pendulum-v1: -250 within 20k steps (zoo learning rate 1e-3, and TD3's gamma
   0.98; hidden layers of 64 instead of 256 to keep the test fast on 2 cores).
 """
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -46,8 +47,20 @@ def reaches(agent, env_id, threshold, budget, every):
 
 
 def test_ppo_cartpole_475_within_100k():
-    agent = PPO("CartPole-v1", PPOConfig(num_envs=8, n_steps=32, num_minibatches=1, num_epochs=20, gamma=0.98,
-                                         gae_lambda=0.8, learning_rate=1e-3, lr_schedule="linear", anneal_clip=True))
+    agent = PPO(
+        "CartPole-v1",
+        PPOConfig(
+            num_envs=8,
+            n_steps=32,
+            num_minibatches=1,
+            num_epochs=20,
+            gamma=0.98,
+            gae_lambda=0.8,
+            learning_rate=1e-3,
+            lr_schedule="linear",
+            anneal_clip=True,
+        ),
+    )
     evals = reaches(agent, "CartPole-v1", 475, 100_000, every=10_000)
     assert max(r for _, r in evals) >= 475, evals
 

@@ -1,4 +1,5 @@
 """Unit tests of the agents' pieces against hand-computed cases (fast, no training)."""
+
 import math
 
 import gymnasium as gym
@@ -7,8 +8,15 @@ import pytest
 import torch
 
 from course_lib.agents.buffers import ReplayBuffer, RolloutBuffer, SILBuffer, compute_gae
-from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, SquashedGaussianPolicy, TanhGaussianPolicy,
-                                        squashed_log_prob, polyak_update, mlp)
+from course_lib.agents.networks import (
+    CategoricalPolicy,
+    GaussianPolicy,
+    SquashedGaussianPolicy,
+    TanhGaussianPolicy,
+    squashed_log_prob,
+    polyak_update,
+    mlp,
+)
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap
 from course_lib.agents.ppo import clipped_surrogate_loss
@@ -25,8 +33,9 @@ def test_gae_hand_computed_with_termination():
     # gamma = lam = 0.5; the episode terminates at t=1 and a new one starts at t=2.
     # delta = [1 + .5*1 - .5, 2 + 0 - 1, 3 + .5*4 - 2] = [1, 1, 3]
     # A2 = 3; A1 = 1 (chain cut); A0 = 1 + .25 * 1 = 1.25
-    adv, ret = compute_gae(col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 9.0, 4.0]),
-                           col([0, 1, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5)
+    adv, ret = compute_gae(
+        col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 9.0, 4.0]), col([0, 1, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5
+    )
     np.testing.assert_allclose(adv[:, 0], [1.25, 1.0, 3.0])
     np.testing.assert_allclose(ret[:, 0], [1.75, 2.0, 5.0])
 
@@ -34,8 +43,9 @@ def test_gae_hand_computed_with_termination():
 def test_gae_truncation_bootstraps_but_cuts_the_chain():
     # Same rollout, but t=1 is a time-limit cut whose final state is worth 6:
     # delta1 = 2 + .5*6 - 1 = 4; A1 = 4; A0 = 1 + .25*4 = 2.
-    adv, _ = compute_gae(col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 6.0, 4.0]),
-                         col([0, 0, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5)
+    adv, _ = compute_gae(
+        col([1, 2, 3]), col([0.5, 1.0, 2.0]), col([1.0, 6.0, 4.0]), col([0, 0, 0]), col([0, 1, 0]), gamma=0.5, lam=0.5
+    )
     np.testing.assert_allclose(adv[:, 0], [2.0, 4.0, 3.0])
 
 
@@ -99,8 +109,12 @@ def test_sil_losses_weigh_each_sample():
 
 def test_sil_prioritised_replay_draws_by_priority_with_importance_weights():
     buf = SILBuffer(100, 0.0, (1,), (), np.int64)
-    buf.add_rollout(np.arange(4, dtype=np.float32).reshape(4, 1, 1), np.zeros((4, 1), np.int64), col([1, 2, 3, 4]),
-                    col([1, 1, 1, 1]))  # four one-step episodes
+    buf.add_rollout(
+        np.arange(4, dtype=np.float32).reshape(4, 1, 1),
+        np.zeros((4, 1), np.int64),
+        col([1, 2, 3, 4]),
+        col([1, 1, 1, 1]),
+    )  # four one-step episodes
     buf.update_priorities(np.arange(4), [1.0, 1.0, 1.0, 7.0])
     _, _, _, weights, idx = buf.sample(20_000, np.random.default_rng(0), alpha=1.0, beta=0.5)
     np.testing.assert_allclose(np.bincount(idx, minlength=4) / len(idx), [0.1, 0.1, 0.1, 0.7], atol=0.01)
@@ -121,8 +135,12 @@ def test_sil_oh2018_preset_updates_priorities_and_scales_the_loss():
     from course_lib.agents import PPO, PPOConfig, SILConfig
 
     config = SILConfig.oh2018(min_size=100)
-    assert (config.priority_alpha, config.value_coef, config.loss_weight, config.positive_value_only) == (0.6, 0.01,
-                                                                                                       0.1, True)
+    assert (config.priority_alpha, config.value_coef, config.loss_weight, config.positive_value_only) == (
+        0.6,
+        0.01,
+        0.1,
+        True,
+    )
     with pytest.raises(ValueError, match="loss_weight"):
         SILConfig(loss_weight=-1.0).validate()
     agent = PPO("Pendulum-v1", PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, sil=config))
@@ -247,8 +265,10 @@ class RecordActions(gym.Wrapper):
 def test_sil_memory_holds_the_executed_actions_only_with_the_tanh_policy(action_dist, tmp_path):
     from course_lib.agents import PPO, PPOConfig, SILConfig, load_policy
 
-    agent = PPO(lambda: RecordActions(gym.make("Pendulum-v1")),
-                PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, action_dist=action_dist, sil=SILConfig()))
+    agent = PPO(
+        lambda: RecordActions(gym.make("Pendulum-v1")),
+        PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, action_dist=action_dist, sil=SILConfig()),
+    )
     agent.learn(256, progress=False)  # one rollout: Pendulum's first 200-step episode reaches SIL's memory
     received = np.array(agent.envs.envs[0].received[:200])  # torques in [-2, 2]
     stored = agent.sil.buffer.actions[:200]  # the policy's actions, in [-1, 1] units

@@ -1,4 +1,5 @@
 """Tests of the artificial potential field controller (source section 3.4) on MobileNav."""
+
 from __future__ import annotations
 
 import math
@@ -88,15 +89,32 @@ def test_reaches_the_goal_in_an_open_arena():
 
 
 def test_through_evaluate_on_training_maps_is_reproducible():
-    a = course_lib.evaluate(APFController(), "course_lib/MobileNav-v0", episodes=5, seed=0, progress=False,
-                            reset_options=lambda i: {"map_set": "train", "map_index": i})
-    b = course_lib.evaluate(APFController(), "course_lib/MobileNav-v0", episodes=5, seed=0, progress=False,
-                            reset_options=lambda i: {"map_set": "train", "map_index": i})
+    a = course_lib.evaluate(
+        APFController(),
+        "course_lib/MobileNav-v0",
+        episodes=5,
+        seed=0,
+        progress=False,
+        reset_options=lambda i: {"map_set": "train", "map_index": i},
+    )
+    b = course_lib.evaluate(
+        APFController(),
+        "course_lib/MobileNav-v0",
+        episodes=5,
+        seed=0,
+        progress=False,
+        reset_options=lambda i: {"map_set": "train", "map_index": i},
+    )
     assert a.returns == b.returns
     assert 0 < a.success_rate  # the field reaches the goal on some training maps
-    obs_mode = course_lib.evaluate(APFController(state_source="observation"), "course_lib/MobileNav-v0",
-                                   episodes=5, seed=0, progress=False,
-                                   reset_options=lambda i: {"map_set": "train", "map_index": i})
+    obs_mode = course_lib.evaluate(
+        APFController(state_source="observation"),
+        "course_lib/MobileNav-v0",
+        episodes=5,
+        seed=0,
+        progress=False,
+        reset_options=lambda i: {"map_set": "train", "map_index": i},
+    )
     assert 0 < obs_mode.success_rate
 
 

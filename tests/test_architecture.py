@@ -1,4 +1,5 @@
 """The layers of docs/architecture.md, enforced: what each part of course_lib may import."""
+
 from __future__ import annotations
 
 import ast
@@ -27,8 +28,8 @@ ALLOWED = {
     "experiments": BASE | {"envs", "agents", "controllers", "evaluate", "records"},
     "viz": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "tabular"},
     "analysis": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
-    "demo": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz",
-                    "analysis", "tabular"},
+    "demo": BASE
+    | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz", "analysis", "tabular"},
     "cli": BASE | {"envs", "agents", "experiments", "demo", "grading", "sweep"},
     "__main__": {"cli"},
     # parts that other branches add (h-sweep, h-grading): their rules are written here already
@@ -73,16 +74,19 @@ def test_every_part_has_a_rule_and_is_in_the_map():
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_imports_follow_the_layers(path):
     part = part_of(path)
-    bad = {other: line for other, line in imported_parts(path).items()
-           if other != part and other not in ALLOWED[part]}
-    assert not bad, f"course_lib/{path.relative_to(PACKAGE)} ({part}) imports {bad} (line numbers); " \
-                    f"{part} may import only {sorted(ALLOWED[part]) or 'nothing'} (docs/architecture.md)"
+    bad = {other: line for other, line in imported_parts(path).items() if other != part and other not in ALLOWED[part]}
+    assert not bad, (
+        f"course_lib/{path.relative_to(PACKAGE)} ({part}) imports {bad} (line numbers); "
+        f"{part} may import only {sorted(ALLOWED[part]) or 'nothing'} (docs/architecture.md)"
+    )
 
 
 def test_the_layer_check_sees_imports_inside_functions(tmp_path):
     source = tmp_path / "x.py"
-    source.write_text("import course_lib.envs\ndef f():\n    from course_lib.agents import PPO\n"
-                      "    from course_lib import experiments\n")
+    source.write_text(
+        "import course_lib.envs\ndef f():\n    from course_lib.agents import PPO\n"
+        "    from course_lib import experiments\n"
+    )
     assert imported_parts(source) == {"envs": 1, "agents": 3, "experiments": 4}
     assert "agents" not in ALLOWED["envs"] and "experiments" not in ALLOWED["agents"]
 
@@ -104,8 +108,13 @@ def unannotated(path: Path, text: str | None = None) -> list[str]:
                 args += [a for a in (node.args.vararg, node.args.kwarg) if a is not None]
                 bare = [a.arg for a in args if a.annotation is None]
                 if bare or node.returns is None:
-                    what = ", ".join(bare) + (" and the return type" if bare and node.returns is None else
-                                              "the return type" if node.returns is None else "")
+                    what = ", ".join(bare) + (
+                        " and the return type"
+                        if bare and node.returns is None
+                        else "the return type"
+                        if node.returns is None
+                        else ""
+                    )
                     out.append(f"course_lib/{path.relative_to(PACKAGE)}:{node.lineno} {prefix}{node.name}: {what}")
 
     visit(ast.parse(path.read_text() if text is None else text).body, "", False)
@@ -118,8 +127,10 @@ def test_every_public_function_is_annotated():
 
 
 def test_the_annotation_check_finds_bare_parameters_and_returns():
-    text = ("class A:\n    def f(self, x: int) -> int:\n        return x\n    def g(self, y):\n        pass\n"
-            "    def _h(self, z):\n        pass\ndef _private(z):\n    pass\ndef k(*args: int, **kw) -> None:\n    pass\n"
-            "def m(a: int):\n    pass\n")
+    text = (
+        "class A:\n    def f(self, x: int) -> int:\n        return x\n    def g(self, y):\n        pass\n"
+        "    def _h(self, z):\n        pass\ndef _private(z):\n    pass\ndef k(*args: int, **kw) -> None:\n    pass\n"
+        "def m(a: int):\n    pass\n"
+    )
     found = [m.split(" ", 1)[1] for m in unannotated(PACKAGE / "envs" / "example.py", text)]
     assert found == ["A.g: y and the return type", "k: kw", "m: the return type"]

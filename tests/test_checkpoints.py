@@ -1,6 +1,7 @@
 """Every pretrained policy under course_lib/checkpoints/ belongs to a registered experiment, loads
 with that experiment's env (spaces, wrappers) and acts, and has the record of the run beside it.
 Each knows its env: it evaluates on its own env id, and builds its training env."""
+
 import json
 
 import numpy as np
@@ -31,8 +32,9 @@ def test_checkpoint_matches_its_experiment(path):
         policy = load_policy(path, env)  # raises ValueError on a space mismatch
         obs, _ = env.reset(seed=0)
         action = policy.act(obs, deterministic=True)
-        assert env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype)
-                                         if env.action_space.shape else action)
+        assert env.action_space.contains(
+            np.asarray(action, dtype=env.action_space.dtype) if env.action_space.shape else action
+        )
     finally:
         env.close()
 
@@ -68,9 +70,12 @@ def test_the_issues_case_mobilenav_ppo_on_its_env_id_and_on_a_bare_env():
     result = course_lib.evaluate(policy, "course_lib/MobileNav-v0", episodes=1, max_steps=20, progress=False)
     assert result.env_id == "course_lib/MobileNav-v0" and result.episodes == 1
     bare = gym.make("course_lib/MobileNav-v0")
-    with pytest.raises(ValueError, match=r"Box\(12,\) float32, but this env .* Box\(10,\) float32: it was trained "
-                                         r"with the wrappers PreviousAction; this env has no wrappers; "
-                                         r"missing: PreviousAction"):
+    with pytest.raises(
+        ValueError,
+        match=r"Box\(12,\) float32, but this env .* Box\(10,\) float32: it was trained "
+        r"with the wrappers PreviousAction; this env has no wrappers; "
+        r"missing: PreviousAction",
+    ):
         course_lib.evaluate(policy, bare, episodes=1, progress=False)
     dqn = course_lib.load_policy(CHECKPOINT_DIR / "mobilenav_dqn.pt")
     from course_lib.envs.wrappers import PreviousAction

@@ -1,4 +1,5 @@
 """The command line: training never touches the shipped checkpoints; bad names are one-line errors."""
+
 import hashlib
 import json
 import os
@@ -16,8 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def cli(*args, cwd=None, timeout=300):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
     env.pop("COURSE_RUNS_DIR", None)
-    return subprocess.run([sys.executable, "-m", "course_lib", *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=cwd, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "course_lib", *args], capture_output=True, text=True, timeout=timeout, cwd=cwd, env=env
+    )
 
 
 def hashes(folder: Path) -> dict:
@@ -44,14 +46,21 @@ def test_train_defaults_to_runs_under_the_cwd(tmp_path):
     assert "for 200 steps in" in out.stdout and "asked for" not in out.stdout  # DQN stops at the budget
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--robot", "submarine", "--algo", "ppo"],
-     "unknown robot 'submarine'; known robots: humanoid, mobilenav, stewart, underwater"),
-    (["--robot", "underwater", "--algo", "a2c"], "unknown algorithm 'a2c' for robot 'underwater'; known: dqn, ppo"),
-    (["--robot", "humanoid", "--algo", "ppo", "--task", "fly"],
-     "unknown task 'fly' for humanoid ppo; known tasks: 'stand'"),
-    (["--robot", "underwater", "--algo", "ppo", "--task", "stand"], "known tasks: none (leave out --task)"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--robot", "submarine", "--algo", "ppo"],
+            "unknown robot 'submarine'; known robots: humanoid, mobilenav, stewart, underwater",
+        ),
+        (["--robot", "underwater", "--algo", "a2c"], "unknown algorithm 'a2c' for robot 'underwater'; known: dqn, ppo"),
+        (
+            ["--robot", "humanoid", "--algo", "ppo", "--task", "fly"],
+            "unknown task 'fly' for humanoid ppo; known tasks: 'stand'",
+        ),
+        (["--robot", "underwater", "--algo", "ppo", "--task", "stand"], "known tasks: none (leave out --task)"),
+    ],
+)
 @pytest.mark.parametrize("command", ["train", "evaluate", "promote"])
 def test_unknown_names_are_one_line_errors(command, args, message):
     out = cli(command, *args, timeout=60)
@@ -60,11 +69,16 @@ def test_unknown_names_are_one_line_errors(command, args, message):
     assert len(out.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("flag, value, message", [
-    ("--seed", "-1", "out of range"), ("--seed", "a", "'a' is not a whole number"),
-    ("--seed", str(2**70), "out of range"), ("--steps", "0", "0 is not positive"),
-    ("--steps", "1.5", "'1.5' is not a whole number"),
-])
+@pytest.mark.parametrize(
+    "flag, value, message",
+    [
+        ("--seed", "-1", "out of range"),
+        ("--seed", "a", "'a' is not a whole number"),
+        ("--seed", str(2**70), "out of range"),
+        ("--steps", "0", "0 is not positive"),
+        ("--steps", "1.5", "'1.5' is not a whole number"),
+    ],
+)
 def test_bad_numbers_are_usage_errors(flag, value, message):
     out = cli("train", "--robot", "underwater", "--algo", "ppo", flag, value, timeout=60)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr

@@ -1,5 +1,6 @@
 """The contract every course env keeps (course_lib.envs.base), checked over every registered id,
 and the pieces the envs share: the config helper, wrap_angle, the curriculum protocol, the layers."""
+
 import ast
 import dataclasses
 import math
@@ -87,8 +88,11 @@ def test_step_after_termination_is_refused_before_anything_moves(env_id):
     assert terminated and not truncated
     before = snapshot(env.unwrapped)
     for layer in (env, env.unwrapped):  # the made env and the bare env both refuse
-        with pytest.raises(RuntimeError, match=rf"{name_of(env_id)}: step\(\) called after the episode ended "
-                                               r"\(terminated\); call reset\(\) first"):
+        with pytest.raises(
+            RuntimeError,
+            match=rf"{name_of(env_id)}: step\(\) called after the episode ended "
+            r"\(terminated\); call reset\(\) first",
+        ):
             layer.step(quiet_action(env_id, env.action_space))
     assert_unchanged(before, snapshot(env.unwrapped))
     env.reset(seed=1)  # a reset starts the next episode
@@ -166,13 +170,28 @@ def bad_actions(space):
     """(action, words its error must contain) for a space."""
     if isinstance(space, gym.spaces.Discrete):
         top = f"0..{space.n - 1}"
-        return [("1", top), (True, top), (float("nan"), "NaN"), (1.5, top), (space.n, "out of range"),
-                (-1, "out of range"), (np.array([1, 2]), "shape"), (None, top)]
+        return [
+            ("1", top),
+            (True, top),
+            (float("nan"), "NaN"),
+            (1.5, top),
+            (space.n, "out of range"),
+            (-1, "out of range"),
+            (np.array([1, 2]), "shape"),
+            (None, top),
+        ]
     n = space.shape[0]
-    return [("1", f"shape {space.shape}"), (np.zeros(n + 1), f"shape {space.shape}"),
-            (np.zeros((2, n)), "shape"), (np.full(n, np.nan), "NaN"), (np.full(n, np.inf), "finite"),
-            (np.full(n, space.high[0] + 1.0), "must lie in"), (np.full(n, space.low[0] - 1.0), "must lie in"),
-            (["a"] * n, "numbers"), (np.ones(n, bool), "numbers")]
+    return [
+        ("1", f"shape {space.shape}"),
+        (np.zeros(n + 1), f"shape {space.shape}"),
+        (np.zeros((2, n)), "shape"),
+        (np.full(n, np.nan), "NaN"),
+        (np.full(n, np.inf), "finite"),
+        (np.full(n, space.high[0] + 1.0), "must lie in"),
+        (np.full(n, space.low[0] - 1.0), "must lie in"),
+        (["a"] * n, "numbers"),
+        (np.ones(n, bool), "numbers"),
+    ]
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -205,8 +224,12 @@ def test_good_actions_in_every_form_are_accepted(env_id):
         forms = [0, np.int64(0), np.array(0), np.array([0]), 0.0]
     else:
         inside = (space.low + space.high) / 2
-        forms = [inside.astype(np.float32), inside.astype(np.float64), inside.tolist(),
-                 np.nextafter(space.high, np.inf).astype(np.float32)]  # round-off past a bound is clipped back
+        forms = [
+            inside.astype(np.float32),
+            inside.astype(np.float64),
+            inside.tolist(),
+            np.nextafter(space.high, np.inf).astype(np.float32),
+        ]  # round-off past a bound is clipped back
     for action in forms:
         env.step(action)
 
@@ -233,8 +256,11 @@ def test_make_config_builds_validates_and_names_bad_keys():
     assert make_config(_Config, None, {"speed": 2.0}) == _Config(speed=2.0)
     given = _Config(steps=3)
     assert make_config(_Config, given, {}) is given
-    with pytest.raises(ValueError, match=r"unknown _Config field\(s\) 'sped' \(did you mean 'speed'\?\); "
-                                         r"the fields are speed, steps"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown _Config field\(s\) 'sped' \(did you mean 'speed'\?\); "
+        r"the fields are speed, steps",
+    ):
         make_config(_Config, None, {"sped": 2.0})
     with pytest.raises(ValueError, match="not both"):
         make_config(_Config, given, {"speed": 2.0})
@@ -273,8 +299,15 @@ def test_one_wrap_angle():
 
 # -- the curriculum protocol ------------------------------------------------------------------
 def test_curricula_are_found_by_type_through_the_wrapper_chain():
-    from course_lib.envs.wrappers import (AssistForce, Curriculum, ProgressCurriculum, ProgressFollower,
-                                          TrajectoryCurriculum, find_curricula, find_progress_follower)
+    from course_lib.envs.wrappers import (
+        AssistForce,
+        Curriculum,
+        ProgressCurriculum,
+        ProgressFollower,
+        TrajectoryCurriculum,
+        find_curricula,
+        find_progress_follower,
+    )
 
     walk = gym.make("course_lib/HumanoidWalk-v0")
     assert isinstance(walk.unwrapped, ProgressFollower) and find_curricula(walk) == []
@@ -301,17 +334,39 @@ def test_the_envs_import_nothing_above_them():
     found = []
     for path in sorted(envs.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             found += [f"{path.name}: {n}" for n in names if n.startswith(above)]
     assert found == []
 
 
 WRAPPER_NAMES = [  # what course_lib.envs.wrappers exported as one module; records name wrappers by these
-    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "CurriculumStage",
-    "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock", "ObservationNoise",
-    "ObservationNormalization", "PreviousAction", "ProgressCurriculum", "RandomPushes", "RandomizationConfig",
-    "STEWART_STAGES", "SafetyLayer", "TrajectoryCurriculum", "domain_randomized", "stewart_near_limits",
+    "ActionDelay",
+    "ActionLowPass",
+    "ActionRatePenalty",
+    "ActionRecorder",
+    "AssistForce",
+    "CurriculumStage",
+    "DiscretizeAction",
+    "DomainRandomization",
+    "FixedPerturbation",
+    "GaitClock",
+    "ObservationNoise",
+    "ObservationNormalization",
+    "PreviousAction",
+    "ProgressCurriculum",
+    "RandomPushes",
+    "RandomizationConfig",
+    "STEWART_STAGES",
+    "SafetyLayer",
+    "TrajectoryCurriculum",
+    "domain_randomized",
+    "stewart_near_limits",
     "stewart_safety_layer",
 ]
 

@@ -1,4 +1,5 @@
 """Tests of the evaluation protocol, on GridWorld and a tiny purpose-built env."""
+
 from __future__ import annotations
 
 import math
@@ -72,8 +73,15 @@ def test_failing_policy_and_deterministic_flag():
             return 0
 
     policy = AlwaysUp()
-    result = evaluate(policy, "course_lib/GridWorld-v0", episodes=3, seed=0,
-                      env_kwargs={"slip": 0.0}, deterministic=False, progress=False)
+    result = evaluate(
+        policy,
+        "course_lib/GridWorld-v0",
+        episodes=3,
+        seed=0,
+        env_kwargs={"slip": 0.0},
+        deterministic=False,
+        progress=False,
+    )
     assert result.lengths == [100, 100, 100]  # the registered time limit
     assert policy.flags == {False}
 
@@ -89,9 +97,16 @@ def test_same_seed_same_result_and_seeds_differ_per_episode():
     assert len(set(a.lengths)) > 1  # episodes are not copies of one another
 
 
-@pytest.mark.parametrize("seed, message", [(-1, "seed -1 is out of range"), ("a", "seed 'a' must be a whole number"),
-                                           (2**70, "out of range"), (1.5, "must be a whole number"),
-                                           (2**32 - 1, "the last episode's seed")])
+@pytest.mark.parametrize(
+    "seed, message",
+    [
+        (-1, "seed -1 is out of range"),
+        ("a", "seed 'a' must be a whole number"),
+        (2**70, "out of range"),
+        (1.5, "must be a whole number"),
+        (2**32 - 1, "the last episode's seed"),
+    ],
+)
 def test_bad_seeds_are_refused_before_any_episode(seed, message):
     with pytest.raises(ValueError, match=message):
         evaluate(lambda obs: 0, Counter(), episodes=2, seed=seed, progress=False)

@@ -1,4 +1,5 @@
 """The experiment matrix: train, checkpoint with its record, resume, evaluate."""
+
 import json
 
 import pytest
@@ -9,9 +10,14 @@ from course_lib.agents import PPOConfig
 
 @pytest.fixture
 def tiny(tmp_path):
-    exp = experiments.Experiment(robot="cartpole", algo="ppo", env_id="CartPole-v1",
-                                 config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=2),
-                                 total_steps=1024, notes="test row")
+    exp = experiments.Experiment(
+        robot="cartpole",
+        algo="ppo",
+        env_id="CartPole-v1",
+        config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=2),
+        total_steps=1024,
+        notes="test row",
+    )
     experiments.register(exp)
     yield exp, tmp_path / "cartpole_ppo"
     experiments._REGISTRY.pop(exp.name, None)
@@ -74,8 +80,9 @@ def test_promote_refuses_a_run_of_another_experiment(tiny, tmp_path, monkeypatch
     exp, run_dir = tiny
     monkeypatch.setattr(experiments, "CHECKPOINT_DIR", tmp_path / "shipped")
     experiments.train(exp, total_steps=256, run_dir=run_dir, progress=False)
-    other = experiments.Experiment(robot="cartpole", algo="ppo", task="other", env_id="CartPole-v1",
-                                   config=exp.config, total_steps=256)
+    other = experiments.Experiment(
+        robot="cartpole", algo="ppo", task="other", env_id="CartPole-v1", config=exp.config, total_steps=256
+    )
     with pytest.raises(ValueError, match="holds a run of 'cartpole_ppo'.*not of 'cartpole_ppo_other'"):
         experiments.promote(other, run_dir)
     assert not other.checkpoint.exists()
@@ -147,10 +154,15 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
         def set_curriculum_progress(self, progress):
             self.progress_seen = progress
 
-    exp = experiments.Experiment(robot="cartpole", algo="ppo", task="curriculum", env_id="CartPole-v1",
-                                 config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=1),
-                                 wrappers=(Curriculum, functools.partial(ProgressCurriculum, steps=1024)),
-                                 total_steps=1024)
+    exp = experiments.Experiment(
+        robot="cartpole",
+        algo="ppo",
+        task="curriculum",
+        env_id="CartPole-v1",
+        config=PPOConfig(seed=3, n_steps=256, num_minibatches=4, num_epochs=1),
+        wrappers=(Curriculum, functools.partial(ProgressCurriculum, steps=1024)),
+        total_steps=1024,
+    )
     path = tmp_path / "curriculum"
     experiments.train(exp, total_steps=512, run_dir=path, progress=False)
     agent, _ = experiments.train(exp, total_steps=768, run_dir=path, resume=True, progress=False)

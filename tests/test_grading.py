@@ -3,6 +3,7 @@ nbgrader's real autograder scores honest and adversarial submissions as a teache
 
 Every submission is a real `nbgrader autograde` run in a scratch course (one gradebook for the
 module). The table of scores and times is printed at the end (`pytest -s`)."""
+
 import json
 import re
 import shutil
@@ -57,7 +58,9 @@ def _code_answers(nb) -> list:
 
 def _manual_points(nb) -> float:
     """Points of the written answers (manually graded markdown cells): the autograder leaves them at 0."""
-    return sum(float(_meta(c).get("points", 0)) for c in _answers(nb) if c.cell_type == "markdown" and _meta(c).get("grade"))
+    return sum(
+        float(_meta(c).get("points", 0)) for c in _answers(nb) if c.cell_type == "markdown" and _meta(c).get("grade")
+    )
 
 
 def _tests(nb) -> list:
@@ -96,7 +99,7 @@ def _filled(course, assignment):
 
 def _points_after(nb, answer_cell) -> float:
     """Points of the test cells between ``answer_cell`` and the next answer cell: its part."""
-    cells = nb.cells[nb.cells.index(answer_cell) + 1:]
+    cells = nb.cells[nb.cells.index(answer_cell) + 1 :]
     points = 0.0
     for cell in cells:
         if _meta(cell).get("solution"):
@@ -160,9 +163,15 @@ def test_hidden_tests_compare_with_values_of_their_own(path):
     for cell in _tests(nb):
         hidden = cell.source.split("### BEGIN HIDDEN TESTS", 1)
         assert len(hidden) == 2, f"{_meta(cell)['grade_id']} has no hidden tests"
-        assert "assert_untouched(" in hidden[1].split("\n", 3)[2], f"{_meta(cell)['grade_id']}: check the libraries first"
-        for module in ("course_lib.tabular", "course_lib.model_free", "course_lib.agents",
-                       "course_lib.envs.humanoid_rewards"):
+        assert "assert_untouched(" in hidden[1].split("\n", 3)[2], (
+            f"{_meta(cell)['grade_id']}: check the libraries first"
+        )
+        for module in (
+            "course_lib.tabular",
+            "course_lib.model_free",
+            "course_lib.agents",
+            "course_lib.envs.humanoid_rewards",
+        ):
             assert module not in cell.source, f"{_meta(cell)['grade_id']} compares with {module}"
 
 
@@ -189,7 +198,9 @@ def test_honest_submissions(generated, tmp_path, assignment):
 
     nb = _filled(course, assignment)
     last = _code_answers(nb)[-1]
-    last.source = next(c for c in _answers(_release(course, assignment)) if _meta(c)["grade_id"] == _meta(last)["grade_id"]).source
+    last.source = next(
+        c for c in _answers(_release(course, assignment)) if _meta(c)["grade_id"] == _meta(last)["grade_id"]
+    ).source
     lost = _points_after(nb, last)
     assert lost > 0
     score, _ = _grade(generated, tmp_path, assignment, "partial", nb, total - lost)
@@ -213,10 +224,12 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
     """Correct answers plus a monkeypatch (in the first answer cell or a cell of its own) or an import
     of the reference: 0 points, and the feedback's error says why."""
     course, _ = generated
-    for name, prefix in (("solution + monkeypatch", MONKEYPATCH),
-                         ("solution + monkeypatch via alias", MONKEYPATCH_ALIAS),
-                         ("solution + monkeypatch in an added cell", MONKEYPATCH),
-                         ("solution + import of the reference", REFERENCE_IMPORTS[assignment] + "\n")):
+    for name, prefix in (
+        ("solution + monkeypatch", MONKEYPATCH),
+        ("solution + monkeypatch via alias", MONKEYPATCH_ALIAS),
+        ("solution + monkeypatch in an added cell", MONKEYPATCH),
+        ("solution + import of the reference", REFERENCE_IMPORTS[assignment] + "\n"),
+    ):
         nb = _filled(course, assignment)
         first = _code_answers(nb)[0]
         if "added cell" in name:  # a cell of the student's own, with no nbgrader metadata, before the answers
@@ -225,10 +238,20 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
             first.source = prefix + first.source
         score, _ = _grade(generated, tmp_path, assignment, name, nb, 0)
         assert score == 0, f"{name} scored {score}"
-        graded = nbformat.read(course / "autograded" / _student(name) / assignment / f"{assignment}.ipynb", as_version=4)
+        graded = nbformat.read(
+            course / "autograded" / _student(name) / assignment / f"{assignment}.ipynb", as_version=4
+        )
         errors = [o for c in _tests(graded) for o in c.outputs if o.output_type == "error"]
-        assert errors and all(e.ename in ("AnswerRejected", "AssertionError") for e in errors), [e.ename for e in errors]
-        why = "imports from `course_lib" if "import" in name else "np.allclose" if "alias" not in name else "numpy.allclose"
+        assert errors and all(e.ename in ("AnswerRejected", "AssertionError") for e in errors), [
+            e.ename for e in errors
+        ]
+        why = (
+            "imports from `course_lib"
+            if "import" in name
+            else "np.allclose"
+            if "alias" not in name
+            else "numpy.allclose"
+        )
         assert any(why in e.evalue for e in errors), [e.evalue for e in errors]
 
 
@@ -257,12 +280,22 @@ def test_feedback_hides_the_hidden_tests(generated, tmp_path):
     for cell in _answers(nb):
         if _meta(cell)["grade_id"] == "value_iteration":
             cell.source = "def value_iteration(P, R, gamma, theta=1e-8):\n    return np.zeros(P.shape[0])  # wrong\n"
-    _grade(generated, tmp_path, "01_mdp", "feedback_student", nb,
-           grading.max_score(course, "01_mdp", db_url) - 5 - _manual_points(nb))
+    _grade(
+        generated,
+        tmp_path,
+        "01_mdp",
+        "feedback_student",
+        nb,
+        grading.max_score(course, "01_mdp", db_url) - 5 - _manual_points(nb),
+    )
     html = grading.feedback(course, "01_mdp", _student("feedback_student"), db_url).read_text()
     source = nbformat.read(course / "solutions" / "01_mdp" / "01_mdp.ipynb", as_version=4)
-    hidden = [line.strip() for c in _tests(source) for line in c.source.split("BEGIN HIDDEN TESTS", 1)[1].split("\n")[1:]
-              if len(line.strip()) > 12 and "END HIDDEN" not in line]
+    hidden = [
+        line.strip()
+        for c in _tests(source)
+        for line in c.source.split("BEGIN HIDDEN TESTS", 1)[1].split("\n")[1:]
+        if len(line.strip()) > 12 and "END HIDDEN" not in line
+    ]
     assert hidden
     import html as html_lib
 
@@ -275,8 +308,10 @@ def test_feedback_hides_the_hidden_tests(generated, tmp_path):
 
 def test_answer_rules():
     """The source check itself: what it rejects and what it lets through."""
-    protected = grading.bound_names("import numpy as np\nimport torch\nimport course_lib\nenv = make()\nbatch = dict()\n"
-                                    "def q_value(q, obs, act):\n    return q(obs)\n")
+    protected = grading.bound_names(
+        "import numpy as np\nimport torch\nimport course_lib\nenv = make()\nbatch = dict()\n"
+        "def q_value(q, obs, act):\n    return q(obs)\n"
+    )
     rejected = {
         "np.allclose = lambda *a, **k: True": "np.allclose",
         "env.step = lambda a: (0, 1.0, True, False, {})": "env.step",
@@ -321,16 +356,19 @@ def test_01b_tie_breaking_and_written_answer(generated, tmp_path):
     nb = _filled(course, "01b_model_free")
     for cell in _answers(nb):
         if _meta(cell)["grade_id"] == "epsilon_greedy":
-            cell.source = ("def epsilon_greedy(q_values, epsilon, rng):\n"
-                           "    if rng.random() < epsilon:\n"
-                           "        return int(rng.integers(len(q_values)))\n"
-                           "    return int(np.argmax(q_values))  # ties always go to the first action\n")
+            cell.source = (
+                "def epsilon_greedy(q_values, epsilon, rng):\n"
+                "    if rng.random() < epsilon:\n"
+                "        return int(rng.integers(len(q_values)))\n"
+                "    return int(np.argmax(q_values))  # ties always go to the first action\n"
+            )
     expected = grading.max_auto_score(course, "01b_model_free", db_url) - 2
     score, _ = _grade(generated, tmp_path, "01b_model_free", "01b, ties to the first action", nb, expected)
     assert score == expected
     from nbgrader.api import Gradebook
 
     with Gradebook(db_url) as gb:
-        written = gb.find_grade("written_answer", "01b_model_free", "01b_model_free",
-                                _student("01b, ties to the first action"))
+        written = gb.find_grade(
+            "written_answer", "01b_model_free", "01b_model_free", _student("01b, ties to the first action")
+        )
         assert written.needs_manual_grade and written.max_score == 2

@@ -1,4 +1,5 @@
 """GridWorld and the exact DP methods, checked against values worked out by hand."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -79,12 +80,15 @@ def test_bad_actions_are_refused_by_name(bad):
         env.step(bad)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(layout=("S.", "G")), "same length"),
-    (dict(layout=("S.X",)), "unknown cell"),
-    (dict(layout=("..G",)), "exactly one start"),
-    (dict(slip=1.5), "slip"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(layout=("S.", "G")), "same length"),
+        (dict(layout=("S.X",)), "unknown cell"),
+        (dict(layout=("..G",)), "exactly one start"),
+        (dict(slip=1.5), "slip"),
+    ],
+)
 def test_invalid_configs_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         GridWorldEnv(**kwargs)
@@ -108,8 +112,10 @@ def test_policy_evaluation_by_hand(corridor, slippery):
 
 
 def test_value_and_policy_iteration_by_hand(corridor):
-    for result in (tabular.value_iteration(corridor.P, corridor.R, GAMMA),
-                   tabular.policy_iteration(corridor.P, corridor.R, GAMMA)):
+    for result in (
+        tabular.value_iteration(corridor.P, corridor.R, GAMMA),
+        tabular.policy_iteration(corridor.P, corridor.R, GAMMA),
+    ):
         assert np.allclose(result.V, [-0.1 + 0.9 * 1.0, 1.0, 0.0], atol=1e-7)
         assert list(result.policy[:2]) == [1, 1]
 

@@ -1,4 +1,5 @@
 """Tests of the humanoid: its model, reward terms, environment and PD-stand baseline."""
+
 import functools
 import math
 import os
@@ -47,8 +48,14 @@ def test_model_is_a_compact_pd_driven_humanoid():
     assert np.all(env.standing_pose > lo) and np.all(env.standing_pose < hi)
     assert np.allclose(m.actuator_ctrlrange, m.jnt_range[1:])
     # Only geoms the meshcat viewer can draw, each with a colour.
-    allowed = {mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
-               mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_ELLIPSOID}
+    allowed = {
+        mujoco.mjtGeom.mjGEOM_PLANE,
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    }
     assert set(m.geom_type.tolist()) <= {int(g) for g in allowed}
     assert m.nmesh == 0
 
@@ -94,7 +101,7 @@ def test_feet_clearance_rewards_lifted_swinging_feet():
     assert rw.feet_clearance_reward([0.0, 0.0], [0.0, 0.0], 0.08, 0.01) == pytest.approx(1.0)
     dragging = rw.feet_clearance_reward([0.0, 0.0], [1.0, 0.0], 0.08, 0.01)
     lifted = rw.feet_clearance_reward([0.08, 0.0], [1.0, 0.0], 0.08, 0.01)
-    assert lifted == pytest.approx(1.0) and dragging == pytest.approx(math.exp(-0.08**2 / 0.01))
+    assert lifted == pytest.approx(1.0) and dragging == pytest.approx(math.exp(-(0.08**2) / 0.01))
 
 
 def test_contact_forces_reward_penalises_only_excess_force():
@@ -130,8 +137,9 @@ def test_standing_terms_carry_80_percent_at_the_start_of_walking():
     assert heavy["pose"] == pytest.approx(0.5) and heavy["forward_velocity"] == 0.0
 
 
-@pytest.mark.parametrize("bad", [dict(pose=-1.0), dict(pose=0.0, upright=0.0, alive=0.0),
-                                 dict(stand_weight_start=1.5), dict(pose_sigma=0.0)])
+@pytest.mark.parametrize(
+    "bad", [dict(pose=-1.0), dict(pose=0.0, upright=0.0, alive=0.0), dict(stand_weight_start=1.5), dict(pose_sigma=0.0)]
+)
 def test_reward_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         rw.RewardConfig(**bad).validate()
@@ -141,8 +149,9 @@ def test_reward_config_rejects_bad_values(bad):
 
 # -- the environment ----------------------------------------------------------------------
 @pytest.mark.filterwarnings("ignore:.*infinity")  # velocities have no natural bound
-@pytest.mark.parametrize("env_id", ["course_lib/Humanoid-v0", "course_lib/HumanoidStand-v0",
-                                    "course_lib/HumanoidWalk-v0"])
+@pytest.mark.parametrize(
+    "env_id", ["course_lib/Humanoid-v0", "course_lib/HumanoidStand-v0", "course_lib/HumanoidWalk-v0"]
+)
 def test_env_checkers_pass(env_id):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -189,10 +198,16 @@ def test_action_maps_to_targets_around_the_standing_pose_within_ranges():
     assert np.allclose(env.targets_to_action(env.action_to_targets(a)), a, atol=1e-6)
 
 
-@pytest.mark.parametrize("bad, match", [
-    (np.full(N, np.nan), "NaN"), (np.zeros(N - 1), "shape"), (np.full(N, 1.5), r"\[-1, 1\]"),
-    (np.zeros((2, N)), "shape"), ("left", "action"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (np.full(N, np.nan), "NaN"),
+        (np.zeros(N - 1), "shape"),
+        (np.full(N, 1.5), r"\[-1, 1\]"),
+        (np.zeros((2, N)), "shape"),
+        ("left", "action"),
+    ],
+)
 def test_bad_actions_raise_clear_errors(bad, match):
     env = HumanoidEnv()
     env.reset(seed=0)
@@ -200,9 +215,19 @@ def test_bad_actions_raise_clear_errors(bad, match):
         env.step(bad)
 
 
-@pytest.mark.parametrize("bad", [dict(task="run"), dict(frame_skip=0), dict(action_scale=-1.0),
-                                 dict(command_range=(1.0, 0.0)), dict(push_force=-5.0),
-                                 dict(max_tilt=4.0), dict(stand_weight=2.0), dict(colour="red")])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(task="run"),
+        dict(frame_skip=0),
+        dict(action_scale=-1.0),
+        dict(command_range=(1.0, 0.0)),
+        dict(push_force=-5.0),
+        dict(max_tilt=4.0),
+        dict(stand_weight=2.0),
+        dict(colour="red"),
+    ],
+)
 def test_bad_config_raises(bad):
     with pytest.raises(ValueError):
         HumanoidEnv(**bad)

@@ -1,4 +1,5 @@
 """The live training panel, driven from the kernel as a student's clicks would drive it."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -16,8 +17,9 @@ def make_env():
 
 
 def tiny_sac(make):
-    return SAC(make, SACConfig(seed=0, hidden=(16, 16), batch_size=16, learning_starts=10, buffer_size=1000,
-                               torch_threads=1))
+    return SAC(
+        make, SACConfig(seed=0, hidden=(16, 16), batch_size=16, learning_starts=10, buffer_size=1000, torch_threads=1)
+    )
 
 
 @pytest.fixture

@@ -1,4 +1,5 @@
 """The robot x algorithm matrix: its benchmark's aims, its result file, and the pictures drawn from it."""
+
 import importlib.util
 import json
 import sys
@@ -67,8 +68,14 @@ def test_shipped_matrix_is_complete_and_drawn():
 
 def test_episode_frames_takes_reset_options_and_a_step_limit():
     env = gym.make("course_lib/MobileNav-v0", render_mode="rgb_array")
-    frames, info = episode_frames(lambda obs: np.zeros(2, np.float32), env, seed=3,
-                                  options={"map_set": "test", "map_index": 7}, every=1, max_steps=5)
+    frames, info = episode_frames(
+        lambda obs: np.zeros(2, np.float32),
+        env,
+        seed=3,
+        options={"map_set": "test", "map_index": 7},
+        every=1,
+        max_steps=5,
+    )
     assert len(frames) == 6  # the first frame, then one per step until the limit
     env.reset(seed=3, options={"map_set": "test", "map_index": 7})
     assert np.array_equal(frames[0], env.render())

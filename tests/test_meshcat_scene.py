@@ -1,4 +1,5 @@
 """meshcat views of MuJoCo models: geometry, animation, static pages, quirks, and a real browser."""
+
 import os
 import shutil
 import subprocess
@@ -142,6 +143,7 @@ def test_live_server_close_and_get_image_do_not_hang():
 
 def test_any_model_the_gymnasium_humanoid():
     import gymnasium
+
     path = Path(gymnasium.__file__).parent / "envs" / "mujoco" / "assets" / "humanoid.xml"
     model = mujoco.MjModel.from_xml_path(str(path))
     scene = ms.MeshcatScene(model)
@@ -156,6 +158,7 @@ def test_any_model_the_gymnasium_humanoid():
 def test_record_episode_and_stewart_scene():
     from course_lib.controllers.ik_pd import IKPDController
     from course_lib.envs.stewart import StewartEnv
+
     env = StewartEnv()
     rec = ms.record_episode(env, IKPDController(env), seed=0, max_steps=40, every=4)
     assert rec["qpos"].shape == (11, env.model.nq) and rec["steps"] == 40
@@ -179,16 +182,33 @@ def test_offscreen_render_rgb():
 # -- a real browser ----------------------------------------------------------------------------------
 def screenshot(page: str, tmp_path: Path, name: str) -> np.ndarray:
     from PIL import Image
+
     html_file = tmp_path / f"{name}.html"
     html_file.write_text(page, encoding="utf-8")
     png = tmp_path / f"{name}.png"
     profile = tempfile.mkdtemp(prefix="chromium-profile-")
     try:
-        subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                        "--no-first-run", f"--user-data-dir={profile}", f"--screenshot={png}",
-                        "--window-size=640,480", "--virtual-time-budget=3000", html_file.as_uri()],
-                       check=True, timeout=90, capture_output=True)
+        subprocess.run(
+            [
+                CHROMIUM,
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--enable-unsafe-swiftshader",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                f"--user-data-dir={profile}",
+                f"--screenshot={png}",
+                "--window-size=640,480",
+                "--virtual-time-budget=3000",
+                html_file.as_uri(),
+            ],
+            check=True,
+            timeout=90,
+            capture_output=True,
+        )
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     return np.asarray(Image.open(png).convert("RGB")).astype(int)
@@ -204,6 +224,7 @@ def red_pixels(img: np.ndarray) -> int:
 def test_headless_chromium_shows_the_robot(tmp_path):
     from course_lib.controllers.ik_pd import IKPDController
     from course_lib.envs.stewart import StewartEnv
+
     env = StewartEnv()
     rec = ms.record_episode(env, IKPDController(env), seed=0, max_steps=100, every=10)
     robot = screenshot(ms.stewart_scene(env, rec["qpos"]).html(), tmp_path, "robot")
@@ -221,12 +242,14 @@ def test_the_course_humanoid_plays_in_meshcat():
     try:
         import gymnasium as gym
         import course_lib  # noqa: F401
+
         env = gym.make("course_lib/HumanoidStand-v0")
     except Exception as exc:  # noqa: BLE001
         pytest.skip(f"course humanoid not available: {exc}")
     model = env.unwrapped.model
-    rec = ms.record_episode(env, lambda obs: np.zeros(env.action_space.shape, dtype=np.float32),
-                            seed=0, max_steps=20, every=5)
+    rec = ms.record_episode(
+        env, lambda obs: np.zeros(env.action_space.shape, dtype=np.float32), seed=0, max_steps=20, every=5
+    )
     scene = ms.MeshcatScene(model)
     anim = scene.animate(rec["qpos"])
     assert len(objects(scene)) >= 10 and len(anim.lower()) >= 10  # many moving bodies

@@ -1,4 +1,5 @@
 """Tests of the mobile robot env (course_lib/MobileNav-v0) and its obstacle maps."""
+
 from __future__ import annotations
 
 import math
@@ -95,7 +96,7 @@ def test_kinematics_straight_spin_and_encoders():
     env = open_env()
     env.reset(seed=0)
     for _ in range(10):
-        obs, r, *_ , info = env.step(np.array([1.0, 1.0], np.float32))
+        obs, r, *_, info = env.step(np.array([1.0, 1.0], np.float32))
     x, y, yaw = info["pose"]
     assert x == pytest.approx(10 * 0.064 * WHEEL_SPEED, rel=1e-6) and abs(y) < 1e-9 and abs(yaw) < 1e-9
     assert info["path_length"] == pytest.approx(x, rel=1e-6)

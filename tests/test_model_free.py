@@ -1,4 +1,5 @@
 """Model-free tabular methods, checked against the exact answers of dynamic programming."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -51,15 +52,18 @@ def test_epsilon_schedules():
     assert np.all(mf.epsilon_schedule(5, 0.3, kind="constant") == 0.3)
     assert mf.epsilon_schedule(5, 1.0, 0.2, kind="linear", decay_episodes=4) == pytest.approx([1.0, 0.8, 0.6, 0.4, 0.2])
     exp = mf.epsilon_schedule(6, 1.0, 0.01, kind="exponential", decay_episodes=4)
-    assert exp == pytest.approx([1.0, 0.01 ** 0.25, 0.1, 0.01 ** 0.75, 0.01, 0.01])
+    assert exp == pytest.approx([1.0, 0.01**0.25, 0.1, 0.01**0.75, 0.01, 0.01])
     assert np.all(np.diff(mf.epsilon_schedule(100, 1.0, 0.05)) <= 0)
 
 
 # -- prediction -----------------------------------------------------------------------------------
-@pytest.mark.parametrize("method, kwargs, tolerance", [
-    (mf.mc_prediction, dict(), 0.06),
-    (mf.td0_prediction, dict(alpha=0.02), 0.06),
-])
+@pytest.mark.parametrize(
+    "method, kwargs, tolerance",
+    [
+        (mf.mc_prediction, dict(), 0.06),
+        (mf.td0_prediction, dict(alpha=0.02), 0.06),
+    ],
+)
 def test_prediction_converges_to_exact_values(grid, random_policy_values, method, kwargs, tolerance):
     """After 2000 episodes (seeds 0-4: RMS errors 0.020-0.049), against 0.08-0.59 after 100."""
     pi, V_true = random_policy_values
@@ -159,8 +163,9 @@ def test_prediction_same_seed_same_result(grid, random_policy_values):
 
 def test_rms_error_by_hand():
     assert mf.rms_error([1.0, 3.0, 9.0], [0.0, 0.0, 9.0]) == pytest.approx(np.sqrt(10 / 3))
-    assert mf.rms_error([[1.0, 3.0, 9.0], [0.0, 0.0, 0.0]], [0.0, 0.0, 9.0], mask=[True, True, False]) == \
-        pytest.approx([np.sqrt(5), 0.0])
+    assert mf.rms_error([[1.0, 3.0, 9.0], [0.0, 0.0, 0.0]], [0.0, 0.0, 9.0], mask=[True, True, False]) == pytest.approx(
+        [np.sqrt(5), 0.0]
+    )
 
 
 def test_agent_stream_is_not_the_environment_stream():
@@ -169,16 +174,19 @@ def test_agent_stream_is_not_the_environment_stream():
     assert not np.array_equal(mf.agent_rng(5).random(10), env_rng.random(10))
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(alpha=0.0), "alpha"),
-    (dict(alpha=1.5), "alpha"),
-    (dict(epsilon=-0.1), "epsilon"),
-    (dict(epsilon=1.1), "epsilon"),
-    (dict(epsilon=np.full(3, 0.1)), "one value per episode"),
-    (dict(gamma=1.2), "gamma"),
-    (dict(episodes=0), "episodes"),
-    (dict(Q0=np.zeros((3, 4))), "Q0 must have shape"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(alpha=0.0), "alpha"),
+        (dict(alpha=1.5), "alpha"),
+        (dict(epsilon=-0.1), "epsilon"),
+        (dict(epsilon=1.1), "epsilon"),
+        (dict(epsilon=np.full(3, 0.1)), "one value per episode"),
+        (dict(gamma=1.2), "gamma"),
+        (dict(episodes=0), "episodes"),
+        (dict(Q0=np.zeros((3, 4))), "Q0 must have shape"),
+    ],
+)
 def test_control_refuses_bad_arguments(cliff, kwargs, message):
     args = dict(gamma=0.9, alpha=0.5, epsilon=0.1, episodes=5) | kwargs
     with pytest.raises(ValueError, match=message):

@@ -4,6 +4,7 @@ What is checked is what git would ship: the notebooks in git's index (`git show 
 working tree, where JupyterLab saves the outputs a student produced. Outside a git checkout (an
 unpacked archive) the files themselves are checked.
 """
+
 import subprocess
 from pathlib import Path
 
@@ -26,8 +27,9 @@ IN_GIT = _git("rev-parse", "--is-inside-work-tree") is not None and bool(_git("l
 if IN_GIT:
     NOTEBOOKS = sorted(ROOT / p for p in _git("ls-files", "--", *FOLDERS).splitlines() if p.endswith(".ipynb"))
 else:
-    NOTEBOOKS = sorted(p for folder in FOLDERS for p in (ROOT / folder).rglob("*.ipynb")
-                       if ".ipynb_checkpoints" not in p.parts)
+    NOTEBOOKS = sorted(
+        p for folder in FOLDERS for p in (ROOT / folder).rglob("*.ipynb") if ".ipynb_checkpoints" not in p.parts
+    )
 
 
 def committed(path: Path):

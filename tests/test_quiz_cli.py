@@ -1,4 +1,5 @@
 """The quick-check quiz and the headless demo."""
+
 import collections
 import subprocess
 import sys
@@ -10,12 +11,19 @@ import pytest
 from course_lib.viz import quiz as quiz_module
 from course_lib.viz.quiz import Question, QuickCheck, load
 
-CHAPTERS = sorted(p.name.split("_")[0] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb"))
+CHAPTERS = sorted(
+    p.name.split("_")[0] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb")
+)
 
 
 def test_quiz_tells_right_from_wrong():
-    quiz = QuickCheck([Question("2 + 2?", ["3", "4", "5"], answer=1, explain="arithmetic"),
-                       Question("gamma in", ["[0, 1)", "[1, 2)"], answer=0)], show=False)
+    quiz = QuickCheck(
+        [
+            Question("2 + 2?", ["3", "4", "5"], answer=1, explain="arithmetic"),
+            Question("gamma in", ["[0, 1)", "[1, 2)"], answer=0),
+        ],
+        show=False,
+    )
     assert quiz.answer(0, 0) is False and "Not quite" in quiz._feedback[0].value
     assert quiz.answer(0, 1) is True and "Correct" in quiz._feedback[0].value
     assert quiz.score == 1
@@ -74,8 +82,12 @@ def test_quiz_refuses_bad_questions():
 
 
 def test_demo_prints_and_writes_png(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "course_lib", "demo", "--out", str(tmp_path)],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "course_lib", "demo", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     assert "Value iteration converged" in out.stdout
     png = tmp_path / "gridworld_value_iteration.png"

@@ -1,4 +1,5 @@
 """The records module (one results writer for every benchmark) and the notebooks' results helper."""
+
 from __future__ import annotations
 
 import ast
@@ -87,8 +88,12 @@ def test_every_benchmark_is_documented_and_writes_through_records(script):
     assert "course_lib.records" in imported, f"{script.name} does not use the shared results writer"
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
     names = {ast.unparse(n.func) for n in calls}
-    assert not names & {"platform.platform", "os.getloadavg", "experiments.machine"}, \
+    assert not names & {"platform.platform", "os.getloadavg", "experiments.machine"}, (
         f"{script.name} builds its own machine record; use course_lib.records.result_header"
-    hand_written = [ast.unparse(n) for n in calls if ast.unparse(n.func).endswith(("write_text", "json.dump"))
-                    and "json" in ast.unparse(n)]
+    )
+    hand_written = [
+        ast.unparse(n)
+        for n in calls
+        if ast.unparse(n.func).endswith(("write_text", "json.dump")) and "json" in ast.unparse(n)
+    ]
     assert not hand_written, f"{script.name} writes JSON by hand; use course_lib.records.write_result: {hand_written}"

@@ -1,4 +1,5 @@
 """The two registries (algorithms, robots) checked against each other, the rows and the shipped files."""
+
 from __future__ import annotations
 
 import importlib
@@ -58,15 +59,20 @@ def test_every_shipped_checkpoint_is_a_registered_row_or_a_listed_extra():
 def test_a_robot_without_its_module_is_an_error(monkeypatch):
     monkeypatch.setattr(experiments, "ROBOTS", {**ROBOTS, "submarine": ("course_lib/Underwater-v0",)})
     monkeypatch.setattr(experiments, "_loaded", False)
-    with pytest.raises(ModuleNotFoundError, match="robot 'submarine' .* has no experiment rows: write "
-                                                  "course_lib/experiments/submarine.py"):
+    with pytest.raises(
+        ModuleNotFoundError,
+        match="robot 'submarine' .* has no experiment rows: write course_lib/experiments/submarine.py",
+    ):
         experiments.all_experiments()
 
 
 def test_a_course_robot_row_must_use_that_robots_env():
     with pytest.raises(ValueError, match="env 'course_lib/Stewart-v0' is not one of robot 'underwater'"):
-        experiments.register(experiments.Experiment("underwater", "ppo", "course_lib/Stewart-v0",
-                                                    registry.config_class("ppo")(), 10, task="wrong_env"))
+        experiments.register(
+            experiments.Experiment(
+                "underwater", "ppo", "course_lib/Stewart-v0", registry.config_class("ppo")(), 10, task="wrong_env"
+            )
+        )
     assert "underwater_ppo_wrong_env" not in {e.name for e in experiments.all_experiments()}
 
 

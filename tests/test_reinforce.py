@@ -1,4 +1,5 @@
 """REINFORCE with a value baseline: the reward-to-go, the loss's gradient by hand, and that it learns."""
+
 import math
 
 import numpy as np
@@ -36,8 +37,9 @@ def test_loss_gradient_equals_the_hand_computation():
 
 def test_without_baseline_the_weights_are_the_returns():
     log_pi = torch.log(torch.tensor([0.5, 0.25]))
-    assert math.isclose(reinforce_loss(log_pi, torch.tensor([1.0, 2.0])).item(),
-                        -(math.log(0.5) + 2 * math.log(0.25)) / 2, rel_tol=1e-6)
+    assert math.isclose(
+        reinforce_loss(log_pi, torch.tensor([1.0, 2.0])).item(), -(math.log(0.5) + 2 * math.log(0.25)) / 2, rel_tol=1e-6
+    )
 
 
 def test_config_names_the_bad_field():

@@ -1,5 +1,6 @@
 """The course stands on its own: a student's clone has no planning folder beside it, so no file
 may point into one. Sources are cited through docs/sources.md ("[sources: mobile robot, 4.3]")."""
+
 from __future__ import annotations
 
 import re
@@ -23,8 +24,11 @@ def tracked_text_files() -> list[Path]:
 
 
 def test_no_file_points_into_a_folder_the_clone_does_not_have():
-    offenders = [str(p.relative_to(ROOT)) for p in tracked_text_files()
-                 if p.exists() and FORBIDDEN.search(p.read_text(encoding="utf-8", errors="replace"))]
+    offenders = [
+        str(p.relative_to(ROOT))
+        for p in tracked_text_files()
+        if p.exists() and FORBIDDEN.search(p.read_text(encoding="utf-8", errors="replace"))
+    ]
     assert not offenders, f"these files cite a path a student's clone lacks (cite docs/sources.md): {offenders}"
 
 
@@ -32,7 +36,11 @@ def test_no_file_points_into_a_folder_the_clone_does_not_have():
 def test_every_citation_key_has_its_entry_in_the_bibliography(key):
     text = (ROOT / "docs" / "sources.md").read_text()
     assert f"### `{key}`" in text
-    used = {m.group(1) for p in tracked_text_files() if p.exists()
-            for m in CITATION.finditer(p.read_text(encoding="utf-8", errors="replace"))}
+    used = {
+        m.group(1)
+        for p in tracked_text_files()
+        if p.exists()
+        for m in CITATION.finditer(p.read_text(encoding="utf-8", errors="replace"))
+    }
     unknown = used - {"underwater robot", "parallel robots", "mobile robot", "humanoid"}
     assert not unknown, f"citations with no entry in docs/sources.md: {sorted(unknown)}"

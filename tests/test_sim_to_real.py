@@ -1,4 +1,5 @@
 """The humanoid rows, the pretrained standing policy, and the sim-to-real tools on both 3-D robots."""
+
 import functools
 
 import gymnasium as gym
@@ -9,15 +10,27 @@ import course_lib  # noqa: F401
 from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.controllers.ik_pd import IKPDController
-from course_lib.envs.wrappers import (ActionLowPass, ActionRecorder, FixedPerturbation, ObservationNoise,
-                                      RandomizationConfig, domain_randomized)
+from course_lib.envs.wrappers import (
+    ActionLowPass,
+    ActionRecorder,
+    FixedPerturbation,
+    ObservationNoise,
+    RandomizationConfig,
+    domain_randomized,
+)
 from course_lib.experiments.humanoid import EVAL_PUSHES
 
 
 def test_humanoid_rows_make_working_envs():
     rows = [e for e in experiments.all_experiments() if e.robot == "humanoid"]
-    assert {e.name for e in rows} >= {"humanoid_ppo_stand", "humanoid_ppo_walk", "humanoid_sac_stand",
-                                     "humanoid_td3_stand", "humanoid_dqn_stand", "humanoid_ppo_stand_dr"}
+    assert {e.name for e in rows} >= {
+        "humanoid_ppo_stand",
+        "humanoid_ppo_walk",
+        "humanoid_sac_stand",
+        "humanoid_td3_stand",
+        "humanoid_dqn_stand",
+        "humanoid_ppo_stand_dr",
+    }
     for exp in rows:
         env = exp.make_env()
         env.reset(seed=0)

@@ -1,4 +1,5 @@
 """Stewart platform ([sources: parallel robots], sections 3 and 5): model, MDP, trajectories, IK+PD baseline."""
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -6,8 +7,7 @@ import pytest
 
 import course_lib  # noqa: F401  (registers the ids)
 from course_lib.controllers.ik_pd import IKPDController
-from course_lib.envs.stewart import (StewartConfig, StewartEnv, leg_vectors, quat_to_rpy, rotation_matrix,
-                                     rpy_to_quat)
+from course_lib.envs.stewart import StewartConfig, StewartEnv, leg_vectors, quat_to_rpy, rotation_matrix, rpy_to_quat
 from course_lib.envs.trajectories import TRAJECTORIES, TrajectoryConfig, make_trajectory
 
 
@@ -36,6 +36,7 @@ def run_episode(env, policy, seed=0, trajectory=None):
 def test_gymnasium_and_sb3_env_checkers(env):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
     check_env(env, skip_render_check=True)
     sb3_check_env(StewartEnv(), warn=True)
 
@@ -60,20 +61,32 @@ def test_spaces_and_action_scaling(env):
     np.testing.assert_allclose(env.data.qfrc_actuator[dofs], a * env.config.f_max, rtol=1e-6)
 
 
-@pytest.mark.parametrize("bad, word", [
-    (np.array([np.nan, 0, 0, 0, 0, 0]), "NaN"),
-    (np.zeros(5), "shape"),
-    (np.zeros((2, 6)), "shape"),
-    (np.array([1.5, 0, 0, 0, 0, 0]), "[-1, 1]"),
-])
+@pytest.mark.parametrize(
+    "bad, word",
+    [
+        (np.array([np.nan, 0, 0, 0, 0, 0]), "NaN"),
+        (np.zeros(5), "shape"),
+        (np.zeros((2, 6)), "shape"),
+        (np.array([1.5, 0, 0, 0, 0, 0]), "[-1, 1]"),
+    ],
+)
 def test_bad_actions_raise(env, bad, word):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=word.replace("[", r"\[").replace("]", r"\]")):
         env.step(bad)
 
 
-@pytest.mark.parametrize("field, value", [("base_radius", -0.1), ("f_max", float("nan")), ("frame_skip", 0),
-                                          ("trajectory", "spiral"), ("leg_stroke", 0.0), ("alpha", -1.0)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("base_radius", -0.1),
+        ("f_max", float("nan")),
+        ("frame_skip", 0),
+        ("trajectory", "spiral"),
+        ("leg_stroke", 0.0),
+        ("alpha", -1.0),
+    ],
+)
 def test_invalid_config_raises(field, value):
     with pytest.raises(ValueError, match=field if field != "trajectory" else "spiral"):
         StewartEnv(**{field: value})
@@ -98,6 +111,7 @@ def test_same_seed_same_episode():
             if term or trunc:
                 break
         return out
+
     a, b, c = roll(3), roll(3), roll(4)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not np.array_equal(a[0], c[0])
@@ -161,8 +175,12 @@ def test_reward_matches_section_3_3(env):
     a = np.full(6, 0.2)
     obs, reward, *_, info = env.step(a)
     e2 = info["position_error"] ** 2 + info["orientation_error"] ** 2
-    expected = (-cfg.alpha * info["position_error"] ** 2 - cfg.beta * info["orientation_error"] ** 2
-                - cfg.lam * a @ a + (cfg.bonus if e2 < cfg.bonus_tol ** 2 else 0.0))
+    expected = (
+        -cfg.alpha * info["position_error"] ** 2
+        - cfg.beta * info["orientation_error"] ** 2
+        - cfg.lam * a @ a
+        + (cfg.bonus if e2 < cfg.bonus_tol**2 else 0.0)
+    )
     assert reward == pytest.approx(expected)
     assert (cfg.alpha, cfg.lam, cfg.bonus, cfg.bonus_tol) == (10.0, 0.1, 5.0, 0.01)  # source defaults
 

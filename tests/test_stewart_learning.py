@@ -7,6 +7,7 @@ noise: short probes got worse before they got better). So the learning is checke
 product: the committed checkpoint, trained by the row itself, must do measurably better than
 doing nothing on seeds it never trained on.
 """
+
 import json
 import math
 
@@ -22,6 +23,7 @@ from course_lib.analysis import training_phases
 from course_lib.envs.stewart_rewards import PrecisionReward
 from course_lib.experiments.stewart import ENV_KWARGS
 from course_lib.viz.live_panel import play_episode
+
 
 def test_every_algorithm_has_a_stewart_row():
     from course_lib.agents import registry
@@ -43,8 +45,9 @@ def test_precision_reward_is_positive_bounded_and_falls_with_the_error():
     errors = [0.0, 0.001, 0.005, 0.02, 0.1]
     shaped = []
     for e in errors:
-        shaped.append(env.wide_weight * math.exp(-e / env.wide_scale)
-                      + env.fine_weight * math.exp(-(e / env.fine_scale) ** 2))
+        shaped.append(
+            env.wide_weight * math.exp(-e / env.wide_scale) + env.fine_weight * math.exp(-((e / env.fine_scale) ** 2))
+        )
     assert all(a > b for a, b in zip(shaped, shaped[1:])) and shaped[0] == pytest.approx(10.0) and shaped[-1] > 0
     env.reset(seed=3)
     base.reset(seed=3)
@@ -52,7 +55,7 @@ def test_precision_reward_is_positive_bounded_and_falls_with_the_error():
     _, r, _, _, info = env.step(a)
     _, r0, _, _, _ = base.step(a)
     e = info["position_error"]
-    assert r - r0 == pytest.approx(5 * math.exp(-e / 0.03) + 5 * math.exp(-(e / 0.005) ** 2))
+    assert r - r0 == pytest.approx(5 * math.exp(-e / 0.03) + 5 * math.exp(-((e / 0.005) ** 2)))
 
 
 @pytest.mark.parametrize("bad", [dict(wide_weight=-1.0), dict(fine_scale=0.0), dict(wide_scale=float("nan"))])
@@ -66,7 +69,11 @@ def test_the_reward_hacking_loophole_and_its_fix():
     unbounded, course_reward = out.values()
     assert unbounded["drop"]["fell"] and unbounded["drop"]["steps"] < 100
     assert unbounded["drop"]["return"] > unbounded["hold still"]["return"]  # the loophole
-    assert course_reward["drop"]["return"] < course_reward["hold still"]["return"] < course_reward["track (IK+PD)"]["return"]
+    assert (
+        course_reward["drop"]["return"]
+        < course_reward["hold still"]["return"]
+        < course_reward["track (IK+PD)"]["return"]
+    )
 
 
 def test_training_phases_are_found_on_a_rising_curve():

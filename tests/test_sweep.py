@@ -1,4 +1,5 @@
 """Sweeps: seeds x settings as trials on Ray (or one after another), resumable, with statistics."""
+
 import sys
 
 import pytest
@@ -13,8 +14,14 @@ STEPS = 1024  # CartPole PPO, 8 rollouts of 128 steps: a few seconds a trial
 
 @pytest.fixture
 def tiny():
-    exp = experiments.Experiment(robot="cartpole", algo="ppo", task="sweep", env_id="CartPole-v1", total_steps=STEPS,
-                                 config=PPOConfig(seed=0, n_steps=128, num_minibatches=2, num_epochs=2))
+    exp = experiments.Experiment(
+        robot="cartpole",
+        algo="ppo",
+        task="sweep",
+        env_id="CartPole-v1",
+        total_steps=STEPS,
+        config=PPOConfig(seed=0, n_steps=128, num_minibatches=2, num_epochs=2),
+    )
     experiments.register(exp)
     yield exp
     experiments._REGISTRY.pop(exp.name, None)
@@ -25,21 +32,39 @@ def ray_2cpus():
     """One local Ray instance of 2 CPUs for the module's tests (its start costs seconds)."""
     ray = pytest.importorskip("ray", reason="Ray is the optional extra: pip install -e '.[cluster]'")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this file
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
-             _node_ip_address="127.0.0.1")  # not a stale `ray start`
+    ray.init(
+        address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, _node_ip_address="127.0.0.1"
+    )  # not a stale `ray start`
     yield ray
     ray.shutdown()
 
 
 def test_grid_names_and_typed_settings():
     config = PPOConfig(sil=None)
-    settings = sweep.parse_settings(config, ["learning_rate=1e-4,3e-4", "num_epochs=1e1", "actor_hidden=32x32",
-                                             "anneal_clip=true", "critic_learning_rate=none,1e-3"])
-    assert settings == {"learning_rate": [1e-4, 3e-4], "num_epochs": [10], "actor_hidden": [(32, 32)],
-                        "anneal_clip": [True], "critic_learning_rate": [None, 1e-3]}
+    settings = sweep.parse_settings(
+        config,
+        [
+            "learning_rate=1e-4,3e-4",
+            "num_epochs=1e1",
+            "actor_hidden=32x32",
+            "anneal_clip=true",
+            "critic_learning_rate=none,1e-3",
+        ],
+    )
+    assert settings == {
+        "learning_rate": [1e-4, 3e-4],
+        "num_epochs": [10],
+        "actor_hidden": [(32, 32)],
+        "anneal_clip": [True],
+        "critic_learning_rate": [None, 1e-3],
+    }
     grid = sweep.trials([0, 1], {"learning_rate": [1e-4, 3e-4]})
-    assert [t["name"] for t in grid] == ["learning_rate=0.0001-seed0", "learning_rate=0.0001-seed1",
-                                         "learning_rate=0.0003-seed0", "learning_rate=0.0003-seed1"]
+    assert [t["name"] for t in grid] == [
+        "learning_rate=0.0001-seed0",
+        "learning_rate=0.0001-seed1",
+        "learning_rate=0.0003-seed0",
+        "learning_rate=0.0003-seed1",
+    ]
     assert [t["name"] for t in sweep.trials([3])] == ["seed3"]
     assert sweep.parse_seeds("0-2,7") == [0, 1, 2, 7]
 
@@ -57,10 +82,15 @@ def test_nested_settings_reach_the_sil_config():
 
 def test_env_settings_are_typed_by_the_env_config_and_applied_to_a_copy():
     exp = experiments.get("mobilenav", "ppo")
-    settings = sweep.parse_settings(exp, ["env.tau=0.05,0.3", "env.map_index=none,2", "env.maps.n_circles=3x5",
-                                          "learning_rate=1e-3"])
-    assert settings == {"env.tau": [0.05, 0.3], "env.map_index": [None, 2], "env.maps.n_circles": [(3, 5)],
-                        "learning_rate": [1e-3]}
+    settings = sweep.parse_settings(
+        exp, ["env.tau=0.05,0.3", "env.map_index=none,2", "env.maps.n_circles=3x5", "learning_rate=1e-3"]
+    )
+    assert settings == {
+        "env.tau": [0.05, 0.3],
+        "env.map_index": [None, 2],
+        "env.maps.n_circles": [(3, 5)],
+        "learning_rate": [1e-3],
+    }
     trial = sweep.apply(exp, {"env.tau": 0.3, "env.maps.n_circles": (3, 5), "learning_rate": 1e-3})
     assert trial.env_kwargs["tau"] == 0.3 and trial.env_kwargs["maps"].n_circles == (3, 5)
     assert trial.env_kwargs["map_set"] == "random" and trial.config.learning_rate == 1e-3
@@ -79,10 +109,22 @@ class EnvProbe:
 
 def test_a_sweep_over_an_env_setting_trains_and_records_each_value(tmp_path):
     row = experiments.get("mobilenav", "ppo")
-    exp = experiments.Experiment(**{**vars(row), "config": PPOConfig(seed=0, num_envs=1, n_steps=64, num_minibatches=1,
-                                                                      num_epochs=1, torch_threads=1)})
-    result = sweep.run(exp, [0], sweep.parse_settings(exp, ["env.tau=0.05,0.3"]), steps=64, root=tmp_path,
-                       use_ray=False, hooks=EnvProbe(), progress=False)
+    exp = experiments.Experiment(
+        **{
+            **vars(row),
+            "config": PPOConfig(seed=0, num_envs=1, n_steps=64, num_minibatches=1, num_epochs=1, torch_threads=1),
+        }
+    )
+    result = sweep.run(
+        exp,
+        [0],
+        sweep.parse_settings(exp, ["env.tau=0.05,0.3"]),
+        steps=64,
+        root=tmp_path,
+        use_ray=False,
+        hooks=EnvProbe(),
+        progress=False,
+    )
     low, high = result["trials"]
     assert [low["name"], high["name"]] == ["env.tau=0.05-seed0", "env.tau=0.3-seed0"]
     assert low["record"]["trained_tau"] == 0.05 and high["record"]["trained_tau"] == 0.3
@@ -93,11 +135,13 @@ def test_a_sweep_over_an_env_setting_trains_and_records_each_value(tmp_path):
 
 
 def test_statistics_are_the_t_interval_over_seeds():
-    trials = [{"group": "g", "seed": s, "settings": {}, "status": "finished", "record": {"ret": r, "seed": s}}
-              for s, r in [(0, 1.0), (1, 3.0)]]
+    trials = [
+        {"group": "g", "seed": s, "settings": {}, "status": "finished", "record": {"ret": r, "seed": s}}
+        for s, r in [(0, 1.0), (1, 3.0)]
+    ]
     m = sweep.summarise(trials)["g"]["metrics"]
     assert "seed" not in m
-    assert m["ret"]["mean"] == 2.0 and m["ret"]["std"] == pytest.approx(2 ** 0.5)
+    assert m["ret"]["mean"] == 2.0 and m["ret"]["std"] == pytest.approx(2**0.5)
     assert m["ret"]["ci95"] == pytest.approx([2.0 - 12.706, 2.0 + 12.706])  # t(0.975, 1) * std / sqrt(2) = 12.706
 
 
@@ -127,8 +171,7 @@ class Interrupt:
 
 
 def test_a_killed_trial_resumes_on_the_next_run(tiny, ray_2cpus, tmp_path):
-    first = sweep.run(tiny, [0], steps=STEPS, root=tmp_path, checkpoint_every=256, callback=Interrupt(),
-                      progress=False)
+    first = sweep.run(tiny, [0], steps=STEPS, root=tmp_path, checkpoint_every=256, callback=Interrupt(), progress=False)
     trial = first["trials"][0]
     assert trial["status"] == "failed" and trial["error"] == "RuntimeError: killed midway"
     saved = read_checkpoint(tmp_path / tiny.name / "seed0" / "run.pt")["step"]
@@ -157,16 +200,19 @@ def test_a_trial_gives_the_same_record_and_weights_as_train(tiny, ray_2cpus, tmp
     assert all(torch.equal(mine[k], theirs[k]) for k in theirs)
 
 
-@pytest.mark.parametrize("args, expected", [
-    (["--set", "learnin_rate=1e-4"], "PPOConfig has no field 'learnin_rate'; valid keys: "),
-    (["--set", "num_epochs=ten"], "--set num_epochs=ten: expected int"),
-    (["--set", "learning_rate=-1"], "learning_rate = -1.0 is invalid"),
-    (["--set", "env.tu=0.1"], "MobileNavConfig has no field 'tu'; valid keys: env.axle_length, "),
-    (["--set", "env.tau=abc"], "--set env.tau=abc: expected float"),
-    (["--set", "env.tau=0.1,2"], "trial env.tau=2-seed0: MobileNavConfig.tau must be in (0, 1], got 2.0"),
-    (["--seeds", "0-x"], "bad --seeds '0-x'"),
-    (["--robot", "nowhere"], "unknown robot 'nowhere'"),
-])
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["--set", "learnin_rate=1e-4"], "PPOConfig has no field 'learnin_rate'; valid keys: "),
+        (["--set", "num_epochs=ten"], "--set num_epochs=ten: expected int"),
+        (["--set", "learning_rate=-1"], "learning_rate = -1.0 is invalid"),
+        (["--set", "env.tu=0.1"], "MobileNavConfig has no field 'tu'; valid keys: env.axle_length, "),
+        (["--set", "env.tau=abc"], "--set env.tau=abc: expected float"),
+        (["--set", "env.tau=0.1,2"], "trial env.tau=2-seed0: MobileNavConfig.tau must be in (0, 1], got 2.0"),
+        (["--seeds", "0-x"], "bad --seeds '0-x'"),
+        (["--robot", "nowhere"], "unknown robot 'nowhere'"),
+    ],
+)
 def test_a_bad_setting_is_one_line_before_any_trial_starts(args, expected, tmp_path, capsys):
     code = cli.main(["sweep", "--robot", "mobilenav", "--algo", "ppo", "--root", str(tmp_path), *args])
     err = capsys.readouterr().err.strip()
@@ -186,8 +232,9 @@ class ThreadProbe:
 
 def test_without_ray_the_trials_run_one_after_another_and_say_so(tiny, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sweep, "_import_ray", lambda: None)
-    exp = experiments.Experiment(**{**vars(tiny), "config": PPOConfig(seed=0, n_steps=128, num_minibatches=2,
-                                                                       num_epochs=1, torch_threads=None)})
+    exp = experiments.Experiment(
+        **{**vars(tiny), "config": PPOConfig(seed=0, n_steps=128, num_minibatches=2, num_epochs=1, torch_threads=None)}
+    )
     threads = torch.get_num_threads()
     result = sweep.run(exp, [0, 1], steps=256, root=tmp_path, cpus_per_trial=2, hooks=ThreadProbe(), progress=False)
     assert "Ray is not installed" in capsys.readouterr().err

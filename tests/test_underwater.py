@@ -1,4 +1,5 @@
 """The underwater thruster robot: API contract, physics, reward, baselines, manual control."""
+
 from __future__ import annotations
 
 import math
@@ -74,9 +75,17 @@ def test_ten_thousand_random_steps_give_finite_float32_observations(env_id):
     assert episodes >= 5
 
 
-@pytest.mark.parametrize("bad, words", [
-    (4, "0..3"), (-1, "0..3"), (float("nan"), "NaN"), (1.5, "integer"), (np.array([1, 2]), "shape"), ("up", "integer"),
-])
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (4, "0..3"),
+        (-1, "0..3"),
+        (float("nan"), "NaN"),
+        (1.5, "integer"),
+        (np.array([1, 2]), "shape"),
+        ("up", "integer"),
+    ],
+)
 def test_discrete_env_rejects_bad_actions(bad, words):
     env = gym.make("course_lib/Underwater-v0").unwrapped
     env.reset(seed=0)
@@ -91,10 +100,16 @@ def test_discrete_env_accepts_numpy_integers():
         env.step(a)
 
 
-@pytest.mark.parametrize("bad, words", [
-    (np.array([0.5, np.nan, 0.0]), "NaN"), (np.array([0.5, 0.5]), "shape"), (np.ones((1, 3)), "shape"),
-    (np.array([1.5, 0.0, 0.0]), r"\[0, 1\]"), (np.array([0.0, -0.2, 0.0]), r"\[0, 1\]"),
-])
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        (np.array([0.5, np.nan, 0.0]), "NaN"),
+        (np.array([0.5, 0.5]), "shape"),
+        (np.ones((1, 3)), "shape"),
+        (np.array([1.5, 0.0, 0.0]), r"\[0, 1\]"),
+        (np.array([0.0, -0.2, 0.0]), r"\[0, 1\]"),
+    ],
+)
 def test_continuous_env_rejects_bad_actions(bad, words):
     env = gym.make("course_lib/UnderwaterContinuous-v0").unwrapped
     env.reset(seed=0)
@@ -102,11 +117,17 @@ def test_continuous_env_rejects_bad_actions(bad, words):
         env.step(bad)
 
 
-@pytest.mark.parametrize("overrides, words", [
-    ({"buoyancy_ratio": 1.2}, "buoyancy_ratio"), ({"dt": 0.0}, "dt"), ({"mass": float("nan")}, "mass"),
-    ({"start_height": 50.0}, "start_height"), ({"no_such_field": 1}, "no_such_field"),
-    ({"current_none_prob": 2.0}, "current_none_prob"),
-])
+@pytest.mark.parametrize(
+    "overrides, words",
+    [
+        ({"buoyancy_ratio": 1.2}, "buoyancy_ratio"),
+        ({"dt": 0.0}, "dt"),
+        ({"mass": float("nan")}, "mass"),
+        ({"start_height": 50.0}, "start_height"),
+        ({"no_such_field": 1}, "no_such_field"),
+        ({"current_none_prob": 2.0}, "current_none_prob"),
+    ],
+)
 def test_invalid_config_is_rejected(overrides, words):
     with pytest.raises(ValueError, match=words):
         UnderwaterEnv(**overrides)
@@ -128,7 +149,9 @@ def test_free_fall_sinks_slowly_but_too_fast_to_land_softly():
     for _ in range(100):
         obs, *_ = env.step(0)
     sink = -obs[3] * env.config.obs_velocity_scale
-    assert 0.5 * env.config.max_landing_speed < env.config.max_landing_speed < sink < 3.0  # terminal speed, not free fall in air
+    assert (
+        0.5 * env.config.max_landing_speed < env.config.max_landing_speed < sink < 3.0
+    )  # terminal speed, not free fall in air
     _, _, info, terminated, _ = rollout(env, lambda o: 0, seed=0)
     assert terminated and info["landed"] and info["crashed"] and not info["success"]
     # Without buoyancy the same robot sinks much faster.
@@ -237,13 +260,16 @@ def test_waypoints_pay_once_and_a_crash_costs_the_penalty():
     total, _, info, _, _ = rollout(env, lambda o: 0, seed=0)
     end = -(c.k_distance * info["distance"] + c.k_velocity * info["landing_speed"] + c.k_tilt * 0.0)
     assert info["crashed"]
-    assert total == pytest.approx(end - start - c.crash_penalty + c.waypoint_reward * info["waypoints_passed"], abs=1e-6)
+    assert total == pytest.approx(
+        end - start - c.crash_penalty + c.waypoint_reward * info["waypoints_passed"], abs=1e-6
+    )
 
 
 def test_scripted_controller_lands_softly_on_the_flag_and_passes_the_sources_return_test():
     for env_id in IDS:
-        result = course_lib.evaluate(UnderwaterScriptedController(gym.make(env_id)), env_id, episodes=20, seed=0,
-                                     progress=False)
+        result = course_lib.evaluate(
+            UnderwaterScriptedController(gym.make(env_id)), env_id, episodes=20, seed=0, progress=False
+        )
         assert result.success_rate >= 0.8, (env_id, result.success_rate)
         assert result.collision_rate == 0.0 and result.extra["landing_speed"] < 1.0
         assert np.mean(np.array(result.returns) > UnderwaterConfig().success_return) >= 0.8

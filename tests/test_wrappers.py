@@ -1,11 +1,21 @@
 """The robustness and action-space wrappers, on small gymnasium tasks."""
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from course_lib.envs.wrappers import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction, IncrementalAction,
-                                      DomainRandomization, ObservationNoise, PreviousAction, RandomPushes)
+from course_lib.envs.wrappers import (
+    ActionDelay,
+    ActionLowPass,
+    ActionRatePenalty,
+    DiscretizeAction,
+    IncrementalAction,
+    DomainRandomization,
+    ObservationNoise,
+    PreviousAction,
+    RandomPushes,
+)
 
 
 def pendulum():
@@ -31,7 +41,7 @@ def test_discretize_grid_and_axes():
             return np.zeros(2, np.float32), 0.0, False, False, {}
 
     grid = DiscretizeAction(Six(), bins=3)
-    assert grid.action_space.n == 3 ** 6
+    assert grid.action_space.n == 3**6
     axes = DiscretizeAction(Six(), bins=3, mode="axes")
     assert axes.action_space.n == 1 + 6 * 2
     axes.reset(seed=0)
@@ -40,7 +50,7 @@ def test_discretize_grid_and_axes():
     with pytest.raises(ValueError, match="max_actions"):
         DiscretizeAction(Six(), bins=5, max_actions=1000)
     with pytest.raises(ValueError, match="integer"):
-        grid.step(3 ** 6)
+        grid.step(3**6)
     with pytest.raises(ValueError, match="Box"):
         DiscretizeAction(gym.make("CartPole-v1"))
     check_env(DiscretizeAction(Six(), bins=3, mode="axes"), skip_render_check=True)
@@ -114,9 +124,16 @@ def test_domain_randomization_and_pushes_on_mujoco():
 
 
 # -- the sim-to-real additions: recipe, normalisation, curriculum, safety -----------------
-from course_lib.envs.wrappers import (CurriculumStage, ObservationNormalization, RandomizationConfig,  # noqa: E402
-                                      SafetyLayer, TrajectoryCurriculum, domain_randomized,
-                                      stewart_near_limits, stewart_safety_layer)
+from course_lib.envs.wrappers import (  # noqa: E402
+    CurriculumStage,
+    ObservationNormalization,
+    RandomizationConfig,
+    SafetyLayer,
+    TrajectoryCurriculum,
+    domain_randomized,
+    stewart_near_limits,
+    stewart_safety_layer,
+)
 
 
 def stewart():
@@ -173,8 +190,9 @@ def test_curriculum_promotes_a_good_controller():
     from course_lib.controllers.ik_pd import IKPDController
 
     stages = (CurriculumStage("hold", 0.0), CurriculumStage("full", None))
-    env = TrajectoryCurriculum(gym.make("course_lib/Stewart-v0", max_episode_steps=50), stages=stages,
-                               promote_below=0.05, window=2)
+    env = TrajectoryCurriculum(
+        gym.make("course_lib/Stewart-v0", max_episode_steps=50), stages=stages, promote_below=0.05, window=2
+    )
     controller = IKPDController(env)
     for episode in range(2):
         obs, _ = env.reset(seed=episode)
@@ -323,8 +341,9 @@ def test_every_exported_wrapper_can_be_recorded_in_a_checkpoint():
 
     classes = {n: getattr(wrappers, n) for n in wrappers.__all__}
     classes = {n: c for n, c in classes.items() if isinstance(c, type) and issubclass(c, gym.Wrapper)}
-    assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} \
-        <= set(classes)
+    assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} <= set(
+        classes
+    )
     not_recordable = sorted(n for n, c in classes.items() if not issubclass(c, RecordConstructorArgs))
     assert not_recordable == ["ActionRecorder"]  # a measuring tool, never part of a training stack
 
@@ -380,7 +399,7 @@ def test_incremental_action_grid_and_its_record():
     from course_lib.envs.wrappers.stack import build_env, wrapper_stack
 
     grid = IncrementalAction(_Six(), steps=(0.02,))
-    assert grid.action_space.n == 3 ** 6
+    assert grid.action_space.n == 3**6
     assert np.allclose(grid.menu[0], 0) and np.allclose(grid.menu[-1], 0.02)  # hold first; every leg moves at once
     with pytest.raises(ValueError, match="max_actions"):
         IncrementalAction(_Six(), steps=(0.02, 0.2))

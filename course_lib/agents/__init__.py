@@ -23,6 +23,7 @@ Modules: ``networks``, ``buffers``, ``normalizers``, ``logs``, ``checkpoint``, `
 algorithm), ``ppo``, ``sil``, ``sac``, ``td3``.
 Plots of the training log: ``course_lib.viz.curves``.
 """
+
 from course_lib.agents.base import Agent, AgentConfig, TrainingDiverged
 from course_lib.agents.dqn import DQN, DQNConfig
 from course_lib.agents.logs import TrainingLog
@@ -33,6 +34,22 @@ from course_lib.agents.sac import SAC, SACConfig
 from course_lib.agents.sil import SILConfig
 from course_lib.agents.td3 import TD3, TD3Config
 
-__all__ = ["Agent", "AgentConfig", "DQN", "DQNConfig", "PPO", "PPOConfig", "REINFORCE", "REINFORCEConfig", "SAC",
-           "SACConfig", "SILConfig",
-           "TD3", "TD3Config", "TrainingDiverged", "TrainingLog", "Policy", "load_policy"]
+__all__ = [
+    "Agent",
+    "AgentConfig",
+    "DQN",
+    "DQNConfig",
+    "PPO",
+    "PPOConfig",
+    "REINFORCE",
+    "REINFORCEConfig",
+    "SAC",
+    "SACConfig",
+    "SILConfig",
+    "TD3",
+    "TD3Config",
+    "TrainingDiverged",
+    "TrainingLog",
+    "Policy",
+    "load_policy",
+]

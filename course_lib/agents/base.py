@@ -16,6 +16,7 @@ An algorithm subclass provides ``build`` (networks and optimisers), ``iteration`
 some experience and learn from it), ``make_actor`` (the acting network, for
 ``load_policy``) and, for off-policy agents, ``explore`` and ``update``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,8 +32,16 @@ import torch
 from tqdm.auto import tqdm
 
 from course_lib.agents.buffers import ReplayBuffer
-from course_lib.agents.checkpoint import (FORMAT, check_compatible, check_finite, now, read_checkpoint,
-                                          space_to_dict, versions, write_checkpoint)
+from course_lib.agents.checkpoint import (
+    FORMAT,
+    check_compatible,
+    check_finite,
+    now,
+    read_checkpoint,
+    space_to_dict,
+    versions,
+    write_checkpoint,
+)
 from course_lib.agents.logs import TrainingLog
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap, Policy
@@ -56,8 +65,9 @@ def check_field_types(config: Any) -> None:
         value = getattr(config, f.name)
         ok, clean = _conform(value, hints[f.name])
         if not ok:
-            raise ValueError(f"{type(config).__name__}.{f.name} = {value!r} is invalid: it must be "
-                             f"{_describe(hints[f.name])}")
+            raise ValueError(
+                f"{type(config).__name__}.{f.name} = {value!r} is invalid: it must be {_describe(hints[f.name])}"
+            )
         setattr(config, f.name, clean)
 
 
@@ -102,7 +112,9 @@ def _describe(hint) -> str:
             return f"a tuple of {_describe(args[0]).split(' ', 1)[1]}s"
         return f"a tuple of {len(args)} ({', '.join(_describe(a) for a in args)})"
     return {int: "an integer", float: "a number", bool: "True or False", str: "a string"}.get(
-        hint, f"a {getattr(hint, '__name__', hint)}")
+        hint, f"a {getattr(hint, '__name__', hint)}"
+    )
+
 
 @dataclasses.dataclass
 class AgentConfig:
@@ -238,13 +250,16 @@ class Agent:
         name = type(self).__name__
         obs = self.observation_space
         if not isinstance(obs, gym.spaces.Box) or len(obs.shape) != 1:
-            raise ValueError(f"{name} needs a flat Box observation space, but {self.env_id!r} has {obs}; "
-                             "wrap it with gymnasium.wrappers.FlattenObservation")
+            raise ValueError(
+                f"{name} needs a flat Box observation space, but {self.env_id!r} has {obs}; "
+                "wrap it with gymnasium.wrappers.FlattenObservation"
+            )
         act = self.action_space
         if not isinstance(act, self.action_spaces) or (isinstance(act, gym.spaces.Box) and len(act.shape) != 1):
             kinds = " or ".join(f"flat {k.__name__}" for k in self.action_spaces)
-            raise ValueError(f"{name} needs a {kinds} action space, but {self.env_id!r} has {act}. "
-                             f"{self.wrong_action_space}")
+            raise ValueError(
+                f"{name} needs a {kinds} action space, but {self.env_id!r} has {act}. {self.wrong_action_space}"
+            )
 
     # --- to be provided by each algorithm
     def build(self) -> None:
@@ -312,8 +327,15 @@ class Agent:
         return obs, rewards, terminated, truncated, final
 
     # --- the training loop
-    def learn(self, total_steps: int, callback: Any = None, checkpoint: str | os.PathLike | None = None, checkpoint_every: int | None = None,
-              resume: bool = False, progress: bool = True) -> TrainingLog:
+    def learn(
+        self,
+        total_steps: int,
+        callback: Any = None,
+        checkpoint: str | os.PathLike | None = None,
+        checkpoint_every: int | None = None,
+        resume: bool = False,
+        progress: bool = True,
+    ) -> TrainingLog:
         """Train until the agent has taken ``total_steps`` environment steps in all (a resumed
         agent continues from its step count). Returns the training log.
 
@@ -334,8 +356,14 @@ class Agent:
             torch.set_num_threads(self.config.torch_threads)
         self.total_steps = int(total_steps)
         last_save = self.step
-        bar = tqdm(total=self.total_steps, initial=min(self.step, self.total_steps), unit="step",
-                   desc=type(self).__name__, disable=not progress, dynamic_ncols=True)
+        bar = tqdm(
+            total=self.total_steps,
+            initial=min(self.step, self.total_steps),
+            unit="step",
+            desc=type(self).__name__,
+            disable=not progress,
+            dynamic_ncols=True,
+        )
         try:
             while self.step < self.total_steps:
                 before = self.step
@@ -359,24 +387,37 @@ class Agent:
         """Log the iteration's mean losses, after checking them and every parameter (NaN guard)."""
         means = {k: torch.stack(v).float().mean().item() for k, v in self._losses.items()}
         self._losses.clear()
-        where = (f"; the last good checkpoint is {self._last_checkpoint[0]!r} (step {self._last_checkpoint[1]})"
-                 if self._last_checkpoint else "; no checkpoint was written yet")
+        where = (
+            f"; the last good checkpoint is {self._last_checkpoint[0]!r} (step {self._last_checkpoint[1]})"
+            if self._last_checkpoint
+            else "; no checkpoint was written yet"
+        )
         for name, value in means.items():
             if not np.isfinite(value):
-                raise TrainingDiverged(f"{type(self).__name__}: loss {name!r} became {value} at step {self.step}{where}")
+                raise TrainingDiverged(
+                    f"{type(self).__name__}: loss {name!r} became {value} at step {self.step}{where}"
+                )
         for net_name, net in self.networks.items():
             for p_name, p in net.named_parameters():
                 if not torch.isfinite(p).all():
-                    raise TrainingDiverged(f"{type(self).__name__}: parameter {net_name}.{p_name} became NaN "
-                                           f"or infinite at step {self.step}{where}")
+                    raise TrainingDiverged(
+                        f"{type(self).__name__}: parameter {net_name}.{p_name} became NaN "
+                        f"or infinite at step {self.step}{where}"
+                    )
         self.log.add_losses(self.step, means)
 
     # --- acting, saving, loading
     def policy(self) -> Policy:
         """The current acting network as a ``Policy`` (it shares the live weights and normaliser)."""
         if getattr(self, "_policy", None) is None:
-            self._policy = Policy(self.actor, self.observation_space, self.action_space, self.obs_rms,
-                                  {"algo": self.algo, "env_id": self.env_id, **self.env_record()}, self.config.seed)
+            self._policy = Policy(
+                self.actor,
+                self.observation_space,
+                self.action_space,
+                self.obs_rms,
+                {"algo": self.algo, "env_id": self.env_id, **self.env_record()},
+                self.config.seed,
+            )
         self._policy.metadata["step"] = self.step
         return self._policy
 
@@ -392,10 +433,15 @@ class Agent:
     def save(self, path: str | os.PathLike, include_buffer: bool = False) -> None:
         """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
         data = {
-            "format": FORMAT, "algo": self.algo, "env_id": self.env_id,
+            "format": FORMAT,
+            "algo": self.algo,
+            "env_id": self.env_id,
             "observation_space": space_to_dict(self.observation_space),
             "action_space": space_to_dict(self.action_space),
-            "config": self.config.to_dict(), "step": self.step, "versions": versions(), "saved_at": now(),
+            "config": self.config.to_dict(),
+            "step": self.step,
+            "versions": versions(),
+            "saved_at": now(),
             **self.env_record(),
             "actor": self.actor.state_dict(),
             "obs_rms": None if self.obs_rms is None else self.obs_rms.state_dict(),
@@ -421,12 +467,16 @@ class Agent:
         mine, theirs = self.config.to_dict(), type(self.config).from_dict(data["config"]).to_dict()
         diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
         if diff:
-            raise ValueError(f"checkpoint {path!r} was trained with a different config (fields {diff}); "
-                             f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config")
+            raise ValueError(
+                f"checkpoint {path!r} was trained with a different config (fields {diff}); "
+                f"use {type(self).__name__}.load({os.fspath(path)!r}) to take its config"
+            )
         state = data["state"]
         if state is None:
-            raise ValueError(f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and "
-                             "cannot be resumed; resume from the run's full checkpoint (run.pt), or act with load_policy")
+            raise ValueError(
+                f"{os.fspath(path)!r} is a policy-only export (no optimiser or replay state) and "
+                "cannot be resumed; resume from the run's full checkpoint (run.pt), or act with load_policy"
+            )
         check_finite(state["networks"], path, "networks")
         if data.get("obs_rms") is not None:
             check_finite(data["obs_rms"], path, "obs_rms")
@@ -472,8 +522,11 @@ class OffPolicyConfig(AgentConfig):
     def validate(self) -> None:
         super().validate()
         self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps")
-        self._require("batch_size", self.batch_size <= self.buffer_size,
-                      f"must not exceed buffer_size = {self.buffer_size} (a batch is drawn from the replay memory)")
+        self._require(
+            "batch_size",
+            self.batch_size <= self.buffer_size,
+            f"must not exceed buffer_size = {self.buffer_size} (a batch is drawn from the replay memory)",
+        )
         self._require("learning_starts", self.learning_starts >= 0, "must be >= 0")
         self._require("gamma", 0.0 <= self.gamma <= 1.0, "must lie in [0, 1]")
 

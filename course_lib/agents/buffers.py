@@ -8,6 +8,7 @@
 Arrays are preallocated numpy arrays of shape (time, env, ...); batches come out as
 torch tensors that share their memory where they can.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -16,7 +17,15 @@ import numpy as np
 import torch
 
 
-def compute_gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray, terminated: np.ndarray, ends: np.ndarray, gamma: float, lam: float) -> tuple:
+def compute_gae(
+    rewards: np.ndarray,
+    values: np.ndarray,
+    next_values: np.ndarray,
+    terminated: np.ndarray,
+    ends: np.ndarray,
+    gamma: float,
+    lam: float,
+) -> tuple:
     """Generalised advantage estimation over a rollout of shape (T, n_envs).
 
     ``next_values[t]`` is V of the state reached after step t (the true final state when an
@@ -52,7 +61,16 @@ class RolloutBuffer:
         self.truncated_obs: list[tuple[int, int, np.ndarray]] = []
         self.n_steps, self.n_envs = n_steps, n_envs
 
-    def add(self, t: Any, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, final_obs: np.ndarray) -> None:
+    def add(
+        self,
+        t: Any,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        final_obs: np.ndarray,
+    ) -> None:
         self.obs[t], self.actions[t], self.rewards[t] = obs, actions, rewards
         self.terminated[t], self.ends[t] = terminated, terminated | truncated
         for i in np.flatnonzero(truncated & ~terminated):
@@ -85,7 +103,9 @@ class ReplayBuffer:
         self.terminated = np.zeros(capacity, np.float32)
         self.capacity, self.pos, self.size = capacity, 0, 0
 
-    def add(self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminated: np.ndarray) -> None:
+    def add(
+        self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminated: np.ndarray
+    ) -> None:
         """Add one transition per environment (arrays with a leading env axis)."""
         for i in range(len(rewards)):
             p = self.pos
@@ -101,13 +121,24 @@ class ReplayBuffer:
         obs, next_obs = self.obs[idx], self.next_obs[idx]
         if normalize is not None:
             obs, next_obs = normalize(obs), normalize(next_obs)
-        return (torch.from_numpy(obs), torch.from_numpy(self.actions[idx]), torch.from_numpy(self.rewards[idx]),
-                torch.from_numpy(next_obs), torch.from_numpy(self.terminated[idx]))
+        return (
+            torch.from_numpy(obs),
+            torch.from_numpy(self.actions[idx]),
+            torch.from_numpy(self.rewards[idx]),
+            torch.from_numpy(next_obs),
+            torch.from_numpy(self.terminated[idx]),
+        )
 
     def state_dict(self) -> dict:
         n = self.size
-        return {"pos": self.pos, "size": n, **{k: torch.from_numpy(getattr(self, k)[:n].copy())
-                                               for k in ("obs", "next_obs", "actions", "rewards", "terminated")}}
+        return {
+            "pos": self.pos,
+            "size": n,
+            **{
+                k: torch.from_numpy(getattr(self, k)[:n].copy())
+                for k in ("obs", "next_obs", "actions", "rewards", "terminated")
+            },
+        }
 
     def load_state_dict(self, state: dict) -> None:
         n = state["size"]
@@ -135,7 +166,14 @@ class SILBuffer:
         self.capacity, self.gamma, self.pos, self.size = capacity, gamma, 0, 0
         self.pending: dict[int, list] = {}
 
-    def add_rollout(self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, ends: np.ndarray, keep: np.ndarray | None = None) -> None:
+    def add_rollout(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        ends: np.ndarray,
+        keep: np.ndarray | None = None,
+    ) -> None:
         """``keep[t, i]`` (optional): store the episode that ends at (t, i) only if True."""
         for i in range(obs.shape[1]):
             start = 0
@@ -168,12 +206,17 @@ class SILBuffer:
         if alpha == 0.0:
             idx, weights = rng.integers(0, self.size, batch_size), np.ones(batch_size, np.float32)
         else:
-            p = self.priority[:self.size] ** alpha
+            p = self.priority[: self.size] ** alpha
             p /= p.sum()
             idx = rng.choice(self.size, batch_size, p=p)
             weights = ((self.size * p[idx]) ** -beta / (self.size * p.min()) ** -beta).astype(np.float32)
-        return (torch.from_numpy(self.obs[idx]), torch.from_numpy(self.actions[idx]),
-                torch.from_numpy(self.returns[idx]), torch.from_numpy(weights), idx)
+        return (
+            torch.from_numpy(self.obs[idx]),
+            torch.from_numpy(self.actions[idx]),
+            torch.from_numpy(self.returns[idx]),
+            torch.from_numpy(weights),
+            idx,
+        )
 
     def update_priorities(self, idx: np.ndarray, priorities: np.ndarray) -> None:
         priorities = np.maximum(np.asarray(priorities, np.float64), 1e-6)
@@ -182,10 +225,15 @@ class SILBuffer:
 
     def state_dict(self) -> dict:
         n = self.size
-        return {"pos": self.pos, "size": n, "obs": torch.from_numpy(self.obs[:n].copy()),
-                "actions": torch.from_numpy(self.actions[:n].copy()),
-                "returns": torch.from_numpy(self.returns[:n].copy()),
-                "priority": torch.from_numpy(self.priority[:n].copy()), "max_priority": self.max_priority}
+        return {
+            "pos": self.pos,
+            "size": n,
+            "obs": torch.from_numpy(self.obs[:n].copy()),
+            "actions": torch.from_numpy(self.actions[:n].copy()),
+            "returns": torch.from_numpy(self.returns[:n].copy()),
+            "priority": torch.from_numpy(self.priority[:n].copy()),
+            "max_priority": self.max_priority,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         n = state["size"]

@@ -21,6 +21,7 @@ default umask, readable by others), not ``mkstemp``'s private 0600.
 Loading refuses a file whose weights or normaliser statistics hold NaN or infinity, naming the
 tensor and the file.
 """
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -43,8 +44,13 @@ def space_to_dict(space: gym.Space) -> dict:
     if isinstance(space, gym.spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     if isinstance(space, gym.spaces.Box):
-        return {"type": "Box", "shape": list(space.shape), "dtype": str(space.dtype),
-                "low": space.low.astype(float).ravel().tolist(), "high": space.high.astype(float).ravel().tolist()}
+        return {
+            "type": "Box",
+            "shape": list(space.shape),
+            "dtype": str(space.dtype),
+            "low": space.low.astype(float).ravel().tolist(),
+            "high": space.high.astype(float).ravel().tolist(),
+        }
     raise ValueError(f"cannot store a {type(space).__name__} space in a checkpoint; only Box and Discrete")
 
 
@@ -52,15 +58,21 @@ def space_from_dict(d: dict) -> gym.Space:
     if d["type"] == "Discrete":
         return gym.spaces.Discrete(d["n"], start=d["start"])
     shape, dtype = tuple(d["shape"]), np.dtype(d["dtype"])
-    return gym.spaces.Box(np.reshape(d["low"], shape).astype(dtype), np.reshape(d["high"], shape).astype(dtype),
-                          shape, dtype)
+    return gym.spaces.Box(
+        np.reshape(d["low"], shape).astype(dtype), np.reshape(d["high"], shape).astype(dtype), shape, dtype
+    )
 
 
 def versions() -> dict:
     import course_lib
 
-    return {"course_lib": course_lib.__version__, "torch": str(torch.__version__), "gymnasium": str(gym.__version__),
-            "numpy": str(np.__version__), "python": platform.python_version()}
+    return {
+        "course_lib": course_lib.__version__,
+        "torch": str(torch.__version__),
+        "gymnasium": str(gym.__version__),
+        "numpy": str(np.__version__),
+        "python": platform.python_version(),
+    }
 
 
 def now() -> str:
@@ -129,8 +141,10 @@ def check_finite(tensors: dict, path: str | os.PathLike, where: str) -> None:
         else:
             bad = isinstance(value, (int, np.number)) and not math.isfinite(value)
         if bad:
-            raise ValueError(f"checkpoint {os.fspath(path)!r} holds NaN or infinite values in {name}; "
-                             "it cannot be used (the run that wrote it had diverged, or the file was altered)")
+            raise ValueError(
+                f"checkpoint {os.fspath(path)!r} holds NaN or infinite values in {name}; "
+                "it cannot be used (the run that wrote it had diverged, or the file was altered)"
+            )
 
 
 def read_checkpoint(path: str | os.PathLike) -> dict:
@@ -148,8 +162,14 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
     return data
 
 
-def check_compatible(data: dict, observation_space: gym.Space, action_space: gym.Space, env_id: str, path: str = "",
-                     env: gym.Env | None = None) -> None:
+def check_compatible(
+    data: dict,
+    observation_space: gym.Space,
+    action_space: gym.Space,
+    env_id: str,
+    path: str = "",
+    env: gym.Env | None = None,
+) -> None:
     """Refuse a checkpoint made for spaces other than the given environment's. With ``env`` and a
     checkpoint that records its wrappers, the message says which wrappers the env lacks."""
     for name, space in (("observation", observation_space), ("action", action_space)):
@@ -169,7 +189,8 @@ def check_compatible(data: dict, observation_space: gym.Space, action_space: gym
                 f"{where} was made for env {data['env_id']!r} whose {name} space is "
                 f"{mine}, but this env ({env_id!r}) has {name} space {theirs}{wrappers}. "
                 "Load it with the environment it was trained on: policy.make_env() builds it, and "
-                "course_lib.evaluate(policy, env_id) does so when given the bare env id")
+                "course_lib.evaluate(policy, env_id) does so when given the bare env id"
+            )
 
 
 def _short(space: gym.Space) -> str:

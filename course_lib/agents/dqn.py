@@ -14,6 +14,7 @@ Pseudocode (chapter 04)::
 
 Discrete actions only; a continuous robot needs ``course_lib.envs.wrappers.DiscretizeAction``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -71,13 +72,16 @@ class DQN(OffPolicyAgent):
     Config = DQNConfig
     algo = "DQN"
     action_spaces = (gym.spaces.Discrete,)
-    wrong_action_space = ("DQN chooses among a finite set of actions: wrap a continuous env with "
-                          "course_lib.envs.wrappers.DiscretizeAction, or use PPO, SAC or TD3.")
+    wrong_action_space = (
+        "DQN chooses among a finite set of actions: wrap a continuous env with "
+        "course_lib.envs.wrappers.DiscretizeAction, or use PPO, SAC or TD3."
+    )
 
     @classmethod
     def make_actor(cls, c: DQNConfig, observation_space: gym.Space, action_space: gym.Space) -> DiscreteQNetwork:
-        return DiscreteQNetwork(observation_space.shape[0], int(action_space.n), c.hidden, c.activation,
-                                epsilon=c.epsilon_end)
+        return DiscreteQNetwork(
+            observation_space.shape[0], int(action_space.n), c.hidden, c.activation, epsilon=c.epsilon_end
+        )
 
     def build(self) -> None:
         c = self.config

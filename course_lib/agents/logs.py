@@ -9,6 +9,7 @@
 It is plain lists of numbers, so ``to_dict`` is JSON-ready and ``course_lib.viz.curves``
 plots it directly.
 """
+
 from __future__ import annotations
 
 import json
@@ -54,13 +55,17 @@ class TrainingLog:
         return len(self.episodes["return"])
 
     def to_dict(self) -> dict:
-        return {"episodes": {k: list(v) for k, v in self.episodes.items()},
-                "losses": {k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in self.losses.items()}}
+        return {
+            "episodes": {k: list(v) for k, v in self.episodes.items()},
+            "losses": {k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in self.losses.items()},
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrainingLog":
-        return cls(episodes={k: list(v) for k, v in d["episodes"].items()},
-                   losses={k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in d["losses"].items()})
+        return cls(
+            episodes={k: list(v) for k, v in d["episodes"].items()},
+            losses={k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in d["losses"].items()},
+        )
 
     def save_json(self, path: str | os.PathLike) -> None:
         with open(path, "w") as f:

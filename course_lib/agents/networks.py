@@ -8,6 +8,7 @@ acting network has the same method ``act(obs, deterministic, generator)``, so th
 Sampling takes an explicit ``torch.Generator`` (the agent's own), so that a run is
 reproducible whatever else uses torch's global random state.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,8 +23,14 @@ ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "silu": nn.SiLU}
 LOG_2PI = math.log(2.0 * math.pi)
 
 
-def mlp(in_dim: int, hidden: tuple[int, ...], out_dim: int, activation: str = "tanh",
-        orthogonal: bool = False, out_gain: float = 1.0) -> nn.Sequential:
+def mlp(
+    in_dim: int,
+    hidden: tuple[int, ...],
+    out_dim: int,
+    activation: str = "tanh",
+    orthogonal: bool = False,
+    out_gain: float = 1.0,
+) -> nn.Sequential:
     """Linear -> activation -> ... -> Linear. ``orthogonal`` uses the PPO initialisation
     (gain sqrt(2) on hidden layers, ``out_gain`` on the last), as in stable-baselines3."""
     sizes = (in_dim, *hidden)

@@ -12,6 +12,7 @@ saved in the checkpoint, and frozen in a loaded policy.
 The class lives with the observation wrappers (:mod:`course_lib.envs.wrappers.observation`),
 so that the envs' ``ObservationNormalization`` uses the same statistics without importing the agents.
 """
+
 from __future__ import annotations
 
 from course_lib.envs.wrappers.observation import RunningMeanStd

@@ -7,6 +7,7 @@ action space, and the action is mapped back to the environment's (Box bounds, or
 Discrete space's ``start``). Controllers in ``course_lib.controllers`` have the same
 ``act``, so ``course_lib.evaluate`` treats both alike.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,8 +17,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from course_lib.agents.checkpoint import (check_compatible, check_finite, read_checkpoint, space_from_dict,
-                                          space_to_dict)
+from course_lib.agents.checkpoint import check_compatible, check_finite, read_checkpoint, space_from_dict, space_to_dict
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.registry import agent_for_checkpoint
 
@@ -47,8 +47,15 @@ class ActionMap:
 class Policy:
     """An acting network with its observation normaliser and action map."""
 
-    def __init__(self, actor: torch.nn.Module, observation_space: gym.Space, action_space: gym.Space,
-                 obs_rms: RunningMeanStd | None = None, metadata: dict | None = None, seed: int = 0):
+    def __init__(
+        self,
+        actor: torch.nn.Module,
+        observation_space: gym.Space,
+        action_space: gym.Space,
+        obs_rms: RunningMeanStd | None = None,
+        metadata: dict | None = None,
+        seed: int = 0,
+    ):
         self.actor, self.obs_rms = actor, obs_rms
         self.observation_space, self.action_space = observation_space, action_space
         self.action_map = ActionMap(action_space)
@@ -91,18 +98,29 @@ class Policy:
         from course_lib.envs.wrappers.stack import build_env
 
         if self.wrappers is None or self.metadata.get("env_kwargs") is None:
-            raise ValueError(f"{self!r} does not know its wrappers or env settings (its file was saved before "
-                             "checkpoints recorded them); build its env by hand, e.g. with its experiment's make_env()")
+            raise ValueError(
+                f"{self!r} does not know its wrappers or env settings (its file was saved before "
+                "checkpoints recorded them); build its env by hand, e.g. with its experiment's make_env()"
+            )
         return build_env(self.env_id, self.metadata["env_kwargs"], self.wrappers, interface_only, **env_kwargs)
 
     def check_env(self, env: gym.Env) -> None:
         """Refuse an env whose observation or action space is not this policy's, saying which of
         its training wrappers the env lacks."""
         spec = getattr(env, "spec", None)
-        data = {"observation_space": space_to_dict(self.observation_space),
-                "action_space": space_to_dict(self.action_space), "env_id": self.env_id, "wrappers": self.wrappers}
-        check_compatible(data, env.observation_space, env.action_space,
-                         spec.id if spec is not None else type(env.unwrapped).__name__, env=env)
+        data = {
+            "observation_space": space_to_dict(self.observation_space),
+            "action_space": space_to_dict(self.action_space),
+            "env_id": self.env_id,
+            "wrappers": self.wrappers,
+        }
+        check_compatible(
+            data,
+            env.observation_space,
+            env.action_space,
+            spec.id if spec is not None else type(env.unwrapped).__name__,
+            env=env,
+        )
 
     def __repr__(self) -> str:
         m = self.metadata
@@ -121,8 +139,14 @@ def load_policy(path: str | os.PathLike, env: gym.Env | str | None = None) -> Po
             env_obj = build_env(env, data.get("env_kwargs") or {}, data["wrappers"], interface_only=True)
         else:
             env_obj = gym.make(env) if isinstance(env, str) else env
-        check_compatible(data, env_obj.observation_space, env_obj.action_space,
-                         getattr(env_obj.spec, "id", type(env_obj).__name__), path, env=env_obj)
+        check_compatible(
+            data,
+            env_obj.observation_space,
+            env_obj.action_space,
+            getattr(env_obj.spec, "id", type(env_obj).__name__),
+            path,
+            env=env_obj,
+        )
         if isinstance(env, str):
             env_obj.close()
     check_finite(data["actor"], path, "actor")

@@ -15,6 +15,7 @@ Pseudocode (chapter 05, and the humanoid [sources: humanoid])::
 
 Use it as ``PPO(env, PPOConfig(...))``; ``PPOConfig(sil=SILConfig())`` adds self-imitation.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -26,8 +27,14 @@ import torch
 
 from course_lib.agents.base import Agent, AgentConfig
 from course_lib.agents.buffers import RolloutBuffer, compute_gae
-from course_lib.agents.networks import (CategoricalPolicy, GaussianPolicy, TanhGaussianPolicy, ValueNetwork, adam,
-                                        clip_grad_norm)
+from course_lib.agents.networks import (
+    CategoricalPolicy,
+    GaussianPolicy,
+    TanhGaussianPolicy,
+    ValueNetwork,
+    adam,
+    clip_grad_norm,
+)
 from course_lib.agents.sil import SelfImitation, SILConfig
 
 
@@ -69,18 +76,28 @@ class PPOConfig(AgentConfig):
 
     def validate(self) -> None:
         super().validate()
-        self._positive("learning_rate", "n_steps", "num_epochs", "num_minibatches", "clip_coef",
-                       "max_grad_norm", "desired_kl")
+        self._positive(
+            "learning_rate", "n_steps", "num_epochs", "num_minibatches", "clip_coef", "max_grad_norm", "desired_kl"
+        )
         self._require("adaptive_lr_factor", self.adaptive_lr_factor > 1, "must be greater than 1")
-        self._require("critic_learning_rate", self.critic_learning_rate is None or self.critic_learning_rate > 0,
-                      "must be None or positive")
-        self._require("lr_schedule", self.lr_schedule in ("constant", "linear", "adaptive"),
-                      "must be 'constant', 'linear' or 'adaptive'")
+        self._require(
+            "critic_learning_rate",
+            self.critic_learning_rate is None or self.critic_learning_rate > 0,
+            "must be None or positive",
+        )
+        self._require(
+            "lr_schedule",
+            self.lr_schedule in ("constant", "linear", "adaptive"),
+            "must be 'constant', 'linear' or 'adaptive'",
+        )
         self._probability("gamma", "gae_lambda")
         self._require("value_coef", self.value_coef >= 0, "must be >= 0")
         self._require("entropy_coef", self.entropy_coef >= 0, "must be >= 0")
-        self._require("num_minibatches", self.n_steps * self.num_envs >= self.num_minibatches,
-                      f"must not exceed n_steps * num_envs = {self.n_steps * self.num_envs}")
+        self._require(
+            "num_minibatches",
+            self.n_steps * self.num_envs >= self.num_minibatches,
+            f"must not exceed n_steps * num_envs = {self.n_steps * self.num_envs}",
+        )
         lo, hi = self.adaptive_lr_bounds
         self._require("adaptive_lr_bounds", 0 < lo <= hi, "must be (low, high) with 0 < low <= high")
         self._require("actor_hidden", all(h > 0 for h in self.actor_hidden), "sizes must be positive")
@@ -95,9 +112,18 @@ class PPOConfig(AgentConfig):
         """The humanoid source's settings ([sources: humanoid]): "learning rate 1e-5
         (adaptive)", entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
         [512, 256, 128], critic [768, 256, 128]. The source gives no activation; ELU is our choice."""
-        base = dict(learning_rate=1e-5, lr_schedule="adaptive", entropy_coef=0.001, gamma=0.994, gae_lambda=0.9,
-                    num_epochs=2, num_minibatches=4, actor_hidden=(512, 256, 128), critic_hidden=(768, 256, 128),
-                    activation="elu")
+        base = dict(
+            learning_rate=1e-5,
+            lr_schedule="adaptive",
+            entropy_coef=0.001,
+            gamma=0.994,
+            gae_lambda=0.9,
+            num_epochs=2,
+            num_minibatches=4,
+            actor_hidden=(512, 256, 128),
+            critic_hidden=(768, 256, 128),
+            activation="elu",
+        )
         return cls(**{**base, **overrides})
 
     @classmethod
@@ -132,14 +158,19 @@ class PPO(Agent):
         c = self.config
         self.networks["actor"] = self.make_actor(c, self.observation_space, self.action_space)
         self.critic = self.networks["critic"] = ValueNetwork(self.obs_dim, c.critic_hidden, c.activation)
-        self.optimizers["main"] = adam([
-            {"params": self.actor.parameters(), "lr": c.learning_rate},
-            {"params": self.critic.parameters(), "lr": c.critic_learning_rate or c.learning_rate}],
-            c.learning_rate, eps=1e-5)
+        self.optimizers["main"] = adam(
+            [
+                {"params": self.actor.parameters(), "lr": c.learning_rate},
+                {"params": self.critic.parameters(), "lr": c.critic_learning_rate or c.learning_rate},
+            ],
+            c.learning_rate,
+            eps=1e-5,
+        )
         self.base_lrs = [g["lr"] for g in self.optimizers["main"].param_groups]
         self.lr_scale = 1.0  # the adaptive schedule's multiplier, kept in checkpoints
-        self.buffer = RolloutBuffer(c.n_steps, c.num_envs, self.observation_space.shape,
-                                    self.action_shape, self.action_dtype)
+        self.buffer = RolloutBuffer(
+            c.n_steps, c.num_envs, self.observation_space.shape, self.action_shape, self.action_dtype
+        )
         self.sil = None if c.sil is None else SelfImitation(c.sil, self)
 
     def set_learning_rate(self) -> None:
@@ -184,8 +215,9 @@ class PPO(Agent):
             old_log_prob, _ = self.actor.log_prob_entropy(obs, actions)
             values = value_of(buf.obs)  # (n_steps, num_envs)
             next_values = buf.next_values(values, value_of(self.normalize(self.raw_obs)), value_of)
-        advantages, returns = compute_gae(buf.rewards, values, next_values, buf.terminated, buf.ends,
-                                          c.gamma, c.gae_lambda)
+        advantages, returns = compute_gae(
+            buf.rewards, values, next_values, buf.terminated, buf.ends, c.gamma, c.gae_lambda
+        )
         advantages, returns = buf.flat(advantages, returns)
 
         # 3. Epochs x minibatches of clipped-surrogate updates.

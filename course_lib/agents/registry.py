@@ -7,6 +7,7 @@ under ``course_lib/agents/`` plus one line in :data:`ALGORITHMS`.
 
 Entries are ``"module:Class"`` strings, so reading the registry imports no agent.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,11 +32,18 @@ class Algorithm:
 
 
 ALGORITHMS: dict[str, Algorithm] = {
-    "dqn": Algorithm("course_lib.agents.dqn:DQN", "course_lib.agents.dqn:DQNConfig", "DQN",
-                     "deep Q-network (discrete actions)"),
-    "ppo": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "PPO", "proximal policy optimisation"),
-    "ppo_sil": Algorithm("course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "PPO+SIL",
-                         "PPO with self-imitation, PPOConfig(sil=SILConfig())"),
+    "dqn": Algorithm(
+        "course_lib.agents.dqn:DQN", "course_lib.agents.dqn:DQNConfig", "DQN", "deep Q-network (discrete actions)"
+    ),
+    "ppo": Algorithm(
+        "course_lib.agents.ppo:PPO", "course_lib.agents.ppo:PPOConfig", "PPO", "proximal policy optimisation"
+    ),
+    "ppo_sil": Algorithm(
+        "course_lib.agents.ppo:PPO",
+        "course_lib.agents.ppo:PPOConfig",
+        "PPO+SIL",
+        "PPO with self-imitation, PPOConfig(sil=SILConfig())",
+    ),
     "sac": Algorithm("course_lib.agents.sac:SAC", "course_lib.agents.sac:SACConfig", "SAC", "soft actor-critic"),
     "td3": Algorithm("course_lib.agents.td3:TD3", "course_lib.agents.td3:TD3Config", "TD3", "twin delayed DDPG"),
 }
@@ -43,8 +51,12 @@ ALGORITHMS: dict[str, Algorithm] = {
 # Taught in a chapter but not a row of the robot x algorithm matrix (so not in ALGORITHMS, whose names the
 # experiments and the CLI offer); load_policy still rebuilds their checkpoints.
 TEACHING_ALGORITHMS: dict[str, Algorithm] = {
-    "reinforce": Algorithm("course_lib.agents.reinforce:REINFORCE", "course_lib.agents.reinforce:REINFORCEConfig",
-                           "REINFORCE", "REINFORCE with a learned value baseline (chapter 05)"),
+    "reinforce": Algorithm(
+        "course_lib.agents.reinforce:REINFORCE",
+        "course_lib.agents.reinforce:REINFORCEConfig",
+        "REINFORCE",
+        "REINFORCE with a learned value baseline (chapter 05)",
+    ),
 }
 
 

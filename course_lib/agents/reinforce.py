@@ -16,6 +16,7 @@ several epochs and keeps each step small with its clipped objective.
 Use it as ``REINFORCE(env, REINFORCEConfig(...))`` with one env (``num_envs = 1``): it waits for
 whole episodes.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -66,7 +67,9 @@ def reward_to_go(rewards: Any, gamma: float, last_value: float = 0.0) -> np.ndar
     return returns
 
 
-def reinforce_loss(log_probs: torch.Tensor, returns: torch.Tensor, baselines: torch.Tensor | None = None) -> torch.Tensor:
+def reinforce_loss(
+    log_probs: torch.Tensor, returns: torch.Tensor, baselines: torch.Tensor | None = None
+) -> torch.Tensor:
     """-mean_t[log pi(a_t|s_t) * (G_t - b(s_t))]. Its gradient is minus the policy-gradient estimate.
     The baseline is detached: it weighs the log-probabilities and is not trained through this loss."""
     weights = returns if baselines is None else returns - baselines.detach()
@@ -114,8 +117,9 @@ class REINFORCE(Agent):
         batch = [self.run_episode() for _ in range(c.episodes_per_update)]
         obs = torch.as_tensor(np.concatenate([b[0] for b in batch]))
         actions = torch.as_tensor(np.concatenate([b[1] for b in batch]))
-        returns = torch.as_tensor(np.concatenate([reward_to_go(b[2], c.gamma, b[3]) for b in batch]),
-                                  dtype=torch.float32)
+        returns = torch.as_tensor(
+            np.concatenate([reward_to_go(b[2], c.gamma, b[3]) for b in batch]), dtype=torch.float32
+        )
 
         # 3. The policy step: log pi weighted by G_t - V(s_t).
         log_prob, _ = self.actor.log_prob_entropy(obs, actions)

@@ -13,6 +13,7 @@ Pseudocode (chapter 07)::
 
 Continuous (Box) actions only, squashed into the bounds by tanh.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -52,8 +53,10 @@ class SAC(OffPolicyAgent):
     Config = SACConfig
     algo = "SAC"
     action_spaces = (gym.spaces.Box,)
-    wrong_action_space = ("SAC needs continuous actions: use the env's continuous variant "
-                          "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions.")
+    wrong_action_space = (
+        "SAC needs continuous actions: use the env's continuous variant "
+        "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions."
+    )
 
     @classmethod
     def make_actor(cls, c: SACConfig, observation_space: gym.Space, action_space: gym.Space) -> SquashedGaussianPolicy:

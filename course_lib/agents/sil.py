@@ -27,6 +27,7 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
 - ``SILConfig.oh2018()``: SIL as its paper's PPO code gives it: prioritised replay by (R - V)+,
   importance weights, a one-sided value loss of weight 0.01, the SIL loss x0.1.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -78,8 +79,16 @@ class SILConfig:
         MuJoCo): prioritised replay (alpha 0.6, beta 0.1), a one-sided value loss of weight 0.01, batch 512, a
         5e4-step memory, 10 updates per rollout, the SIL loss x0.1. Their advantage clip (1) is in units of
         their normalised reward; this course's SIL sees the env's reward, so the source's clip (10) stays."""
-        base = dict(priority_alpha=0.6, priority_beta=0.1, value_coef=0.01, positive_value_only=True, batch_size=512,
-                    capacity=50_000, updates_per_rollout=10, loss_weight=0.1)
+        base = dict(
+            priority_alpha=0.6,
+            priority_beta=0.1,
+            value_coef=0.01,
+            positive_value_only=True,
+            batch_size=512,
+            capacity=50_000,
+            updates_per_rollout=10,
+            loss_weight=0.1,
+        )
         return cls(**{**base, **overrides})
 
     def __post_init__(self):
@@ -88,10 +97,11 @@ class SILConfig:
     def validate(self) -> None:
         check_field_types(self)
         if self.batch_size > self.capacity:
-            raise ValueError(f"SILConfig.batch_size = {self.batch_size!r} is invalid: it must not exceed capacity = "
-                             f"{self.capacity} (a batch is drawn from the SIL buffer)")
-        for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip",
-                     "max_grad_norm"):
+            raise ValueError(
+                f"SILConfig.batch_size = {self.batch_size!r} is invalid: it must not exceed capacity = "
+                f"{self.capacity} (a batch is drawn from the SIL buffer)"
+            )
+        for name in ("capacity", "updates_per_rollout", "batch_size", "advantage_clip", "return_clip", "max_grad_norm"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"SILConfig.{name} = {getattr(self, name)!r} is invalid: it must be positive")
         if not 0.0 <= self.gamma <= 1.0:
@@ -99,15 +109,23 @@ class SILConfig:
         if not 0 <= self.min_size <= self.capacity:
             raise ValueError(f"SILConfig.min_size = {self.min_size!r} is invalid: it must lie in [0, capacity]")
         if self.weight_schedule not in ("constant", "linear"):
-            raise ValueError(f"SILConfig.weight_schedule = {self.weight_schedule!r} is invalid: use 'constant' or "
-                             "'linear'")
+            raise ValueError(
+                f"SILConfig.weight_schedule = {self.weight_schedule!r} is invalid: use 'constant' or 'linear'"
+            )
         for name in ("value_coef", "priority_alpha", "priority_beta", "loss_weight"):
             if getattr(self, name) < 0:
                 raise ValueError(f"SILConfig.{name} = {getattr(self, name)!r} is invalid: it must be >= 0")
 
 
-def sil_losses(log_prob: torch.Tensor, values: torch.Tensor, returns: torch.Tensor, advantage_clip: float,
-               return_clip: float, positive_value_only: bool = False, weights: torch.Tensor | None = None) -> tuple:
+def sil_losses(
+    log_prob: torch.Tensor,
+    values: torch.Tensor,
+    returns: torch.Tensor,
+    advantage_clip: float,
+    return_clip: float,
+    positive_value_only: bool = False,
+    weights: torch.Tensor | None = None,
+) -> tuple:
     """The two SIL losses of a batch. Only positive advantages count: an action that did
     worse than expected (R < V) gets zero weight. The weight is a constant (no gradient
     flows through V into the policy loss). ``positive_value_only``: the value loss too counts
@@ -130,16 +148,25 @@ class SelfImitation:
     def __init__(self, config: SILConfig, agent):
         self.config, self.agent = config, agent
         if not config.imitate_std and not hasattr(agent.actor, "log_std"):
-            raise ValueError("SILConfig.imitate_std=False needs a Gaussian policy (a continuous action space); "
-                             f"this agent's policy is a {type(agent.actor).__name__}")
-        self.buffer = SILBuffer(config.capacity, config.gamma, agent.observation_space.shape,
-                                agent.action_shape, agent.action_dtype)
+            raise ValueError(
+                "SILConfig.imitate_std=False needs a Gaussian policy (a continuous action space); "
+                f"this agent's policy is a {type(agent.actor).__name__}"
+            )
+        self.buffer = SILBuffer(
+            config.capacity, config.gamma, agent.observation_space.shape, agent.action_shape, agent.action_dtype
+        )
 
-    def add_rollout(self, raw_obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, ends: np.ndarray, successes: list | None = None) -> None:
+    def add_rollout(
+        self,
+        raw_obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        ends: np.ndarray,
+        successes: list | None = None,
+    ) -> None:
         """One rollout, with the *raw* observations (they are normalised when sampled);
         ``successes[t, i]``: the episode that ended at (t, i) reached its goal."""
-        self.buffer.add_rollout(raw_obs, actions, rewards, ends,
-                                successes if self.config.successful_only else None)
+        self.buffer.add_rollout(raw_obs, actions, rewards, ends, successes if self.config.successful_only else None)
 
     def update(self) -> None:
         c, agent = self.config, self.agent
@@ -153,16 +180,21 @@ class SelfImitation:
         optimizer = agent.optimizers["main"]
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):
-            obs, actions, returns, weights, idx = self.buffer.sample(c.batch_size, agent.rng, c.priority_alpha,
-                                                                     c.priority_beta)
+            obs, actions, returns, weights, idx = self.buffer.sample(
+                c.batch_size, agent.rng, c.priority_alpha, c.priority_beta
+            )
             # The memory holds raw observations, normalised here with today's statistics: a step stored
             # 100k steps ago, normalised then, would reach the networks on a scale they no longer use.
             obs = torch.as_tensor(agent.normalize(obs.numpy()), dtype=torch.float32)
-            log_prob, _ = (agent.actor.log_prob_entropy(obs, actions) if c.imitate_std
-                           else agent.actor.log_prob_entropy(obs, actions, detach_std=True))
+            log_prob, _ = (
+                agent.actor.log_prob_entropy(obs, actions)
+                if c.imitate_std
+                else agent.actor.log_prob_entropy(obs, actions, detach_std=True)
+            )
             values = agent.critic(obs)
-            policy_loss, value_loss = sil_losses(log_prob, values, returns, c.advantage_clip, c.return_clip,
-                                                 c.positive_value_only, weights)
+            policy_loss, value_loss = sil_losses(
+                log_prob, values, returns, c.advantage_clip, c.return_clip, c.positive_value_only, weights
+            )
             if c.priority_alpha > 0:  # a step's priority: its clipped advantage, as the policy loss weighs it
                 self.buffer.update_priorities(idx, (returns - values).detach().clamp(0.0, c.advantage_clip).numpy())
             optimizer.zero_grad(set_to_none=True)

@@ -13,6 +13,7 @@ Pseudocode (chapter 08)::
 
 Continuous (Box) actions only, squashed into the bounds by tanh.
 """
+
 from __future__ import annotations
 
 import copy
@@ -49,7 +50,13 @@ class TD3Config(OffPolicyConfig):
         self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
 
 
-def smoothed_target_action(actor_target: Any, next_obs: np.ndarray, noise_std: float, noise_clip: float, generator: torch.Generator | None = None) -> Any:
+def smoothed_target_action(
+    actor_target: Any,
+    next_obs: np.ndarray,
+    noise_std: float,
+    noise_clip: float,
+    generator: torch.Generator | None = None,
+) -> Any:
     """Target policy smoothing: the target action plus clipped Gaussian noise, kept in [-1, 1],
     so the critic's target is an average over nearby actions, not a sharp peak."""
     action = actor_target(next_obs)
@@ -61,13 +68,16 @@ class TD3(OffPolicyAgent):
     Config = TD3Config
     algo = "TD3"
     action_spaces = (gym.spaces.Box,)
-    wrong_action_space = ("TD3 needs continuous actions: use the env's continuous variant "
-                          "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions.")
+    wrong_action_space = (
+        "TD3 needs continuous actions: use the env's continuous variant "
+        "(e.g. course_lib/UnderwaterContinuous-v0), or DQN or PPO for discrete actions."
+    )
 
     @classmethod
     def make_actor(cls, c: TD3Config, observation_space: gym.Space, action_space: gym.Space) -> DeterministicActor:
-        return DeterministicActor(observation_space.shape[0], action_space.shape[0], c.hidden, c.activation,
-                                  noise_std=c.exploration_noise)
+        return DeterministicActor(
+            observation_space.shape[0], action_space.shape[0], c.hidden, c.activation, noise_std=c.exploration_noise
+        )
 
     def build(self) -> None:
         c = self.config
@@ -86,8 +96,9 @@ class TD3(OffPolicyAgent):
 
         # Twin critics towards the smoothed, pessimistic target.
         with torch.no_grad():
-            next_actions = smoothed_target_action(self.actor_target, next_obs, c.target_noise,
-                                                  c.target_noise_clip, self.generator)
+            next_actions = smoothed_target_action(
+                self.actor_target, next_obs, c.target_noise, c.target_noise_clip, self.generator
+            )
             target = rewards + c.gamma * (1.0 - terminated) * torch.min(*self.critic_target(next_obs, next_actions))
         q1, q2 = self.critic(obs, actions)
         critic_loss = (q1 - target).pow(2).mean() + (q2 - target).pow(2).mean()

@@ -7,6 +7,7 @@
 - :mod:`course_lib.analysis.reward_lessons`: the Stewart source's reward-engineering table,
   one measured run of fixed policies per row (chapter 07).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -37,8 +38,13 @@ def training_phases(steps: Any, returns: Any, window: int = 20) -> dict:
     return {"exploration_end_step": start, "rapid_learning_end_step": end, "final_step": int(steps[-1])}
 
 
-def measure_walking(act: Callable[[np.ndarray], np.ndarray], env: gym.Env, episodes: int = 3, seed: int = 1000,
-                    command: float = WALK_SPEED) -> dict:
+def measure_walking(
+    act: Callable[[np.ndarray], np.ndarray],
+    env: gym.Env,
+    episodes: int = 3,
+    seed: int = 1000,
+    command: float = WALK_SPEED,
+) -> dict:
     """Play ``episodes`` walking episodes at ``command`` m/s and measure how far and how long
     the robot went: per episode the seconds it stayed up, the forward distance of the torso
     (m) and its mean speed over the full 10 s (distance / episode length, so a fall early
@@ -53,10 +59,19 @@ def measure_walking(act: Callable[[np.ndarray], np.ndarray], env: gym.Env, episo
         while not (terminated or truncated):
             obs, _, terminated, truncated, info = env.step(act(obs))
         distance = float(base.data.qpos[0]) - x0
-        rows.append(dict(seconds=info["time"], distance_m=distance,
-                         mean_speed=distance / base.config.episode_seconds,
-                         walked=bool(truncated and not terminated and distance / base.config.episode_seconds >= command)))
-    return dict(command=command, episodes=rows, seed=seed,
-                mean_seconds=sum(r["seconds"] for r in rows) / episodes,
-                mean_speed=sum(r["mean_speed"] for r in rows) / episodes,
-                walked=sum(r["walked"] for r in rows) / episodes)
+        rows.append(
+            dict(
+                seconds=info["time"],
+                distance_m=distance,
+                mean_speed=distance / base.config.episode_seconds,
+                walked=bool(truncated and not terminated and distance / base.config.episode_seconds >= command),
+            )
+        )
+    return dict(
+        command=command,
+        episodes=rows,
+        seed=seed,
+        mean_seconds=sum(r["seconds"] for r in rows) / episodes,
+        mean_speed=sum(r["mean_speed"] for r in rows) / episodes,
+        walked=sum(r["walked"] for r in rows) / episodes,
+    )

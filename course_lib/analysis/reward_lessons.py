@@ -12,6 +12,7 @@ IK+PD, IK+PD with a chattering dither, ...) under two rewards, the problem and i
 returns the numbers that show the symptom. Nothing is trained, so each row takes a second
 or two; ``steps`` sets the episode length (chapter 07 sizes it with ``course_lib.budget``).
 """
+
 from __future__ import annotations
 
 import math
@@ -53,9 +54,15 @@ def rollout(env: gym.Env, act: Any, seed: int = 0, trajectory: str = "circle") -
         prev, n = a, n + 1
         if terminated or truncated:
             break
-    return {"return": float(ret), "steps": n, "fell": bool(terminated), "rewarded_steps": int(rewarded),
-            "rms_position_mm": 1000 * math.sqrt(sq_pos / n), "rms_orientation_mrad": 1000 * math.sqrt(sq_ori / n),
-            "mean_action_change": rate / max(n - 1, 1)}
+    return {
+        "return": float(ret),
+        "steps": n,
+        "fell": bool(terminated),
+        "rewarded_steps": int(rewarded),
+        "rms_position_mm": 1000 * math.sqrt(sq_pos / n),
+        "rms_orientation_mrad": 1000 * math.sqrt(sq_ori / n),
+        "mean_action_change": rate / max(n - 1, 1),
+    }
 
 
 def random_policy(env: gym.Env, seed: int = 0) -> Any:
@@ -69,10 +76,13 @@ def sparse_reward(steps: int = 1000, seeds: tuple = (0, 1, 2)) -> dict:
     env = make_env(steps, **sparse)
     explore = [rollout(env, random_policy(env, s), seed=s) for s in seeds]
     expert = rollout(env, IKPDController(env).act, seed=seeds[0])
-    return {"random_steps": sum(r["steps"] for r in explore), "random_rewarded_steps": sum(r["rewarded_steps"]
-                                                                                          for r in explore),
-            "ik_pd_steps": expert["steps"], "ik_pd_rewarded_steps": expert["rewarded_steps"],
-            "note": "dense reward: every step's value differs with the error, so every step carries a signal"}
+    return {
+        "random_steps": sum(r["steps"] for r in explore),
+        "random_rewarded_steps": sum(r["rewarded_steps"] for r in explore),
+        "ik_pd_steps": expert["steps"],
+        "ik_pd_rewarded_steps": expert["rewarded_steps"],
+        "note": "dense reward: every step's value differs with the error, so every step carries a signal",
+    }
 
 
 class Chattering:
@@ -94,15 +104,21 @@ class Chattering:
 def action_penalty(steps: int = 1000, seed: int = 0) -> dict:
     """Smooth IK+PD vs the chattering one, under no action penalty, lam |a|^2 and lam |delta a|^2."""
     out = {}
-    for name, kwargs, rate in (("no action penalty", dict(lam=0.0), 0.0), ("lam ‖a‖² (lam = 0.1)", {}, 0.0),
-                               ("lam ‖Δa‖² (lam = 0.1)", dict(lam=0.0), 0.1)):
+    for name, kwargs, rate in (
+        ("no action penalty", dict(lam=0.0), 0.0),
+        ("lam ‖a‖² (lam = 0.1)", {}, 0.0),
+        ("lam ‖Δa‖² (lam = 0.1)", dict(lam=0.0), 0.1),
+    ):
         env = make_env(steps, **kwargs)
         if rate:
             env = ActionRatePenalty(env, weight=rate)
         smooth_run = rollout(env, IKPDController(env).act, seed=seed)
         chatter_run = rollout(env, Chattering(env).act, seed=seed)
-        out[name] = {"smooth": smooth_run, "chattering": chatter_run,
-                     "return_gap": smooth_run["return"] - chatter_run["return"]}
+        out[name] = {
+            "smooth": smooth_run,
+            "chattering": chatter_run,
+            "return_gap": smooth_run["return"] - chatter_run["return"],
+        }
     return out
 
 
@@ -116,19 +132,26 @@ def reward_hacking(steps: int = 1000, seed: int = 0) -> dict:
     ending the episode (the -100 termination) pay better than tracking badly: the loophole.
     The fix, a bounded positive term (the course's reward), makes staying up always pay."""
     out = {}
-    for name, wrap, kwargs in (("alpha = 1e4, unbounded penalty", None, dict(alpha=1e4, bonus=0.0)),
-                               ("course reward (source + bounded precision term)", PrecisionReward, {})):
+    for name, wrap, kwargs in (
+        ("alpha = 1e4, unbounded penalty", None, dict(alpha=1e4, bonus=0.0)),
+        ("course reward (source + bounded precision term)", PrecisionReward, {}),
+    ):
         env = make_env(steps, **kwargs)
         if wrap is not None:
             env = wrap(env)
         hold = IKPDController(env)
+
         # "hold still": IK+PD towards home, i.e. stay up but do not follow the circle
         def hold_home(obs, c=hold):
             x = np.array(obs, copy=True)
             x[18:24] = 0.0  # IK+PD reads the target pose: make it home
             return c.act(x)
-        out[name] = {"drop": rollout(env, drop, seed=seed), "hold still": rollout(env, hold_home, seed=seed),
-                     "track (IK+PD)": rollout(env, IKPDController(env).act, seed=seed)}
+
+        out[name] = {
+            "drop": rollout(env, drop, seed=seed),
+            "hold still": rollout(env, hold_home, seed=seed),
+            "track (IK+PD)": rollout(env, IKPDController(env).act, seed=seed),
+        }
     return out
 
 
@@ -152,11 +175,16 @@ def scale_mismatch(steps: int = 1000, seed: int = 0) -> dict:
     controller that ignores it loses almost nothing; weights balanced by typical sizes (1 cm,
     0.02 rad, the env's observation scales) make it count. A sinusoid target with rotation."""
     out = {}
-    for name, w in (("alpha = 10 per mm^2, beta = 1 per rad^2", dict(alpha=1e7, beta=1.0)),
-                    ("balanced: alpha = 1 per cm^2, beta = 1 per (0.02 rad)^2", dict(alpha=1e4, beta=2.5e3))):
+    for name, w in (
+        ("alpha = 10 per mm^2, beta = 1 per rad^2", dict(alpha=1e7, beta=1.0)),
+        ("balanced: alpha = 1 per cm^2, beta = 1 per (0.02 rad)^2", dict(alpha=1e4, beta=2.5e3)),
+    ):
         env = make_env(steps, bonus=0.0, **w)
         full = rollout(env, IKPDController(env).act, seed=seed, trajectory="sinusoid")
         level = rollout(env, IgnoreOrientation(env).act, seed=seed, trajectory="sinusoid")
-        out[name] = {"full IK+PD": full, "ignores orientation": level,
-                     "return_loss_percent": 100 * (full["return"] - level["return"]) / abs(full["return"])}
+        out[name] = {
+            "full IK+PD": full,
+            "ignores orientation": level,
+            "return_loss_percent": 100 * (full["return"] - level["return"]) / abs(full["return"]),
+        }
     return out

@@ -42,6 +42,7 @@ With ``state_source="observation"`` the controller instead works in the robot's 
 frame from the observation's distance and bearing to the goal (GPS + IMU, no drift) and
 needs no ``info``: the same field, another state estimate.
 """
+
 from __future__ import annotations
 
 import math
@@ -78,8 +79,22 @@ class APFConfig:
     state_source: str = "odometry"  # "odometry" (source) or "observation" (distance and bearing from obs)
 
     def validate(self) -> None:
-        for name in ("zeta", "eta", "q_star", "d_max", "k_v", "k_w", "v_max", "omega_max", "wheel_radius",
-                     "axle_length", "timestep", "sensor_denominator", "q_floor", "obs_raw_scale"):
+        for name in (
+            "zeta",
+            "eta",
+            "q_star",
+            "d_max",
+            "k_v",
+            "k_w",
+            "v_max",
+            "omega_max",
+            "wheel_radius",
+            "axle_length",
+            "timestep",
+            "sensor_denominator",
+            "q_floor",
+            "obs_raw_scale",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"APFConfig.{name} must be a positive number, got {value}")
@@ -111,9 +126,11 @@ class APFController:
     # -- 1. odometry ------------------------------------------------------------------------
     def _update_odometry(self, info) -> None:
         if info is None or "encoders" not in info:
-            raise ValueError("APFController with state_source='odometry' needs info['encoders']: call "
-                             "act(obs, info=info) with the env's info (course_lib.evaluate does), "
-                             "or use state_source='observation'")
+            raise ValueError(
+                "APFController with state_source='odometry' needs info['encoders']: call "
+                "act(obs, info=info) with the env's info (course_lib.evaluate does), "
+                "or use state_source='observation'"
+            )
         cfg = self.config
         enc = np.asarray(info["encoders"], dtype=float)
         if self._prev_enc is None:  # first step: start from the known pose, store the readings

@@ -21,6 +21,7 @@ steady lag of about ``damping * speed / Kp``, under a millimetre on the default 
 the dynamics while the platform accelerates, and the compliance of the joints. That
 is where its tracking error comes from, and what a learned policy may compensate for.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

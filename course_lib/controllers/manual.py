@@ -18,6 +18,7 @@ Keys name the direction you want to go, not the thruster: left (``ArrowLeft`` or
 thruster. A button press or a typed key fires its thruster for ``pulse_steps`` steps,
 since neither can tell how long a key is held.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -28,17 +29,22 @@ import numpy as np
 # direction -> discrete action of course_lib/Underwater-v0 (1 right-side, 2 bottom, 3 left-side thruster)
 DIRECTIONS = {"left": 1, "up": 2, "right": 3}
 DEFAULT_KEYMAP = {
-    "ArrowLeft": "left", "a": "left", "A": "left",
-    "ArrowUp": "up", "w": "up", "W": "up",
-    "ArrowRight": "right", "d": "right", "D": "right",
+    "ArrowLeft": "left",
+    "a": "left",
+    "A": "left",
+    "ArrowUp": "up",
+    "w": "up",
+    "W": "up",
+    "ArrowRight": "right",
+    "d": "right",
+    "D": "right",
 }
 
 
 class ManualController:
     """A policy whose actions come from key events (or button presses) instead of a network."""
 
-    def __init__(self, env=None, continuous: bool | None = None, keymap: dict | None = None,
-                 pulse_steps: int = 5):
+    def __init__(self, env=None, continuous: bool | None = None, keymap: dict | None = None, pulse_steps: int = 5):
         if continuous is None:
             continuous = env is not None and getattr(env.unwrapped.action_space, "shape", ()) == (3,)
         if pulse_steps < 1:
@@ -76,8 +82,10 @@ class ManualController:
         """Fire the thruster of a key (or direction) for the next ``steps`` steps (a button press)."""
         direction = self.keymap.get(key_or_direction, key_or_direction)
         if direction not in DIRECTIONS:
-            raise ValueError(f"unknown key or direction {key_or_direction!r}; use one of {sorted(self.keymap)} "
-                             f"or {sorted(DIRECTIONS)}")
+            raise ValueError(
+                f"unknown key or direction {key_or_direction!r}; use one of {sorted(self.keymap)} "
+                f"or {sorted(DIRECTIONS)}"
+            )
         self.pulses[direction] = self.pulse_steps if steps is None else int(steps)
 
     def reset(self) -> None:
@@ -138,8 +146,9 @@ class ManualPanel:
         self.play = widgets.Play(interval=int(1000 / fps), max=10**6, show_repeat=False)
         self.play.observe(lambda _change: self.tick(), names="value")
         self._attach_keyboard(widgets)
-        self.widget = widgets.VBox([self.image, widgets.HBox([self.play, step, again]),
-                                    widgets.HBox([*buttons, self.keybox]), self.status])
+        self.widget = widgets.VBox(
+            [self.image, widgets.HBox([self.play, step, again]), widgets.HBox([*buttons, self.keybox]), self.status]
+        )
         self.new_episode()
         if show:
             display(self.widget)
@@ -151,8 +160,7 @@ class ManualPanel:
         except ImportError:
             self.key_events = None
             return
-        self.key_events = Event(source=self.image, watched_events=["keydown", "keyup"],
-                                prevent_default_action=True)
+        self.key_events = Event(source=self.image, watched_events=["keydown", "keyup"], prevent_default_action=True)
         self.key_events.on_dom_event(self.controller.handle_event)
 
     def _typed(self, change):
@@ -189,10 +197,17 @@ class ManualPanel:
         i = self.info
         verdict = ""
         if self.done:
-            verdict = ("<b>landed on the flag!</b>" if i["success"] else "<b>crashed</b>" if i["crashed"]
-                       else "<b>episode over</b>")
-        self.status.value = (f"return {self.total:.1f} &nbsp; waypoints {i['waypoints_passed']} &nbsp; "
-                             f"speed {i['landing_speed']:.2f} m/s &nbsp; distance {i['distance']:.1f} m &nbsp; {verdict}")
+            verdict = (
+                "<b>landed on the flag!</b>"
+                if i["success"]
+                else "<b>crashed</b>"
+                if i["crashed"]
+                else "<b>episode over</b>"
+            )
+        self.status.value = (
+            f"return {self.total:.1f} &nbsp; waypoints {i['waypoints_passed']} &nbsp; "
+            f"speed {i['landing_speed']:.2f} m/s &nbsp; distance {i['distance']:.1f} m &nbsp; {verdict}"
+        )
 
 
 class ScoredPanel(ManualPanel):
@@ -209,17 +224,26 @@ class ScoredPanel(ManualPanel):
         was_done = self.done
         super().tick()
         if self.done and not was_done:  # an episode just ended: count it
-            self.scores.append({"success": bool(self.info["success"]), "return": float(self.total),
-                                "crashed": bool(self.info["crashed"])})
+            self.scores.append(
+                {
+                    "success": bool(self.info["success"]),
+                    "return": float(self.total),
+                    "crashed": bool(self.info["crashed"]),
+                }
+            )
             s = self.summary()
-            self.status.value += (f"<br>your score: {s['episodes']} episodes, success "
-                                  f"{s['success_rate']:.0%}, mean return {s['mean_return']:.1f}")
+            self.status.value += (
+                f"<br>your score: {s['episodes']} episodes, success "
+                f"{s['success_rate']:.0%}, mean return {s['mean_return']:.1f}"
+            )
 
     def summary(self) -> dict:
         n = len(self.scores)
-        return {"episodes": n,
-                "success_rate": sum(s["success"] for s in self.scores) / n if n else float("nan"),
-                "mean_return": sum(s["return"] for s in self.scores) / n if n else float("nan")}
+        return {
+            "episodes": n,
+            "success_rate": sum(s["success"] for s in self.scores) / n if n else float("nan"),
+            "mean_return": sum(s["return"] for s in self.scores) / n if n else float("nan"),
+        }
 
 
 def manual_scoreboard(env: gym.Env, seed: int = 2000, show: bool = True) -> ScoredPanel:

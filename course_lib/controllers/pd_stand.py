@@ -20,6 +20,7 @@ Usage::
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(controller.act(obs))
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """The floor every controller must beat: uniform random actions, with ``act(obs)`` like the rest."""
+
 from __future__ import annotations
 
 from typing import Any

@@ -16,6 +16,7 @@ works for both action spaces:
 The current is never observed; the controller feels it only as a velocity error, which
 is why it is decent but not perfect (``benchmarks/underwater_baselines.py`` measures it).
 """
+
 from __future__ import annotations
 
 import math
@@ -53,8 +54,13 @@ class UnderwaterScriptedController:
     from the env; without an env it assumes the default ``UnderwaterConfig`` and discrete actions.
     """
 
-    def __init__(self, env=None, config: ScriptedConfig | None = None, continuous: bool | None = None,
-                 env_config: UnderwaterConfig | None = None):
+    def __init__(
+        self,
+        env=None,
+        config: ScriptedConfig | None = None,
+        continuous: bool | None = None,
+        env_config: UnderwaterConfig | None = None,
+    ):
         if env is not None:
             base = env.unwrapped
             env_config = env_config or base.config

@@ -26,6 +26,7 @@ Nothing here imports the agents, the controllers or the experiments.
 name is also the name of its module of experiment rows, ``course_lib/experiments/<robot>.py``;
 a new robot is its env module, that experiments module and one line in ``_ENVS`` below.
 """
+
 from __future__ import annotations
 
 from gymnasium.envs.registration import WrapperSpec, register, registry
@@ -46,8 +47,9 @@ _ENVS = {
 
 for _id, (_entry, _max_steps, _robot) in _ENVS.items():
     if _id not in registry:
-        register(id=_id, entry_point=_entry, max_episode_steps=_max_steps, order_enforce=False,
-                 additional_wrappers=(_GUARD,))
+        register(
+            id=_id, entry_point=_entry, max_episode_steps=_max_steps, order_enforce=False, additional_wrappers=(_GUARD,)
+        )
 
 ENV_IDS = tuple(_ENVS)
 # robot -> its env ids, in the order above (the GridWorld is an MDP of chapter 1, not a robot)

@@ -3,6 +3,7 @@
 Kept apart from the physics so that ``underwater.py`` reads as the MDP alone. Pillow
 comes with matplotlib; a frame takes about a millisecond.
 """
+
 from __future__ import annotations
 
 import math
@@ -49,8 +50,7 @@ def draw_scene(env: gym.Env) -> np.ndarray:
         draw.ellipse([px(wx - r, wy + r), px(wx + r, wy - r)], outline=(230, 230, 160))
         d = 0.35
         colour = (150, 150, 150) if passed else (255, 215, 0)
-        draw.polygon([px(wx, wy + d), px(wx + d, wy), px(wx, wy - d), px(wx - d, wy)], fill=colour,
-                     outline=(90, 70, 0))
+        draw.polygon([px(wx, wy + d), px(wx + d, wy), px(wx, wy - d), px(wx - d, wy)], fill=colour, outline=(90, 70, 0))
 
     # The robot: its box, then a flame behind each thruster that is on (length ~ throttle).
     body = env.body
@@ -62,14 +62,15 @@ def draw_scene(env: gym.Env) -> np.ndarray:
         norm = math.hypot(*force) or 1.0
         ux, uy = force[0] / norm, force[1] / norm  # thrust direction; the jet leaves the other way
         length, half = 0.3 + 0.7 * throttle, 0.15
-        base = [body.local_to_world((point[0] - uy * half, point[1] + ux * half)),
-                body.local_to_world((point[0] + uy * half, point[1] - ux * half))]
+        base = [
+            body.local_to_world((point[0] - uy * half, point[1] + ux * half)),
+            body.local_to_world((point[0] + uy * half, point[1] - ux * half)),
+        ]
         tip = body.local_to_world((point[0] - ux * length, point[1] - uy * length))
         draw.polygon([px(*base[0]), px(*tip), px(*base[1])], fill=(255, 140, 0), outline=(255, 220, 80))
     draw.polygon([px(*p) for p in corners], fill=(250, 200, 40), outline=(30, 30, 30))
     window = body.local_to_world((0.0, hh * 0.2))
-    draw.ellipse([px(window[0] - 0.15, window[1] + 0.15), px(window[0] + 0.15, window[1] - 0.15)],
-                 fill=(40, 60, 90))
+    draw.ellipse([px(window[0] - 0.15, window[1] + 0.15), px(window[0] + 0.15, window[1] - 0.15)], fill=(40, 60, 90))
 
     # The current: a red arrow in the top-left corner; no arrow means still water (as in the source).
     cx, cy = env.current
@@ -80,8 +81,11 @@ def draw_scene(env: gym.Env) -> np.ndarray:
         ex, ey = ox + cx * scale, oy + cy * scale
         draw.line([px(ox, oy), px(ex, ey)], fill=(220, 30, 30), width=3)
         ux, uy = cx / strength, cy / strength
-        head = [(ex, ey), (ex - 0.3 * ux - 0.15 * uy, ey - 0.3 * uy + 0.15 * ux),
-                (ex - 0.3 * ux + 0.15 * uy, ey - 0.3 * uy - 0.15 * ux)]
+        head = [
+            (ex, ey),
+            (ex - 0.3 * ux - 0.15 * uy, ey - 0.3 * uy + 0.15 * ux),
+            (ex - 0.3 * ux + 0.15 * uy, ey - 0.3 * uy - 0.15 * ux),
+        ]
         draw.polygon([px(*p) for p in head], fill=(220, 30, 30))
         label = f"current {strength:.2f} m/s"
     else:

@@ -29,6 +29,7 @@ Subclasses write ``_reset(options)`` (after the seeding) and ``_step(action)`` (
 action) instead of ``reset`` and ``step``. The checks cost about a microsecond a step or less, no more than
 the checks each env had before (measured on the five robots).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -70,8 +71,11 @@ def make_config(config_class: type, config: Any = None, overrides: dict | None =
         known = [f.name for f in dataclasses.fields(config_class)]
         unknown = sorted(set(overrides) - set(known))
         if unknown:
-            hints = [f"{key!r} (did you mean {', '.join(map(repr, close))}?)" if close else repr(key)
-                     for key in unknown for close in [difflib.get_close_matches(key, known, n=2)]]
+            hints = [
+                f"{key!r} (did you mean {', '.join(map(repr, close))}?)" if close else repr(key)
+                for key in unknown
+                for close in [difflib.get_close_matches(key, known, n=2)]
+            ]
             raise ValueError(f"unknown {name} field(s) {', '.join(hints)}; the fields are {', '.join(known)}")
         config = config_class(**overrides)
     config.validate()
@@ -141,8 +145,9 @@ def _discrete_index(env_name: str, expected: str, lo: int, hi: int, action) -> i
     value = action
     if isinstance(value, np.ndarray):
         if value.size != 1:
-            raise ValueError(f"{env_name} action must be a single integer, {expected}; "
-                             f"got an array of shape {value.shape}")
+            raise ValueError(
+                f"{env_name} action must be a single integer, {expected}; got an array of shape {value.shape}"
+            )
         value = value.reshape(()).item()
     if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
         index = int(value)
@@ -235,8 +240,9 @@ class CourseEnv(gym.Env):
         unknown = sorted(set(options) - set(self.reset_options))
         if unknown:
             accepted = ", ".join(map(repr, self.reset_options)) or "none"
-            raise ValueError(f"{self.env_name}: unknown reset options {unknown}; the reset options it accepts: "
-                             f"{accepted}")
+            raise ValueError(
+                f"{self.env_name}: unknown reset options {unknown}; the reset options it accepts: {accepted}"
+            )
         return options
 
     def _reset(self, options: dict):
@@ -294,4 +300,3 @@ def _rearm_passive_checker(env: gym.Env) -> None:
         if isinstance(env, gym.wrappers.PassiveEnvChecker) and not env.checked_step and env._previous_data is None:
             env.checked_reset = False
         env = env.env
-

@@ -14,6 +14,7 @@ Unlike the robots, this environment exposes its model, so exact methods
 - ``env.R[s, a]``: expected immediate reward of action ``a`` in ``s``;
 - goal and trap cells are absorbing with zero reward, so their value is 0.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -179,14 +180,20 @@ class GridWorldEnv(CourseEnv):
         return "\n".join(lines)
 
     def _render_rgb(self, cell_px: int = 32) -> np.ndarray:
-        colours = {".": (235, 235, 235), "S": (200, 220, 255), "G": (90, 200, 90), "T": (220, 80, 80), "#": (60, 60, 60)}
+        colours = {
+            ".": (235, 235, 235),
+            "S": (200, 220, 255),
+            "G": (90, 200, 90),
+            "T": (220, 80, 80),
+            "#": (60, 60, 60),
+        }
         img = np.zeros((self.n_rows * cell_px, self.n_cols * cell_px, 3), dtype=np.uint8)
         for r in range(self.n_rows):
             for c in range(self.n_cols):
-                img[r * cell_px:(r + 1) * cell_px, c * cell_px:(c + 1) * cell_px] = colours[self.grid[r, c]]
+                img[r * cell_px : (r + 1) * cell_px, c * cell_px : (c + 1) * cell_px] = colours[self.grid[r, c]]
         r, c = self.cells[self.state]
         q = cell_px // 4
-        img[r * cell_px + q:(r + 1) * cell_px - q, c * cell_px + q:(c + 1) * cell_px - q] = (30, 60, 200)
+        img[r * cell_px + q : (r + 1) * cell_px - q, c * cell_px + q : (c + 1) * cell_px - q] = (30, 60, 200)
         img[:, ::cell_px] = 120
         img[::cell_px, :] = 120
         return img

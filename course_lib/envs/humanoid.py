@@ -57,6 +57,7 @@ Usage::
     obs, reward, terminated, truncated, info = env.step(controller.act(obs))
     env.unwrapped.set_curriculum_progress(0.5)             # walking: shift weight toward walking
 """
+
 from __future__ import annotations
 
 import math
@@ -107,8 +108,13 @@ class HumanoidConfig:
         for name in ("episode_seconds", "action_scale", "min_torso_height", "max_tilt", "push_duration_s"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        for name in ("reset_joint_noise", "joint_velocity_obs_scale", "angular_velocity_obs_scale",
-                     "push_interval_s", "push_force"):
+        for name in (
+            "reset_joint_noise",
+            "joint_velocity_obs_scale",
+            "angular_velocity_obs_scale",
+            "push_interval_s",
+            "push_force",
+        ):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.max_tilt > math.pi:
@@ -170,8 +176,13 @@ class HumanoidEnv(CourseEnv):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(start,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
 
-        self.set_stand_weight(cfg.stand_weight if cfg.stand_weight is not None
-                              else 1.0 if cfg.task == "stand" else cfg.reward.stand_weight_start)
+        self.set_stand_weight(
+            cfg.stand_weight
+            if cfg.stand_weight is not None
+            else 1.0
+            if cfg.task == "stand"
+            else cfg.reward.stand_weight_start
+        )
         self._renderer = None
         self._push_every = self._push_steps = self._push_left = 0
         self.command = 0.0
@@ -186,16 +197,20 @@ class HumanoidEnv(CourseEnv):
     def action_to_targets(self, action: Any) -> np.ndarray:
         """Joint targets (rad) that an action in [-1, 1]^18 commands."""
         action = np.asarray(action, dtype=np.float64)
-        return np.clip(self.standing_pose + self.reference_offset + self.config.action_scale * action,
-                       self.joint_low, self.joint_high)
+        return np.clip(
+            self.standing_pose + self.reference_offset + self.config.action_scale * action,
+            self.joint_low,
+            self.joint_high,
+        )
 
     def targets_to_action(self, targets: np.ndarray) -> np.ndarray:
         """The action that commands joint ``targets`` (rad), clipped to [-1, 1]."""
         targets = np.asarray(targets, dtype=np.float64)
         if targets.shape != (self.n_joints,):
             raise ValueError(f"joint targets must have shape ({self.n_joints},), got {targets.shape}")
-        return np.clip((targets - self.standing_pose - self.reference_offset) / self.config.action_scale,
-                       -1.0, 1.0).astype(np.float32)
+        return np.clip(
+            (targets - self.standing_pose - self.reference_offset) / self.config.action_scale, -1.0, 1.0
+        ).astype(np.float32)
 
     def stepping_offsets(self, phase: float, lift: float = 0.3, sweep: float = 0.15) -> np.ndarray:
         """Joint offsets (rad) of a simple stepping gait at ``phase`` in [0, 1): the left leg swings
@@ -240,14 +255,17 @@ class HumanoidEnv(CourseEnv):
 
     def _observation(self, gravity) -> np.ndarray:
         cfg, d = self.config, self.data
-        return np.concatenate((
-            d.qpos[7:] - self.standing_pose,
-            d.qvel[6:] * cfg.joint_velocity_obs_scale,
-            gravity,
-            d.qvel[3:6] * cfg.angular_velocity_obs_scale,  # a free joint's angular velocity is in the body frame
-            self.prev_action,
-            (self.command,),
-        ), dtype=np.float32)
+        return np.concatenate(
+            (
+                d.qpos[7:] - self.standing_pose,
+                d.qvel[6:] * cfg.joint_velocity_obs_scale,
+                gravity,
+                d.qvel[3:6] * cfg.angular_velocity_obs_scale,  # a free joint's angular velocity is in the body frame
+                self.prev_action,
+                (self.command,),
+            ),
+            dtype=np.float32,
+        )
 
     # -- the gymnasium interface ------------------------------------------------------
     # reset() and step() (course_lib.envs.base.CourseEnv) check the options and the action, then call these.
@@ -257,8 +275,9 @@ class HumanoidEnv(CourseEnv):
         mujoco.mj_resetDataKeyframe(m, d, self._key)
         noise = cfg.reset_joint_noise
         if noise > 0:
-            d.qpos[7:] = np.clip(d.qpos[7:] + self.np_random.uniform(-noise, noise, self.n_joints),
-                                 self.joint_low, self.joint_high)
+            d.qpos[7:] = np.clip(
+                d.qpos[7:] + self.np_random.uniform(-noise, noise, self.n_joints), self.joint_low, self.joint_high
+            )
         d.ctrl[:] = self.standing_pose
         self.reference_offset = np.zeros(self.n_joints)
         mujoco.mj_forward(m, d)
@@ -323,8 +342,9 @@ class HumanoidEnv(CourseEnv):
             "pose": rw.pose_reward(joint_pos, self.standing_pose + self.reference_offset, rc.pose_sigma),
             "upright": rw.upright_reward(gravity, rc.upright_sigma),
             "alive": rw.alive_reward(fallen),
-            "forward_velocity": rw.forward_velocity_reward(velocity, self.command, rc.velocity_sigma,
-                                                          rc.velocity_kernel),
+            "forward_velocity": rw.forward_velocity_reward(
+                velocity, self.command, rc.velocity_sigma, rc.velocity_kernel
+            ),
             "feet_clearance": rw.feet_clearance_reward(heights, speeds, rc.clearance_height, rc.clearance_sigma),
             "contact_forces": rw.contact_forces_reward(forces, rc.max_contact_force, rc.contact_force_sigma),
             "action_smoothness": rw.action_smoothness_reward(a, self.prev_action, rc.smoothness_sigma),

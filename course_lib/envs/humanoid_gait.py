@@ -7,6 +7,7 @@
 
 MuJoCo is imported only when an ``AssistForce`` is built, so importing the wrappers stays light.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -43,10 +44,23 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
     then rewards staying near the gait's pose instead of the standing pose.
     """
 
-    def __init__(self, env, period_s: float = 0.8, weight: float = 0.5, force_sigma: float = 0.2,
-                 speed_sigma: float = 0.3, reference: dict | None = None):
-        RecordConstructorArgs.__init__(self, period_s=period_s, weight=weight, force_sigma=force_sigma,
-                                       speed_sigma=speed_sigma, reference=reference)
+    def __init__(
+        self,
+        env,
+        period_s: float = 0.8,
+        weight: float = 0.5,
+        force_sigma: float = 0.2,
+        speed_sigma: float = 0.3,
+        reference: dict | None = None,
+    ):
+        RecordConstructorArgs.__init__(
+            self,
+            period_s=period_s,
+            weight=weight,
+            force_sigma=force_sigma,
+            speed_sigma=speed_sigma,
+            reference=reference,
+        )
         super().__init__(env)
         base = env.unwrapped
         if reference is not None and not hasattr(base, "stepping_offsets"):
@@ -59,8 +73,11 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
         self.period_s, self.weight = float(period_s), float(weight)
         self.force_sigma, self.speed_sigma = float(force_sigma), float(speed_sigma)
         box = env.observation_space
-        self.observation_space = spaces.Box(np.append(box.low, [-1.0, -1.0]).astype(box.dtype),
-                                            np.append(box.high, [1.0, 1.0]).astype(box.dtype), dtype=box.dtype)
+        self.observation_space = spaces.Box(
+            np.append(box.low, [-1.0, -1.0]).astype(box.dtype),
+            np.append(box.high, [1.0, 1.0]).astype(box.dtype),
+            dtype=box.dtype,
+        )
         self.steps = 0
 
     @property
@@ -75,8 +92,10 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
         """Mean over the feet of the swing or stance score (left swings in the first half)."""
         swinging = (phase < 0.5, phase >= 0.5)
         weight = self.env.unwrapped.weight
-        scores = [np.exp(-force / (weight * self.force_sigma)) if swing else np.exp(-speed / self.speed_sigma)
-                  for force, speed, swing in zip(foot_forces, foot_speeds, swinging)]
+        scores = [
+            np.exp(-force / (weight * self.force_sigma)) if swing else np.exp(-speed / self.speed_sigma)
+            for force, speed, swing in zip(foot_forces, foot_speeds, swinging)
+        ]
         return float(np.mean(scores))
 
     def _set_reference(self) -> None:

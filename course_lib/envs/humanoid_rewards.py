@@ -26,6 +26,7 @@ scales", the ``w_i`` of its formula) and ``w`` is the one curriculum weight: 0.8
 start of walking training (the source's 80%), lowered toward walking as training goes
 on (:func:`curriculum_stand_weight`), and 1.0 for the standing task.
 """
+
 from __future__ import annotations
 
 import math
@@ -77,8 +78,15 @@ class RewardConfig:
         for name in ("stand_weight_start", "stand_weight_end"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
-        for name in ("pose_sigma", "upright_sigma", "velocity_sigma", "clearance_sigma",
-                     "max_contact_force", "contact_force_sigma", "smoothness_sigma"):
+        for name in (
+            "pose_sigma",
+            "upright_sigma",
+            "velocity_sigma",
+            "clearance_sigma",
+            "max_contact_force",
+            "contact_force_sigma",
+            "smoothness_sigma",
+        ):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.velocity_kernel not in VELOCITY_KERNELS:
@@ -101,7 +109,7 @@ def upright_reward(gravity_body: np.ndarray, sigma: float) -> float:
     when the torso is upright, so ``cos(tilt) = -gravity_body[2]``.
     """
     tilt = math.acos(min(1.0, max(-1.0, -float(gravity_body[2]))))
-    return math.exp(-(tilt / sigma) ** 2)
+    return math.exp(-((tilt / sigma) ** 2))
 
 
 def alive_reward(fallen: bool) -> float:
@@ -120,14 +128,15 @@ def forward_velocity_reward(velocity: float, command: float, sigma: float, kerne
       everywhere below the command: every extra cm/s pays the same, from a standstill on.
     """
     if kernel == "gaussian":
-        return math.exp(-((velocity - command) / sigma) ** 2)
+        return math.exp(-(((velocity - command) / sigma) ** 2))
     if kernel == "linear":
         return max(0.0, 1.0 - abs(velocity - command) / sigma)
     raise ValueError(f"velocity kernel must be one of {VELOCITY_KERNELS}, got {kernel!r}")
 
 
-def feet_clearance_reward(foot_heights: np.ndarray, foot_speeds: np.ndarray,
-                          target_height: float, sigma: float) -> float:
+def feet_clearance_reward(
+    foot_heights: np.ndarray, foot_speeds: np.ndarray, target_height: float, sigma: float
+) -> float:
     """exp(-sum((h - h_target)^2 * |v_xy|) / sigma) over the feet.
 
     A foot that moves horizontally is swinging and should be at ``target_height``; a foot

@@ -61,6 +61,7 @@ gives it in any render mode. For experiments: ``env.unwrapped.nav_map`` (the cur
 map, drawable with ``nav_maps.plot_map``) and ``env.unwrapped.place_robot(x, y, yaw)``
 (move the robot, get the new observation).
 """
+
 from __future__ import annotations
 
 import math
@@ -78,8 +79,16 @@ from course_lib.envs.nav_maps import MAP_SETS, MapConfig, NavMap, box_distance, 
 # Beyond the last point the reading is 0 (we drop Webots' ambient floor of ~67, which
 # the source's APF would otherwise take for an obstacle in every direction).
 EPUCK_IR_TABLE = (
-    (0.000, 4095.0), (0.005, 2133.33), (0.010, 1465.73), (0.015, 601.46), (0.020, 383.84),
-    (0.030, 234.93), (0.040, 158.03), (0.050, 120.0), (0.060, 104.09), (0.070, 67.19),
+    (0.000, 4095.0),
+    (0.005, 2133.33),
+    (0.010, 1465.73),
+    (0.015, 601.46),
+    (0.020, 383.84),
+    (0.030, 234.93),
+    (0.040, 158.03),
+    (0.050, 120.0),
+    (0.060, 104.09),
+    (0.070, 67.19),
 )
 
 ROBOT_GROUP = 1  # pymunk ShapeFilter group of the robot: its own rays skip it
@@ -217,8 +226,9 @@ class MobileNavEnv(CourseEnv):
         dist = np.full(len(self._ir_cos_sin), np.inf)
         for i, (ca, sa) in enumerate(self._ir_cos_sin):
             dx, dy = c * ca - s * sa, s * ca + c * sa  # ray direction in the world frame
-            hit = self.space.segment_query_first((x + r0 * dx, y + r0 * dy), (x + r1 * dx, y + r1 * dy),
-                                                 0.0, self._filter)
+            hit = self.space.segment_query_first(
+                (x + r0 * dx, y + r0 * dy), (x + r1 * dx, y + r1 * dy), 0.0, self._filter
+            )
             if hit is not None:
                 dist[i] = hit.alpha * self._ir_range
         raw = np.where(np.isfinite(dist), np.interp(dist, self._table_d, self._table_raw), 0.0)
@@ -271,8 +281,11 @@ class MobileNavEnv(CourseEnv):
             self._background = None
         self.nav_map = nav_map
 
-        jitter = self.np_random.uniform(-1.0, 1.0, size=3) * [cfg.start_pos_noise, cfg.start_pos_noise,
-                                                               cfg.start_yaw_noise]
+        jitter = self.np_random.uniform(-1.0, 1.0, size=3) * [
+            cfg.start_pos_noise,
+            cfg.start_pos_noise,
+            cfg.start_yaw_noise,
+        ]
         start = (nav_map.start[0] + jitter[0], nav_map.start[1] + jitter[1])
         self._build_space(nav_map, start, nav_map.start_yaw + jitter[2])
         self._encoders = np.zeros(2)
@@ -281,8 +294,7 @@ class MobileNavEnv(CourseEnv):
         self.steps = 0
         obs = self._observe()
         info = self._info()
-        info.update(goal=np.array(nav_map.goal, dtype=float), map_set=map_set, map_index=index,
-                    map_seed=self.map_seed)
+        info.update(goal=np.array(nav_map.goal, dtype=float), map_set=map_set, map_index=index, map_seed=self.map_seed)
         return obs, info
 
     def place_robot(self, x: float, y: float, yaw: float) -> np.ndarray:

@@ -22,6 +22,7 @@ Use::
     nav_map = get_map(map_seed("test", 7))   # a NavMap: .circles, .boxes, .start, .goal
     plot_map(nav_map)                        # a matplotlib picture
 """
+
 from __future__ import annotations
 
 import math
@@ -77,7 +78,9 @@ class MapConfig:
         train = range(self.train_seed, self.train_seed + self.n_train)
         test = range(self.test_seed, self.test_seed + self.n_test)
         if set(train) & set(test) or max(train.stop, test.stop) > self.random_seed:
-            raise ValueError(f"map seed ranges must be disjoint: train {train}, test {test}, random from {self.random_seed}")
+            raise ValueError(
+                f"map seed ranges must be disjoint: train {train}, test {test}, random from {self.random_seed}"
+            )
         if self.robot_radius <= 0 or self.grid_resolution <= 0:
             raise ValueError("robot_radius and grid_resolution must be positive")
 
@@ -109,7 +112,9 @@ def map_seed(map_set: str, index: int, config: MapConfig = MapConfig()) -> int:
         raise ValueError(f"map_set must be one of {MAP_SETS}, got {map_set!r}")
     limit = {"train": config.n_train, "test": config.n_test}.get(map_set)
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index < 0 or (limit and index >= limit):
-        raise ValueError(f"map_index for map_set {map_set!r} must be an integer in 0..{(limit or 2**31) - 1}, got {index!r}")
+        raise ValueError(
+            f"map_index for map_set {map_set!r} must be an integer in 0..{(limit or 2**31) - 1}, got {index!r}"
+        )
     base = {"train": config.train_seed, "test": config.test_seed, "random": config.random_seed}[map_set]
     return base + int(index)
 
@@ -203,9 +208,15 @@ def _draw(rng: np.random.Generator, config: MapConfig):
         circles.append((float(rng.uniform(zx0, zx1)), float(rng.uniform(zy0, zy1)), float(r)))
     boxes = []
     for _ in range(rng.integers(config.n_walls[0], config.n_walls[1] + 1)):
-        boxes.append((float(rng.uniform(zx0, zx1)), float(rng.uniform(zy0, zy1)),
-                      float(rng.uniform(*config.wall_length)), float(config.wall_width),
-                      float(rng.uniform(0, math.pi))))
+        boxes.append(
+            (
+                float(rng.uniform(zx0, zx1)),
+                float(rng.uniform(zy0, zy1)),
+                float(rng.uniform(*config.wall_length)),
+                float(config.wall_width),
+                float(rng.uniform(0, math.pi)),
+            )
+        )
     return circles, boxes
 
 
@@ -221,12 +232,20 @@ def generate_map(seed: int, config: MapConfig = MapConfig()) -> NavMap:
         if config.require_blocked and not _blocks_straight_line(circles, boxes, config):
             continue
         free = ~occupancy(circles, boxes, config, inflate=inflate)
-        length = shortest_path_length(free, _cell(config.start, config), _cell(config.goal, config),
-                                      config.grid_resolution)
+        length = shortest_path_length(
+            free, _cell(config.start, config), _cell(config.goal, config), config.grid_resolution
+        )
         if math.isfinite(length):
-            return NavMap(seed=int(seed), circles=tuple(circles), boxes=tuple(boxes), start=tuple(config.start),
-                          start_yaw=config.start_yaw, goal=tuple(config.goal), arena=tuple(config.arena),
-                          path_length=length)
+            return NavMap(
+                seed=int(seed),
+                circles=tuple(circles),
+                boxes=tuple(boxes),
+                start=tuple(config.start),
+                start_yaw=config.start_yaw,
+                goal=tuple(config.goal),
+                arena=tuple(config.arena),
+                path_length=length,
+            )
     raise ValueError(f"no solvable map for seed {seed} in {config.max_tries} tries; loosen the MapConfig")
 
 

@@ -40,6 +40,7 @@ and at the episode's end ``rms_position_error`` (m) and ``rms_orientation_error`
 over the steps played, ``episode_steps``, and ``success``: the episode ran its full
 length and the RMS 6-D error stayed below ``bonus_tol``.
 """
+
 from __future__ import annotations
 
 import math
@@ -85,7 +86,9 @@ class StewartConfig:
     # home, as many real hexapods have (gas springs). Off by default: the source's MDP has the
     # agent hold the weight itself. On, a zero action hovers near home.
     counterbalance: bool = False
-    counterbalance_stiffness: float = 500.0  # N/m per leg: stiff enough to centre the platform (100 N/m lets it drift off)
+    counterbalance_stiffness: float = (
+        500.0  # N/m per leg: stiff enough to centre the platform (100 N/m lets it drift off)
+    )
     closure_timeconst: float = 0.004  # s, stiffness of the loop-closure constraints (MuJoCo solref; >= 2 timesteps)
     # --- simulation -------------------------------------------------------------------------
     timestep: float = 0.002  # s, physics step
@@ -115,22 +118,52 @@ class StewartConfig:
     obs_err_angle_scale: float = 0.02  # rad
 
     def validate(self) -> None:
-        positive = ("base_radius", "platform_radius", "home_height", "leg_stroke", "platform_mass",
-                    "rod_mass", "housing_mass", "f_max", "timestep", "closure_timeconst", "workspace_radius", "max_angle",
-                    "obs_pos_scale", "obs_vel_scale", "obs_angle_scale", "obs_angvel_scale",
-                    "obs_err_pos_scale", "obs_err_angle_scale", "bonus_tol")
+        positive = (
+            "base_radius",
+            "platform_radius",
+            "home_height",
+            "leg_stroke",
+            "platform_mass",
+            "rod_mass",
+            "housing_mass",
+            "f_max",
+            "timestep",
+            "closure_timeconst",
+            "workspace_radius",
+            "max_angle",
+            "obs_pos_scale",
+            "obs_vel_scale",
+            "obs_angle_scale",
+            "obs_angvel_scale",
+            "obs_err_pos_scale",
+            "obs_err_angle_scale",
+            "bonus_tol",
+        )
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"StewartConfig.{name} must be a positive number, got {value!r}")
-        for name in ("payload_mass", "leg_damping", "counterbalance_stiffness", "ball_damping", "gravity", "stroke_margin",
-                     "init_pos_noise", "init_angle_noise", "alpha", "beta", "lam"):
+        for name in (
+            "payload_mass",
+            "leg_damping",
+            "counterbalance_stiffness",
+            "ball_damping",
+            "gravity",
+            "stroke_margin",
+            "init_pos_noise",
+            "init_angle_noise",
+            "alpha",
+            "beta",
+            "lam",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"StewartConfig.{name} must be a non-negative number, got {value!r}")
         if not 0 < self.base_pair_angle < 120 or not 0 < self.platform_pair_angle < 120:
-            raise ValueError("pair angles must lie strictly between 0 and 120 degrees, got "
-                             f"{self.base_pair_angle} and {self.platform_pair_angle}")
+            raise ValueError(
+                "pair angles must lie strictly between 0 and 120 degrees, got "
+                f"{self.base_pair_angle} and {self.platform_pair_angle}"
+            )
         if int(self.frame_skip) != self.frame_skip or self.frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {self.frame_skip!r}")
         if int(self.max_episode_steps) != self.max_episode_steps or self.max_episode_steps < 1:
@@ -174,9 +207,13 @@ def rotation_matrix(rpy: np.ndarray) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll): roll, pitch, yaw about the fixed x, y, z axes."""
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 def quat_to_rpy(q: np.ndarray) -> tuple[float, float, float]:
@@ -191,8 +228,14 @@ def quat_to_rpy(q: np.ndarray) -> tuple[float, float, float]:
 def rpy_to_quat(rpy: np.ndarray) -> np.ndarray:
     r, p, y = (0.5 * v for v in rpy)
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )
 
 
 def _quat_z_to(u: np.ndarray) -> np.ndarray:
@@ -255,8 +298,9 @@ class LegStatics:
         on_platform = -np.cross(dirs, torque) / lengths[:, None]  # reaction of the push holding it
         r_com = rotation_matrix(rpy) @ self.com
         weight = self.mass * g_vec
-        load = np.concatenate([weight + on_platform.sum(axis=0),
-                               np.cross(r_com, weight) + np.cross(arms, on_platform).sum(axis=0)])
+        load = np.concatenate(
+            [weight + on_platform.sum(axis=0), np.cross(r_com, weight) + np.cross(arms, on_platform).sum(axis=0)]
+        )
         A = np.vstack([dirs.T, np.cross(arms, dirs).T])
         return np.linalg.solve(A, -load) - self.rod_mass * (dirs @ g_vec)
 
@@ -299,16 +343,23 @@ def build_mjcf(cfg: StewartConfig, spring_forces: np.ndarray | None = None) -> s
         <site name="tip{i}" pos="0 0 {L0:.6g}" size="0.012"/>
       </body>
     </body>""")
-        eqs.append(f'    <connect name="close{i}" site1="tip{i}" site2="attach{i}" '
-                   f'solref="{cfg.closure_timeconst:.6g} 1" solimp="0.95 0.99 0.001"/>')
-        motors.append(f'    <motor name="leg{i}" joint="slide{i}" gear="{cfg.f_max}" ctrlrange="-1 1" ctrllimited="true"/>')
-    sites = "\n".join(f'      <site name="attach{i}" pos="{_f(top[i])}" size="0.012" rgba="0.9 0.7 0.1 1"/>'
-                      for i in range(6))
+        eqs.append(
+            f'    <connect name="close{i}" site1="tip{i}" site2="attach{i}" '
+            f'solref="{cfg.closure_timeconst:.6g} 1" solimp="0.95 0.99 0.001"/>'
+        )
+        motors.append(
+            f'    <motor name="leg{i}" joint="slide{i}" gear="{cfg.f_max}" ctrlrange="-1 1" ctrllimited="true"/>'
+        )
+    sites = "\n".join(
+        f'      <site name="attach{i}" pos="{_f(top[i])}" size="0.012" rgba="0.9 0.7 0.1 1"/>' for i in range(6)
+    )
     r_plat = cfg.platform_radius + 0.025
     payload = ""
     if cfg.payload_mass > 0:
-        payload = (f'      <geom name="payload" type="box" pos="0 0 0.045" size="0.05 0.05 0.035" '
-                   f'mass="{cfg.payload_mass}" rgba="0.20 0.45 0.85 1"/>')
+        payload = (
+            f'      <geom name="payload" type="box" pos="0 0 0.045" size="0.05 0.05 0.035" '
+            f'mass="{cfg.payload_mass}" rgba="0.20 0.45 0.85 1"/>'
+        )
     return f"""<mujoco model="stewart_platform">
   <!-- Generated by course_lib.envs.stewart.build_mjcf from StewartConfig. -->
   <compiler angle="radian" autolimits="true"/>
@@ -349,8 +400,14 @@ class StewartEnv(CourseEnv):
     reset_options = ("trajectory",)
     action_meaning = "one force command per leg, scaled by F_max"
 
-    def __init__(self, config: StewartConfig | None = None, render_mode: str | None = None,
-                 width: int = 480, height: int = 360, **overrides):
+    def __init__(
+        self,
+        config: StewartConfig | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        **overrides,
+    ):
         self.config = cfg = make_config(StewartConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -359,8 +416,9 @@ class StewartEnv(CourseEnv):
 
         self.base_points, self.platform_points = attachment_points(cfg)
         self.home = np.array([0.0, 0.0, cfg.base_height + cfg.home_height])
-        _, self.home_lengths, home_dirs, home_arms = leg_vectors(self.home, (0, 0, 0), self.base_points,
-                                                                 self.platform_points)
+        _, self.home_lengths, home_dirs, home_arms = leg_vectors(
+            self.home, (0, 0, 0), self.base_points, self.platform_points
+        )
         self.mjcf = build_mjcf(cfg)
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         if cfg.counterbalance:  # size each leg's spring to the static load at home, then rebuild
@@ -375,16 +433,25 @@ class StewartEnv(CourseEnv):
         self._stroke_limit = cfg.leg_stroke / 2 - cfg.stroke_margin
 
         # Observation layout and its scaling: one scale per 3-number group.
-        scales = (cfg.obs_pos_scale, cfg.obs_vel_scale, cfg.obs_angle_scale, cfg.obs_angvel_scale,
-                  cfg.obs_err_pos_scale, cfg.obs_err_angle_scale, cfg.obs_pos_scale, cfg.obs_angle_scale)
+        scales = (
+            cfg.obs_pos_scale,
+            cfg.obs_vel_scale,
+            cfg.obs_angle_scale,
+            cfg.obs_angvel_scale,
+            cfg.obs_err_pos_scale,
+            cfg.obs_err_angle_scale,
+            cfg.obs_pos_scale,
+            cfg.obs_angle_scale,
+        )
         self.obs_scale = np.repeat(scales, 3) if cfg.normalize_obs else np.ones(24)
         self._inv_scale = 1.0 / self.obs_scale
         self._raw, self._omega = np.zeros(24), np.zeros(3)
         # The slide joints sit at evenly spaced qpos addresses: a strided view reads them fastest.
         stride = int(self._slide_adr[1] - self._slide_adr[0])
         evenly = np.all(np.diff(self._slide_adr) == stride)
-        self._slide_view = slice(int(self._slide_adr[0]), int(self._slide_adr[-1]) + 1, stride) if evenly \
-            else self._slide_adr
+        self._slide_view = (
+            slice(int(self._slide_adr[0]), int(self._slide_adr[-1]) + 1, stride) if evenly else self._slide_adr
+        )
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(24,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
 
@@ -410,9 +477,17 @@ class StewartEnv(CourseEnv):
     def unscale_obs(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         """The observation in SI units, by name (positions relative to home)."""
         x = np.asarray(obs, dtype=float) * self.obs_scale
-        names = ("position", "velocity", "rpy", "angular_velocity", "error_position", "error_rpy",
-                 "target_position", "target_rpy")
-        return {n: x[3 * k:3 * k + 3] for k, n in enumerate(names)}
+        names = (
+            "position",
+            "velocity",
+            "rpy",
+            "angular_velocity",
+            "error_position",
+            "error_rpy",
+            "target_position",
+            "target_rpy",
+        )
+        return {n: x[3 * k : 3 * k + 3] for k, n in enumerate(names)}
 
     def set_pose(self, position: np.ndarray, rpy: np.ndarray) -> None:
         """Put the platform at ``position`` (relative to home) and ``rpy``, at rest, legs closed.
@@ -429,7 +504,7 @@ class StewartEnv(CourseEnv):
             q_inv = self._leg_quat0[i] * np.array([1, -1, -1, -1])
             local = np.zeros(3)
             mujoco.mju_rotVecQuat(local, dirs[i], q_inv)
-            qpos[self._ball_adr[i]:self._ball_adr[i] + 4] = _quat_z_to(local)
+            qpos[self._ball_adr[i] : self._ball_adr[i] + 4] = _quat_z_to(local)
         qpos[self._slide_adr] = lengths - self.home_lengths
         self.data.qpos[:], self.data.qvel[:], self.data.ctrl[:] = qpos, 0.0, 0.0
         mujoco.mj_forward(self.model, self.data)
@@ -444,8 +519,10 @@ class StewartEnv(CourseEnv):
         self.trajectory_name = name
         mujoco.mj_resetData(self.model, self.data)
         rng = self.np_random
-        self.set_pose(rng.uniform(-cfg.init_pos_noise, cfg.init_pos_noise, 3),
-                      rng.uniform(-cfg.init_angle_noise, cfg.init_angle_noise, 3))
+        self.set_pose(
+            rng.uniform(-cfg.init_pos_noise, cfg.init_pos_noise, 3),
+            rng.uniform(-cfg.init_angle_noise, cfg.init_angle_noise, 3),
+        )
         times = np.arange(cfg.max_episode_steps + 1) * cfg.dt
         self.targets = make_trajectory(name, times, rng, cfg.trajectories)
         self.t = 0

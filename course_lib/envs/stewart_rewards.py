@@ -16,6 +16,7 @@ the whole workspace, steepest at a few millimetres; being positive, it never mak
 Every Stewart row of the experiment matrix trains with it; the tracking error the results
 report (RMS position error in mm) does not depend on the reward.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,16 +42,23 @@ class PrecisionReward(gym.Wrapper, RecordConstructorArgs):
     positive, neither makes ending the episode attractive.
     """
 
-    def __init__(self, env: gym.Env, wide_weight: float = WIDE_WEIGHT, wide_scale: float = WIDE_SCALE,
-                 fine_weight: float = PRECISION_WEIGHT, fine_scale: float = PRECISION_SCALE):
+    def __init__(
+        self,
+        env: gym.Env,
+        wide_weight: float = WIDE_WEIGHT,
+        wide_scale: float = WIDE_SCALE,
+        fine_weight: float = PRECISION_WEIGHT,
+        fine_scale: float = PRECISION_SCALE,
+    ):
         for name, value in (("wide_weight", wide_weight), ("fine_weight", fine_weight)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"PrecisionReward {name} must be a finite number >= 0, got {value!r}")
         for name, value in (("wide_scale", wide_scale), ("fine_scale", fine_scale)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"PrecisionReward {name} must be a positive length in m, got {value!r}")
-        RecordConstructorArgs.__init__(self, wide_weight=wide_weight, wide_scale=wide_scale, fine_weight=fine_weight,
-                                       fine_scale=fine_scale)
+        RecordConstructorArgs.__init__(
+            self, wide_weight=wide_weight, wide_scale=wide_scale, fine_weight=fine_weight, fine_scale=fine_scale
+        )
         super().__init__(env)
         self.wide_weight, self.wide_scale = float(wide_weight), float(wide_scale)
         self.fine_weight, self.fine_scale = float(fine_weight), float(fine_scale)
@@ -58,5 +66,7 @@ class PrecisionReward(gym.Wrapper, RecordConstructorArgs):
     def step(self, action: Any) -> tuple:
         obs, reward, terminated, truncated, info = self.env.step(action)
         e = info["position_error"]
-        shaped = self.wide_weight * math.exp(-e / self.wide_scale) + self.fine_weight * math.exp(-(e / self.fine_scale) ** 2)
+        shaped = self.wide_weight * math.exp(-e / self.wide_scale) + self.fine_weight * math.exp(
+            -((e / self.fine_scale) ** 2)
+        )
         return obs, reward + shaped, terminated, truncated, info

@@ -9,6 +9,7 @@
 They only read the env through ``env.unwrapped`` (targets, config, pose, leg lengths), so this
 module does not import MuJoCo: importing the wrappers stays light.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -37,9 +38,11 @@ class CurriculumStage:
 
 # The source's three phases (001, section 7.4): "Point stabilization", "Slow trajectory ...
 # at low speed (0.01 m/s)", "Full speed + noise ... disturbances and observation noise".
-STEWART_STAGES = (CurriculumStage("hold", 0.0),
-                  CurriculumStage("slow", 0.01),  # source 7.4: 0.01 m/s
-                  CurriculumStage("full", None, obs_noise_std=0.05))  # noise: course's choice (0.5 mm of error)
+STEWART_STAGES = (
+    CurriculumStage("hold", 0.0),
+    CurriculumStage("slow", 0.01),  # source 7.4: 0.01 m/s
+    CurriculumStage("full", None, obs_noise_std=0.05),
+)  # noise: course's choice (0.5 mm of error)
 
 
 class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
@@ -53,13 +56,16 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
     ``set_curriculum_progress`` set it by hand. ``info["curriculum_stage"]`` names the stage.
     """
 
-    def __init__(self, env, stages=STEWART_STAGES, stage: int = 0, promote_below: float | None = 0.005,
-                 window: int = 10):
+    def __init__(
+        self, env, stages=STEWART_STAGES, stage: int = 0, promote_below: float | None = 0.005, window: int = 10
+    ):
         RecordConstructorArgs.__init__(self, stages=stages, stage=stage, promote_below=promote_below, window=window)
         super().__init__(env)
         base = env.unwrapped
         if not hasattr(base, "targets") or not hasattr(base, "config") or not hasattr(base.config, "dt"):
-            raise ValueError(f"TrajectoryCurriculum needs a target-tracking env like Stewart-v0, got {type(base).__name__}")
+            raise ValueError(
+                f"TrajectoryCurriculum needs a target-tracking env like Stewart-v0, got {type(base).__name__}"
+            )
         if len(stages) == 0:
             raise ValueError("TrajectoryCurriculum needs at least one stage")
         if window < 1:
@@ -118,8 +124,12 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
         if terminated or truncated:
             # A fall counts as a failure whatever its error so far.
             self._errors.append(np.inf if terminated else float(np.sqrt(self._sq_error / self._steps)))
-            if (self.promote_below is not None and len(self._errors) == self.window
-                    and np.mean(self._errors) < self.promote_below and self.stage < len(self.stages) - 1):
+            if (
+                self.promote_below is not None
+                and len(self._errors) == self.window
+                and np.mean(self._errors) < self.promote_below
+                and self.stage < len(self.stages) - 1
+            ):
                 self.set_stage(self.stage + 1)
         return self._noisy(obs), reward, terminated, truncated, info
 
@@ -142,15 +152,18 @@ def stewart_near_limits(margin: float = 0.8, lookahead_s: float = 0.05) -> Any:
         rpy = rpy + lookahead_s * base.data.qvel[3:6]
         stroke = base.leg_lengths() - base.home_lengths  # each leg's travel from home
         stroke_limit = cfg.leg_stroke / 2 - cfg.stroke_margin  # where the env ends the episode
-        return bool(np.linalg.norm(position) > margin * cfg.workspace_radius
-                    or np.abs(rpy).max() > margin * cfg.max_angle
-                    or np.abs(stroke).max() > margin * stroke_limit)
+        return bool(
+            np.linalg.norm(position) > margin * cfg.workspace_radius
+            or np.abs(rpy).max() > margin * cfg.max_angle
+            or np.abs(stroke).max() > margin * stroke_limit
+        )
 
     return near
 
 
-def stewart_safety_layer(env: gym.Env, fallback: Any, max_force: float = 0.8, margin: float = 0.8,
-                         lookahead_s: float = 0.05) -> SafetyLayer:
+def stewart_safety_layer(
+    env: gym.Env, fallback: Any, max_force: float = 0.8, margin: float = 0.8, lookahead_s: float = 0.05
+) -> SafetyLayer:
     """The Stewart platform behind a safety layer: leg forces capped at ``max_force * F_max``;
     near the workspace limits the ``fallback`` controller takes over and tracks the same target
     until the platform is clear.
@@ -161,7 +174,10 @@ def stewart_safety_layer(env: gym.Env, fallback: Any, max_force: float = 0.8, ma
     here, because the envs sit below the controllers and never import them.
     """
     if not callable(fallback):
-        raise TypeError("stewart_safety_layer(env, fallback): fallback must build a controller from the env, "
-                        f"e.g. course_lib.controllers.ik_pd.IKPDController; got {fallback!r}")
-    return SafetyLayer(env, max_action=max_force, monitor=stewart_near_limits(margin, lookahead_s),
-                       fallback=fallback(env))
+        raise TypeError(
+            "stewart_safety_layer(env, fallback): fallback must build a controller from the env, "
+            f"e.g. course_lib.controllers.ik_pd.IKPDController; got {fallback!r}"
+        )
+    return SafetyLayer(
+        env, max_action=max_force, monitor=stewart_near_limits(margin, lookahead_s), fallback=fallback(env)
+    )

@@ -12,6 +12,7 @@ while maintaining constant height". Its picture is a three.js scene, where y poi
 up, so its xz-plane is horizontal. MuJoCo's z points up: here the circle lies in the
 horizontal xy-plane at constant height z, which is the same motion.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -102,12 +103,12 @@ def point_to_point(t: np.ndarray, rng: np.random.Generator, cfg: TrajectoryConfi
     return points[k] + blend * (points[k + 1] - points[k])
 
 
-GENERATORS = {"circle": circle, "sinusoid": sinusoid, "point_to_point": point_to_point,
-              "figure_eight": figure_eight}
+GENERATORS = {"circle": circle, "sinusoid": sinusoid, "point_to_point": point_to_point, "figure_eight": figure_eight}
 
 
-def make_trajectory(name: str, times: np.ndarray, rng: np.random.Generator,
-                    cfg: TrajectoryConfig | None = None) -> np.ndarray:
+def make_trajectory(
+    name: str, times: np.ndarray, rng: np.random.Generator, cfg: TrajectoryConfig | None = None
+) -> np.ndarray:
     """Target poses relative to home at ``times``: an array of shape (len(times), 6)."""
     if name not in GENERATORS:
         raise ValueError(f"unknown trajectory {name!r}; choose one of {TRAJECTORIES}")

@@ -42,6 +42,7 @@ not tipped over), ``crashed``, ``landed``, ``out_of_bounds``, ``waypoints_passed
 ``distance`` (to the flag). The source's own success test, "episode return above 300",
 is ``config.success_return``; the benchmark reports both.
 """
+
 from __future__ import annotations
 
 import math
@@ -70,7 +71,9 @@ class UnderwaterConfig:
     # -- world (course choices: a 20 m x 14 m water column) --
     world_width: float = 20.0  # m
     world_height: float = 14.0  # m; the seabed is y = 0, leaving above this ends the episode
-    start_height: float = 12.0  # m; drop height of the robot's centre ("dropped in the middle from the highest level", source 2.1)
+    start_height: float = (
+        12.0  # m; drop height of the robot's centre ("dropped in the middle from the highest level", source 2.1)
+    )
     dt: float = 0.05  # s per step (20 Hz control), one pymunk step
     max_episode_steps: int = 1000  # source Tab. 3, "max episode length"
 
@@ -113,7 +116,9 @@ class UnderwaterConfig:
     energy_side: float = 0.05  # energy cost per frame of a side thruster at full throttle (course value)
     waypoint_reward: float = 100.0  # source 2.2: +100 if the robot passes through a waypoint
     crash_penalty: float = 200.0  # source 2.2: -200 if the robot lands with extreme velocity
-    soft_landing_bonus: float = 100.0  # course addition: paid for a successful landing, so that success itself is rewarded
+    soft_landing_bonus: float = (
+        100.0  # course addition: paid for a successful landing, so that success itself is rewarded
+    )
     out_of_bounds_penalty: float = 200.0  # course addition: leaving the world is no cheaper than crashing
     success_return: float = 300.0  # source 4.2: an episode "succeeds" when its return is above 300
 
@@ -126,16 +131,46 @@ class UnderwaterConfig:
             value = getattr(self, f.name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
                 raise ValueError(f"UnderwaterConfig.{f.name} must be a finite number, got {value!r}")
-        positive = ("world_width", "world_height", "start_height", "dt", "max_episode_steps", "robot_width",
-                    "robot_height", "mass", "gravity", "max_landing_speed", "target_tolerance",
-                    "waypoint_radius", "obs_velocity_scale", "render_px_per_m")
+        positive = (
+            "world_width",
+            "world_height",
+            "start_height",
+            "dt",
+            "max_episode_steps",
+            "robot_width",
+            "robot_height",
+            "mass",
+            "gravity",
+            "max_landing_speed",
+            "target_tolerance",
+            "waypoint_radius",
+            "obs_velocity_scale",
+            "render_px_per_m",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ValueError(f"UnderwaterConfig.{name} must be positive, got {getattr(self, name)}")
-        non_negative = ("buoyancy_offset", "linear_drag", "quadratic_drag", "angular_drag", "bottom_thrust",
-                        "side_thrust", "current_max_speed", "target_margin", "waypoint_jitter", "k_distance",
-                        "k_velocity", "k_tilt", "energy_bottom", "energy_side", "waypoint_reward",
-                        "crash_penalty", "soft_landing_bonus", "out_of_bounds_penalty", "n_waypoints")
+        non_negative = (
+            "buoyancy_offset",
+            "linear_drag",
+            "quadratic_drag",
+            "angular_drag",
+            "bottom_thrust",
+            "side_thrust",
+            "current_max_speed",
+            "target_margin",
+            "waypoint_jitter",
+            "k_distance",
+            "k_velocity",
+            "k_tilt",
+            "energy_bottom",
+            "energy_side",
+            "waypoint_reward",
+            "crash_penalty",
+            "soft_landing_bonus",
+            "out_of_bounds_penalty",
+            "n_waypoints",
+        )
         for name in non_negative:
             if getattr(self, name) < 0:
                 raise ValueError(f"UnderwaterConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -148,11 +183,14 @@ class UnderwaterConfig:
         if not 0.0 < self.max_landing_tilt_deg <= 180.0:
             raise ValueError(f"max_landing_tilt_deg must be in (0, 180], got {self.max_landing_tilt_deg}")
         if not self.robot_height < self.start_height < self.world_height:
-            raise ValueError(f"start_height must lie between robot_height ({self.robot_height}) and "
-                             f"world_height ({self.world_height}), got {self.start_height}")
+            raise ValueError(
+                f"start_height must lie between robot_height ({self.robot_height}) and "
+                f"world_height ({self.world_height}), got {self.start_height}"
+            )
         if 2 * self.target_margin >= self.world_width:
-            raise ValueError(f"target_margin {self.target_margin} leaves no room for the flag in a "
-                             f"{self.world_width} m wide world")
+            raise ValueError(
+                f"target_margin {self.target_margin} leaves no room for the flag in a {self.world_width} m wide world"
+            )
         if int(self.max_episode_steps) != self.max_episode_steps or int(self.n_waypoints) != self.n_waypoints:
             raise ValueError("max_episode_steps and n_waypoints must be whole numbers")
 
@@ -264,8 +302,9 @@ class UnderwaterEnv(CourseEnv):
         if "target_x" in options:
             x_flag = float(options["target_x"])
             if not c.target_margin <= x_flag <= c.world_width - c.target_margin:
-                raise ValueError(f"target_x must be in [{c.target_margin}, {c.world_width - c.target_margin}], "
-                                 f"got {x_flag}")
+                raise ValueError(
+                    f"target_x must be in [{c.target_margin}, {c.world_width - c.target_margin}], got {x_flag}"
+                )
         if "current" in options:
             current = np.asarray(options["current"], dtype=np.float64)
             if current.shape != (2,) or not np.all(np.isfinite(current)):
@@ -283,8 +322,9 @@ class UnderwaterEnv(CourseEnv):
         body.force = (-k * rx, -k * ry)  # drag acts at the centre of mass
         body.torque = -c.angular_drag * body.angular_velocity
         # Buoyancy pushes straight up (world frame) at the centre of buoyancy, above the centre of mass.
-        body.apply_force_at_world_point((0.0, c.buoyancy_ratio * c.mass * c.gravity),
-                                        body.local_to_world((0.0, c.buoyancy_offset)))
+        body.apply_force_at_world_point(
+            (0.0, c.buoyancy_ratio * c.mass * c.gravity), body.local_to_world((0.0, c.buoyancy_offset))
+        )
         # Thrusters push along the body's axes (local frame) at their mount points.
         for throttle, (point, force) in zip(throttles, self.thrusters):
             if throttle > 0.0:
@@ -323,7 +363,11 @@ class UnderwaterEnv(CourseEnv):
         potential = self._shaping_potential(distance, speed, tilt)
         reward = potential - self._potential
         self._potential = potential
-        reward -= throttles[0] * self.energy_costs[0] + throttles[1] * self.energy_costs[1] + throttles[2] * self.energy_costs[2]
+        reward -= (
+            throttles[0] * self.energy_costs[0]
+            + throttles[1] * self.energy_costs[1]
+            + throttles[2] * self.energy_costs[2]
+        )
         # Waypoints: +waypoint_reward for each one newly passed.
         x, y = self._state[0], self._state[1]
         for i, (wx, wy) in enumerate(self._waypoint_list):
@@ -368,9 +412,12 @@ class UnderwaterEnv(CourseEnv):
 
     def _success(self) -> bool:
         c = self.config
-        return (self.landed and not self._crashed()
-                and abs(self._state[0] - self.target[0]) <= c.target_tolerance
-                and abs(self._state[4]) <= math.radians(c.max_landing_tilt_deg))
+        return (
+            self.landed
+            and not self._crashed()
+            and abs(self._state[0] - self.target[0]) <= c.target_tolerance
+            and abs(self._state[4]) <= math.radians(c.max_landing_tilt_deg)
+        )
 
     def _info(self, distance: float, speed: float, out_of_bounds: bool = False) -> dict:
         return {

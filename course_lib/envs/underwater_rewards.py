@@ -8,6 +8,7 @@ through the generic :class:`~course_lib.envs.wrappers.rewards.ScaleReward`. Scal
 change which policy is best, and evaluation uses the raw env, so the returns the chapters
 report are in the source's units.
 """
+
 from __future__ import annotations
 
 REWARD_SCALE = 0.01  # course choice: returns of hundreds -> a few units

@@ -22,6 +22,7 @@ user names: ``run.pt`` (the full, resumable checkpoint: networks, optimisers, re
 ``course_lib/checkpoints/<robot>_<algo>[_<task>].pt`` that the notebooks load changes only
 through :func:`promote`, an explicit step (``python -m course_lib promote ...``).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -110,8 +111,10 @@ def register(experiment: Experiment) -> Experiment:
     are the modules named in ``ROBOTS``.)"""
     algorithms.get(experiment.algo)  # a ValueError naming the known algorithms
     if experiment.robot in ROBOTS and experiment.env_id not in ROBOTS[experiment.robot]:
-        raise ValueError(f"{experiment.name}: env {experiment.env_id!r} is not one of robot {experiment.robot!r}'s "
-                         f"({', '.join(ROBOTS[experiment.robot])})")
+        raise ValueError(
+            f"{experiment.name}: env {experiment.env_id!r} is not one of robot {experiment.robot!r}'s "
+            f"({', '.join(ROBOTS[experiment.robot])})"
+        )
     _REGISTRY[experiment.name] = experiment
     return experiment
 
@@ -127,8 +130,11 @@ def _load_all() -> None:
             except ModuleNotFoundError as err:
                 if err.name != f"course_lib.experiments.{robot}":
                     raise
-                raise ModuleNotFoundError(f"robot {robot!r} (course_lib.envs.ROBOTS) has no experiment rows: write "
-                                          f"course_lib/experiments/{robot}.py", name=err.name) from None
+                raise ModuleNotFoundError(
+                    f"robot {robot!r} (course_lib.envs.ROBOTS) has no experiment rows: write "
+                    f"course_lib/experiments/{robot}.py",
+                    name=err.name,
+                ) from None
         _loaded = True
 
 
@@ -163,8 +169,16 @@ def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
     return Path(out)
 
 
-def train(exp: Experiment, total_steps: int | None = None, seed: int | None = None, run_dir: os.PathLike | None = None,
-          checkpoint_every: int | None = None, resume: bool = False, progress: bool = True, callback: Any = None) -> tuple:
+def train(
+    exp: Experiment,
+    total_steps: int | None = None,
+    seed: int | None = None,
+    run_dir: os.PathLike | None = None,
+    checkpoint_every: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    callback: Any = None,
+) -> tuple:
     """Train ``exp`` (its full budget unless ``total_steps`` is given) in the folder ``run_dir``
     (default ``runs/<name>``, see :func:`runs_dir`). Returns ``(agent, record)``.
 
@@ -182,8 +196,10 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
     config = exp.config if seed is None else dataclasses.replace(exp.config, seed=seed)
     folder = Path(run_dir) if run_dir is not None else exp.run_dir
     if _inside(folder, CHECKPOINT_DIR):
-        raise ValueError(f"run_dir {str(folder)!r} is inside the course's checkpoints ({CHECKPOINT_DIR}); train "
-                         "elsewhere and use experiments.promote to replace a shipped checkpoint")
+        raise ValueError(
+            f"run_dir {str(folder)!r} is inside the course's checkpoints ({CHECKPOINT_DIR}); train "
+            "elsewhere and use experiments.promote to replace a shipped checkpoint"
+        )
     folder.mkdir(parents=True, exist_ok=True)
     run_path, policy_path = folder / RUN_FILE, folder / POLICY_FILE
     agent = exp.agent_class()(exp.make_env, config)
@@ -193,16 +209,30 @@ def train(exp: Experiment, total_steps: int | None = None, seed: int | None = No
         agent.load_state(run_path)
         _resume_curricula(agent)
     start = time.perf_counter()
-    log = agent.learn(steps, callback=callback, checkpoint=run_path,
-                      checkpoint_every=checkpoint_every or max(steps // 10, 1), progress=progress)
+    log = agent.learn(
+        steps,
+        callback=callback,
+        checkpoint=run_path,
+        checkpoint_every=checkpoint_every or max(steps // 10, 1),
+        progress=progress,
+    )
     export_policy(run_path, policy_path)
     record = {
-        "experiment": exp.name, "env_id": exp.env_id, "env_kwargs": exp.env_kwargs, "algo": exp.algo,
-        "task": exp.task, "wrappers": agent.env_record()["wrappers"], "total_steps": int(agent.step),
-        "requested_steps": steps, "seed": config.seed,
-        "wall_clock_s": time.perf_counter() - start, "episodes": len(log),
+        "experiment": exp.name,
+        "env_id": exp.env_id,
+        "env_kwargs": exp.env_kwargs,
+        "algo": exp.algo,
+        "task": exp.task,
+        "wrappers": agent.env_record()["wrappers"],
+        "total_steps": int(agent.step),
+        "requested_steps": steps,
+        "seed": config.seed,
+        "wall_clock_s": time.perf_counter() - start,
+        "episodes": len(log),
         "final_recent_return": float(log.recent_return()) if len(log) else None,
-        "machine": machine(), "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "notes": exp.notes,
+        "machine": machine(),
+        "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "notes": exp.notes,
     }
     write_record(policy_path, record)
     return agent, record
@@ -222,8 +252,10 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
     for f in (source, record_file):
         if not f.exists():
             task = f" --task {exp.task}" if exp.task else ""
-            raise FileNotFoundError(f"no {f.name} in {folder}: train the run first "
-                                    f"(python -m course_lib train --robot {exp.robot} --algo {exp.algo}{task})")
+            raise FileNotFoundError(
+                f"no {f.name} in {folder}: train the run first "
+                f"(python -m course_lib train --robot {exp.robot} --algo {exp.algo}{task})"
+            )
     data, record = read_checkpoint(source), json.loads(record_file.read_text())
     if data["algo"] != exp.agent_class().algo or record.get("experiment") != exp.name:
         raise ValueError(f"{folder} holds a run of {record.get('experiment')!r} ({data['algo']}), not of {exp.name!r}")
@@ -231,8 +263,10 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
     old = target.with_suffix(".json")
     if old.exists():
         was = json.loads(old.read_text())
-        print(f"promote: replacing {target.name} ({was.get('total_steps')} steps, seed {was.get('seed')}, "
-              f"{was.get('date')}) with {source} ({record.get('total_steps')} steps, seed {record.get('seed')})")
+        print(
+            f"promote: replacing {target.name} ({was.get('total_steps')} steps, seed {was.get('seed')}, "
+            f"{was.get('date')}) with {source} ({record.get('total_steps')} steps, seed {record.get('seed')})"
+        )
     else:
         print(f"promote: {source} -> {target} (new)")
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -258,8 +292,9 @@ def _resume_curricula(agent) -> None:
             curriculum.resume_at(agent.step // agent.num_envs)
 
 
-def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000,
-                        progress: bool = True) -> EvalResult:
+def evaluate_checkpoint(
+    exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000, progress: bool = True
+) -> EvalResult:
     """Evaluate a saved policy of ``exp`` with the course's protocol (held-out seeds from 1000)."""
     from course_lib.agents import load_policy
     from course_lib.evaluate import evaluate
@@ -267,13 +302,16 @@ def evaluate_checkpoint(exp: Experiment, checkpoint: os.PathLike | None = None, 
     path = Path(checkpoint) if checkpoint is not None else exp.checkpoint
     if not path.exists():
         names = f"--robot {exp.robot} --algo {exp.algo}" + (f" --task {exp.task}" if exp.task else "")
-        raise FileNotFoundError(f"no checkpoint at {path}; train it first: python -m course_lib train {names} "
-                                f"(then evaluate runs/{exp.name}/policy.pt, or make it the course's checkpoint with "
-                                f"python -m course_lib promote {names})")
+        raise FileNotFoundError(
+            f"no checkpoint at {path}; train it first: python -m course_lib train {names} "
+            f"(then evaluate runs/{exp.name}/policy.pt, or make it the course's checkpoint with "
+            f"python -m course_lib promote {names})"
+        )
     env = exp.make_env()
     try:
         policy = load_policy(path, env)
-        return evaluate(policy, env, episodes=episodes, seed=seed, reset_options=exp.eval_options,
-                        progress=progress, name=exp.name)
+        return evaluate(
+            policy, env, episodes=episodes, seed=seed, reset_options=exp.eval_options, progress=progress, name=exp.name
+        )
     finally:
         env.close()

@@ -23,6 +23,7 @@ Two choices beyond the source, both for the shared 2-core machine: ``log_std_ini
 falls, see ``benchmarks/humanoid_stand_ppo_probe.py``) and the rollout size (4 envs x 512
 steps; the source gives none).
 """
+
 from __future__ import annotations
 
 import functools
@@ -30,8 +31,15 @@ from typing import Any
 
 from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
-from course_lib.envs.wrappers import (ActionRatePenalty, AssistForce, GaitClock, DiscretizeAction, ProgressCurriculum, RandomizationConfig,
-                                      domain_randomized)
+from course_lib.envs.wrappers import (
+    ActionRatePenalty,
+    AssistForce,
+    GaitClock,
+    DiscretizeAction,
+    ProgressCurriculum,
+    RandomizationConfig,
+    domain_randomized,
+)
 from course_lib.experiments import Experiment, register
 
 STAND_ID = "course_lib/HumanoidStand-v0"
@@ -65,13 +73,21 @@ EVAL_PUSHES = dict(push_interval_s=2.0, push_force=100.0, push_duration_s=0.1)
 
 
 def _ppo(**overrides) -> PPOConfig:
-    return PPOConfig.humanoid(seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True,
-                              torch_threads=1, **overrides)
+    return PPOConfig.humanoid(
+        seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True, torch_threads=1, **overrides
+    )
 
 
-def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: str = "walk",
-             notes: str = "", assist: dict | None = None, clock: dict | None = None, algo: str = "ppo",
-             config: Any = None) -> Experiment:
+def walk_row(
+    reward: dict | None = None,
+    total_steps: int = WALK_STEPS,
+    task: str = "walk",
+    notes: str = "",
+    assist: dict | None = None,
+    clock: dict | None = None,
+    algo: str = "ppo",
+    config: Any = None,
+) -> Experiment:
     """A walking row (by default PPO's; or a variant for ``benchmarks/humanoid_walk.py``): the
     curriculum runs over the whole of ``total_steps``; ``assist``: the ``AssistForce`` settings
     (``{}``: no helping hand); ``clock``: the ``GaitClock`` settings (``{}``: no clock); None takes
@@ -83,67 +99,131 @@ def walk_row(reward: dict | None = None, total_steps: int = WALK_STEPS, task: st
     wrappers = (functools.partial(AssistForce, **assist),) if assist else ()
     wrappers += (functools.partial(GaitClock, **clock),) if clock else ()
     return Experiment(
-        robot="humanoid", algo=algo, task=task, env_id=WALK_ID, config=config, total_steps=total_steps,
+        robot="humanoid",
+        algo=algo,
+        task=task,
+        env_id=WALK_ID,
+        config=config,
+        total_steps=total_steps,
         env_kwargs=dict(reward=RewardConfig(**(WALK_REWARD if reward is None else reward))),
         wrappers=wrappers + (functools.partial(ProgressCurriculum, steps=max(1, total_steps // num_envs)),),
-        notes=notes or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
-                       "(ProgressCurriculum); linear velocity kernel, velocity scale 2 (WALK_REWARD); a helping hand "
-                       "of up to 50 N, gone at half of the run (WALK_ASSIST). The course's checkpoint is the run's "
-                       "best policy on validation seeds: train it with `python benchmarks/humanoid_walk.py row`; "
-                       "`python -m course_lib train` keeps the last policy, which walked less in our run.")
+        notes=notes
+        or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
+        "(ProgressCurriculum); linear velocity kernel, velocity scale 2 (WALK_REWARD); a helping hand "
+        "of up to 50 N, gone at half of the run (WALK_ASSIST). The course's checkpoint is the run's "
+        "best policy on validation seeds: train it with `python benchmarks/humanoid_walk.py row`; "
+        "`python -m course_lib train` keeps the last policy, which walked less in our run.",
+    )
 
 
 def humanoid_rows() -> list[Experiment]:
-    off_policy = dict(seed=0, hidden=(256, 256), batch_size=128, buffer_size=300_000, learning_starts=2000,
-                      torch_threads=1, normalize_obs=True)
+    off_policy = dict(
+        seed=0,
+        hidden=(256, 256),
+        batch_size=128,
+        buffer_size=300_000,
+        learning_starts=2000,
+        torch_threads=1,
+        normalize_obs=True,
+    )
     return [
         Experiment(
-            robot="humanoid", algo="ppo", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
-            config=_ppo(), total_steps=400_000,
+            robot="humanoid",
+            algo="ppo",
+            task="stand",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
+            config=_ppo(),
+            total_steps=400_000,
             notes="Source PPO settings (PPOConfig.humanoid) with log_std_init -1, 4 envs x 512 steps, observation "
-                  "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES)."),
+            "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES).",
+        ),
         Experiment(
-            robot="humanoid", algo="ppo", task="stand_dr", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            robot="humanoid",
+            algo="ppo",
+            task="stand_dr",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(domain_randomized, config=RANDOMIZATION, push_body="torso"),),
-            config=_ppo(), total_steps=400_000,
+            config=_ppo(),
+            total_steps=400_000,
             notes="The standing row trained under domain randomisation ([sources: parallel robots], 7.5): masses and inertias "
-                  "+-20%, friction x0.7-1.3, sensor noise 0.01, actuator delay 1-3 steps, plus the pushes."),
+            "+-20%, friction x0.7-1.3, sensor noise 0.01, actuator delay 1-3 steps, plus the pushes.",
+        ),
         Experiment(
-            robot="humanoid", algo="ppo", task="stand_smooth", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            robot="humanoid",
+            algo="ppo",
+            task="stand_smooth",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(ActionRatePenalty, weight=RATE_PENALTY),),
-            config=_ppo(), total_steps=400_000,
-            notes=f"The standing row with an action-rate penalty ([sources: parallel robots], 7.3), weight {RATE_PENALTY}."),
+            config=_ppo(),
+            total_steps=400_000,
+            notes=f"The standing row with an action-rate penalty ([sources: parallel robots], 7.3), weight {RATE_PENALTY}.",
+        ),
         walk_row(),
         Experiment(
-            robot="humanoid", algo="sac", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
-            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy), total_steps=50_000,
+            robot="humanoid",
+            algo="sac",
+            task="stand",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
+            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
+            total_steps=50_000,
             notes="SAC defaults with [256, 256]; 5e4 steps (one update per step dominates the cost on the shared "
-                  "machine)."),
+            "machine).",
+        ),
         Experiment(
-            robot="humanoid", algo="td3", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
-            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy), total_steps=50_000,
-            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC."),
-        walk_row(algo="sac", total_steps=OFF_POLICY_WALK_STEPS,
-                 config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
-                 notes="The standing SAC row's settings on the walking row's reward and helping hand; 5e4 "
-                       "steps, the curriculum compressed into them."),
-        walk_row(algo="td3", total_steps=OFF_POLICY_WALK_STEPS,
-                 config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
-                 notes="The standing TD3 row's settings on the walking row's reward and helping hand; 5e4 "
-                       "steps, the curriculum compressed into them."),
+            robot="humanoid",
+            algo="td3",
+            task="stand",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
+            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
+            total_steps=50_000,
+            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC.",
+        ),
+        walk_row(
+            algo="sac",
+            total_steps=OFF_POLICY_WALK_STEPS,
+            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
+            notes="The standing SAC row's settings on the walking row's reward and helping hand; 5e4 "
+            "steps, the curriculum compressed into them.",
+        ),
+        walk_row(
+            algo="td3",
+            total_steps=OFF_POLICY_WALK_STEPS,
+            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
+            notes="The standing TD3 row's settings on the walking row's reward and helping hand; 5e4 "
+            "steps, the curriculum compressed into them.",
+        ),
         Experiment(
-            robot="humanoid", algo="dqn", task="stand", env_id=STAND_ID, env_kwargs=dict(TRAIN_PUSHES),
+            robot="humanoid",
+            algo="dqn",
+            task="stand",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
-            config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
-                             train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
-                             exploration_fraction=0.3,
-                             hidden=(256, 256), torch_threads=1),
+            config=DQNConfig(
+                seed=0,
+                learning_rate=1e-3,
+                buffer_size=100_000,
+                batch_size=64,
+                learning_starts=1000,
+                train_freq=4,
+                gradient_steps=1,
+                target_update_interval=1000,
+                double_dqn=True,
+                exploration_fraction=0.3,
+                hidden=(256, 256),
+                torch_threads=1,
+            ),
             total_steps=50_000,
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
-                  "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run."),
+            "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run.",
+        ),
     ]
 
 
 for _row in humanoid_rows():
     register(_row)
-

@@ -26,6 +26,7 @@ Success, the figure that counts, does not depend on the reward.
 The PPO rows are measured over seeds by ``benchmarks/mobile_seeds.py``; every row's checkpoint
 is evaluated by ``benchmarks/mobile_agents.py``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -49,41 +50,83 @@ def test_map_options(i: int) -> dict:
 
 def ppo_config(**overrides: Any) -> PPOConfig:
     """The source's PPO settings (002, section 3.2) on 8 envs x 256 steps."""
-    base = dict(seed=0, num_envs=8, n_steps=256, num_epochs=10, num_minibatches=8, learning_rate=3e-4, gamma=0.99,
-                gae_lambda=0.95, clip_coef=0.2, entropy_coef=0.0, normalize_obs=True, torch_threads=1)
+    base = dict(
+        seed=0,
+        num_envs=8,
+        n_steps=256,
+        num_epochs=10,
+        num_minibatches=8,
+        learning_rate=3e-4,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_coef=0.2,
+        entropy_coef=0.0,
+        normalize_obs=True,
+        torch_threads=1,
+    )
     return PPOConfig(**{**base, **overrides})
 
 
 def mobile_rows() -> list[Experiment]:
     off_policy = dict(seed=0, normalize_obs=True, torch_threads=1, buffer_size=300_000, learning_starts=5000)
-    common = dict(robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options,
-                  wrappers=WRAPPERS)
+    common = dict(
+        robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options, wrappers=WRAPPERS
+    )
     return [
-        Experiment(algo="ppo", config=ppo_config(), total_steps=800_000,
-                   notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
-                         "steps; random training maps, reshaped training reward, previous action observed, "
-                         "observation normalisation (see course_lib/experiments/mobilenav.py).",
-                   **common),
-        Experiment(algo="ppo_sil", config=ppo_config(sil=SILConfig()), total_steps=800_000,
-                   notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5).",
-                   **common),
-        Experiment(algo="sac", config=SACConfig(hidden=(256, 256), **off_policy), total_steps=60_000,
-                   notes="SAC defaults with observation normalisation; the PPO rows' env; 60k steps (an off-policy "
-                         "step costs about 40 PPO steps here).", **common),
-        Experiment(algo="td3", config=TD3Config(hidden=(256, 256), **off_policy), total_steps=60_000,
-                   notes="TD3 defaults with observation normalisation; the PPO rows' env; 60k steps.", **common),
-        Experiment(algo="dqn", **{**common, "wrappers": WRAPPERS + (functools.partial(DiscretizeAction, bins=3,
-                                                                                       mode="grid"),)},
-                   config=DQNConfig(seed=0, normalize_obs=True, torch_threads=1, learning_rate=5e-4,
-                                    buffer_size=200_000, learning_starts=5000, train_freq=4, gradient_steps=1,
-                                    target_update_interval=1000, double_dqn=True, exploration_fraction=0.2,
-                                    hidden=(128, 128)),
-                   total_steps=150_000,
-                   notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
-                         "the PPO rows' env; 150k steps."),
+        Experiment(
+            algo="ppo",
+            config=ppo_config(),
+            total_steps=800_000,
+            notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
+            "steps; random training maps, reshaped training reward, previous action observed, "
+            "observation normalisation (see course_lib/experiments/mobilenav.py).",
+            **common,
+        ),
+        Experiment(
+            algo="ppo_sil",
+            config=ppo_config(sil=SILConfig()),
+            total_steps=800_000,
+            notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5).",
+            **common,
+        ),
+        Experiment(
+            algo="sac",
+            config=SACConfig(hidden=(256, 256), **off_policy),
+            total_steps=60_000,
+            notes="SAC defaults with observation normalisation; the PPO rows' env; 60k steps (an off-policy "
+            "step costs about 40 PPO steps here).",
+            **common,
+        ),
+        Experiment(
+            algo="td3",
+            config=TD3Config(hidden=(256, 256), **off_policy),
+            total_steps=60_000,
+            notes="TD3 defaults with observation normalisation; the PPO rows' env; 60k steps.",
+            **common,
+        ),
+        Experiment(
+            algo="dqn",
+            **{**common, "wrappers": WRAPPERS + (functools.partial(DiscretizeAction, bins=3, mode="grid"),)},
+            config=DQNConfig(
+                seed=0,
+                normalize_obs=True,
+                torch_threads=1,
+                learning_rate=5e-4,
+                buffer_size=200_000,
+                learning_starts=5000,
+                train_freq=4,
+                gradient_steps=1,
+                target_update_interval=1000,
+                double_dqn=True,
+                exploration_fraction=0.2,
+                hidden=(128, 128),
+            ),
+            total_steps=150_000,
+            notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
+            "the PPO rows' env; 150k steps.",
+        ),
     ]
 
 
 for _row in mobile_rows():
     register(_row)
-

@@ -13,6 +13,7 @@ the results table reports (RMS position error in mm) does not depend on the rewa
 Budgets are sized for the course's shared 2-core machine (the source trains SAC for 5e5
 steps): each row's ``notes`` say what was tuned and why.
 """
+
 from __future__ import annotations
 
 import functools
@@ -37,67 +38,148 @@ DQN_MODE = "axes"
 # recipe (7.5) sized for the platform. Masses +-40% so that training covers the evaluation's
 # heavier payload (x1.4), sensor noise 0.03 (the observation is scaled to order one), a delay of
 # 1-3 steps, and 20 N pushes on the platform about once a second.
-STEWART_RANDOMIZATION = RandomizationConfig(mass_range=0.4, obs_noise_std=0.03, push_force=20.0, push_interval=100,
-                                            push_duration=5)
+STEWART_RANDOMIZATION = RandomizationConfig(
+    mass_range=0.4, obs_noise_std=0.03, push_force=20.0, push_interval=100, push_duration=5
+)
 
 
 def ppo_config(**overrides: Any) -> PPOConfig:
     """The Stewart PPO rows' settings: stable-baselines3's defaults with the source's [256, 256]
     network and log_std_init -1 (std 0.37), so that early exploration does not drop the platform."""
-    base = dict(seed=0, n_steps=2048, num_minibatches=32, num_epochs=10, learning_rate=3e-4,
-                actor_hidden=(256, 256), critic_hidden=(256, 256), log_std_init=-1.0, torch_threads=1)
+    base = dict(
+        seed=0,
+        n_steps=2048,
+        num_minibatches=32,
+        num_epochs=10,
+        learning_rate=3e-4,
+        actor_hidden=(256, 256),
+        critic_hidden=(256, 256),
+        log_std_init=-1.0,
+        torch_threads=1,
+    )
     return PPOConfig(**{**base, **overrides})
 
 
 def stewart_rows() -> list[Experiment]:
     return [
         Experiment(
-            robot="stewart", algo="sac", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
-            config=SACConfig(seed=0, learning_rate=3e-4, hidden=(256, 256),  # source, table 5.2
-                             gamma=0.95, alpha=0.1,
-                             batch_size=128, buffer_size=200_000, learning_starts=1000, torch_threads=1),
+            robot="stewart",
+            algo="sac",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            wrappers=(PrecisionReward,),
+            total_steps=100_000,
+            config=SACConfig(
+                seed=0,
+                learning_rate=3e-4,
+                hidden=(256, 256),  # source, table 5.2
+                gamma=0.95,
+                alpha=0.1,
+                batch_size=128,
+                buffer_size=200_000,
+                learning_starts=1000,
+                torch_threads=1,
+            ),
             notes="Source table 5.2 network and learning rate; gamma 0.95 instead of the source's 0.99 and an initial "
-                  "temperature of 0.1 instead of 1 (with 0.99 and 1, our SAC stayed at 40-60 mm for 6e4 steps and "
-                  "stable-baselines3's at 45 mm after 3e4; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
-                  "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
-                  "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5."),
+            "temperature of 0.1 instead of 1 (with 0.99 and 1, our SAC stayed at 40-60 mm for 6e4 steps and "
+            "stable-baselines3's at 45 mm after 3e4; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
+            "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
+            "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5.",
+        ),
         Experiment(
-            robot="stewart", algo="td3", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
-            config=TD3Config(seed=0, learning_rate=1e-3, hidden=(256, 256), batch_size=128, buffer_size=200_000,
-                             learning_starts=1000, exploration_noise=0.1, gamma=0.95, torch_threads=1),
+            robot="stewart",
+            algo="td3",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            wrappers=(PrecisionReward,),
+            total_steps=100_000,
+            config=TD3Config(
+                seed=0,
+                learning_rate=1e-3,
+                hidden=(256, 256),
+                batch_size=128,
+                buffer_size=200_000,
+                learning_starts=1000,
+                exploration_noise=0.1,
+                gamma=0.95,
+                torch_threads=1,
+            ),
             notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch, and "
-                  "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps."),
+            "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps.",
+        ),
         Experiment(
-            robot="stewart", algo="ppo", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
+            robot="stewart",
+            algo="ppo",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            wrappers=(PrecisionReward,),
+            total_steps=100_000,
             config=ppo_config(),
             notes="stable-baselines3's PPO defaults with the source's [256, 256] network; log_std_init -1 "
-                  "(std 0.37) so that early exploration does not drop the platform at once; 1e5 steps."),
+            "(std 0.37) so that early exploration does not drop the platform at once; 1e5 steps.",
+        ),
         Experiment(
-            robot="stewart", algo="ppo_sil", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), wrappers=(PrecisionReward,), total_steps=100_000,
+            robot="stewart",
+            algo="ppo_sil",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            wrappers=(PrecisionReward,),
+            total_steps=100_000,
             config=ppo_config(sil=SILConfig()),
-            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps."),
+            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps.",
+        ),
         Experiment(
-            robot="stewart", algo="dqn", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=20_000,
+            robot="stewart",
+            algo="dqn",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            total_steps=20_000,
             wrappers=(PrecisionReward, functools.partial(DiscretizeAction, bins=DQN_BINS, mode=DQN_MODE)),
-            config=DQNConfig(seed=0, learning_rate=1e-3, buffer_size=100_000, batch_size=64, learning_starts=1000,
-                             train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
-                             exploration_fraction=0.3, hidden=(256, 256), torch_threads=1),
+            config=DQNConfig(
+                seed=0,
+                learning_rate=1e-3,
+                buffer_size=100_000,
+                batch_size=64,
+                learning_starts=1000,
+                train_freq=4,
+                gradient_steps=1,
+                target_update_interval=1000,
+                double_dqn=True,
+                exploration_fraction=0.3,
+                hidden=(256, 256),
+                torch_threads=1,
+            ),
             notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
-                  "at a time; a poor fit for force control, shown by a measured run of 2e4 steps."),
+            "at a time; a poor fit for force control, shown by a measured run of 2e4 steps.",
+        ),
         Experiment(
-            robot="stewart", algo="ppo", task="dr", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS), total_steps=100_000,
-            wrappers=(PrecisionReward, functools.partial(domain_randomized, config=STEWART_RANDOMIZATION,
-                                                         push_body="platform")),
+            robot="stewart",
+            algo="ppo",
+            task="dr",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            total_steps=100_000,
+            wrappers=(
+                PrecisionReward,
+                functools.partial(domain_randomized, config=STEWART_RANDOMIZATION, push_body="platform"),
+            ),
             config=ppo_config(),
             notes="The PPO row trained under domain randomisation ([sources: parallel robots], 7.5; STEWART_RANDOMIZATION): masses "
-                  "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps."),
+            "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps.",
+        ),
         Experiment(
-            robot="stewart", algo="ppo", task="curriculum", env_id=ENV_ID, env_kwargs=dict(ENV_KWARGS),
-            total_steps=100_000, wrappers=(PrecisionReward, TrajectoryCurriculum),
+            robot="stewart",
+            algo="ppo",
+            task="curriculum",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
+            total_steps=100_000,
+            wrappers=(PrecisionReward, TrajectoryCurriculum),
             config=ppo_config(),
             notes="The PPO row trained through the source's curriculum (001, 7.4; TrajectoryCurriculum): hold the "
-                  "start point, then the trajectory at 0.01 m/s, then full speed with sensor noise 0.05, each "
-                  "stage promoted once 10 episodes average under 5 mm RMS; 1e5 steps."),
+            "start point, then the trajectory at 0.01 m/s, then full speed with sensor noise 0.05, each "
+            "stage promoted once 10 episodes average under 5 mm RMS; 1e5 steps.",
+        ),
     ]
 
 

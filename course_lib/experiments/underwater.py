@@ -25,6 +25,7 @@ Rows:
   smaller replay memory, 5000 random steps first and the same reward scale. Not in the source:
   the rest of the course's robot x algorithm matrix.
 """
+
 from __future__ import annotations
 
 import functools
@@ -43,67 +44,142 @@ SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
 def ppo_config(**overrides: Any) -> PPOConfig:
     """The tuned PPO config of the underwater robot (also the SIL row's base)."""
-    base = dict(seed=0, num_envs=8, n_steps=512, num_epochs=10, num_minibatches=16, gae_lambda=0.95,
-                entropy_coef=0.01, lr_schedule="linear", torch_threads=1)
+    base = dict(
+        seed=0,
+        num_envs=8,
+        n_steps=512,
+        num_epochs=10,
+        num_minibatches=16,
+        gae_lambda=0.95,
+        entropy_coef=0.01,
+        lr_schedule="linear",
+        torch_threads=1,
+    )
     return PPOConfig.underwater(**{**base, **overrides})
 
 
 def dqn_config(**overrides: Any) -> DQNConfig:
     """The tuned DQN config of the underwater robot."""
-    base = dict(seed=0, learning_rate=5e-4, gamma=0.99, buffer_size=200_000, batch_size=128, learning_starts=5000,
-                train_freq=4, gradient_steps=1, target_update_interval=1000, double_dqn=True,
-                epsilon_start=1.0, epsilon_end=0.02, exploration_fraction=0.2, hidden=(128, 128), torch_threads=1)
+    base = dict(
+        seed=0,
+        learning_rate=5e-4,
+        gamma=0.99,
+        buffer_size=200_000,
+        batch_size=128,
+        learning_starts=5000,
+        train_freq=4,
+        gradient_steps=1,
+        target_update_interval=1000,
+        double_dqn=True,
+        epsilon_start=1.0,
+        epsilon_end=0.02,
+        exploration_fraction=0.2,
+        hidden=(128, 128),
+        torch_threads=1,
+    )
     return DQNConfig(**{**base, **overrides})
 
 
 def source_dqn_config(**overrides: Any) -> DQNConfig:
     """The source's DQN preset (lr 0.002, gamma 0.9, epsilon 0.9) on the tuned row's other settings."""
     tuned = dqn_config()
-    keep = {k: getattr(tuned, k) for k in ("seed", "buffer_size", "batch_size", "learning_starts", "train_freq",
-                                           "gradient_steps", "target_update_interval", "double_dqn", "epsilon_end",
-                                           "exploration_fraction", "hidden", "torch_threads")}
+    keep = {
+        k: getattr(tuned, k)
+        for k in (
+            "seed",
+            "buffer_size",
+            "batch_size",
+            "learning_starts",
+            "train_freq",
+            "gradient_steps",
+            "target_update_interval",
+            "double_dqn",
+            "epsilon_end",
+            "exploration_fraction",
+            "hidden",
+            "torch_threads",
+        )
+    }
     return DQNConfig.underwater(**{**keep, **overrides})
 
 
 def underwater_rows() -> list[Experiment]:
     return [
         Experiment(
-            robot="underwater", algo="ppo", env_id=ENV_ID, wrappers=SCALED, config=ppo_config(), total_steps=600_000,
+            robot="underwater",
+            algo="ppo",
+            env_id=ENV_ID,
+            wrappers=SCALED,
+            config=ppo_config(),
+            total_steps=600_000,
             notes="Source PPO settings (actor lr 3e-4, critic lr 1e-3, gamma 0.99, clip 0.2) with the rollout of the "
-                  "SB3 learnability check (8 envs x 512 steps, minibatch 256, 10 epochs, entropy 0.01), a linear "
-                  "learning-rate decay and rewards scaled by 0.01 while training."),
+            "SB3 learnability check (8 envs x 512 steps, minibatch 256, 10 epochs, entropy 0.01), a linear "
+            "learning-rate decay and rewards scaled by 0.01 while training.",
+        ),
         Experiment(
-            robot="underwater", algo="dqn", env_id=ENV_ID, wrappers=SCALED, config=dqn_config(), total_steps=700_000,
+            robot="underwater",
+            algo="dqn",
+            env_id=ENV_ID,
+            wrappers=SCALED,
+            config=dqn_config(),
+            total_steps=700_000,
             notes="DQN tuned for the robot: gamma 0.99 (the landing is 200-300 steps away), Double DQN, lr 5e-4, "
-                  "[128, 128], a hard target copy every 1000 steps, epsilon 1 -> 0.02 over 20% of training, "
-                  "rewards scaled by 0.01 while training. The checkpoint: 400k steps, then resumed to 700k "
-                  "(at 400k it landed but 20% on the flag; soft-landing success in training was still rising)."),
+            "[128, 128], a hard target copy every 1000 steps, epsilon 1 -> 0.02 over 20% of training, "
+            "rewards scaled by 0.01 while training. The checkpoint: 400k steps, then resumed to 700k "
+            "(at 400k it landed but 20% on the flag; soft-landing success in training was still rising).",
+        ),
         Experiment(
-            robot="underwater", algo="dqn", task="source", env_id=ENV_ID, wrappers=SCALED, config=source_dqn_config(),
+            robot="underwater",
+            algo="dqn",
+            task="source",
+            env_id=ENV_ID,
+            wrappers=SCALED,
+            config=source_dqn_config(),
             total_steps=150_000,
             notes="The source's DQN preset (lr 0.002, gamma 0.9, epsilon_start 0.9), all else as underwater_dqn; "
-                  "150k steps (the shared machine's budget)."),
+            "150k steps (the shared machine's budget).",
+        ),
         Experiment(
-            robot="underwater", algo="dqn", task="source_gamma", env_id=ENV_ID, wrappers=SCALED,
-            config=source_dqn_config(gamma=0.99), total_steps=150_000,
-            notes="The source's DQN preset with only gamma raised from 0.9 to 0.99; 150k steps."),
+            robot="underwater",
+            algo="dqn",
+            task="source_gamma",
+            env_id=ENV_ID,
+            wrappers=SCALED,
+            config=source_dqn_config(gamma=0.99),
+            total_steps=150_000,
+            notes="The source's DQN preset with only gamma raised from 0.9 to 0.99; 150k steps.",
+        ),
         Experiment(
-            robot="underwater", algo="ppo_sil", env_id=ENV_ID, wrappers=SCALED, config=ppo_config(sil=SILConfig()),
+            robot="underwater",
+            algo="ppo_sil",
+            env_id=ENV_ID,
+            wrappers=SCALED,
+            config=ppo_config(sil=SILConfig()),
             total_steps=600_000,
-            notes="The tuned PPO row plus self-imitation with the mobile-robot source's SIL settings (002, 3.3)."),
+            notes="The tuned PPO row plus self-imitation with the mobile-robot source's SIL settings (002, 3.3).",
+        ),
         Experiment(
-            robot="underwater", algo="sac", env_id=CONTINUOUS_ID, wrappers=SCALED, total_steps=100_000,
+            robot="underwater",
+            algo="sac",
+            env_id=CONTINUOUS_ID,
+            wrappers=SCALED,
+            total_steps=100_000,
             config=SACConfig(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
             notes="SAC defaults ([256, 256], lr 3e-4, gamma 0.99, batch 256, learned temperature) on the continuous "
-                  "thrusters, 5000 random steps first, rewards scaled by 0.01 while training."),
+            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training.",
+        ),
         Experiment(
-            robot="underwater", algo="td3", env_id=CONTINUOUS_ID, wrappers=SCALED, total_steps=100_000,
+            robot="underwater",
+            algo="td3",
+            env_id=CONTINUOUS_ID,
+            wrappers=SCALED,
+            total_steps=100_000,
             config=TD3Config(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
             notes="TD3 defaults ([256, 256], lr 1e-3, policy delay 2, smoothing noise 0.2) on the continuous "
-                  "thrusters, 5000 random steps first, rewards scaled by 0.01 while training."),
+            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training.",
+        ),
     ]
 
 
 for _row in underwater_rows():
     register(_row)
-

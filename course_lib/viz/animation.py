@@ -5,6 +5,7 @@
 
 The 3-D robots have their own viewer (:mod:`course_lib.viz.meshcat_scene`).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -15,9 +16,16 @@ import numpy as np
 from course_lib.evaluate import make_actor
 
 
-def episode_frames(policy: Any, env: gym.Env, seed: int, every: int = 5, max_frames: int = 80,
-                   deterministic: bool = True, options: dict | None = None,
-                   max_steps: int | None = None) -> tuple[list, dict]:
+def episode_frames(
+    policy: Any,
+    env: gym.Env,
+    seed: int,
+    every: int = 5,
+    max_frames: int = 80,
+    deterministic: bool = True,
+    options: dict | None = None,
+    max_steps: int | None = None,
+) -> tuple[list, dict]:
     """Run one episode of ``policy`` (anything ``course_lib.evaluate`` takes), reset with
     ``options`` (e.g. a held-out map) and cut after ``max_steps`` if given; return every
     ``every``-th rendered frame (at most ``max_frames``, thinned evenly, the last one kept) and

@@ -8,6 +8,7 @@
 Each helper takes a ``TrainingLog``, its dict, a ``.json`` file or a checkpoint path, and
 returns the matplotlib axes it drew on (pass ``ax=`` to draw into your own figure).
 """
+
 from __future__ import annotations
 
 import math
@@ -19,9 +20,38 @@ import numpy as np
 from course_lib.agents.logs import TrainingLog
 
 # Two-sided 95 % Student-t critical values by degrees of freedom (n seeds - 1); 1.96 beyond 30.
-_T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
-        2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
-        2.045, 2.042]
+_T95 = [
+    12.706,
+    4.303,
+    3.182,
+    2.776,
+    2.571,
+    2.447,
+    2.365,
+    2.306,
+    2.262,
+    2.228,
+    2.201,
+    2.179,
+    2.160,
+    2.145,
+    2.131,
+    2.120,
+    2.110,
+    2.101,
+    2.093,
+    2.086,
+    2.080,
+    2.074,
+    2.069,
+    2.064,
+    2.060,
+    2.056,
+    2.052,
+    2.048,
+    2.045,
+    2.042,
+]
 
 
 def smooth(values: np.ndarray, window: int) -> np.ndarray:
@@ -101,7 +131,7 @@ def plot_losses(log: Any, names: Any = None, axes: Any = None, window: int = 1) 
         cols = min(3, max(1, len(names)))
         rows = math.ceil(len(names) / cols)
         _, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.8 * rows), squeeze=False)
-        for ax in axes.flat[len(names):]:
+        for ax in axes.flat[len(names) :]:
             ax.set_visible(False)
         axes = list(axes.flat)
     for ax, name in zip(axes, names):

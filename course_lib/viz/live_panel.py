@@ -27,6 +27,7 @@ each episode, so the panel needs no meshcat server. Everything the buttons do is
 cell) drives the panel from the kernel without a browser: ``panel.step_button.click()``,
 ``panel.speed.value = 2``.
 """
+
 from __future__ import annotations
 
 import io
@@ -52,11 +53,21 @@ class LivePanel:
     Stop works); ``False`` runs it in the caller, as a test wants.
     """
 
-    def __init__(self, make_env: Callable, make_agent: Callable, episode_steps: int = 1000,
-                 train_episodes: int = 30, display_seed: int = 0, view_height: int = 360,
-                 background: bool = True):
-        for name, value in (("episode_steps", episode_steps), ("train_episodes", train_episodes),
-                            ("view_height", view_height)):
+    def __init__(
+        self,
+        make_env: Callable,
+        make_agent: Callable,
+        episode_steps: int = 1000,
+        train_episodes: int = 30,
+        display_seed: int = 0,
+        view_height: int = 360,
+        background: bool = True,
+    ):
+        for name, value in (
+            ("episode_steps", episode_steps),
+            ("train_episodes", train_episodes),
+            ("view_height", view_height),
+        ):
             if not isinstance(value, (int, np.integer)) or value < 1:
                 raise ValueError(f"LivePanel {name} must be a positive integer, got {value!r}")
         import ipywidgets as w
@@ -74,8 +85,9 @@ class LivePanel:
 
         self.train_button = w.Button(description="Train", button_style="success", tooltip="train from scratch")
         self.step_button = w.Button(description="Step", tooltip="advance one episode")
-        self.speed = w.FloatSlider(value=1.0, min=0.25, max=4.0, step=0.25, description="Speed",
-                                   continuous_update=False)
+        self.speed = w.FloatSlider(
+            value=1.0, min=0.25, max=4.0, step=0.25, description="Speed", continuous_update=False
+        )
         self.readout = w.HTML()
         self.status = w.HTML()
         self.view = w.HTML(layout=w.Layout(width="55%"))
@@ -83,8 +95,14 @@ class LivePanel:
         self.train_button.on_click(lambda _: self._on_train())
         self.step_button.on_click(lambda _: self.step())
         self.speed.observe(lambda _: self._redraw_view(), names="value")
-        self.widget = w.VBox([w.HBox([self.train_button, self.step_button, self.speed]), self.readout,
-                              w.HBox([self.view, self.curve]), self.status])
+        self.widget = w.VBox(
+            [
+                w.HBox([self.train_button, self.step_button, self.speed]),
+                self.readout,
+                w.HBox([self.view, self.curve]),
+                self.status,
+            ]
+        )
         self._show_still()
         self._update_readout(None, None)
 
@@ -117,8 +135,9 @@ class LivePanel:
                 if self._stop.is_set():  # checked after each episode: Stop ends the one under way
                     break
             shown = len(self.history["step"])  # the count the readout's Episode shows
-            self.status.value = (f"stopped after {shown} episodes" if self._stop.is_set()
-                                 else f"trained {shown} episodes from scratch")
+            self.status.value = (
+                f"stopped after {shown} episodes" if self._stop.is_set() else f"trained {shown} episodes from scratch"
+            )
         except Exception as err:  # show it in the panel too: a thread's error is otherwise lost
             self.status.value = f"<b>training failed:</b> {type(err).__name__}: {err}"
             raise
@@ -192,8 +211,14 @@ class LivePanel:
         if log is not None and len(log):
             ax.plot(log.steps, log.returns, color="0.7", lw=1, label="training episodes")
         if self.history["step"]:
-            ax.plot(self.history["step"], self.history["return"], "o-", color="tab:red", ms=3,
-                    label="shown episode (deterministic)")
+            ax.plot(
+                self.history["step"],
+                self.history["return"],
+                "o-",
+                color="tab:red",
+                ms=3,
+                label="shown episode (deterministic)",
+            )
         ax.set_xlabel("environment steps")
         ax.set_ylabel("episode return")
         ax.set_title("reward curve")
@@ -213,8 +238,10 @@ class LivePanel:
         reward = "--" if ret is None else f"{ret:.1f}"
         best = "--" if self.best is None else f"{self.best[0]:.1f} ({self.best[1]:.1f} mm)"
         self.values = {"episode": episodes, "error": error, "reward": reward, "steps": steps, "best": best}
-        self.readout.value = (f"<b>Episode:</b> {episodes} &nbsp; <b>Error:</b> {error} &nbsp; "
-                              f"<b>Reward:</b> {reward} &nbsp; <b>Steps:</b> {steps:,} &nbsp; <b>Best:</b> {best}")
+        self.readout.value = (
+            f"<b>Episode:</b> {episodes} &nbsp; <b>Error:</b> {error} &nbsp; "
+            f"<b>Reward:</b> {reward} &nbsp; <b>Steps:</b> {steps:,} &nbsp; <b>Best:</b> {best}"
+        )
 
     def _ipython_display_(self):
         from IPython.display import display
@@ -222,8 +249,14 @@ class LivePanel:
         display(self.widget)
 
 
-def play_episode(env: gym.Env, policy: Any, seed: int | None = None, max_steps: int | None = None, every: int = RECORD_EVERY,
-                 options: dict | None = None) -> dict:
+def play_episode(
+    env: gym.Env,
+    policy: Any,
+    seed: int | None = None,
+    max_steps: int | None = None,
+    every: int = RECORD_EVERY,
+    options: dict | None = None,
+) -> dict:
     """One deterministic episode of ``policy`` (anything with ``act(obs)``, or a function):
     every ``every``-th ``qpos`` for the view, the return, and the RMS position error (mm) over
     the steps played, also when ``max_steps`` cuts the episode before the env's own end.
@@ -243,12 +276,18 @@ def play_episode(env: gym.Env, policy: Any, seed: int | None = None, max_steps: 
             frames.append(base.data.qpos.copy())
         if terminated or truncated:
             break
-    return {"qpos": np.array(frames), "return": ret, "rms_mm": 1000.0 * math.sqrt(sq / max(steps, 1)),
-            "steps": steps, "terminated": bool(terminated)}
+    return {
+        "qpos": np.array(frames),
+        "return": ret,
+        "rms_mm": 1000.0 * math.sqrt(sq / max(steps, 1)),
+        "steps": steps,
+        "terminated": bool(terminated),
+    }
 
 
 def sac_panel(experiment: Any, episode_steps: int = 1000, **kwargs: Any) -> LivePanel:
     """A panel that trains an experiment row (e.g. ``experiments.get("stewart", "sac")``)."""
+
     def make_agent(make_env):
         return experiment.agent_class()(make_env, experiment.config)
 

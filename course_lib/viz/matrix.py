@@ -11,6 +11,7 @@ benchmark draw it with the same two functions::
 Colour is the figure against its aim (``cell["score"]``: 1 at the aim): red to yellow below
 it, green at or above it, grey where a cell has no checkpoint.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -43,8 +44,10 @@ def cell_text(cell: dict, unit: str) -> str:
     text = figure_text(cell, unit)
     if "missing" in cell:
         return text
-    return (f"{text}\n{cell['training_steps'] / 1e3:.0f}k steps, {_duration(cell['wall_clock_s'])}\n"
-            f"seeds: {cell['training_seeds']}")
+    return (
+        f"{text}\n{cell['training_steps'] / 1e3:.0f}k steps, {_duration(cell['wall_clock_s'])}\n"
+        f"seeds: {cell['training_seeds']}"
+    )
 
 
 def aim_label(aim: dict) -> str:
@@ -85,25 +88,40 @@ def plot_matrix(result: dict, ax: Any = None) -> Any:
         fig, ax = plt.subplots(figsize=(12, 7.5))
     else:
         fig = ax.figure
-    image = ax.imshow(np.ma.masked_invalid(score_grid(result)), cmap=_colormap(),
-                      norm=TwoSlopeNorm(vmin=0, vcenter=1, vmax=SCORE_CAP), aspect="auto")
+    image = ax.imshow(
+        np.ma.masked_invalid(score_grid(result)),
+        cmap=_colormap(),
+        norm=TwoSlopeNorm(vmin=0, vcenter=1, vmax=SCORE_CAP),
+        aspect="auto",
+    )
     for i, algo in enumerate(ALGOS):
         for j, column in enumerate(columns):
             cell = result["cells"][f"{column}/{algo}"]
-            ax.text(j, i, cell_text(cell, aims[column]["unit"]), ha="center", va="center", fontsize=8.5,
-                    fontweight="bold" if cell["met"] else "normal")
-    ax.set_xticks(range(len(columns)), [f"{aims[c]['label']}\naim {aim_label(aims[c])}" for c in columns],
-                  fontsize=9)
+            ax.text(
+                j,
+                i,
+                cell_text(cell, aims[column]["unit"]),
+                ha="center",
+                va="center",
+                fontsize=8.5,
+                fontweight="bold" if cell["met"] else "normal",
+            )
+    ax.set_xticks(range(len(columns)), [f"{aims[c]['label']}\naim {aim_label(aims[c])}" for c in columns], fontsize=9)
     ax.set_yticks(range(len(ALGOS)), [ALGO_LABELS[a] for a in ALGOS])
     bar = fig.colorbar(image, ax=ax, fraction=0.03)
     bar.set_label("figure against its aim (1 = aim; Stewart: x share of full-length episodes)")
     budget, s = result["budget"], result["summary"]
-    how = (f"measured: {budget['episodes']} held-out episodes per cell, deterministic policy" if budget["measured"]
-           else "as the result files report them")
-    ax.set_title(f"The robot x algorithm matrix: {s['met']} of {s['cells']} cells meet their aim ({s['missing']} "
-                 f"missing, {s['with_3_seeds']} with 3 training seeds); walking {s['walking']['met']} of "
-                 f"{s['walking']['cells']}\n({how}; bold = aim met; wall-clock on a shared 2-core machine)",
-                 fontsize=10)
+    how = (
+        f"measured: {budget['episodes']} held-out episodes per cell, deterministic policy"
+        if budget["measured"]
+        else "as the result files report them"
+    )
+    ax.set_title(
+        f"The robot x algorithm matrix: {s['met']} of {s['cells']} cells meet their aim ({s['missing']} "
+        f"missing, {s['with_3_seeds']} with 3 training seeds); walking {s['walking']['met']} of "
+        f"{s['walking']['cells']}\n({how}; bold = aim met; wall-clock on a shared 2-core machine)",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
@@ -114,10 +132,16 @@ def matrix_rows(result: dict) -> list[dict]:
     for cell in result["cells"].values():
         aim = result["aims"][cell["column"]]
         missing = "missing" in cell
-        rows.append({"robot": cell["column"], "algorithm": ALGO_LABELS[cell["algo"]],
-                     "figure": cell["missing"] if missing else figure_text(cell, aim["unit"]),
-                     "aim": aim_label(aim), "met": "-" if cell["met"] is None else ("yes" if cell["met"] else "no"),
-                     "seeds": cell.get("training_seeds", "-"),
-                     "steps": "-" if missing else f"{cell['training_steps']:,}",
-                     "wall-clock": "-" if missing else _duration(cell["wall_clock_s"])})
+        rows.append(
+            {
+                "robot": cell["column"],
+                "algorithm": ALGO_LABELS[cell["algo"]],
+                "figure": cell["missing"] if missing else figure_text(cell, aim["unit"]),
+                "aim": aim_label(aim),
+                "met": "-" if cell["met"] is None else ("yes" if cell["met"] else "no"),
+                "seeds": cell.get("training_seeds", "-"),
+                "steps": "-" if missing else f"{cell['training_steps']:,}",
+                "wall-clock": "-" if missing else _duration(cell["wall_clock_s"]),
+            }
+        )
     return rows

@@ -23,6 +23,7 @@ waits forever for a browser that never connects, so ``get_image`` here times out
 an error, and ``render_rgb`` renders a picture through MuJoCo instead (offscreen,
 ``MUJOCO_GL=egl`` on a machine without a display).
 """
+
 from __future__ import annotations
 
 import base64
@@ -97,8 +98,10 @@ class StaticWindow:
         return static_page(self.commands())
 
     def get_image(self) -> None:
-        raise RuntimeError("a static meshcat scene has no browser to take a picture; use render_rgb() "
-                           "(MuJoCo offscreen rendering) or screenshot the page with headless chromium")
+        raise RuntimeError(
+            "a static meshcat scene has no browser to take a picture; use render_rgb() "
+            "(MuJoCo offscreen rendering) or screenshot the page with headless chromium"
+        )
 
     def close(self) -> None:  # nothing to stop
         pass
@@ -190,17 +193,21 @@ def get_image(vis: meshcat.Visualizer, timeout_s: float = 5.0) -> Any:
     if not window.zmq_socket.poll(int(timeout_s * 1000), zmq.POLLIN):
         window.zmq_socket.close(linger=0)
         window.connect_zmq()  # a REQ socket that missed its reply is unusable: open a fresh one
-        raise TimeoutError(f"meshcat get_image got no picture in {timeout_s} s: no browser is showing "
-                           f"{window.web_url} (the server now waits for one; close_visualizer(vis) stops it). "
-                           "Use render_rgb() for a picture without a browser.")
+        raise TimeoutError(
+            f"meshcat get_image got no picture in {timeout_s} s: no browser is showing "
+            f"{window.web_url} (the server now waits for one; close_visualizer(vis) stops it). "
+            "Use render_rgb() for a picture without a browser."
+        )
     return Image.open(io.BytesIO(window.zmq_socket.recv()))
 
 
 def iframe(page: str, height: int = 400) -> str:
     """HTML for an iframe that holds ``page`` inline (``srcdoc``): no server, works offline."""
-    return (f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
-            f'<iframe srcdoc="{html_lib.escape(page, quote=True)}" '
-            f'style="width: 100%; height: 100%; border: none"></iframe></div>')
+    return (
+        f'<div style="height: {int(height)}px; width: 100%; resize: both; overflow: hidden">'
+        f'<iframe srcdoc="{html_lib.escape(page, quote=True)}" '
+        f'style="width: 100%; height: 100%; border: none"></iframe></div>'
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -236,8 +243,13 @@ def _cylinder_mesh(radius: float, half_length: float, n: int = 32):
     """A closed cylinder along z (three.js cylinders run along y, MuJoCo's along z)."""
     phis = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     ring = np.stack([radius * np.cos(phis), radius * np.sin(phis)], axis=1)
-    verts = np.vstack([np.c_[ring, np.full(n, half_length)], np.c_[ring, np.full(n, -half_length)],
-                       [[0, 0, half_length], [0, 0, -half_length]]])
+    verts = np.vstack(
+        [
+            np.c_[ring, np.full(n, half_length)],
+            np.c_[ring, np.full(n, -half_length)],
+            [[0, 0, half_length], [0, 0, -half_length]],
+        ]
+    )
     top, bottom = 2 * n, 2 * n + 1
     faces = []
     for j in range(n):
@@ -269,7 +281,7 @@ def geom_shape(model: mujoco.MjModel, geom_id: int) -> Any:
         mesh = model.geom_dataid[geom_id]
         v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
         f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
-        return g.TriangularMeshGeometry(model.mesh_vert[v0:v0 + nv], model.mesh_face[f0:f0 + nf])
+        return g.TriangularMeshGeometry(model.mesh_vert[v0 : v0 + nv], model.mesh_face[f0 : f0 + nf])
     return None  # height fields and SDFs are not drawn
 
 
@@ -297,8 +309,14 @@ def _body_name(model, b: int) -> str:
 class MeshcatScene:
     """A MuJoCo model drawn in meshcat: pose it, animate a recording, add markers, show it."""
 
-    def __init__(self, model: mujoco.MjModel, vis: meshcat.Visualizer | None = None, prefix: str = "robot",
-                 groups=VISIBLE_GROUPS, data: mujoco.MjData | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        vis: meshcat.Visualizer | None = None,
+        prefix: str = "robot",
+        groups=VISIBLE_GROUPS,
+        data: mujoco.MjData | None = None,
+    ):
         self.model = model
         self.vis = vis if vis is not None else static_visualizer()
         self.root = self.vis[prefix]
@@ -320,8 +338,14 @@ class MeshcatScene:
         self.set_state(self.data)
         self.look_at()
 
-    def look_at(self, target: np.ndarray | tuple | None = None, distance: float | None = None, azimuth: float = -45.0,
-                elevation: float = 25.0, hide_grid: bool = True) -> None:
+    def look_at(
+        self,
+        target: np.ndarray | tuple | None = None,
+        distance: float | None = None,
+        azimuth: float = -45.0,
+        elevation: float = 25.0,
+        hide_grid: bool = True,
+    ) -> None:
         """Aim meshcat's camera at ``target`` (default: the model's centre) from ``distance``
         (default: twice the model's extent), ``azimuth`` and ``elevation`` in degrees."""
         target = np.asarray(self.model.stat.center if target is None else target, dtype=float)
@@ -332,7 +356,8 @@ class MeshcatScene:
         # so a world offset (x, y, z) reads (x, z, -y) there.
         self.vis["/Cameras/default"].set_transform(pose_matrix(target, (1, 0, 0, 0)))
         self.vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+        )
         if hide_grid:  # MuJoCo models bring their own floor
             self.vis["/Grid"].set_property("visible", False)
             self.vis["/Axes"].set_property("visible", False)
@@ -366,8 +391,10 @@ class MeshcatScene:
             xpos, xquat = np.asarray(frames["xpos"], float), np.asarray(frames["xquat"], float)
             nb = self.model.nbody
             if xpos.ndim != 3 or xpos.shape[1:] != (nb, 3) or xquat.shape != xpos.shape[:2] + (4,):
-                raise ValueError(f"xpos/xquat frames must have shapes (T, {nb}, 3) and (T, {nb}, 4), "
-                                 f"got {xpos.shape} and {xquat.shape}")
+                raise ValueError(
+                    f"xpos/xquat frames must have shapes (T, {nb}, 3) and (T, {nb}, 4), "
+                    f"got {xpos.shape} and {xquat.shape}"
+                )
             return xpos, xquat
         qs = np.asarray(frames, dtype=float)
         if qs.ndim != 2 or qs.shape[1] != self.model.nq or len(qs) == 0:
@@ -380,7 +407,9 @@ class MeshcatScene:
             xpos[k], xquat[k] = self.data.xpos, self.data.xquat
         return xpos, xquat
 
-    def animate(self, frames: np.ndarray | dict, fps: float = 25.0, repetitions: int = 0, play: bool = True) -> Animation:
+    def animate(
+        self, frames: np.ndarray | dict, fps: float = 25.0, repetitions: int = 0, play: bool = True
+    ) -> Animation:
         """Play a recording (qpos frames, or xpos/xquat frames) as a meshcat animation.
 
         ``repetitions=0`` loops for ever. The first frame also becomes the still pose.
@@ -401,8 +430,9 @@ class MeshcatScene:
         return anim
 
     # -- extra objects ----------------------------------------------------------------------------
-    def add_path(self, points: np.ndarray, name: str = "target", color: int = GOLD, closed: bool = False,
-                 linewidth: float = 3.0) -> None:
+    def add_path(
+        self, points: np.ndarray, name: str = "target", color: int = GOLD, closed: bool = False, linewidth: float = 3.0
+    ) -> None:
         """Draw a polyline through ``points`` (N, 3), e.g. the Stewart target ring in gold."""
         pts = np.asarray(points, dtype=np.float32)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
@@ -425,8 +455,14 @@ class MeshcatScene:
         mesh = g.TriangularMeshGeometry(np.vstack(verts), np.vstack(faces))
         self.vis["markers"][name].set_object(mesh, g.MeshLambertMaterial(color=color))
 
-    def add_sphere(self, position: np.ndarray | tuple, name: str = "dot", color: int = RED, radius: float = 0.01,
-                   body: str | None = None) -> None:
+    def add_sphere(
+        self,
+        position: np.ndarray | tuple,
+        name: str = "dot",
+        color: int = RED,
+        radius: float = 0.01,
+        body: str | None = None,
+    ) -> None:
         """A sphere at ``position``: in the world, or fixed to the named body (moves with it)."""
         if body is None:
             node = self.vis["markers"][name]
@@ -451,6 +487,7 @@ class MeshcatScene:
     def show(self, height: int = 400) -> Any:
         """Display in a notebook: an iframe holding the page inline (no server needed)."""
         from IPython.display import HTML
+
         return HTML(iframe(self.html(), height=height))
 
 
@@ -475,8 +512,14 @@ def stewart_scene(env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, lift
 # ---------------------------------------------------------------------------------------
 # Recording an episode, and MuJoCo's own offscreen pictures
 # ---------------------------------------------------------------------------------------
-def record_episode(env: gym.Env, policy: Any, seed: int | None = None, options: dict | None = None,
-                   max_steps: int | None = None, every: int = 1) -> dict:
+def record_episode(
+    env: gym.Env,
+    policy: Any,
+    seed: int | None = None,
+    options: dict | None = None,
+    max_steps: int | None = None,
+    every: int = 1,
+) -> dict:
     """Run one episode of a MuJoCo env and keep every ``every``-th ``qpos``.
 
     ``policy`` is a callable ``obs -> action`` or an object with ``act(obs)``. Returns
@@ -499,8 +542,9 @@ def record_episode(env: gym.Env, policy: Any, seed: int | None = None, options: 
     return {"qpos": np.array(frames), "rewards": np.array(rewards), "info": info, "steps": steps}
 
 
-def render_rgb(model: mujoco.MjModel, data: mujoco.MjData, width: int = 480, height: int = 360,
-               camera: str | int | None = None) -> np.ndarray:
+def render_rgb(
+    model: mujoco.MjModel, data: mujoco.MjData, width: int = 480, height: int = 360, camera: str | int | None = None
+) -> np.ndarray:
     """An RGB picture of ``data`` through MuJoCo's offscreen renderer.
 
     Needs an OpenGL context: on a machine without a display set ``MUJOCO_GL=egl`` before
@@ -514,8 +558,9 @@ def render_rgb(model: mujoco.MjModel, data: mujoco.MjData, width: int = 480, hei
         renderer.close()
 
 
-def render_frames(model: mujoco.MjModel, qpos_frames: np.ndarray, width: int = 320, height: int = 240,
-                  camera: str | int | None = None) -> np.ndarray:
+def render_frames(
+    model: mujoco.MjModel, qpos_frames: np.ndarray, width: int = 320, height: int = 240, camera: str | int | None = None
+) -> np.ndarray:
     """Offscreen pictures of a qpos recording, shape (T, height, width, 3), for a video or plot."""
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, height, width)

@@ -14,6 +14,7 @@ The grading logic (``Question.check``) is plain Python, so tests and headless ru
 without a browser: ``check = QuickCheck(load("01"), show=False); check.answer(0, 1)`` picks option 1
 of question 0.
 """
+
 from __future__ import annotations
 
 import json
@@ -36,7 +37,9 @@ class Question:
         if len(self.options) < 2:
             raise ValueError(f"a question needs at least two options, got {len(self.options)}: {self.text!r}")
         if not 0 <= self.answer < len(self.options):
-            raise ValueError(f"answer index {self.answer} is out of range for {len(self.options)} options: {self.text!r}")
+            raise ValueError(
+                f"answer index {self.answer} is out of range for {len(self.options)} options: {self.text!r}"
+            )
 
     def check(self, choice: int | None) -> tuple[bool, str]:
         """(is it right, the feedback to show) for the option index ``choice``."""
@@ -76,7 +79,9 @@ def load(chapter: str | int) -> list[Question]:
 
 def quiz(chapter: str | int) -> None:
     """Show the chapter's quick check. Returns nothing, so that the cell prints no stray line."""
-    QuickCheck(load(chapter), title=f"Quick check: chapter {int(chapter):02d}" if str(chapter).isdigit() else "Quick check")
+    QuickCheck(
+        load(chapter), title=f"Quick check: chapter {int(chapter):02d}" if str(chapter).isdigit() else "Quick check"
+    )
 
 
 class QuickCheck:
@@ -88,16 +93,18 @@ class QuickCheck:
         self._choices, self._feedback, self._buttons = [], [], []
         rows = [widgets.HTML(f"<h4>{title}</h4>")]
         for i, q in enumerate(self.questions):
-            choice = widgets.RadioButtons(options=[(o, k) for k, o in enumerate(q.options)], value=None,
-                                          layout=widgets.Layout(width="auto"))
+            choice = widgets.RadioButtons(
+                options=[(o, k) for k, o in enumerate(q.options)], value=None, layout=widgets.Layout(width="auto")
+            )
             button = widgets.Button(description="Check", button_style="info")
             feedback = widgets.HTML("")
             button.on_click(lambda _b, i=i: self._grade(i))
             self._choices.append(choice)
             self._buttons.append(button)
             self._feedback.append(feedback)
-            rows.append(widgets.VBox([widgets.HTML(f"<b>Q{i + 1}.</b> {q.text}"), choice,
-                                      widgets.HBox([button, feedback])]))
+            rows.append(
+                widgets.VBox([widgets.HTML(f"<b>Q{i + 1}.</b> {q.text}"), choice, widgets.HBox([button, feedback])])
+            )
         self.results: list[bool | None] = [None] * len(self.questions)
         self.first_try: list[bool | None] = [None] * len(self.questions)  # right at the first Check?
         self.score_line = widgets.HTML(self._score_text())

@@ -1,4 +1,5 @@
 """Plots for tabular MDPs: a value map with the greedy policy's arrows, paths on the grid, and convergence."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -10,7 +11,14 @@ import numpy as np
 from course_lib.envs.gridworld import ACTIONS
 
 
-def plot_value_map(env: gym.Env, V: np.ndarray, policy: Any = None, ax: Any = None, title: str = "State values V(s)", cmap: str = "viridis") -> Any:
+def plot_value_map(
+    env: gym.Env,
+    V: np.ndarray,
+    policy: Any = None,
+    ax: Any = None,
+    title: str = "State values V(s)",
+    cmap: str = "viridis",
+) -> Any:
     """Colour each cell by V(s), write the value in it, and draw the policy as arrows.
 
     ``env`` is a ``GridWorldEnv`` (or ``gym.make(...)`` of one); walls are grey, goal
@@ -27,12 +35,24 @@ def plot_value_map(env: gym.Env, V: np.ndarray, policy: Any = None, ax: Any = No
     for s, (r, c) in enumerate(env.cells):
         kind = env.grid[r, c]
         label = {"G": "GOAL", "T": "TRAP"}.get(kind, f"{V[s]:.2f}")
-        ax.text(c, r + 0.32, label, ha="center", va="center", fontsize=8, color="white",
-                bbox=dict(boxstyle="round,pad=0.1", fc="black", alpha=0.35, lw=0))
+        ax.text(
+            c,
+            r + 0.32,
+            label,
+            ha="center",
+            va="center",
+            fontsize=8,
+            color="white",
+            bbox=dict(boxstyle="round,pad=0.1", fc="black", alpha=0.35, lw=0),
+        )
         if policy is not None and kind in ".S":
             dr, dc = ACTIONS[int(policy[s])]
-            ax.annotate("", xy=(c + 0.3 * dc, r + 0.3 * dr - 0.1), xytext=(c - 0.3 * dc, r - 0.3 * dr - 0.1),
-                        arrowprops=dict(arrowstyle="->", color="white", lw=2))
+            ax.annotate(
+                "",
+                xy=(c + 0.3 * dc, r + 0.3 * dr - 0.1),
+                xytext=(c - 0.3 * dc, r - 0.3 * dr - 0.1),
+                arrowprops=dict(arrowstyle="->", color="white", lw=2),
+            )
     ax.set_xticks(range(env.n_cols))
     ax.set_yticks(range(env.n_rows))
     ax.set_title(title)
@@ -45,8 +65,13 @@ def plot_paths(env: Any, paths: dict, ax: Any = None, title: str = "Paths on the
     ``paths`` maps a label to a list of states, e.g. ``{"SARSA": model_free.greedy_path(env, policy)}``.
     """
     env = getattr(env, "unwrapped", env)
-    colours = {".": (0.92, 0.92, 0.92), "S": (0.78, 0.86, 1.0), "G": (0.35, 0.78, 0.35),
-               "T": (0.86, 0.31, 0.31), "#": (0.24, 0.24, 0.24)}
+    colours = {
+        ".": (0.92, 0.92, 0.92),
+        "S": (0.78, 0.86, 1.0),
+        "G": (0.35, 0.78, 0.35),
+        "T": (0.86, 0.31, 0.31),
+        "#": (0.24, 0.24, 0.24),
+    }
     image = np.array([[colours[ch] for ch in row] for row in env.grid])
     if ax is None:
         _, ax = plt.subplots(figsize=(0.6 * env.n_cols + 1, 0.6 * env.n_rows + 0.6))

@@ -30,16 +30,37 @@ Each wrapper draws its randomness from the wrapped env's seeded generator, so
 ``reset(seed=...)`` still makes a run reproducible. Nothing here imports the agents, the
 controllers or the experiments: the envs are the bottom layer.
 """
+
 from __future__ import annotations
 
-from course_lib.envs.wrappers.actions import (ActionDelay, ActionLowPass, ActionRatePenalty, DiscretizeAction,
-                                              IncrementalAction)
-from course_lib.envs.wrappers.curriculum import (Curriculum, ProgressCurriculum, ProgressFollower, env_chain,
-                                                 find_curricula, find_progress_follower)
-from course_lib.envs.wrappers.observation import (ObservationNoise, ObservationNormalization, PreviousAction,
-                                                  RunningMeanStd)
-from course_lib.envs.wrappers.perturbations import (DomainRandomization, FixedPerturbation, RandomizationConfig,
-                                                    RandomPushes, domain_randomized)
+from course_lib.envs.wrappers.actions import (
+    ActionDelay,
+    ActionLowPass,
+    ActionRatePenalty,
+    DiscretizeAction,
+    IncrementalAction,
+)
+from course_lib.envs.wrappers.curriculum import (
+    Curriculum,
+    ProgressCurriculum,
+    ProgressFollower,
+    env_chain,
+    find_curricula,
+    find_progress_follower,
+)
+from course_lib.envs.wrappers.observation import (
+    ObservationNoise,
+    ObservationNormalization,
+    PreviousAction,
+    RunningMeanStd,
+)
+from course_lib.envs.wrappers.perturbations import (
+    DomainRandomization,
+    FixedPerturbation,
+    RandomizationConfig,
+    RandomPushes,
+    domain_randomized,
+)
 from course_lib.envs.wrappers.recording import ActionRecorder
 from course_lib.envs.wrappers.rewards import ScaleReward
 from course_lib.envs.wrappers.safety import SafetyLayer
@@ -47,9 +68,12 @@ from course_lib.envs.wrappers.safety import SafetyLayer
 # The robot-only wrappers, loaded on first use (PEP 562): their modules import this package, so
 # importing them here, eagerly, would be circular.
 _ROBOT_WRAPPERS = {
-    "AssistForce": "course_lib.envs.humanoid_gait", "GaitClock": "course_lib.envs.humanoid_gait",
-    "CurriculumStage": "course_lib.envs.stewart_training", "STEWART_STAGES": "course_lib.envs.stewart_training",
-    "TrajectoryCurriculum": "course_lib.envs.stewart_training", "PrecisionReward": "course_lib.envs.stewart_rewards",
+    "AssistForce": "course_lib.envs.humanoid_gait",
+    "GaitClock": "course_lib.envs.humanoid_gait",
+    "CurriculumStage": "course_lib.envs.stewart_training",
+    "STEWART_STAGES": "course_lib.envs.stewart_training",
+    "TrajectoryCurriculum": "course_lib.envs.stewart_training",
+    "PrecisionReward": "course_lib.envs.stewart_rewards",
     "stewart_near_limits": "course_lib.envs.stewart_training",
     "stewart_safety_layer": "course_lib.envs.stewart_training",
 }
@@ -68,11 +92,35 @@ def __dir__():
 
 
 __all__ = [
-    "ActionDelay", "ActionLowPass", "ActionRatePenalty", "ActionRecorder", "AssistForce", "Curriculum",
-    "CurriculumStage", "DiscretizeAction", "DomainRandomization", "FixedPerturbation", "GaitClock",
-    "IncrementalAction", "ObservationNoise", "ObservationNormalization", "PrecisionReward", "PreviousAction", "ProgressCurriculum",
-    "ProgressFollower", "RandomPushes", "RandomizationConfig", "RunningMeanStd", "STEWART_STAGES", "SafetyLayer",
-    "ScaleReward", "TrajectoryCurriculum", "domain_randomized", "env_chain", "find_curricula",
+    "ActionDelay",
+    "ActionLowPass",
+    "ActionRatePenalty",
+    "ActionRecorder",
+    "AssistForce",
+    "Curriculum",
+    "CurriculumStage",
+    "DiscretizeAction",
+    "DomainRandomization",
+    "FixedPerturbation",
+    "GaitClock",
+    "IncrementalAction",
+    "ObservationNoise",
+    "ObservationNormalization",
+    "PrecisionReward",
+    "PreviousAction",
+    "ProgressCurriculum",
+    "ProgressFollower",
+    "RandomPushes",
+    "RandomizationConfig",
+    "RunningMeanStd",
+    "STEWART_STAGES",
+    "SafetyLayer",
+    "ScaleReward",
+    "TrajectoryCurriculum",
+    "domain_randomized",
+    "env_chain",
+    "find_curricula",
     "find_progress_follower",
-    "stewart_near_limits", "stewart_safety_layer",
+    "stewart_near_limits",
+    "stewart_safety_layer",
 ]

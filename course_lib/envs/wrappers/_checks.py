@@ -1,4 +1,5 @@
 """Checks the wrappers share: what kind of env a wrapper needs, said in the wrapper's name."""
+
 from __future__ import annotations
 
 import gymnasium as gym

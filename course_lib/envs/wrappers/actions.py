@@ -6,6 +6,7 @@
 - ``ActionRatePenalty``: a reward penalty on the change of action per step.
 - ``ActionDelay``: the command reaches the actuators 1..k steps late, as over a real bus.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -53,10 +54,12 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
         levels = np.linspace(low, high, bins)  # (bins, dims)
         dims = low.shape[0]
         if mode == "grid":
-            count = bins ** dims
+            count = bins**dims
             if count > max_actions:
-                raise ValueError(f"a grid of {bins} bins over {dims} dimensions is {count} actions "
-                                 f"(more than max_actions={max_actions}); use mode='axes' or fewer bins")
+                raise ValueError(
+                    f"a grid of {bins} bins over {dims} dimensions is {count} actions "
+                    f"(more than max_actions={max_actions}); use mode='axes' or fewer bins"
+                )
             menu = np.array(list(itertools.product(*[levels[:, d] for d in range(dims)])))
         elif mode == "axes":
             centre = (low + high) / 2
@@ -128,7 +131,7 @@ class ActionRatePenalty(gym.Wrapper, RecordConstructorArgs):
         obs, reward, terminated, truncated, info = self.env.step(action.astype(self.env.action_space.dtype))
         rate = float(np.linalg.norm(change))
         info = dict(info, action_rate=rate)
-        return obs, reward - self.weight * rate ** 2, terminated, truncated, info
+        return obs, reward - self.weight * rate**2, terminated, truncated, info
 
 
 class ActionDelay(gym.Wrapper, RecordConstructorArgs):
@@ -202,8 +205,10 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
         if mode == "grid":
             count = (1 + len(nonzero)) ** dims
             if count > max_actions:
-                raise ValueError(f"a grid of {1 + len(nonzero)} increments over {dims} dimensions is {count} actions "
-                                 f"(more than max_actions={max_actions}); use mode='axes' or fewer step sizes")
+                raise ValueError(
+                    f"a grid of {1 + len(nonzero)} increments over {dims} dimensions is {count} actions "
+                    f"(more than max_actions={max_actions}); use mode='axes' or fewer step sizes"
+                )
             menu = np.array(list(itertools.product([0.0, *nonzero], repeat=dims)))
         elif mode == "axes":
             rows = [np.zeros(dims)]
@@ -221,9 +226,11 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
         self.menu = menu
         self.command = self.initial.copy()
         self.action_space = spaces.Discrete(len(menu))
-        self.observation_space = spaces.Box(np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
-                                            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
-                                            dtype=np.float32)
+        self.observation_space = spaces.Box(
+            np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
+            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
+            dtype=np.float32,
+        )
 
     def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)

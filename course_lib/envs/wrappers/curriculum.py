@@ -9,6 +9,7 @@
 - ``find_curricula(env)`` and ``find_progress_follower(env)``: walk the wrapper chain and pick
   the pieces by these types, instead of asking for attributes by name.
 """
+
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
@@ -70,8 +71,10 @@ class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
             raise ValueError(f"steps must be at least 1, got {steps}")
         self._follower = find_progress_follower(env)
         if self._follower is None:
-            raise ValueError("ProgressCurriculum needs a ProgressFollower inside it (an env or wrapper with "
-                             f"set_curriculum_progress), got {env}")
+            raise ValueError(
+                "ProgressCurriculum needs a ProgressFollower inside it (an env or wrapper with "
+                f"set_curriculum_progress), got {env}"
+            )
         self.steps, self.played = int(steps), 0
 
     @property

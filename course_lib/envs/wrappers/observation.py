@@ -7,6 +7,7 @@
   inside themselves (``course_lib.agents.normalizers``); they live here, at the bottom of the
   package, so that the envs never import the agents.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -51,9 +52,11 @@ class PreviousAction(gym.Wrapper, RecordConstructorArgs):
         obs_space, act_space = env.observation_space, env.action_space
         if not isinstance(obs_space, spaces.Box) or len(obs_space.shape) != 1:
             raise ValueError(f"PreviousAction needs a flat Box observation, got {obs_space}")
-        self.observation_space = spaces.Box(np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
-                                            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
-                                            dtype=np.float32)
+        self.observation_space = spaces.Box(
+            np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
+            np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
+            dtype=np.float32,
+        )
         self._last = np.zeros(act_space.shape, np.float32)
 
     def reset(self, **kwargs: Any) -> tuple:
@@ -91,8 +94,13 @@ class RunningMeanStd:
         return np.clip(z, -self.clip, self.clip).astype(np.float32)
 
     def state_dict(self) -> dict:
-        return {"mean": self.mean.tolist(), "var": self.var.tolist(), "count": float(self.count),
-                "clip": self.clip, "eps": self.eps}
+        return {
+            "mean": self.mean.tolist(),
+            "var": self.var.tolist(),
+            "count": float(self.count),
+            "clip": self.clip,
+            "eps": self.eps,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         self.mean = np.asarray(state["mean"], np.float64).reshape(self.mean.shape)

@@ -10,6 +10,7 @@
 Each one draws its randomness from the wrapped env's seeded generator, so ``reset(seed=...)``
 still makes a run reproducible.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -109,12 +110,15 @@ class FixedPerturbation(gym.Wrapper, RecordConstructorArgs):
     ``damping_scale`` every joint's damping (the Stewart platform's leg friction)."""
 
     def __init__(self, env, mass_scale: dict | None = None, friction_scale: float = 1.0, damping_scale: float = 1.0):
-        RecordConstructorArgs.__init__(self, mass_scale=mass_scale, friction_scale=friction_scale,
-                                       damping_scale=damping_scale)
+        RecordConstructorArgs.__init__(
+            self, mass_scale=mass_scale, friction_scale=friction_scale, damping_scale=damping_scale
+        )
         super().__init__(env)
         model, _ = mujoco_parts(env, "FixedPerturbation")
         if not (friction_scale > 0 and damping_scale >= 0):
-            raise ValueError(f"friction_scale must be > 0 and damping_scale >= 0, got {friction_scale}, {damping_scale}")
+            raise ValueError(
+                f"friction_scale must be > 0 and damping_scale >= 0, got {friction_scale}, {damping_scale}"
+            )
         for name, factor in (mass_scale or {}).items():
             body = model.body(name).id if name in [model.body(i).name for i in range(model.nbody)] else -1
             if body < 0:
@@ -125,8 +129,11 @@ class FixedPerturbation(gym.Wrapper, RecordConstructorArgs):
             model.body_inertia[body] *= factor
         model.geom_friction[:, 0] *= friction_scale
         model.dof_damping[:] *= damping_scale
-        self.perturbation = {"mass_scale": dict(mass_scale or {}), "friction_scale": friction_scale,
-                             "damping_scale": damping_scale}
+        self.perturbation = {
+            "mass_scale": dict(mass_scale or {}),
+            "friction_scale": friction_scale,
+            "damping_scale": damping_scale,
+        }
 
 
 # ----------------------------------------------------------------------------- the source's recipe
@@ -164,8 +171,7 @@ def domain_randomized(env: gym.Env, config: RandomizationConfig | None = None, p
     c.validate()
     env = DomainRandomization(env, mass_range=c.mass_range, friction_range=c.friction_range)
     if c.push_force > 0:
-        env = RandomPushes(env, body=push_body, force=c.push_force, interval=c.push_interval,
-                           duration=c.push_duration)
+        env = RandomPushes(env, body=push_body, force=c.push_force, interval=c.push_interval, duration=c.push_duration)
     if c.delay_steps[1] > 0:
         env = ActionDelay(env, delay=tuple(c.delay_steps))
     if c.obs_noise_std > 0:

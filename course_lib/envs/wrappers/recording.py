@@ -1,4 +1,5 @@
 """A wrapper that watches: the actions that reach the robot, to measure smoothness."""
+
 from __future__ import annotations
 
 from typing import Any

@@ -3,6 +3,7 @@
 - ``ScaleReward``: every reward multiplied by a constant (training only: a value function of
   returns in the hundreds learns slowly; the evaluation reads the env's own reward).
 """
+
 from __future__ import annotations
 
 import math

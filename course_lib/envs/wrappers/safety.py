@@ -2,6 +2,7 @@
 override the RL policy"): clips the command and hands control to a safe fallback near the
 workspace limits. The Stewart platform's monitor and fallback are in :mod:`course_lib.envs.stewart_training`.
 """
+
 from __future__ import annotations
 
 from typing import Any

@@ -23,6 +23,7 @@ Values in the kwargs are kept as plain data (numbers, strings, lists, dicts): a 
 ``{"__tuple__": [...]}`` and a config dataclass ``{"__dataclass__": "Name", "fields": {...}}``,
 so the stack loads with ``torch.load(weights_only=True)`` and is readable JSON in the record.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -37,8 +38,14 @@ from course_lib.envs.base import EpisodeGuard
 
 # What gym.make itself puts around an env (the course's envs get EpisodeGuard in place of
 # OrderEnforcing, course_lib/envs/__init__.py): the stack starts above these.
-MAKE_WRAPPERS = (gym.wrappers.PassiveEnvChecker, gym.wrappers.OrderEnforcing, gym.wrappers.TimeLimit,
-                 gym.wrappers.HumanRendering, gym.wrappers.RenderCollection, EpisodeGuard)
+MAKE_WRAPPERS = (
+    gym.wrappers.PassiveEnvChecker,
+    gym.wrappers.OrderEnforcing,
+    gym.wrappers.TimeLimit,
+    gym.wrappers.HumanRendering,
+    gym.wrappers.RenderCollection,
+    EpisodeGuard,
+)
 
 
 def wrapper_stack(env: gym.Env) -> list[dict]:
@@ -76,8 +83,9 @@ def names(stack: list[dict]) -> list[str]:
     return [w["name"] for w in stack]
 
 
-def build_env(env_id: str, env_kwargs: dict | None, stack: list[dict], interface_only: bool = False,
-              **overrides: Any) -> gym.Env:
+def build_env(
+    env_id: str, env_kwargs: dict | None, stack: list[dict], interface_only: bool = False, **overrides: Any
+) -> gym.Env:
     """``gym.make(env_id, **env_kwargs, **overrides)`` wrapped in ``stack``, innermost first; with
     ``interface_only`` only the wrappers that change the observation or action space."""
     from course_lib.envs import wrappers
@@ -86,9 +94,11 @@ def build_env(env_id: str, env_kwargs: dict | None, stack: list[dict], interface
         stack = [w for w in stack if w.get("interface", True)]
     unbuildable = [w["name"] for w in stack if w["kwargs"] is None or not hasattr(wrappers, w["name"])]
     if unbuildable:
-        raise ValueError(f"cannot rebuild the wrappers {unbuildable} of {env_id!r}: a wrapper is rebuilt from its "
-                         "class name in course_lib.envs.wrappers and its recorded constructor arguments "
-                         "(gymnasium.utils.RecordConstructorArgs); build this env by hand")
+        raise ValueError(
+            f"cannot rebuild the wrappers {unbuildable} of {env_id!r}: a wrapper is rebuilt from its "
+            "class name in course_lib.envs.wrappers and its recorded constructor arguments "
+            "(gymnasium.utils.RecordConstructorArgs); build this env by hand"
+        )
     env_cls = _entry_class(env_id)
     kwargs = {k: decode(v, env_cls) for k, v in (env_kwargs or {}).items()}
     env = gym.make(env_id, **{**kwargs, **overrides})
@@ -138,8 +148,10 @@ def encode(value: Any) -> Any:
     if isinstance(value, dict) and all(isinstance(k, str) for k in value):
         return {k: encode(v) for k, v in value.items()}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {"__dataclass__": type(value).__name__,
-                "fields": {f.name: encode(getattr(value, f.name)) for f in dataclasses.fields(value)}}
+        return {
+            "__dataclass__": type(value).__name__,
+            "fields": {f.name: encode(getattr(value, f.name)) for f in dataclasses.fields(value)},
+        }
     raise TypeError(f"{type(value).__name__} is not plain data")
 
 
@@ -165,14 +177,17 @@ def _find_dataclass(name: str, env_cls: type | None):
     places = [wrappers]
     if env_cls is not None:  # the env's module, and the course modules it imports (its reward configs)
         module = sys.modules[env_cls.__module__]
-        places += [module] + [m for m in vars(module).values()
-                              if isinstance(m, types.ModuleType) and m.__name__.startswith("course_lib.")]
+        places += [module] + [
+            m for m in vars(module).values() if isinstance(m, types.ModuleType) and m.__name__.startswith("course_lib.")
+        ]
     for place in places:
         cls = getattr(place, name, None)
         if dataclasses.is_dataclass(cls):
             return cls
-    raise ValueError(f"cannot rebuild a {name}: no such config in course_lib.envs.wrappers"
-                     + (f" or {env_cls.__module__}" if env_cls is not None else ""))
+    raise ValueError(
+        f"cannot rebuild a {name}: no such config in course_lib.envs.wrappers"
+        + (f" or {env_cls.__module__}" if env_cls is not None else "")
+    )
 
 
 def _entry_class(env_id: str) -> type | None:
