@@ -139,3 +139,23 @@ def plot_losses(log: Any, names: Any = None, axes: Any = None, window: int = 1) 
         ax.plot(entry["step"], smooth(entry["value"], window))
         ax.set(title=name, xlabel="environment steps")
     return axes
+
+
+def plot_curriculum(run: dict, ax: Any = None) -> Any:
+    """One ``humanoid_walk_*.json`` run across its curriculum: the speed over 10 s on the validation seeds
+    against the 0.5 m/s aim, the standing share ``w``, the helping hand's share of its force (gone at
+    ``fade`` of training) and the step of the kept policy. Returns the axes."""
+    steps = [p["step"] for p in run["curve"]]
+    fade = (run["assist"] or {}).get("fade", 0.7)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(8, 3.4))
+    ax.plot(steps, [p["mean_speed"] for p in run["curve"]], "o-", ms=3, label="speed over 10 s, validation seeds")
+    ax.axhline(0.5, color="k", ls=":", label="aim 0.5 m/s")
+    ax.plot(steps, [p["stand_weight"] for p in run["curve"]], color="tab:gray", label="standing share w")
+    hand = [max(0.0, 1 - s / run["steps"] / fade) for s in steps]
+    ax.plot(steps, hand, color="tab:orange", label="helping hand (share of its force)")
+    ax.axvline(run["best"]["step"], color="tab:green", ls="--", lw=1, label="kept policy")
+    title = f"PPO walking across the curriculum, {run['wall_clock_s'] / 60:.0f} min on the 2-core machine"
+    ax.set(xlabel="environment steps", ylim=(-0.5, 1.05), title=title)
+    ax.legend(fontsize=7, loc="lower right")
+    return ax
