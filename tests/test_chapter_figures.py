@@ -1,0 +1,78 @@
+"""The figure and table helpers that chapters 06 and 09 call (course_lib.viz.mobile_figures, plot_curriculum)."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import gymnasium as gym  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import course_lib.envs  # noqa: E402, F401  (registers the course's envs)
+from course_lib.controllers.apf import APFController  # noqa: E402
+from course_lib.viz import mobile_figures as mf  # noqa: E402
+from course_lib.viz.curves import plot_curriculum  # noqa: E402
+
+AGENTS = {
+    "source": {"APF": {"success": 0.7, "train_success": 0.7, "test_success": 0.5, "drop": 28.6}},
+    "table": {
+        "APF": {"train": {"success_rate": 0.8, "mean_steps": 300, "mean_steps_success": 250, "collisions": 0.1,
+                          "mean_return": 50.0}, "test": {"success_rate": 0.6}},
+        "mobilenav_ppo": {"train": {"success_rate": 0.9, "mean_steps": 200, "mean_steps_success": 180,
+                                    "collisions": 0.0, "mean_return": 80.0}, "test": {"success_rate": 0.9},
+                          "drop_percent": 0.0},
+    },
+}  # fmt: skip
+
+
+def test_source_tables_put_each_measured_row_beside_the_source():
+    table_1, table_2 = mf.source_tables(AGENTS)
+    assert [r["method"] for r in table_1] == ["source: APF", "course: APF", "source: PPO", "course: PPO",
+                                             "source: PPO+SIL"]  # fmt: skip
+    assert table_1[1]["to goal"] == 250 and table_1[3]["return"] == 80.0
+    apf = next(r for r in table_2 if r["method"] == "course: APF")
+    assert apf["drop (%)"] == 25.0  # computed where the file has no drop_percent: 1 - 0.6 / 0.8
+    assert next(r for r in table_2 if r["method"] == "course: PPO")["drop (%)"] == 0.0  # the file's own
+    assert "PPO 0.90, APF 0.60" in mf.held_out_order(AGENTS) and "(not matched)" in mf.held_out_order(AGENTS)
+
+
+def test_table_3_takes_medians_over_the_runs_that_reached_80_percent():
+    seeds = {"table_3": {"ppo": {"reached": 2, "runs": 3, "steps_to_80": [100, None, 300], "wall_s_to_80": [60, None, 180]},
+                         "ppo_sil": {"reached": 0, "runs": 2, "steps_to_80": [None, None], "wall_s_to_80": [None, None]}},
+             "source_table_3": {"PPO": {"steps": 5, "minutes": 1}}}  # fmt: skip
+    ppo, sil = mf.table_3_rows(seeds)
+    assert ppo["runs reaching 80 %"] == "2 / 3" and ppo["median steps to 80 %"] == 200
+    assert ppo["median minutes to 80 %"] == 2.0 and ppo["source: steps"] == 5
+    assert sil["method"] == "PPO+SIL" and sil["median steps to 80 %"] == "not reached"
+
+
+def test_seed_success_and_sil_updates_draw_one_mean_per_row():
+    seeds = {
+        "curves": {
+            "ppo": [{"steps": [1, 2], "test_success": [0.2, 0.4]}, {"steps": [1, 2], "test_success": [0.4, 0.6]}]
+        }
+    }
+    ax = mf.plot_seed_success(seeds)
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [0.3, 0.5])
+    updates = {"updates": [0, 10], "runs": {"0": [{"test_success": 0.5}, {"test_success": 0.7}], "10": []},
+               "source": {"0": 0.6}}  # fmt: skip
+    rows = mf.plot_sil_updates(updates)
+    assert rows == [{"SIL updates per rollout": 0, "seeds": 2, "mean held-out success": 0.6, "source": 0.6}]
+    plt.close("all")
+
+
+def test_drive_path_records_the_episode_it_drives():
+    env = gym.make("course_lib/MobileNav-v0")
+    path, contacts, info = mf.drive_path(APFController(), env, seed=0, options=None)
+    env.close()
+    assert path.shape[1] == 2 and len(path) >= 2 and contacts.shape[1] == 2
+    assert np.isclose(np.linalg.norm(np.diff(path, axis=0), axis=1).sum(), info["path_length"], atol=0.05)
+
+
+def test_plot_curriculum_draws_the_hand_fading_out_at_fade():
+    run = {"curve": [{"step": s, "mean_speed": 0.1, "stand_weight": 0.8} for s in (0, 50, 100)], "steps": 100,
+           "assist": {"fade": 0.5}, "best": {"step": 50}, "wall_clock_s": 60}  # fmt: skip
+    ax = plot_curriculum(run)
+    hand = next(line for line in ax.lines if line.get_label().startswith("helping hand"))
+    np.testing.assert_allclose(hand.get_ydata(), [1.0, 0.0, 0.0])
+    plt.close("all")
