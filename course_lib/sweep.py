@@ -51,6 +51,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from course_lib.records import machine, write_json
+
 if TYPE_CHECKING:
     import argparse
 
@@ -338,7 +340,7 @@ def run_trial(
             "trial_wall_clock_s": round(time.perf_counter() - start, 2),
             "record": record,
         }
-        _write_json(run_dir / TRIAL_FILE, result)
+        write_json(run_dir / TRIAL_FILE, result, indent=1)
         return result
     finally:
         torch.set_num_threads(threads)
@@ -456,7 +458,7 @@ def run(
         "scheduler": scheduler,
         "seeds": sorted({t["seed"] for t in results.values()}),
         "settings": {k: list(v) for k, v in (settings or {}).items()},
-        "machine_at_start": _machine(),
+        "machine_at_start": machine(),
     }
     view = Progress(name, len(grid), metric, progress)
     for t in grid:
@@ -468,15 +470,15 @@ def run(
         result = {
             **summary,
             "wall_clock_s": round(time.perf_counter() - start, 2),
-            "machine_at_end": _machine(),
+            "machine_at_end": machine(),
             "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "trials": sorted(results.values(), key=lambda t: t["name"]),
         }
         result["groups"] = summarise(result["trials"])
-        _write_json(result_path, result)
+        write_json(result_path, result, indent=1)
         if out is not None:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
-            _write_json(Path(out), result)
+            write_json(Path(out), result, indent=1)
         return result
 
     args = dict(steps=steps, checkpoint_every=checkpoint_every, cpus=cpus_per_trial, callback=callback, hooks=hooks)
@@ -616,18 +618,6 @@ def table(result: dict, metric: str = "final_recent_return") -> str:
         else:
             lines.append(f"{group:40s} {metric}: {m['values'] if m else 'none'}")
     return "\n".join(lines)
-
-
-def _machine() -> dict:
-    from course_lib.experiments import machine  # the one place the sweep asks what machine this is
-
-    return machine()
-
-
-def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=str))
-    os.replace(tmp, path)
 
 
 # ----------------------------------------------------------------------------- the progress view

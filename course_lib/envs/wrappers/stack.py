@@ -34,17 +34,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from course_lib.envs.base import EpisodeGuard
-
-# What gym.make itself puts around an env (the course's envs get EpisodeGuard in place of
-# OrderEnforcing, course_lib/envs/__init__.py): the stack starts above these.
+# What gym.make itself puts around an env: the stack starts above these. The course's envs get
+# EpisodeGuard in place of OrderEnforcing (course_lib/envs/__init__.py); it is an OrderEnforcing.
 MAKE_WRAPPERS = (
     gym.wrappers.PassiveEnvChecker,
     gym.wrappers.OrderEnforcing,
     gym.wrappers.TimeLimit,
     gym.wrappers.HumanRendering,
     gym.wrappers.RenderCollection,
-    EpisodeGuard,
 )
 
 
