@@ -178,6 +178,15 @@ def reported(column: str, algo: str) -> dict | None:
 def seed_runs(column: str, algo: str) -> dict | None:
     """Where a benchmark trained the row over several seeds: each seed's final figure (the
     shipped checkpoint is one of them). None where only one seed was trained."""
+    name = experiments.get(AIMS[column].robot, algo, AIMS[column].task).name
+    trained = (_load("matrix_train.json") or {}).get("cells", {}).get(name)  # the sweeps of matrix_train.py
+    if trained and AIMS[column].metric in trained.get("held_out", {}) and len(trained["seeds"]) > 1:
+        return {
+            "seeds": trained["seeds"],
+            "figures": trained["held_out"][AIMS[column].metric]["values"],
+            "file": "matrix_train.json",
+            "what": f"final policy after {trained['steps']} steps, {trained['episodes']} held-out episodes per seed",
+        }
     if column == "mobilenav" and algo in ("ppo", "ppo_sil"):
         data = _load("mobile_seeds.json")
         if data and algo in data.get("table_3", {}):

@@ -73,6 +73,17 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides)
     "ppo_sil": ("ppo_sil", {}),
     "ppo_sil_oh2018": ("ppo_sil", {"sil": SILConfig.oh2018()}),
     "ppo_sil_tanh_oh2018": ("ppo_sil", {"action_dist": "tanh", "sil": SILConfig.oh2018()}),
+    # After these: every SIL run ends with a wide std (0.66-1.11) and a sampled policy far better than its
+    # mean. Four tests of that lead (benchmarks/results/mobile_sil_variants.json):
+    "ppo_std_anneal": ("ppo", {"std_schedule": (1.0, 0.1)}),  # the std a schedule, 1 -> 0.1, for both rows
+    "ppo_sil_std_anneal": ("ppo_sil", {"std_schedule": (1.0, 0.1)}),
+    "ppo_sil_small_buffer": ("ppo_sil", {"sil": SILConfig(capacity=10_000)}),  # imitate the last ~5 rollouts only
+    "ppo_sil_tanh_mean_only": ("ppo_sil", {"action_dist": "tanh", "sil": SILConfig(imitate_std=False)}),
+    # The std schedule did not stop the fall: at 550-650k steps episodes shorten to ~115 steps of crashes while
+    # SIL's value loss (0.5 (R - V)^2 on its memory) has grown from 3 to ~450, where PPO's stays near 10. So:
+    "ppo_sil_no_value": ("ppo_sil", {"sil": SILConfig(value_coef=0.0)}),  # SIL leaves the critic to PPO
+    # ... and SIL as an auxiliary for the start only: the critic PPO's, the std PPO's, the SIL weight 1 -> 0.
+    "ppo_sil_aux": ("ppo_sil", {"sil": SILConfig(value_coef=0.0, imitate_std=False, weight_schedule="linear")}),
 }
 
 
@@ -117,15 +128,15 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
     exp = variant(name)
     key = f"{name} s{seed}"
     RUNS.mkdir(parents=True, exist_ok=True)
-    policy_file, kept_file = RUNS / f"{name}_s{seed}.pt", RUNS / f"{name}_s{seed}_kept.pt"
-    run_file = policy_file.with_name(policy_file.stem + ".run.pt")
+    run_dir = RUNS / f"{name}_s{seed}"  # experiments.train writes run.pt (resumable) and policy.pt there
+    run_file, policy_file, kept_file = run_dir / "run.pt", run_dir / "policy.pt", run_dir / "kept.pt"
     partial = out.setdefault("partial", {}).get(key)
     resume = partial is not None and run_file.exists()
     if resume:  # keep the curve up to the checkpoint the run resumes from
         at = read_checkpoint(run_file)["step"]
         run = partial
-        for k in ("steps", "train_s", "test_success", "test_success_sampled", "validation_success"):
-            run[k] = [v for v, s in zip(run[k], run["steps"]) if s <= at]
+        for k in ("steps", "train_s", "test_success", "test_success_sampled", "validation_success", "policy_std"):
+            run[k] = [v for v, s in zip(run.get(k, []), run["steps"]) if s <= at]
         run["resumed_at"] = run.get("resumed_at", []) + [at]
         print(f"{key}: resuming at step {at}", flush=True)
     else:
@@ -140,6 +151,7 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
             "test_success": [],
             "test_success_sampled": [],
             "validation_success": [],
+            "policy_std": [],  # the Gaussian's mean std at each evaluation
             "kept": None,
         }
     eval_env = exp.make_env()
@@ -158,6 +170,7 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         run["test_success"].append(success(policy, eval_env, test_map_options, episodes))
         run["test_success_sampled"].append(success(policy, eval_env, test_map_options, episodes // 2, False))
         run["validation_success"].append(success(policy, eval_env, validation_map_options, episodes))
+        run.setdefault("policy_std", []).append(round(float(agent.actor.log_std.detach().exp().mean()), 3))
         best = run["kept"]
         if best is None or run["validation_success"][-1] > best["validation_success"]:
             agent.save(kept_file)
@@ -185,7 +198,7 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         exp,
         total_steps=steps,
         seed=seed,
-        checkpoint=policy_file,
+        run_dir=run_dir,
         checkpoint_every=eval_every,
         resume=resume,
         callback=callback,
@@ -262,7 +275,7 @@ def plot(out: dict) -> None:
         xlabel="environment steps",
         ylabel="success on 100 held-out maps",
         ylim=(0, 1.02),
-        title="Bounded (tanh) vs clipped Gaussian actions; thin lines: seeds",
+        title=f"{OUT.stem}: held-out success; thin lines: seeds",
     )
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
@@ -279,6 +292,14 @@ def main():
     parser.add_argument("--eval-every", type=int, default=100_000)
     parser.add_argument("--eval-episodes", type=int, default=100)
     parser.add_argument(
+        "--merge",
+        nargs="+",
+        default=[],
+        metavar="NAME",
+        help="first copy the finished runs of these result files (written by processes run side by side, one per "
+        "core, each with its own --out) into this one",
+    )
+    parser.add_argument(
         "--out",
         default="mobile_bounded",
         help="result name (a smoke test: COURSE_RESULTS_DIR=/tmp/x to write elsewhere)",
@@ -287,6 +308,13 @@ def main():
     OUT = result_path(args.out)
     torch.set_num_threads(1)
     out = load()
+    for name in args.merge:  # runs of the same protocol from other result files; a run here already wins
+        other = json.loads(result_path(name).read_text())
+        for key, run in other["runs"].items():
+            out["runs"].setdefault(key, run)
+    if args.merge:
+        save(out)
+        plot(out)
     for seed in args.seeds:  # seeds outermost: an interrupted benchmark has every variant at the same seeds
         for name in args.variants:
             key = f"{name} s{seed}"

@@ -286,6 +286,28 @@ def test_sil_memory_holds_the_executed_actions_only_with_the_tanh_policy(action_
     np.testing.assert_allclose(policy.act(obs), agent.act(obs, deterministic=True))
 
 
+def test_std_schedule_sets_the_std_log_linearly_and_no_gradient_moves_it(tmp_path):
+    from course_lib.agents import PPO, PPOConfig, SILConfig, load_policy
+
+    config = PPOConfig(n_steps=64, num_minibatches=2, num_epochs=2, std_schedule=(1.0, 0.1), sil=SILConfig(min_size=0))
+    agent = PPO(lambda: gym.make("Pendulum-v1"), config)
+    stds = []
+    agent.learn(64 * 4, callback=lambda a: stds.append(float(a.actor.log_std.exp()[0])), progress=False)
+    # The std of each rollout is set from the progress at its start (0, 1/4, 2/4, 3/4), and neither PPO's
+    # nor SIL's gradient steps (SIL's start in the last rollout, once the first 200-step episode has ended)
+    # change it.
+    np.testing.assert_allclose(stds, [0.1 ** (k / 4) for k in range(4)], rtol=1e-5)
+    assert agent.sil.buffer.size == 200
+    assert not agent.actor.log_std.requires_grad
+    agent.save(tmp_path / "p.pt")
+    assert load_policy(tmp_path / "p.pt").actor.log_std.exp()[0].item() == pytest.approx(stds[-1], rel=1e-5)
+    for bad in [(1.0,), (1.0, 0.0), (-1.0, 0.1)]:
+        with pytest.raises(ValueError, match="std_schedule"):
+            PPOConfig(std_schedule=bad)
+    with pytest.raises(ValueError, match="std_schedule needs continuous actions"):
+        PPO(lambda: gym.make("CartPole-v1"), PPOConfig(n_steps=64, num_minibatches=2, std_schedule=(1.0, 0.1)))
+
+
 def test_squashed_policy_actions_in_bounds_and_deterministic_is_tanh_mean():
     pi = SquashedGaussianPolicy(3, 2, (16,))
     obs = torch.randn(64, 3)

@@ -95,6 +95,13 @@ def test_resume_continues_the_step_count(tiny):
     assert agent.step == 1024 and record["total_steps"] == 1024
 
 
+def test_resume_without_a_run_says_it_starts_from_scratch(tiny, tmp_path):
+    exp, _ = tiny
+    with pytest.warns(UserWarning, match="run.pt does not exist: training cartpole_ppo from scratch"):
+        agent, _ = experiments.train(exp, total_steps=256, run_dir=tmp_path / "typo", resume=True, progress=False)
+    assert agent.step == 256
+
+
 def test_unknown_experiment_is_named():
     with pytest.raises(ValueError, match="no experiment 'nowhere_ppo'"):
         experiments.get("nowhere", "ppo")

@@ -67,6 +67,10 @@ class PPOConfig(AgentConfig):
     # the sources'), or "tanh", a tanh-squashed Gaussian whose actions lie inside the bounds, so the
     # action scored is the one executed (see TanhGaussianPolicy and benchmarks/mobile_bounded.py).
     action_dist: str = "gaussian"
+    # Continuous actions: (start, end) makes the Gaussian's std a schedule instead of a learned vector: it
+    # falls log-linearly from start to end over training, so exploration is wide early and the sampled
+    # policy ends close to the deterministic one that is evaluated. None: the std is learned (sb3's).
+    std_schedule: tuple[float, float] | None = None
     sil: SILConfig | None = None  # self-imitation add-on ([sources: mobile robot], 3.3); None: off
 
     def __post_init__(self):
@@ -104,6 +108,12 @@ class PPOConfig(AgentConfig):
         self._require("critic_hidden", all(h > 0 for h in self.critic_hidden), "sizes must be positive")
         self._require("activation", self.activation in ("tanh", "relu", "elu", "silu"), "must be tanh/relu/elu/silu")
         self._require("action_dist", self.action_dist in ("gaussian", "tanh"), "must be 'gaussian' or 'tanh'")
+        if self.std_schedule is not None:
+            self._require(
+                "std_schedule",
+                len(self.std_schedule) == 2 and all(s > 0 for s in self.std_schedule),
+                "must be None or (start, end) with both stds positive",
+            )
         if self.sil is not None:
             self.sil.validate()
 
@@ -172,6 +182,17 @@ class PPO(Agent):
             c.n_steps, c.num_envs, self.observation_space.shape, self.action_shape, self.action_dtype
         )
         self.sil = None if c.sil is None else SelfImitation(c.sil, self)
+        if c.std_schedule is not None:
+            if not hasattr(self.actor, "log_std"):
+                raise ValueError("PPOConfig.std_schedule needs continuous actions (a Gaussian policy)")
+            self.actor.log_std.requires_grad_(False)  # set by set_std, never by a gradient
+            self.set_std()
+
+    def set_std(self) -> None:
+        """The scheduled std: start * (end / start) ** progress, progress = step / total_steps."""
+        start, end = self.config.std_schedule
+        progress = min(1.0, self.step / max(1, self.total_steps))
+        self.actor.log_std.fill_(float(np.log(start) + progress * (np.log(end) - np.log(start))))
 
     def set_learning_rate(self) -> None:
         if self.config.lr_schedule == "linear":
@@ -194,6 +215,8 @@ class PPO(Agent):
         """One rollout and its updates (the last rollout may run past ``total_steps``)."""
         c, buf = self.config, self.buffer
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
+        if c.std_schedule is not None:
+            self.set_std()
         raw = np.empty((c.n_steps, *self.raw_obs.shape), np.float32) if self.sil is not None else None
         # SIL only: which episode ends were successes.
         successes = np.zeros((c.n_steps, c.num_envs), bool) if raw is not None else None

@@ -171,7 +171,7 @@ class SelfImitation:
     def update(self) -> None:
         c, agent = self.config, self.agent
         agent.record("sil/n", torch.tensor(float(self.buffer.size)))
-        if self.buffer.size < c.min_size:
+        if self.buffer.size < max(c.min_size, 1):  # nothing to imitate before the first episode ends
             return
         weight = 1.0 if c.weight_schedule == "constant" else max(0.0, 1.0 - agent.step / max(1, agent.total_steps))
         weight *= c.loss_weight

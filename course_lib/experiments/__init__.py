@@ -31,6 +31,7 @@ import json
 import os
 import shutil
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -203,6 +204,8 @@ def train(
     folder.mkdir(parents=True, exist_ok=True)
     run_path, policy_path = folder / RUN_FILE, folder / POLICY_FILE
     agent = exp.agent_class()(exp.make_env, config)
+    if resume and not run_path.exists():  # say so: a typo in --out must not pass for a resumed run
+        warnings.warn(f"resume=True but {run_path} does not exist: training {exp.name} from scratch", stacklevel=2)
     if resume and run_path.exists():
         # Load here rather than in learn(): a curriculum counted by the env copies (ProgressCurriculum)
         # must continue where the run stopped, not start over with the helping hand at full force.
