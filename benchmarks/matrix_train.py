@@ -64,7 +64,9 @@ class HeldOut:
         return {f"held_out_{k}": float(getattr(result, k)) for k in HELD_OUT}
 
 
-def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | None) -> dict:
+def train_cell(
+    exp, seeds: list[int], steps: int, episodes: int, address: str | None, use_ray: bool | None = None
+) -> dict:
     """One cell's seeds as one sweep, and its entry in the result file."""
     result = sweep.run(
         exp,
@@ -74,6 +76,7 @@ def train_cell(exp, seeds: list[int], steps: int, episodes: int, address: str | 
         root=experiments.runs_dir() / "sweeps" / "matrix",
         hooks=HeldOut(exp, episodes),
         address=address,
+        use_ray=use_ray,
         metric="held_out_mean_return",
     )
     finished = sorted(
@@ -171,6 +174,11 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=None, help="training steps per trial (default: each cell's)")
     parser.add_argument("--episodes", type=int, default=20, help="held-out evaluation episodes per trial (default 20)")
     parser.add_argument("--address", default=None, help="a Ray cluster: auto or ray://HOST:10001 (default: local)")
+    parser.add_argument(
+        "--no-ray",
+        action="store_true",
+        help="run the trials here, one after another (what a failed Ray start suggests)",
+    )
     parser.add_argument("--out", default="matrix_train.json", help="result file name in benchmarks/results")
     args = parser.parse_args()
     try:
@@ -193,7 +201,9 @@ def main() -> int:
         steps = args.steps or exp.total_steps
         print(f"{exp.name}: seeds {seeds}, {steps} steps each", flush=True)
         try:
-            out["cells"][exp.name] = cell = train_cell(exp, seeds, steps, args.episodes, args.address)
+            out["cells"][exp.name] = cell = train_cell(
+                exp, seeds, steps, args.episodes, args.address, use_ray=False if args.no_ray else None
+            )
         except sweep.SweepError as err:
             print(f"matrix_train: {exp.name}: {err}")
             return 2

@@ -66,7 +66,7 @@ SOURCE = {
     "PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
     "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000},
 }
-VARIANTS = {  # name: (registered row, PPOConfig overrides)
+VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides])
     "ppo_tanh": ("ppo", {"action_dist": "tanh"}),
     "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}),
     "ppo": ("ppo", {}),
@@ -83,15 +83,31 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides)
     # SIL's value loss (0.5 (R - V)^2 on its memory) has grown from 3 to ~450, where PPO's stays near 10. So:
     "ppo_sil_no_value": ("ppo_sil", {"sil": SILConfig(value_coef=0.0)}),  # SIL leaves the critic to PPO
     # ... and SIL as an auxiliary for the start only: the critic PPO's, the std PPO's, the SIL weight 1 -> 0.
+    # The source's SIL with an Adam of its own: does SIL's share of PPO's Adam statistics slow PPO's steps?
+    "ppo_sil_own_adam": ("ppo_sil", {"sil": SILConfig(separate_optimizer=True)}),
     "ppo_sil_aux": ("ppo_sil", {"sil": SILConfig(value_coef=0.0, imitate_std=False, weight_schedule="linear")}),
+    # Every fall above ends with a mean action that drives into an obstacle within ~100 steps (own_adam, seed 0: both
+    # wheels at -0.9, a contact in 10 of 10 episodes) while the sampled policy still succeeds. The training reward
+    # pays for that: near an obstacle it costs 1 per step (discounted, up to 1 / (1 - 0.99) = 100) and a contact
+    # only 10 and the end of the episode, so a quick crash beats a long struggle; SIL copies what paid best. A
+    # contact that costs 100 makes a crash the worst way out, for both rows (the third entry: env overrides):
+    "ppo_crash100": ("ppo", {}, {"collision_penalty": 100.0}),
+    "ppo_sil_crash100": ("ppo_sil", {}, {"collision_penalty": 100.0}),
 }
 
 
 def variant(name: str) -> experiments.Experiment:
-    base_name, overrides = VARIANTS[name]
+    base_name, overrides, *env = VARIANTS[name]
+    env_overrides = env[0] if env else {}
     base = experiments.get("mobilenav", base_name)
     config = dataclasses.replace(base.config, **overrides)
-    return dataclasses.replace(base, config=config, notes=base.notes + (f" Changed: {overrides}." if overrides else ""))
+    changed = {**overrides, **{f"env.{k}": v for k, v in env_overrides.items()}}
+    return dataclasses.replace(
+        base,
+        config=config,
+        env_kwargs={**base.env_kwargs, **env_overrides},
+        notes=base.notes + (f" Changed: {changed}." if changed else ""),
+    )
 
 
 def validation_map_options(i: int) -> dict:

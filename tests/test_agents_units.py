@@ -308,6 +308,30 @@ def test_std_schedule_sets_the_std_log_linearly_and_no_gradient_moves_it(tmp_pat
         PPO(lambda: gym.make("CartPole-v1"), PPOConfig(n_steps=64, num_minibatches=2, std_schedule=(1.0, 0.1)))
 
 
+def test_sil_with_its_own_optimizer_leaves_ppo_adam_statistics_alone(tmp_path):
+    from course_lib.agents import PPO, PPOConfig, SILConfig
+
+    config = PPOConfig(n_steps=200, num_minibatches=2, num_epochs=1, sil=SILConfig(min_size=0, separate_optimizer=True))
+    agent = PPO(lambda: gym.make("Pendulum-v1"), config)
+    agent.learn(200, progress=False)  # one rollout, one finished 200-step episode in SIL's memory
+    main = agent.optimizers["main"]
+    before = [main.state[p]["exp_avg_sq"].clone() for g in main.param_groups for p in g["params"]]
+    weights = [p.detach().clone() for p in agent.critic.parameters()]  # Pendulum's R < V: only the value loss acts
+    agent.sil.update()
+    after = [main.state[p]["exp_avg_sq"] for g in main.param_groups for p in g["params"]]
+    assert all(torch.equal(a, b) for a, b in zip(before, after))  # PPO's Adam did not see SIL's gradients
+    assert any(not torch.equal(w, p) for w, p in zip(weights, agent.critic.parameters()))  # SIL's own Adam stepped
+    assert "sil/grad_norm" in agent.log.losses and "grad_norm" in agent.log.losses
+    agent.save(tmp_path / "run.pt")
+    again = PPO(lambda: gym.make("Pendulum-v1"), config)
+    again.load_state(tmp_path / "run.pt")  # both optimisers come back
+    sil_state = again.optimizers["sil"].state_dict()["state"]
+    assert sil_state and all(
+        torch.equal(sil_state[k]["exp_avg_sq"], v["exp_avg_sq"])
+        for k, v in agent.optimizers["sil"].state_dict()["state"].items()
+    )
+
+
 def test_squashed_policy_actions_in_bounds_and_deterministic_is_tanh_mean():
     pi = SquashedGaussianPolicy(3, 2, (16,))
     obs = torch.randn(64, 3)

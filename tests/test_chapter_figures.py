@@ -76,3 +76,21 @@ def test_plot_curriculum_draws_the_hand_fading_out_at_fade():
     hand = next(line for line in ax.lines if line.get_label().startswith("helping hand"))
     np.testing.assert_allclose(hand.get_ydata(), [1.0, 0.0, 0.0])
     plt.close("all")
+
+
+def test_sil_variant_rows_list_finished_and_stopped_runs_with_their_last_figures():
+    def run(variant, seed, success, sampled, stds, kept):
+        return {"variant": variant, "seed": seed, "total_steps": 300, "steps": [100, 200, 300][: len(success)],
+                "test_success": success, "test_success_sampled": sampled, "policy_std": stds,
+                "kept": {"test_success": kept}}  # fmt: skip
+
+    results = {
+        "a.json": {"runs": {"x s1": run("x", 1, [0.2, 0.9, 0.4], [0.1, 0.5, 0.7], [1.0, 0.8, 0.6], 0.9)}},
+        "b.json": {"runs": {}, "partial": {"y s0": run("y", 0, [0.3, 0.1], [0.2, 0.6], [], 0.3)}},
+    }
+    rows = mf.sil_variant_rows(results)
+    assert [(r["variant"], r["status"], r["steps"]) for r in rows] == [("x", "finished", 300), ("y", "stopped", 200)]
+    x, y = rows
+    assert (x["peak"], x["final"], x["final, sampled"], x["kept (validation)"], x["std at the end"]) == (
+        0.9, 0.4, 0.7, 0.9, 0.6)  # fmt: skip
+    assert y["std at the end"] is None and y["file"] == "b.json"

@@ -264,7 +264,7 @@ class PPO(Agent):
 
                 self.optimizers["main"].zero_grad(set_to_none=True)
                 loss.backward()
-                clip_grad_norm(params, c.max_grad_norm)
+                grad_norm = clip_grad_norm(params, c.max_grad_norm)
                 self.optimizers["main"].step()
 
                 approx_kl = ((ratio - 1.0) - log_ratio).mean().detach()  # k3 estimator of KL(old || new)
@@ -274,6 +274,7 @@ class PPO(Agent):
                 self.record("value_loss", value_loss)
                 self.record("entropy", entropy.mean())
                 self.record("approx_kl", approx_kl)
+                self.record("grad_norm", grad_norm)  # before clipping
 
         # 4. Self-imitation (if configured): extra updates on the best past episodes.
         if self.sil is not None:

@@ -25,7 +25,11 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
 - ``successful_only=True``: the memory keeps only episodes that reached the goal, so the
   early steps of an episode that ended in a crash are never imitated, however well they paid;
 - ``SILConfig.oh2018()``: SIL as its paper's PPO code gives it: prioritised replay by (R - V)+,
-  importance weights, a one-sided value loss of weight 0.01, the SIL loss x0.1.
+  importance weights, a one-sided value loss of weight 0.01, the SIL loss x0.1;
+- ``value_coef=0``: SIL leaves the critic to PPO (its value loss is still logged as ``sil/v``);
+- ``separate_optimizer=True``: SIL steps with an Adam of its own, so that its large gradients
+  (``sil/grad_norm`` against PPO's ``grad_norm``, both logged before clipping) do not fill the
+  running second moments that scale PPO's steps.
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ import torch
 
 from course_lib.agents.base import check_field_types
 from course_lib.agents.buffers import SILBuffer
-from course_lib.agents.networks import clip_grad_norm
+from course_lib.agents.networks import adam, clip_grad_norm
 
 
 @dataclasses.dataclass
@@ -72,6 +76,9 @@ class SILConfig:
     priority_beta: float = 0.1
     # The SIL loss is multiplied by this (Oh et al.'s PPO+SIL code: 0.1; the source: 1).
     loss_weight: float = 1.0
+    # True: SIL steps with an Adam of its own (PPO's step sizes). Shared (the source's), SIL's gradients, far larger
+    # than PPO's normalised-advantage ones, fill Adam's running second moments, which then shrink PPO's steps.
+    separate_optimizer: bool = False
 
     @classmethod
     def oh2018(cls, **overrides: Any) -> "SILConfig":
@@ -155,6 +162,11 @@ class SelfImitation:
         self.buffer = SILBuffer(
             config.capacity, config.gamma, agent.observation_space.shape, agent.action_shape, agent.action_dtype
         )
+        if config.separate_optimizer:  # the same parameter groups as PPO's optimiser, with statistics of its own
+            main = agent.optimizers["main"]
+            agent.optimizers["sil"] = adam(
+                [{"params": g["params"], "lr": g["lr"]} for g in main.param_groups], 1e-3, eps=1e-5
+            )
 
     def add_rollout(
         self,
@@ -177,7 +189,9 @@ class SelfImitation:
         weight *= c.loss_weight
         if weight == 0.0:
             return
-        optimizer = agent.optimizers["main"]
+        optimizer = agent.optimizers["sil" if c.separate_optimizer else "main"]
+        for group, main_group in zip(optimizer.param_groups, agent.optimizers["main"].param_groups):
+            group["lr"] = main_group["lr"]  # PPO's schedule sets the step size of both
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):
             obs, actions, returns, weights, idx = self.buffer.sample(
@@ -199,7 +213,7 @@ class SelfImitation:
                 self.buffer.update_priorities(idx, (returns - values).detach().clamp(0.0, c.advantage_clip).numpy())
             optimizer.zero_grad(set_to_none=True)
             (weight * (policy_loss + c.value_coef * value_loss)).backward()
-            clip_grad_norm(params, c.max_grad_norm)
+            agent.record("sil/grad_norm", clip_grad_norm(params, c.max_grad_norm))  # before clipping
             optimizer.step()
             agent.record("sil/p", policy_loss)
             agent.record("sil/v", value_loss)

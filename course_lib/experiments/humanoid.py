@@ -29,7 +29,7 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from course_lib.agents import DQNConfig, PPOConfig, SACConfig, TD3Config
+from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
 from course_lib.envs.wrappers import (
     ActionRatePenalty,
@@ -160,6 +160,17 @@ def humanoid_rows() -> list[Experiment]:
             config=_ppo(),
             total_steps=400_000,
             notes=f"The standing row with an action-rate penalty ([sources: parallel robots], 7.3), weight {RATE_PENALTY}.",
+        ),
+        Experiment(
+            robot="humanoid",
+            algo="ppo_sil",
+            task="stand",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
+            config=_ppo(sil=SILConfig()),
+            total_steps=400_000,
+            notes="The standing PPO row plus self-imitation with the mobile-robot source's SIL settings "
+            "(SILConfig(), [sources: mobile robot], 3.3), as on the underwater robot and the Stewart platform.",
         ),
         walk_row(),
         Experiment(

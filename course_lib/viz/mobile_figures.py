@@ -184,3 +184,27 @@ def training_records(agents: dict) -> list[str]:
             lines.append(f"  note: the checkpoint here now was trained {current.get('date')}, not the one measured: "
                          "rerun python benchmarks/mobile_agents.py")  # fmt: skip
     return lines
+
+
+def sil_variant_rows(results: dict[str, dict]) -> list[dict]:
+    """One row per run of the PPO / PPO+SIL variants of ``benchmarks/mobile_bounded.py`` (its result files, by
+    name): the held-out success of the deterministic policy at its peak and at the end, the sampled policy's at
+    the end, the validation-kept policy's, and the policy's std at the end. A run stopped before its budget
+    (left under ``partial``) is listed with the step it reached."""
+    rows = []
+    for file, data in results.items():
+        runs = [(r, "finished") for r in data.get("runs", {}).values()]
+        runs += [(r, "stopped") for r in data.get("partial", {}).values()]
+        for run, status in runs:
+            if not run.get("steps"):
+                continue
+            stds = run.get("policy_std") or [None]
+            kept = run.get("kept") or {}
+            rows.append(
+                {"variant": run["variant"], "seed": run["seed"], "file": file,
+                 "steps": run["steps"][-1] if status == "stopped" else run["total_steps"], "status": status,
+                 "peak": max(run["test_success"]), "final": run["test_success"][-1],
+                 "final, sampled": run["test_success_sampled"][-1], "kept (validation)": kept.get("test_success"),
+                 "std at the end": stds[-1]}
+            )  # fmt: skip
+    return sorted(rows, key=lambda r: (r["variant"], r["seed"]))

@@ -1,0 +1,25 @@
+"""benchmarks/matrix_train.py: a cell's seeds trained and evaluated, here without Ray (--no-ray)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_a_cell_trains_over_seeds_without_ray_into_its_own_result_file(tmp_path):
+    shipped = ROOT / "benchmarks" / "results" / "matrix_train.json"
+    before = shipped.read_bytes() if shipped.exists() else None
+    env = {**os.environ, "COURSE_RESULTS_DIR": str(tmp_path / "results"), "COURSE_RUNS_DIR": str(tmp_path / "runs")}
+    args = ["--cells", "underwater:ppo", "--seeds", "0,1", "--steps", "4096", "--episodes", "2", "--no-ray"]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/matrix_train.py", *args], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    cell = json.loads((tmp_path / "results" / "matrix_train.json").read_text())["cells"]["underwater_ppo"]
+    assert cell["seeds"] == [0, 1] and cell["episodes"] == 2 and "ray" not in cell["scheduler"]
+    assert cell["held_out"]["success_rate"]["n"] == 2 and len(cell["per_seed"]) == 2
+    assert (tmp_path / "runs" / "sweeps" / "matrix" / "underwater_ppo-4096").is_dir()
+    assert (shipped.read_bytes() if shipped.exists() else None) == before  # the course's file is untouched
