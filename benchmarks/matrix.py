@@ -21,6 +21,8 @@ column through ``course_lib.analysis.measure_walking``, the walking benchmark's 
     python benchmarks/matrix.py                        # the result files' figures -> benchmarks/results/matrix.{json,png}
     python benchmarks/matrix.py --measure              # measured again, 100 episodes per cell
     python benchmarks/matrix.py --measure --episodes 20
+    python benchmarks/matrix.py --measure --cells underwater/ppo_sil,humanoid_stand/ppo_sil   # only these, the
+                                                       # other cells kept as matrix.json has them
 
 Set ``COURSE_RESULTS_DIR`` to write somewhere else than the course's shipped results.
 """
@@ -331,12 +333,17 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
     return out
 
 
-def build(episodes: int | None) -> dict:
+def build(episodes: int | None, only: set[str] | None = None, previous: dict | None = None) -> dict:
+    """Every cell, or with ``only`` those cells (``column/algo``) and the rest as ``previous`` holds them."""
     cells = {}
     for algo in ALGOS:
         for column in AIMS:
+            key = f"{column}/{algo}"
+            if only is not None and key not in only:
+                cells[key] = previous[key]
+                continue
             c = cell(column, algo, episodes)
-            cells[f"{column}/{algo}"] = c
+            cells[key] = c
             shown = "-" if c.get("figure") is None else f"{c['figure']:.3g}"
             print(f"{column:15s} {algo:8s} figure {shown:>7s}  met {c['met']}  {c.get('missing', '')}", flush=True)
     return cells
@@ -367,9 +374,25 @@ def main(argv=None) -> int:
         "--measure", action="store_true", help="measure every checkpoint again (else: the result files)"
     )
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes per cell with --measure")
+    parser.add_argument(
+        "--cells",
+        default=None,
+        help="only these cells, comma-separated column/algo (e.g. underwater/ppo_sil); the others are kept "
+        "as the existing matrix.json has them",
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
+    only, previous = None, None
+    if args.cells:
+        only = {c.strip() for c in args.cells.split(",")}
+        known = {f"{column}/{algo}" for algo in ALGOS for column in AIMS}
+        if only - known:
+            parser.error(f"unknown cells {sorted(only - known)}; a cell is column/algo, one of {sorted(known)}")
+        previous = _load("matrix.json")
+        if previous is None:
+            parser.error("--cells needs an existing matrix.json to keep the other cells from; run without it first")
+        previous = previous["cells"]
     import torch
 
     torch.set_num_threads(1)
@@ -381,7 +404,7 @@ def main(argv=None) -> int:
         seeds=f"{EVAL_SEED}..{EVAL_SEED + args.episodes - 1}" if args.measure else "as reported",
         torch_threads=1,
     )
-    cells = build(episodes)
+    cells = build(episodes, only, previous)
     result = {
         **header,
         "aims": {k: dataclasses.asdict(a) for k, a in AIMS.items()},

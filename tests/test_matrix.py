@@ -81,3 +81,15 @@ def test_episode_frames_takes_reset_options_and_a_step_limit():
     assert np.array_equal(frames[0], env.render())
     env.reset(seed=3)
     assert not np.array_equal(frames[0], env.render())  # a training map, not the held-out one
+
+
+def test_cells_option_rebuilds_only_the_named_cells(tmp_path, monkeypatch):
+    bench = _benchmark()
+    with pytest.raises(SystemExit):
+        bench.main(["--cells", "underwater/a2c"])
+    monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path))
+    assert bench.main(["--cells", "stewart/dqn"]) == 0  # from the result files: no measuring
+    shipped, rebuilt = json.loads(SHIPPED.read_text())["cells"], json.loads((tmp_path / "matrix.json").read_text())
+    assert set(rebuilt["cells"]) == set(shipped)
+    assert all(rebuilt["cells"][k] == shipped[k] for k in shipped if k != "stewart/dqn")
+    assert rebuilt["cells"]["stewart/dqn"]["figure_from"] == "reported in stewart_agents.json"
