@@ -658,3 +658,68 @@ def test_double_dqn_switch_changes_the_target():
         for d in (False, True)
     )
     assert len(plain) == len(double) and plain != double
+
+
+# ----------------------------------------------------------------------------- device
+NO_GPU = not torch.cuda.is_available()
+
+
+def test_device_must_be_one_of_three_names():
+    with pytest.raises(
+        ValueError, match=r"SACConfig.device = 'gpu' is invalid: it must be one of \('cpu', 'cuda', 'auto'\)"
+    ):
+        SACConfig(device="gpu")
+
+
+@pytest.mark.skipif(not NO_GPU, reason="this machine has a GPU")
+@pytest.mark.parametrize("name", ["DQN", "SAC", "TD3"])
+def test_cuda_without_a_gpu_is_refused_naming_the_field(name):
+    with pytest.raises(ValueError, match=r"Config.device = 'cuda' is invalid: torch sees no CUDA GPU"):
+        make(name, device="cuda")
+
+
+@pytest.mark.skipif(not NO_GPU, reason="this machine has a GPU")
+def test_auto_is_the_cpu_without_a_gpu_and_gives_the_cpu_run():
+    logs = [make("SAC", seed=3, device=d).learn(200, progress=False).to_dict() for d in ("cpu", "auto")]
+    assert logs[0] == logs[1]
+
+
+def test_on_policy_agents_refuse_cuda_and_take_auto_as_cpu():
+    with pytest.raises(ValueError, match=r"PPOConfig.device = 'cuda' is invalid: this agent runs on the CPU only"):
+        make("PPO", device="cuda")
+    assert make("PPO", device="auto").device == torch.device("cpu")
+
+
+@pytest.mark.parametrize("name", ["DQN", "SAC", "TD3"])
+def test_off_policy_tensors_live_on_the_agents_device(name):
+    agent = make(name)
+    agent.learn(100, progress=False)
+    assert agent.device == torch.device("cpu") and agent.generator.device == agent.device
+    assert all(p.device == agent.device for net in agent.networks.values() for p in net.parameters())
+    assert all(t.device == agent.device for t in agent.sample())
+
+
+def test_a_run_saved_with_device_cuda_loads_on_the_cpu(tmp_path):
+    # A checkpoint is written with CPU tensors; one whose config says cuda (trained on a GPU)
+    # acts through load_policy anywhere, and resumes as an agent with device="cpu".
+    agent = make("SAC")
+    agent.learn(100, progress=False)
+    path = tmp_path / "gpu_run.pt"
+    agent.save(path, include_buffer=True)
+    data = torch.load(path, weights_only=True)
+    tensors = [t for t in data["actor"].values()] + [
+        t for net in data["state"]["networks"].values() for t in net.values()
+    ]
+    assert tensors and all(t.device.type == "cpu" for t in tensors)
+    data["config"]["device"] = "cuda"
+    torch.save(data, path)
+    obs = np.zeros((2, 3), np.float32)
+    np.testing.assert_allclose(load_policy(path).act(obs), agent.act(obs, deterministic=True), atol=1e-6)
+    if NO_GPU:
+        with pytest.raises(ValueError, match="device = 'cuda' is invalid"):
+            SAC.load(path)
+    again = SAC.load(path, device="cpu")
+    assert again.device == torch.device("cpu") and again.step == agent.step
+    for k, net in agent.networks.items():
+        for p, q in zip(net.parameters(), again.networks[k].parameters()):
+            torch.testing.assert_close(p, q)

@@ -388,3 +388,14 @@ def test_clip_grad_norm_matches_torch():
     torch.testing.assert_close(n1, n2)
     for p, q in zip(ours, ref):
         torch.testing.assert_close(p.grad, q.grad)
+
+
+def test_replay_buffer_takes_several_envs_at_once_across_the_wrap():
+    buf = ReplayBuffer(5, (1,), (), np.int64)
+    for step in range(4):  # two envs: transitions 2 step and 2 step + 1
+        ids = np.array([2 * step, 2 * step + 1])
+        buf.add(ids[:, None], ids, ids.astype(np.float32), ids[:, None] + 100, np.zeros(2))
+    assert buf.size == 5 and buf.pos == 3
+    assert buf.rewards.tolist() == [5.0, 6.0, 7.0, 3.0, 4.0]  # 5, 6, 7 overwrote 0, 1, 2
+    np.testing.assert_array_equal(buf.next_obs[:, 0], buf.obs[:, 0] + 100)
+    np.testing.assert_array_equal(buf.actions, buf.obs[:, 0])

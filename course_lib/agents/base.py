@@ -7,6 +7,8 @@
   episode is kept, so a time-limit cut can be bootstrapped);
 - seeding: one ``numpy`` and one ``torch`` generator per agent, seeded from ``config.seed``,
   and the networks initialised under that seed, so the same seed gives the same log;
+- the device (``config.device``): networks, sampled batches and updates live there, the
+  environments and their numpy arrays on the CPU; checkpoints are always written on the CPU;
 - episode bookkeeping (return, length, success from ``info``) into a ``TrainingLog``;
 - the outer training loop ``learn``: a ``tqdm.auto`` progress bar with the recent return, the
   user's callback, periodic atomic checkpoints, resuming, and the NaN guard;
@@ -116,6 +118,38 @@ def _describe(hint) -> str:
     )
 
 
+DEVICES = ("cpu", "cuda", "auto")
+
+
+def resolve_device(config: "AgentConfig", supported: bool = True) -> torch.device:
+    """The torch device of ``config.device``: "auto" is cuda when torch sees a GPU (and the agent
+    can use one, ``supported``), else cpu. Raises a ValueError naming the field when "cuda" is
+    asked for and no GPU is there, or the agent runs on the CPU only."""
+    name = type(config).__name__
+    if config.device == "cuda" and not supported:
+        raise ValueError(f"{name}.device = 'cuda' is invalid: this agent runs on the CPU only; use 'cpu'")
+    if config.device == "cuda" and not torch.cuda.is_available():
+        raise ValueError(
+            f"{name}.device = 'cuda' is invalid: torch sees no CUDA GPU here "
+            f"(torch {torch.__version__}); use 'cpu' or 'auto'"
+        )
+    if config.device == "auto":
+        return torch.device("cuda" if supported and torch.cuda.is_available() else "cpu")
+    return torch.device(config.device)
+
+
+def to_cpu(obj: Any) -> Any:
+    """A (nested) state dict with every tensor copied to the CPU, so a checkpoint written on a GPU
+    loads on any machine."""
+    if isinstance(obj, torch.Tensor):
+        return obj.detach().cpu()
+    if isinstance(obj, dict):
+        return {k: to_cpu(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(to_cpu(v) for v in obj)
+    return obj
+
+
 @dataclasses.dataclass
 class AgentConfig:
     """Settings every agent has. Algorithm configs extend it."""
@@ -127,6 +161,10 @@ class AgentConfig:
     # torch threads while learning (restored afterwards). One is fastest for the small networks
     # of robot control, and much faster on a busy machine; None leaves torch's setting alone.
     torch_threads: int | None = 1
+    # where the networks and the updates run: "cpu" (the tested default), "cuda", or "auto" (cuda
+    # if torch sees a GPU, else cpu). The environments always step on the CPU. The off-policy
+    # agents (DQN, SAC, TD3) run on either; the on-policy ones (PPO, REINFORCE) on the CPU only.
+    device: str = "cpu"
 
     def __post_init__(self):
         self.validate()  # a bad setting fails where it is written, not later in training
@@ -146,6 +184,7 @@ class AgentConfig:
         self._require("num_envs", self.num_envs >= 1, "must be at least 1")
         self._require("obs_clip", self.obs_clip > 0, "must be positive")
         self._require("torch_threads", self.torch_threads is None or self.torch_threads >= 1, "must be None or >= 1")
+        self._require("device", self.device in DEVICES, f"must be one of {DEVICES}")
 
     def _require(self, name: str, ok: bool, what: str) -> None:
         if not ok:
@@ -208,6 +247,7 @@ class Agent:
     algo = "agent"
     action_spaces: tuple[type, ...] = (gym.spaces.Discrete, gym.spaces.Box)
     wrong_action_space = ""  # what to do instead, for the error message
+    supports_device = False  # True: networks and updates may run on a GPU (config.device)
 
     def __init__(self, env, config: AgentConfig | None = None):
         config = self.Config() if config is None else config
@@ -227,8 +267,9 @@ class Agent:
         self.action_shape, self.action_dtype = ((), np.int64) if self.discrete else ((self.act_dim,), np.float32)
         self.action_map = ActionMap(self.action_space)
 
+        self.device = resolve_device(config, self.supports_device)
         self.rng = np.random.default_rng(config.seed)
-        self.generator = torch.Generator().manual_seed(config.seed)
+        self.generator = torch.Generator(self.device).manual_seed(config.seed)  # all torch sampling, on the device
         self.obs_rms = RunningMeanStd(self.observation_space.shape, config.obs_clip) if config.normalize_obs else None
         self.step, self.total_steps = 0, 0
         self.log = TrainingLog()
@@ -239,9 +280,11 @@ class Agent:
         self._last_checkpoint: tuple[str, int] | None = None
         self.networks: dict[str, torch.nn.Module] = {}
         self.optimizers: dict[str, torch.optim.Optimizer] = {}
-        with torch.random.fork_rng():  # seed the initial weights without touching the caller's RNG
+        devices = [self.device] if self.device.type == "cuda" else []
+        with torch.random.fork_rng(devices):  # seed the initial weights without touching the caller's RNG
             torch.manual_seed(config.seed)
-            self.build()
+            with self.device:  # new tensors and modules are made on the device
+                self.build()
         self.raw_obs = self._check_obs(self.envs.reset(seed=config.seed)[0])
         if self.obs_rms is not None:
             self.obs_rms.update(self.raw_obs)
@@ -287,7 +330,7 @@ class Agent:
         return raw_obs if self.obs_rms is None else self.obs_rms.normalize(raw_obs)
 
     def obs_tensor(self, raw_obs: np.ndarray) -> torch.Tensor:
-        return torch.from_numpy(self.normalize(raw_obs))
+        return torch.from_numpy(self.normalize(raw_obs)).to(self.device)
 
     def record(self, name: str, value: torch.Tensor) -> None:
         """Note a loss (a 0-d tensor); its mean over the iteration goes into the log."""
@@ -443,15 +486,17 @@ class Agent:
             "versions": versions(),
             "saved_at": now(),
             **self.env_record(),
-            "actor": self.actor.state_dict(),
+            "actor": to_cpu(self.actor.state_dict()),
             "obs_rms": None if self.obs_rms is None else self.obs_rms.state_dict(),
             "log": self.log.to_dict(),
-            "state": {
-                "networks": {k: m.state_dict() for k, m in self.networks.items()},
-                "optimizers": {k: o.state_dict() for k, o in self.optimizers.items()},
-                "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
-                "extra": self.extra_state(include_buffer),
-            },
+            "state": to_cpu(
+                {
+                    "networks": {k: m.state_dict() for k, m in self.networks.items()},
+                    "optimizers": {k: o.state_dict() for k, o in self.optimizers.items()},
+                    "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
+                    "extra": self.extra_state(include_buffer),
+                }
+            ),
         }
         write_checkpoint(data, path)
         self._last_checkpoint = (os.fspath(path), self.step)
@@ -465,7 +510,8 @@ class Agent:
         # The checkpoint's config with today's defaults for fields added since it was written (a run started
         # before a new option existed still resumes, as long as this agent leaves that option at its default).
         mine, theirs = self.config.to_dict(), type(self.config).from_dict(data["config"]).to_dict()
-        diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+        # The device may differ (a run trained on a GPU resumes on a CPU): only the results' rounding does.
+        diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k) and k != "device")
         if diff:
             raise ValueError(
                 f"checkpoint {path!r} was trained with a different config (fields {diff}); "
@@ -485,7 +531,10 @@ class Agent:
         for k, o in self.optimizers.items():
             o.load_state_dict(state["optimizers"][k])
         self.rng.bit_generator.state = state["rng"]["numpy"]
-        self.generator.set_state(state["rng"]["torch"])
+        if theirs["device"] == mine["device"]:
+            self.generator.set_state(state["rng"]["torch"])
+        # else: a CPU and a CUDA generator have different states; this run continues from the
+        # generator seeded by config.seed on its own device (its noise stream differs from the saved run's)
         if self.obs_rms is not None:
             self.obs_rms.load_state_dict(data["obs_rms"])  # in place: a cached Policy sees it
         self.load_extra_state(state["extra"])
@@ -494,12 +543,16 @@ class Agent:
         self._last_checkpoint = (os.fspath(path), self.step)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, env: gym.Env | None = None) -> Self:
-        """An agent rebuilt from a checkpoint, with its config, on ``env`` (default: its env id)."""
+    def load(cls, path: str | os.PathLike, env: gym.Env | None = None, device: str | None = None) -> Self:
+        """An agent rebuilt from a checkpoint, with its config, on ``env`` (default: its env id);
+        ``device`` (e.g. "cpu" for a run trained on a GPU) replaces the config's device."""
         data = read_checkpoint(path)
         if data["algo"] != cls.algo:
             raise ValueError(f"checkpoint {path!r} holds a {data['algo']} agent; load it with {data['algo']}.load")
-        agent = cls(data["env_id"] if env is None else env, cls.Config.from_dict(data["config"]))
+        config = cls.Config.from_dict(data["config"])
+        if device is not None:
+            config.device = device
+        agent = cls(data["env_id"] if env is None else env, config)
         agent.load_state(path)
         return agent
 
@@ -536,10 +589,13 @@ class OffPolicyAgent(Agent):
 
     Config = OffPolicyConfig
     chunk_steps = 1000  # env steps per iteration (progress bar, callback, NaN guard, checkpoints)
+    supports_device = True
 
     def build_replay(self) -> None:
         c = self.config
-        self.replay = ReplayBuffer(c.buffer_size, self.observation_space.shape, self.action_shape, self.action_dtype)
+        self.replay = ReplayBuffer(
+            c.buffer_size, self.observation_space.shape, self.action_shape, self.action_dtype, self.device
+        )
 
     def explore(self, raw_obs: np.ndarray) -> np.ndarray:
         """Normalised actions to take while training. For a continuous actor (SAC, TD3):
@@ -548,7 +604,7 @@ class OffPolicyAgent(Agent):
         if self.step < self.config.learning_starts:
             return self.rng.uniform(-1.0, 1.0, (self.num_envs, self.act_dim)).astype("float32")
         with torch.no_grad():
-            return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).numpy()
+            return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).cpu().numpy()
 
     def update(self) -> None:
         """One gradient step on a replay batch."""

@@ -93,9 +93,11 @@ class RolloutBuffer:
 
 
 class ReplayBuffer:
-    """A ring of the last ``capacity`` transitions (s, a, r, s', terminated)."""
+    """A ring of the last ``capacity`` transitions (s, a, r, s', terminated). The ring is kept in
+    CPU memory (where the environments' arrays arrive); sampled batches go to ``device``."""
 
-    def __init__(self, capacity: int, obs_shape, action_shape, action_dtype):
+    def __init__(self, capacity: int, obs_shape, action_shape, action_dtype, device: Any = "cpu"):
+        self.device = torch.device(device)
         self.obs = np.zeros((capacity, *obs_shape), np.float32)
         self.next_obs = np.zeros((capacity, *obs_shape), np.float32)
         self.actions = np.zeros((capacity, *action_shape), action_dtype)
@@ -107,12 +109,17 @@ class ReplayBuffer:
         self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminated: np.ndarray
     ) -> None:
         """Add one transition per environment (arrays with a leading env axis)."""
-        for i in range(len(rewards)):
-            p = self.pos
-            self.obs[p], self.actions[p], self.rewards[p] = obs[i], actions[i], rewards[i]
-            self.next_obs[p], self.terminated[p] = next_obs[i], terminated[i]
-            self.pos = (p + 1) % self.capacity
-            self.size = min(self.size + 1, self.capacity)
+        n, p = len(rewards), self.pos
+        if p + n <= self.capacity:  # the usual case: one slice assignment per array
+            rows = slice(p, p + n)
+            self.obs[rows], self.actions[rows], self.rewards[rows] = obs, actions, rewards
+            self.next_obs[rows], self.terminated[rows] = next_obs, terminated
+        else:  # the ring wraps around within this batch of transitions
+            rows = (p + np.arange(n)) % self.capacity
+            self.obs[rows], self.actions[rows], self.rewards[rows] = obs, actions, rewards
+            self.next_obs[rows], self.terminated[rows] = next_obs, terminated
+        self.pos = (p + n) % self.capacity
+        self.size = min(self.size + n, self.capacity)
 
     def sample(self, batch_size: int, rng: np.random.Generator, normalize: Any = None) -> tuple:
         """A uniform batch as torch tensors; ``normalize`` maps raw observations if given
@@ -121,13 +128,8 @@ class ReplayBuffer:
         obs, next_obs = self.obs[idx], self.next_obs[idx]
         if normalize is not None:
             obs, next_obs = normalize(obs), normalize(next_obs)
-        return (
-            torch.from_numpy(obs),
-            torch.from_numpy(self.actions[idx]),
-            torch.from_numpy(self.rewards[idx]),
-            torch.from_numpy(next_obs),
-            torch.from_numpy(self.terminated[idx]),
-        )
+        batch = (obs, self.actions[idx], self.rewards[idx], next_obs, self.terminated[idx])
+        return tuple(torch.from_numpy(x).to(self.device) for x in batch)  # .to: no copy on the CPU
 
     def state_dict(self) -> dict:
         n = self.size

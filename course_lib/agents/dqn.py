@@ -101,7 +101,7 @@ class DQN(OffPolicyAgent):
         if explore.all():  # no need to evaluate the network
             return self.rng.integers(0, self.n_actions, self.num_envs)
         with torch.no_grad():
-            greedy = self.q(self.obs_tensor(raw_obs)).argmax(-1).numpy()
+            greedy = self.q(self.obs_tensor(raw_obs)).argmax(-1).cpu().numpy()
         return np.where(explore, self.rng.integers(0, self.n_actions, self.num_envs), greedy)
 
     def update(self) -> None:

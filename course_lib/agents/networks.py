@@ -79,7 +79,7 @@ class GaussianPolicy(nn.Module):
         mean = self.net(obs)
         if deterministic:
             return mean
-        return mean + self.log_std.exp() * torch.randn(mean.shape, generator=generator)
+        return mean + self.log_std.exp() * torch.randn(mean.shape, generator=generator, device=mean.device)
 
     def log_prob_entropy(self, obs: torch.Tensor, actions: torch.Tensor, detach_std: bool = False) -> tuple:
         """log pi(a|s) and the entropy. ``detach_std``: treat the std as a constant, so a loss
@@ -133,7 +133,7 @@ class SquashedGaussianPolicy(nn.Module):
     def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple:
         """A reparameterised sample (gradients flow through it) and its log-probability."""
         mean, log_std = self._mean_log_std(obs)
-        noise = torch.randn(mean.shape, generator=generator)
+        noise = torch.randn(mean.shape, generator=generator, device=mean.device)
         u = mean + log_std.exp() * noise
         return torch.tanh(u), squashed_log_prob(u, noise, log_std)
 
@@ -141,7 +141,7 @@ class SquashedGaussianPolicy(nn.Module):
         mean, log_std = self._mean_log_std(obs)
         if deterministic:
             return torch.tanh(mean)
-        return torch.tanh(mean + log_std.exp() * torch.randn(mean.shape, generator=generator))
+        return torch.tanh(mean + log_std.exp() * torch.randn(mean.shape, generator=generator, device=mean.device))
 
 
 def squashed_log_prob(u: torch.Tensor, noise: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
@@ -170,7 +170,7 @@ class DeterministicActor(nn.Module):
         a = self(obs)
         if deterministic or self.noise_std == 0:
             return a
-        return (a + self.noise_std * torch.randn(a.shape, generator=generator)).clamp(-1.0, 1.0)
+        return (a + self.noise_std * torch.randn(a.shape, generator=generator, device=a.device)).clamp(-1.0, 1.0)
 
 
 # ----------------------------------------------------------------------------- critics
@@ -189,8 +189,8 @@ class DiscreteQNetwork(nn.Module):
         greedy = self(obs).argmax(-1)
         if deterministic or self.epsilon == 0:
             return greedy
-        explore = torch.rand(greedy.shape, generator=generator) < self.epsilon
-        random = torch.randint(self.net[-1].out_features, greedy.shape, generator=generator)
+        explore = torch.rand(greedy.shape, generator=generator, device=greedy.device) < self.epsilon
+        random = torch.randint(self.net[-1].out_features, greedy.shape, generator=generator, device=greedy.device)
         return torch.where(explore, random, greedy)
 
 

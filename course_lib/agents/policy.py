@@ -60,7 +60,9 @@ class Policy:
         self.observation_space, self.action_space = observation_space, action_space
         self.action_map = ActionMap(action_space)
         self.metadata = metadata or {}
-        self.generator = torch.Generator().manual_seed(seed)
+        # the actor's device (an agent's live policy may sit on a GPU; a loaded one is on the CPU)
+        self.device = next(actor.parameters()).device
+        self.generator = torch.Generator(self.device).manual_seed(seed)
 
     def act(self, obs: np.ndarray, deterministic: bool = True) -> Any:
         obs = np.asarray(obs, dtype=np.float32)
@@ -74,7 +76,7 @@ class Policy:
         if self.obs_rms is not None:
             batch = self.obs_rms.normalize(batch)
         with torch.no_grad():
-            a = self.actor.act(torch.from_numpy(batch), deterministic, self.generator).numpy()
+            a = self.actor.act(torch.from_numpy(batch).to(self.device), deterministic, self.generator).cpu().numpy()
         a = self.action_map(a)
         if single:
             return int(a[0]) if self.action_map.discrete else a[0]

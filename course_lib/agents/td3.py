@@ -60,7 +60,9 @@ def smoothed_target_action(
     """Target policy smoothing: the target action plus clipped Gaussian noise, kept in [-1, 1],
     so the critic's target is an average over nearby actions, not a sharp peak."""
     action = actor_target(next_obs)
-    noise = (torch.randn(action.shape, generator=generator) * noise_std).clamp(-noise_clip, noise_clip)
+    noise = (torch.randn(action.shape, generator=generator, device=action.device) * noise_std).clamp(
+        -noise_clip, noise_clip
+    )
     return (action + noise).clamp(-1.0, 1.0)
 
 
