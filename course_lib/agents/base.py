@@ -338,7 +338,7 @@ class Agent:
 
     def _check_obs(self, obs) -> np.ndarray:
         obs = np.asarray(obs, np.float32)
-        if not np.all(np.isfinite(obs)):
+        if not np.isfinite(obs).all():  # (the array method: np.all adds a Python wrapper per call)
             raise ValueError(f"env {self.env_id!r} returned a NaN or infinite observation at step {self.step}")
         return obs
 
@@ -348,7 +348,7 @@ class Agent:
         that just ended (the next obs is already the first of the new episode)."""
         obs, rewards, terminated, truncated, infos = self.envs.step(self.action_map(actions))
         obs, rewards = self._check_obs(obs), rewards.astype(np.float32)
-        if not np.all(np.isfinite(rewards)):
+        if not np.isfinite(rewards).all():
             raise ValueError(f"env {self.env_id!r} returned a NaN or infinite reward at step {self.step}")
         self.step += self.num_envs
         self._ep_return += rewards

@@ -206,7 +206,10 @@ class QNetwork(nn.Module):
 
 
 class TwinQ(nn.Module):
-    """Two independent Q networks; taking their minimum curbs overestimation (TD3, SAC)."""
+    """Two independent Q networks; taking their minimum curbs overestimation (TD3, SAC).
+
+    Kept as two plain MLPs: on one CPU thread, both stacked into one batched network (weights of
+    shape (2, in, out), ``torch.baddbmm``) measured no faster than the two separate matmuls."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden=(256, 256), activation="relu"):
         super().__init__()
@@ -214,7 +217,8 @@ class TwinQ(nn.Module):
         self.q2 = QNetwork(obs_dim, act_dim, hidden, activation)
 
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple:
-        return self.q1(obs, actions), self.q2(obs, actions)
+        x = torch.cat([obs, actions], -1)  # the same [s, a] for both: built once
+        return self.q1.net(x).squeeze(-1), self.q2.net(x).squeeze(-1)
 
 
 class ValueNetwork(nn.Module):
