@@ -37,12 +37,10 @@ import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib import experiments
+from course_lib.analysis.every_robot import EVAL_SEED, measure_cell
 from course_lib.records import SHIPPED_RESULTS_DIR, result_header, results_dir, save_figure, write_result
 from course_lib.results import markdown_table
 from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix
-
-EVAL_SEED = 1000
-STEWART_MAX_STEPS = 1000  # a full-length Stewart episode: 10 s at 100 Hz
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,47 +207,9 @@ def seed_runs(column: str, algo: str) -> dict | None:
 
 # -- measuring again -----------------------------------------------------------------------
 def measure(column: str, exp, episodes: int) -> dict:
-    """The cell's checkpoint on held-out episodes from seed 1000, deterministic policy."""
-    start = time.perf_counter()
-    if column == "humanoid_walk":
-        from course_lib.agents import load_policy
-        from course_lib.analysis import measure_walking
-        from course_lib.experiments.humanoid import walk_row
-
-        env = walk_row(assist={}).make_env()  # the walking benchmark's test env: no helping hand
-        try:
-            r = measure_walking(load_policy(exp.checkpoint, env), env, episodes=episodes, seed=EVAL_SEED)
-        finally:
-            env.close()
-        out = {
-            "figure": r["mean_speed"],
-            "walked": r["walked"],
-            "mean_seconds": r["mean_seconds"],
-            "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)",
-        }
-    else:
-        if column == "humanoid_stand":
-            from course_lib.experiments.humanoid import EVAL_PUSHES
-
-            # Trained under 120 N pushes; the aim is measured under 100 N (EVAL_PUSHES).
-            exp = dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, **EVAL_PUSHES})
-        r = experiments.evaluate_checkpoint(exp, episodes=episodes, seed=EVAL_SEED, progress=False)
-        out = {
-            "via": "course_lib.experiments.evaluate_checkpoint",
-            "mean_return": r.mean_return,
-            "mean_steps": r.mean_steps,
-        }
-        if column in ("underwater", "mobilenav"):
-            out["figure"] = r.success_rate
-        elif column == "stewart":
-            out["figure"] = 1000 * r.extra["rms_position_error"]
-            out["full_fraction"] = float(np.mean([n >= STEWART_MAX_STEPS for n in r.lengths]))
-        else:  # standing: up at the end of the 10 s (the env ends an episode when the robot falls)
-            out["figure"] = 1.0 - r.extra["fallen"]
-            out["mean_time_s"] = r.extra["time"]
-    out["episodes"], out["seeds"] = episodes, f"{EVAL_SEED}..{EVAL_SEED + episodes - 1}"
-    out["eval_wall_s"] = round(time.perf_counter() - start, 1)
-    return out
+    """The cell's checkpoint on held-out episodes from seed 1000, deterministic policy: the
+    protocol the chapters' "on every robot" sections use too (``course_lib.analysis.every_robot``)."""
+    return measure_cell(column, exp, episodes, seed=EVAL_SEED)
 
 
 # -- the cells -----------------------------------------------------------------------------

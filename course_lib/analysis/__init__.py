@@ -6,6 +6,8 @@
   (chapter 09, ``benchmarks/humanoid_walk.py``, ``benchmarks/humanoid_agents.py``).
 - :mod:`course_lib.analysis.reward_lessons`: the Stewart source's reward-engineering table,
   one measured run of fixed policies per row (chapter 07).
+- :mod:`course_lib.analysis.every_robot`: one algorithm's shipped checkpoints on every robot,
+  measured with the matrix's protocol and shown acting (chapters 04 to 08, ``benchmarks/matrix.py``).
 """
 
 from __future__ import annotations

@@ -1,0 +1,207 @@
+"""One algorithm on every robot: its shipped checkpoints measured live and shown acting.
+
+The matrix (``benchmarks/matrix.py``, ``benchmarks/results/matrix.json``) measures every shipped
+checkpoint on 100 held-out episodes. Each algorithm chapter (04 to 08) measures the same
+checkpoints of its algorithm again, on a few episodes, with the same protocol (:func:`measure_cell`,
+which the matrix benchmark calls too), puts the live figure beside the matrix's, and shows each
+policy acting: an animation for the 2-D robots, a meshcat page for the MuJoCo ones::
+
+    from course_lib.analysis.every_robot import show_every_robot
+    rows = show_every_robot("sac", episodes=course_lib.budget(full=10, quick=1))
+
+The columns (which robot, which task, which figure, which aim) are those of ``matrix.json``;
+a column whose cell has no checkpoint of the algorithm is left out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from course_lib import experiments
+from course_lib.experiments import Experiment
+
+EVAL_SEED = 1000  # the held-out seeds of the course: episode i from seed 1000 + i
+STEWART_MAX_STEPS = 1000  # a full-length Stewart episode: 10 s at 100 Hz
+TWO_D = ("underwater", "mobilenav")  # drawn by course_lib.viz.animation; the others by meshcat
+
+
+def measured_env(column: str, exp: Experiment, **overrides: Any) -> gym.Env:
+    """The env that ``column`` of the matrix is measured on: the row's own env, except standing
+    under the evaluation pushes (100 N; the row trains under 120 N) and walking without the
+    helping hand that training uses."""
+    if column == "humanoid_walk":
+        from course_lib.experiments.humanoid import walk_row
+
+        return walk_row(assist={}).make_env(**overrides)
+    return _measured_row(column, exp).make_env(**overrides)
+
+
+def _measured_row(column: str, exp: Experiment) -> Experiment:
+    if column == "humanoid_stand":
+        from course_lib.experiments.humanoid import EVAL_PUSHES
+
+        return dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, **EVAL_PUSHES})
+    return exp
+
+
+def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_SEED) -> dict:
+    """The figure of ``column`` (a key of ``matrix.json``'s ``aims``) for ``exp``'s shipped checkpoint
+    on ``episodes`` held-out episodes from ``seed``, deterministic policy: the success rate (underwater,
+    mobile robot), the RMS position error in mm and the share of full-length episodes (Stewart),
+    the share still standing after 10 s of pushes, or the mean forward speed over 10 s (walking)."""
+    if column not in ("underwater", "mobilenav", "stewart", "humanoid_stand", "humanoid_walk"):
+        raise ValueError(f"unknown matrix column {column!r}")
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    start = time.perf_counter()
+    if column == "humanoid_walk":
+        from course_lib.agents import load_policy
+        from course_lib.analysis import measure_walking
+
+        env = measured_env(column, exp)
+        try:
+            r = measure_walking(load_policy(exp.checkpoint, env), env, episodes=episodes, seed=seed)
+        finally:
+            env.close()
+        out = {
+            "figure": r["mean_speed"],
+            "walked": r["walked"],
+            "mean_seconds": r["mean_seconds"],
+            "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)",
+        }
+    else:
+        r = experiments.evaluate_checkpoint(_measured_row(column, exp), episodes=episodes, seed=seed, progress=False)
+        out = {
+            "via": "course_lib.experiments.evaluate_checkpoint",
+            "mean_return": r.mean_return,
+            "mean_steps": r.mean_steps,
+        }
+        if column in TWO_D:
+            out["figure"] = r.success_rate
+        elif column == "stewart":
+            out["figure"] = 1000 * r.extra["rms_position_error"]
+            out["full_fraction"] = float(np.mean([n >= STEWART_MAX_STEPS for n in r.lengths]))
+        else:  # standing: up at the end of the 10 s (the env ends an episode when the robot falls)
+            out["figure"] = 1.0 - r.extra["fallen"]
+            out["mean_time_s"] = r.extra["time"]
+    out["episodes"], out["seeds"] = int(episodes), f"{seed}..{seed + episodes - 1}"
+    out["eval_wall_s"] = round(time.perf_counter() - start, 1)
+    return out
+
+
+def cells_of(algo: str, result: dict) -> list[tuple[str, Experiment, dict]]:
+    """``(column, experiment, cell)`` for every column of ``result`` (the dict of ``matrix.json``)
+    where ``algo`` has a checkpoint, in the file's column order."""
+    columns = result["aims"]
+    if not any(key.endswith(f"/{algo}") for key in result["cells"]):
+        raise ValueError(f"matrix.json has no cells of algorithm {algo!r}")
+    out = []
+    for column, aim in columns.items():
+        cell = result["cells"].get(f"{column}/{algo}")
+        if cell is None or "missing" in cell:
+            continue
+        out.append((column, experiments.get(aim["robot"], algo, aim["task"]), cell))
+    return out
+
+
+def every_robot(algo: str, episodes: int, result: dict | None = None) -> list[dict]:
+    """One row per robot (and humanoid task) with a checkpoint of ``algo``: the figure measured here
+    on ``episodes`` held-out episodes beside the one of ``matrix.json`` (on its 100), the aim, and
+    whether the matrix's figure meets it. ``result`` defaults to the shipped ``matrix.json``."""
+    from course_lib.viz.matrix import aim_label, figure_text
+
+    result = _matrix() if result is None else result
+    rows = []
+    for column, exp, cell in cells_of(algo, result):
+        aim = result["aims"][column]
+        live = measure_cell(column, exp, episodes)
+        rows.append(
+            {
+                "robot": aim["label"].replace("\n", " "),
+                f"here ({episodes} episodes)": figure_text(live, aim["unit"]),
+                f"matrix.json ({cell.get('episodes', '?')} episodes)": figure_text(cell, aim["unit"]),
+                "aim": aim_label(aim),
+                "met (matrix)": "yes" if cell["met"] else "no",
+                "trained (steps)": f"{cell['training_steps']:,}",
+            }
+        )
+    return rows
+
+
+def show_acting(column: str, exp: Experiment, frames: int = 40, max_steps: int | None = None) -> Any:
+    """``exp``'s shipped checkpoint playing episode 0 of the held-out seeds, as an IPython object
+    to display: a 2-D robot as an animation (``frames`` frames of at most ``max_steps`` steps), a
+    MuJoCo robot as a meshcat page (one frame every 4 steps of at most ``max_steps``)."""
+    from course_lib.agents import load_policy
+
+    options = exp.eval_options(0) if callable(exp.eval_options) else exp.eval_options
+    if column in TWO_D:
+        from IPython.display import HTML
+
+        from course_lib.viz.animation import animate, episode_frames
+
+        env = measured_env(column, exp, render_mode="rgb_array")
+        try:
+            policy = load_policy(exp.checkpoint, env)
+            pictures, _ = episode_frames(
+                policy, env, seed=EVAL_SEED, max_frames=frames, options=options, max_steps=max_steps
+            )
+        finally:
+            env.close()
+        return HTML(animate(pictures).to_jshtml())
+    from course_lib.viz.meshcat_scene import MeshcatScene, record_episode, stewart_scene
+
+    env = measured_env(column, exp)
+    try:
+        policy = load_policy(exp.checkpoint, env)
+        if column == "humanoid_walk":
+            from course_lib.analysis import WALK_SPEED
+
+            options = {**(options or {}), "command": WALK_SPEED}
+        episode = record_episode(env, policy, seed=EVAL_SEED, options=options, max_steps=max_steps, every=4)
+        if column == "stewart":
+            return stewart_scene(env, episode["qpos"]).show(height=340)
+        scene = MeshcatScene(env.unwrapped.model)
+        far = float(episode["qpos"][-1, 0]) if column == "humanoid_walk" else 0.0
+        scene.look_at(target=(far / 2, 0, 0.8), distance=3.0 + abs(far))
+        scene.animate(episode["qpos"], fps=25)
+        return scene.show(height=340)
+    finally:
+        env.close()
+
+
+def show_every_robot(
+    algo: str, episodes: int, frames: int = 40, max_steps: int | None = None, result: dict | None = None
+) -> list[dict]:
+    """The table of :func:`every_robot`, the columns without a checkpoint of ``algo`` and why (from
+    ``matrix.json``), then each checkpoint acting (:func:`show_acting`), in a notebook. Returns the
+    table's rows."""
+    from IPython.display import Markdown, display
+
+    from course_lib.results import show_table
+
+    result = _matrix() if result is None else result
+    rows = every_robot(algo, episodes, result)
+    show_table(rows)
+    for column, aim in result["aims"].items():
+        cell = result["cells"].get(f"{column}/{algo}", {})
+        if "missing" in cell:
+            print(f"{aim['label'].replace(chr(10), ' ')}: no checkpoint ({cell['missing']})")
+    for (column, exp, _), row in zip(cells_of(algo, result), rows):
+        display(Markdown(f"**{row['robot']}**: `{exp.checkpoint.name}`, held-out seed {EVAL_SEED}"))
+        display(show_acting(column, exp, frames=frames, max_steps=max_steps))
+    return rows
+
+
+def _matrix() -> dict:
+    from course_lib.results import load_result
+
+    result = load_result("matrix")
+    if result is None:
+        raise FileNotFoundError("benchmarks/results/matrix.json is missing: run python benchmarks/matrix.py --measure")
+    return result
