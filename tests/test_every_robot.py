@@ -65,3 +65,8 @@ def test_every_robot_puts_the_live_figure_beside_the_files():
 def test_show_acting_draws_a_2d_robot_as_an_animation():
     html = er.show_acting("underwater", experiments.get("underwater", "dqn"), frames=3, max_steps=10)
     assert "<img" in html.data or "animation" in html.data.lower()
+
+
+def test_show_acting_draws_a_mujoco_robot_as_a_meshcat_page():
+    page = er.show_acting("stewart", experiments.get("stewart", "sac"), max_steps=8)
+    assert "<iframe" in page.data and "srcdoc" in page.data
