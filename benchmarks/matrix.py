@@ -290,6 +290,8 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
         out["measured"] = source
     out["met"] = aim.met(out["figure"], out["full_fraction"])
     out["score"] = aim.score(out["figure"], out["full_fraction"])
+    if runs:  # the shipped checkpoint is one seed; the aim over seeds is judged on their mean
+        out["met_over_seeds"] = _mean_meets(out)
     return out
 
 
@@ -309,6 +311,13 @@ def build(episodes: int | None, only: set[str] | None = None, previous: dict | N
     return cells
 
 
+def _mean_meets(cell: dict) -> bool:
+    runs = cell.get("seed_runs")
+    if not runs:
+        return False
+    return runs["mean"] >= cell["aim"] if cell["higher_is_better"] else runs["mean"] <= cell["aim"]
+
+
 def summary(cells: dict) -> dict:
     """Counts over the 20 cells of the four robots (the humanoid standing), and over the walking rows apart."""
 
@@ -319,6 +328,8 @@ def summary(cells: dict) -> dict:
             "missed": sum(c["met"] is False for c in group),
             "missing": sum("missing" in c for c in group),
             "with_3_seeds": sum(c.get("training_seeds", 0) >= 3 for c in group),
+            # of those, how many meet the aim with the mean over their seeds
+            "met_over_3_seeds": sum(c.get("training_seeds", 0) >= 3 and _mean_meets(c) for c in group),
         }
 
     asked = [c for c in cells.values() if not c.get("not_asked")]

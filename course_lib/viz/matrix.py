@@ -118,12 +118,21 @@ def plot_matrix(result: dict, ax: Any = None) -> Any:
     )
     ax.set_title(
         f"The robot x algorithm matrix: {s['met']} of {s['cells']} cells meet their aim ({s['missing']} "
-        f"missing, {s['with_3_seeds']} with 3 training seeds); walking {s['walking']['met']} of "
+        f"missing; {s['with_3_seeds']} with 3+ training seeds, {s.get('met_over_3_seeds', 0)} of them met on the "
+        f"seeds' mean); walking {s['walking']['met']} of "
         f"{s['walking']['cells']}\n({how}; bold = aim met; wall-clock on a shared 2-core machine)",
         fontsize=10,
     )
     fig.tight_layout()
     return fig
+
+
+def _seed_text(cell: dict) -> str:
+    runs = cell.get("seed_runs")
+    if not runs:
+        return "-"
+    lo, hi = runs["range"]
+    return f"{runs['mean']:.3g} ({lo:.3g}-{hi:.3g})"
 
 
 def matrix_rows(result: dict) -> list[dict]:
@@ -140,6 +149,7 @@ def matrix_rows(result: dict) -> list[dict]:
                 "aim": aim_label(aim),
                 "met": "-" if cell["met"] is None else ("yes" if cell["met"] else "no"),
                 "seeds": cell.get("training_seeds", "-"),
+                "mean over seeds (range)": _seed_text(cell),
                 "steps": "-" if missing else f"{cell['training_steps']:,}",
                 "wall-clock": "-" if missing else _duration(cell["wall_clock_s"]),
             }
