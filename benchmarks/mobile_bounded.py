@@ -36,6 +36,21 @@ alone gets worse with it (final 0.30 / 0.69 / 0.83; the Gaussian row's same seed
 ``mobile_seeds.json``: 0.83 / 0.77 / 0.71). Oh et al.'s SIL settings fall harder (0.75-0.86
 peaks, final 0.00 / 0.00 / 0.03). In every SIL run the policy's std ends at 0.66-1.11, where PPO
 alone narrows it to 0.40-0.53: the fall is not the clipping.
+
+After these, eight more leads, each one change to the PPO+SIL row, on seed 0 (800k steps, or stopped once
+clearly behind), in ``benchmarks/results/mobile_sil_variants.json`` (run side by side, one per core, each into
+its own ``--out``, then gathered with ``--merge``)::
+
+    python benchmarks/mobile_bounded.py --variants ppo_sil_crash100 --seeds 0 --out mobile_sil_crash
+    python benchmarks/mobile_bounded.py --out mobile_sil_variants --merge mobile_sil_crash ... --variants ppo_crash100 --seeds 0
+
+Measured: every one falls. Final / validation-kept held-out success: std schedule 1 -> 0.1 0.00 / 0.69
+(sampled 0.00: the whole policy fails); SIL's own Adam 0.00 / 0.88; SIL as an early auxiliary (no value loss,
+mean only, weight 1 -> 0) 0.61 / 0.61; a contact costing 100 0.18 / 0.92 (sampled 0.94), where PPO with the same
+reward ends at 0.74 / 0.83; a 1e4-step memory (0.00 at 400k, sampled 0.54), tanh with mean-only imitation
+(0.35 at 200k) and no SIL value loss (0.52 at 400k, sampled 0.06) were stopped. In the falls that
+keep the sampled policy, the mean action has become almost constant: with the contact cost, both wheels
+near (-0.99, -0.84) with an std over an episode of 0.08-0.12 (PPO's: 0.5), so it circles until time runs out.
 """
 
 from __future__ import annotations
@@ -328,6 +343,9 @@ def main():
         other = json.loads(result_path(name).read_text())
         for key, run in other["runs"].items():
             out["runs"].setdefault(key, run)
+        for key, run in other.get("partial", {}).items():  # stopped runs: kept, and resumed if run again
+            if key not in out["runs"]:
+                out.setdefault("partial", {}).setdefault(key, run)
     if args.merge:
         save(out)
         plot(out)
