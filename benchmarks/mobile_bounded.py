@@ -37,7 +37,7 @@ alone gets worse with it (final 0.30 / 0.69 / 0.83; the Gaussian row's same seed
 peaks, final 0.00 / 0.00 / 0.03). In every SIL run the policy's std ends at 0.66-1.11, where PPO
 alone narrows it to 0.40-0.53: the fall is not the clipping.
 
-After these, eight more leads, each one change to the PPO+SIL row, on seed 0 (800k steps, or stopped once
+After these, seven more leads (eight runs), each one change to the PPO+SIL row, on seed 0 (800k steps, or stopped once
 clearly behind), in ``benchmarks/results/mobile_sil_variants.json`` (run side by side, one per core, each into
 its own ``--out``, then gathered with ``--merge``)::
 
