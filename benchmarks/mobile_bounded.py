@@ -106,6 +106,9 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides])
     # pays for that: near an obstacle it costs 1 per step (discounted, up to 1 / (1 - 0.99) = 100) and a contact
     # only 10 and the end of the episode, so a quick crash beats a long struggle; SIL copies what paid best. A
     # contact that costs 100 makes a crash the worst way out, for both rows (the third entry: env overrides):
+    # The mean SIL leaves behind sits beyond the bounds on one wheel (seed 0 above: on 96% of steps): the memory
+    # holds the Gaussian's samples, which the env clipped, so SIL pulls the mean towards values the robot never ran.
+    "ppo_sil_executed": ("ppo_sil", {"sil": SILConfig(imitate_executed=True)}),
     "ppo_crash100": ("ppo", {}, {"collision_penalty": 100.0}),
     "ppo_sil_crash100": ("ppo_sil", {}, {"collision_penalty": 100.0}),
 }

@@ -286,6 +286,20 @@ def test_sil_memory_holds_the_executed_actions_only_with_the_tanh_policy(action_
     np.testing.assert_allclose(policy.act(obs), agent.act(obs, deterministic=True))
 
 
+def test_sil_can_keep_the_executed_clipped_action_of_a_gaussian_policy():
+    from course_lib.agents import PPO, PPOConfig, SILConfig
+
+    agent = PPO(
+        lambda: RecordActions(gym.make("Pendulum-v1")),
+        PPOConfig(n_steps=256, num_minibatches=4, num_epochs=1, sil=SILConfig(imitate_executed=True)),
+    )
+    agent.learn(256, progress=False)
+    received = np.array(agent.envs.envs[0].received[:200])
+    stored = agent.sil.buffer.actions[:200]
+    assert np.abs(stored).max() <= 1.0 and (np.abs(stored) == 1.0).mean() > 0.2  # samples beyond the bounds, clipped
+    np.testing.assert_allclose(2.0 * stored, received, rtol=1e-5, atol=1e-6)  # exactly what the env executed
+
+
 def test_std_schedule_sets_the_std_log_linearly_and_no_gradient_moves_it(tmp_path):
     from course_lib.agents import PPO, PPOConfig, SILConfig, load_policy
 

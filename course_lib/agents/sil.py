@@ -26,6 +26,7 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
   early steps of an episode that ended in a crash are never imitated, however well they paid;
 - ``SILConfig.oh2018()``: SIL as its paper's PPO code gives it: prioritised replay by (R - V)+,
   importance weights, a one-sided value loss of weight 0.01, the SIL loss x0.1;
+- ``imitate_executed=True``: the memory keeps the executed (clipped) action, not the Gaussian's sample;
 - ``value_coef=0``: SIL leaves the critic to PPO (its value loss is still logged as ``sil/v``);
 - ``separate_optimizer=True``: SIL steps with an Adam of its own, so that its large gradients
   (``sil/grad_norm`` against PPO's ``grad_norm``, both logged before clipping) do not fill the
@@ -79,6 +80,9 @@ class SILConfig:
     # True: SIL steps with an Adam of its own (PPO's step sizes). Shared (the source's), SIL's gradients, far larger
     # than PPO's normalised-advantage ones, fill Adam's running second moments, which then shrink PPO's steps.
     separate_optimizer: bool = False
+    # True: the memory keeps the executed action, a Gaussian's sample clipped to the bounds [-1, 1], so that SIL never
+    # pulls the mean towards a value beyond the bounds that acted the same as the bound itself.
+    imitate_executed: bool = False
 
     @classmethod
     def oh2018(cls, **overrides: Any) -> "SILConfig":
@@ -178,6 +182,8 @@ class SelfImitation:
     ) -> None:
         """One rollout, with the *raw* observations (they are normalised when sampled);
         ``successes[t, i]``: the episode that ended at (t, i) reached its goal."""
+        if self.config.imitate_executed and getattr(self.agent.action_map, "bounded", False):
+            actions = np.clip(actions, -1.0, 1.0)  # what ActionMap sent to the env, in the policy's units
         self.buffer.add_rollout(raw_obs, actions, rewards, ends, successes if self.config.successful_only else None)
 
     def update(self) -> None:
