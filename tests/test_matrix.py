@@ -44,7 +44,7 @@ def test_cells_from_the_result_files_without_measuring():
     walk = bench.cell("humanoid_walk", "ppo", episodes=None)
     assert walk["training_seeds"] == 3 and len(walk["seed_runs"]["figures"]) == 3
     assert bench.cell("humanoid_walk", "dqn", episodes=None)["not_asked"]
-    assert "missing" in bench.cell("humanoid_stand", "ppo_sil", episodes=None)
+    assert "missing" in bench.cell("humanoid_walk", "ppo_sil", episodes=None)  # no walking row for PPO+SIL
 
 
 def test_shipped_matrix_is_complete_and_drawn():
