@@ -37,7 +37,7 @@ alone gets worse with it (final 0.30 / 0.69 / 0.83; the Gaussian row's same seed
 peaks, final 0.00 / 0.00 / 0.03). In every SIL run the policy's std ends at 0.66-1.11, where PPO
 alone narrows it to 0.40-0.53: the fall is not the clipping.
 
-After these, seven more leads (eight runs), each one change to the PPO+SIL row, on seed 0 (800k steps, or stopped once
+After these, eight more leads (nine runs), each one change to the PPO+SIL row, on seed 0 (800k steps, or stopped once
 clearly behind), in ``benchmarks/results/mobile_sil_variants.json`` (run side by side, one per core, each into
 its own ``--out``, then gathered with ``--merge``)::
 
@@ -46,7 +46,8 @@ its own ``--out``, then gathered with ``--merge``)::
 
 Measured: every one falls. Final / validation-kept held-out success: std schedule 1 -> 0.1 0.00 / 0.69
 (sampled 0.00: the whole policy fails); SIL's own Adam 0.00 / 0.88; SIL as an early auxiliary (no value loss,
-mean only, weight 1 -> 0) 0.61 / 0.61; a contact costing 100 0.18 / 0.92 (sampled 0.94), where PPO with the same
+mean only, weight 1 -> 0) 0.61 / 0.61; the executed (clipped) actions in SIL's memory 0.12 / 0.13;
+a contact costing 100 0.18 / 0.92 (sampled 0.94), where PPO with the same
 reward ends at 0.74 / 0.83; a 1e4-step memory (0.00 at 400k, sampled 0.54), tanh with mean-only imitation
 (0.35 at 200k) and no SIL value loss (0.52 at 400k, sampled 0.06) were stopped. In the falls that
 keep the sampled policy, the mean action has become almost constant: with the contact cost, both wheels
