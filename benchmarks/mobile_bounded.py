@@ -52,6 +52,11 @@ reward ends at 0.74 / 0.83; a 1e4-step memory (0.00 at 400k, sampled 0.54), tanh
 (0.35 at 200k) and no SIL value loss (0.52 at 400k, sampled 0.06) were stopped. In the falls that
 keep the sampled policy, the mean action has become almost constant: with the contact cost, both wheels
 near (-0.99, -0.84) with an std over an episode of 0.08-0.12 (PPO's: 0.5), so it circles until time runs out.
+
+Over 5 seeds with the contact cost (the PPO row 5 seeds): PPO+SIL 0.18 / 0.87 / 0.81 / 0.11 / 0.82 (mean 0.56;
+kept 0.92 / 0.86 / 0.84 / 0.89 / 0.87, mean 0.88); PPO 0.74 / 0.75 / 0.04 / 0.79 / 0.74 (mean 0.61; kept 0.83 /
+0.75 / 0.12 / 0.85 / 0.80, mean 0.67). Both rows become unstable with it (some seeds of each fall to near 0),
+and neither final mean reaches 0.82.
 """
 
 from __future__ import annotations
