@@ -44,7 +44,7 @@ its own ``--out``, then gathered with ``--merge``)::
     python benchmarks/mobile_bounded.py --variants ppo_sil_crash100 --seeds 0 --out mobile_sil_crash
     python benchmarks/mobile_bounded.py --out mobile_sil_variants --merge mobile_sil_crash ... --variants ppo_crash100 --seeds 0
 
-Measured: every one falls. Final / validation-kept held-out success: std schedule 1 -> 0.1 0.00 / 0.69
+Measured on seed 0: every one falls. Final / validation-kept held-out success: std schedule 1 -> 0.1 0.00 / 0.69
 (sampled 0.00: the whole policy fails); SIL's own Adam 0.00 / 0.88; SIL as an early auxiliary (no value loss,
 mean only, weight 1 -> 0) 0.61 / 0.61; the executed (clipped) actions in SIL's memory 0.12 / 0.13;
 a contact costing 100 0.18 / 0.92 (sampled 0.94), where PPO with the same
