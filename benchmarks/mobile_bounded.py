@@ -7,7 +7,8 @@ are those of actions never executed. Each variant here changes one thing in a re
 
 - ``ppo_tanh`` / ``ppo_sil_tanh``: ``PPOConfig.action_dist="tanh"``, a tanh-squashed Gaussian
   (the action scored is the one executed; deterministic action tanh(mean));
-- ``ppo`` / ``ppo_sil``: the rows as registered, rerun under this protocol (for the kept policy);
+- ``ppo`` / ``ppo_sil``: the rows as first registered (``TRAIN_ENV``, before the reverse penalty, which every
+  variant here starts from), rerun under this protocol (for the kept policy);
 - ``ppo_sil_oh2018`` / ``ppo_sil_tanh_oh2018``: SIL as its paper's PPO code gives it
   (``SILConfig.oh2018()``: prioritised replay by (R - V)+, value weight 0.01, SIL loss x0.1).
 
@@ -63,6 +64,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import time
 from pathlib import Path
@@ -74,7 +76,8 @@ import course_lib
 from course_lib import experiments
 from course_lib.agents import SILConfig
 from course_lib.agents.checkpoint import read_checkpoint
-from course_lib.experiments.mobilenav import test_map_options
+from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.experiments.mobilenav import TRAIN_ENV, test_map_options
 from course_lib.records import result_header, result_path, write_result
 
 OUT = result_path("mobile_bounded")
@@ -87,7 +90,7 @@ SOURCE = {
     "PPO": {"table_1": 0.80, "train_maps": 0.83, "test_maps": 0.70, "steps_to_80": 1_200_000},
     "PPO+SIL": {"table_1": 0.92, "train_maps": 0.93, "test_maps": 0.82, "steps_to_80": 1_000_000},
 }
-VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides])
+VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides[, wrappers added outermost]])
     "ppo_tanh": ("ppo", {"action_dist": "tanh"}),
     "ppo_sil_tanh": ("ppo_sil", {"action_dist": "tanh"}),
     "ppo": ("ppo", {}),
@@ -117,19 +120,50 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides])
     "ppo_sil_executed": ("ppo_sil", {"sil": SILConfig(imitate_executed=True)}),
     "ppo_crash100": ("ppo", {}, {"collision_penalty": 100.0}),
     "ppo_sil_crash100": ("ppo_sil", {}, {"collision_penalty": 100.0}),
+    # In those falls the sampled policy keeps succeeding while its mean does not: where two ways round an obstacle
+    # both paid, SIL's Gaussian likelihood is maximised by a mean between them (and a wide std), and the
+    # deterministic action drives that average. A categorical policy over a grid of wheel-speed pairs can hold both
+    # modes, and its deterministic action (the argmax) is one of them. Both rows on the same 5 x 5 grid
+    # ({-1, -0.5, 0, 0.5, 1}^2, 25 actions), as Tang and Agrawal (AAAI 2020) discretise PPO's actions:
+    "ppo_grid5": ("ppo", {}, {}, (functools.partial(DiscretizeAction, bins=5, mode="grid"),)),
+    "ppo_sil_grid5": ("ppo_sil", {}, {}, (functools.partial(DiscretizeAction, bins=5, mode="grid"),)),
+    # The categorical policy falls as the Gaussian did (seed 0: 0.64 at 600k, 0.00 at 700k; sampled 0.78), so the mean
+    # between modes is not it. What the falls share: the policies drive backwards. On 10 test maps the deterministic
+    # action reverses on 68% of steps for the shipped PPO and on 100% for the shipped PPO+SIL (87% for the grid
+    # PPO+SIL, which collides in 10 of 10). The sensors look ahead (only the +-150 degree pair looks back), so a robot
+    # that reverses rarely sees an obstacle and rarely pays the proximity term; SIL copies the returns that paid.
+    # A step backwards at full speed costing as much as a step seen near an obstacle (1) takes that gain away:
+    "ppo_norev": ("ppo", {}, {"reverse_penalty": 1.0}),
+    "ppo_sil_norev": ("ppo_sil", {}, {"reverse_penalty": 1.0}),
+    # With it PPO holds (seed 0: 0.88 at 200k, 0.91 at 700k) and PPO+SIL still peaks and falls (0.88 at 300k, 0.27 at
+    # 600k). SIL as Oh et al. give it (prioritised by (R - V)+, value weight 0.01, loss x0.1), on the same reward:
+    "ppo_sil_norev_oh2018": ("ppo_sil", {"sil": SILConfig.oh2018()}, {"reverse_penalty": 1.0}),
+    # That falls further (0.05 at 600k). The plain SIL's fall with the cost (seed 0, final 0.59, sampled 0.90) now
+    # drives forwards on every step, at 93% of full speed on average, and never turns on the spot: the mean
+    # saturates, as before the cost. So the cost and the bounded (tanh) policy of the first two variants, together:
+    "ppo_norev_tanh": ("ppo", {"action_dist": "tanh"}, {"reverse_penalty": 1.0}),
+    "ppo_sil_norev_tanh": ("ppo_sil", {"action_dist": "tanh"}, {"reverse_penalty": 1.0}),
+    # ... and the std: SIL's imitation widens it (-log pi of an action far from the mean falls as the std grows), so
+    # its sampled policy and its mean part ways (std 0.66-1.11 at the end of every SIL run, PPO's 0.40-0.53). With
+    # the cost, SIL moving the mean only, the std left to PPO:
+    "ppo_sil_norev_mean_only": ("ppo_sil", {"sil": SILConfig(imitate_std=False)}, {"reverse_penalty": 1.0}),
 }
 
 
 def variant(name: str) -> experiments.Experiment:
-    base_name, overrides, *env = VARIANTS[name]
-    env_overrides = env[0] if env else {}
+    base_name, overrides, *rest = VARIANTS[name]
+    env_overrides = rest[0] if rest else {}
+    extra_wrappers = rest[1] if len(rest) > 1 else ()
     base = experiments.get("mobilenav", base_name)
     config = dataclasses.replace(base.config, **overrides)
     changed = {**overrides, **{f"env.{k}": v for k, v in env_overrides.items()}}
+    if extra_wrappers:
+        changed["wrappers"] = [f"{w.func.__name__}({w.keywords})" for w in extra_wrappers]
     return dataclasses.replace(
         base,
         config=config,
-        env_kwargs={**base.env_kwargs, **env_overrides},
+        env_kwargs={**TRAIN_ENV, **env_overrides},  # the rows' env before the reverse penalty, plus the variant's
+        wrappers=tuple(base.wrappers) + tuple(extra_wrappers),
         notes=base.notes + (f" Changed: {changed}." if changed else ""),
     )
 
@@ -210,7 +244,10 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         run["test_success"].append(success(policy, eval_env, test_map_options, episodes))
         run["test_success_sampled"].append(success(policy, eval_env, test_map_options, episodes // 2, False))
         run["validation_success"].append(success(policy, eval_env, validation_map_options, episodes))
-        run.setdefault("policy_std", []).append(round(float(agent.actor.log_std.detach().exp().mean()), 3))
+        log_std = getattr(agent.actor, "log_std", None)  # a categorical policy has none
+        run.setdefault("policy_std", []).append(
+            None if log_std is None else round(float(log_std.detach().exp().mean()), 3)
+        )
         best = run["kept"]
         if best is None or run["validation_success"][-1] > best["validation_success"]:
             agent.save(kept_file)

@@ -94,3 +94,19 @@ def test_sil_variant_rows_list_finished_and_stopped_runs_with_their_last_figures
     assert (x["peak"], x["final"], x["final, sampled"], x["kept (validation)"], x["std at the end"]) == (
         0.9, 0.4, 0.7, 0.9, 0.6)  # fmt: skip
     assert y["std at the end"] is None and y["file"] == "b.json"
+
+
+def test_plot_driving_direction_stacks_each_policys_shares_and_lists_them():
+    def shares(back, spot, success):
+        return {"backward_share": back, "on_the_spot_share": spot, "forward_share": round(1 - back - spot, 3),
+                "success_rate": success, "contact_rate": 0.1, "time_out_rate": 0.0}  # fmt: skip
+
+    data = {"checkpoints": {"a.pt": {"deterministic": shares(0.8, 0.1, 0.7), "sampled": shares(0.9, 0.0, 0.6)},
+                            "b.pt": {"deterministic": shares(0.0, 0.2, 0.9), "sampled": shares(0.1, 0.1, 0.8)}}}  # fmt: skip
+    fig, ax = plt.subplots()
+    rows = mf.plot_driving_direction(data, {"a.pt": "first PPO", "b.pt": "PPO, reverse cost"}, ax=ax)
+    assert [r["policy"] for r in rows] == ["first PPO", "PPO, reverse cost"]
+    assert rows[0]["backwards"] == 0.8 and rows[1]["sampled: success"] == 0.8
+    heights = sorted(round(p.get_height(), 3) for p in ax.patches)  # 2 policies x 3 parts
+    assert heights == sorted([0.8, 0.1, 0.1, 0.0, 0.2, 0.8])
+    plt.close(fig)

@@ -74,6 +74,8 @@ def test_bad_actions_and_config_raise():
         MobileNavEnv(map_set="train", map_index=5)
     with pytest.raises(ValueError, match="wheel_radius"):
         MobileNavEnv(wheel_radius=0.0)
+    with pytest.raises(ValueError, match="reverse_penalty"):
+        MobileNavEnv(reverse_penalty=-1.0)
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(options={"map": 3})
     with pytest.raises(ValueError, match="map_index"):
@@ -154,6 +156,14 @@ def test_reward_terms():
     weighted.reset(seed=0)
     _, r, *_, info = weighted.step(np.array([1.0, 1.0], np.float32))
     assert r == pytest.approx(10 * (1.5 - info["distance"]) - 0.01)
+
+    # reverse_penalty charges backward speed only, in proportion (half speed back: half the penalty)
+    for action, share in (([-0.5, -0.5], 0.5), ([-1.0, 1.0], 0.0), ([1.0, 1.0], 0.0)):
+        rewards = []
+        for env_ in (open_env(), open_env(reverse_penalty=2.0)):
+            env_.reset(seed=0)
+            rewards.append(env_.step(np.array(action, np.float32))[1])
+        assert rewards[1] == pytest.approx(rewards[0] - 2.0 * share)
 
     env.place_robot(0.5, 0.6 - 0.01 - 0.037 - 0.005, math.pi / 2)  # 5 mm from the top wall, facing it
     _, r, term, _, info = env.step(np.zeros(2, np.float32))

@@ -28,7 +28,8 @@ bearing to the goal relative to the heading, wrapped to [-pi, pi).
 
 **Reward** (source 3.1): ``r_t = (d_{t-1} - d_t) - 0.01 - 10 C_t``, where ``C_t = 1``
 when any ``p_i >= tau = 0.10`` (an obstacle within about 2 cm); +100 on reaching the
-goal (``d < 0.10`` m). Episodes end on success or on contact with an obstacle or wall,
+goal (``d < 0.10`` m). Options beyond the source, for training: ``collision_penalty`` (on
+contact) and ``reverse_penalty`` (per step, times the backward share of full speed). Episodes end on success or on contact with an obstacle or wall,
 and are truncated at 500 steps (32 s).
 
 **Learning it.** At full wheel speed the robot closes 8.2 mm per step, less than the
@@ -120,6 +121,10 @@ class MobileNavConfig:
     success_bonus: float = 100.0  # source 3.1
     success_distance: float = 0.10  # source 3.1: success when d < 0.10 m
     collision_penalty: float = 0.0  # ours: the source has none beyond -10 C_t
+    # ours: a cost per step for driving backwards, times the share of full speed (0 at or above standstill). The
+    # sensors look ahead and to the sides (only the +-150 degree pair looks back), so reversing hides obstacles from
+    # the proximity term: trained policies learned to drive backwards (benchmarks/mobile_bounded.py, ``*_norev``).
+    reverse_penalty: float = 0.0
     terminate_on_collision: bool = True  # source 3.1: episodes end on collision
     max_steps: int = 500  # source 3.1: truncation
     # start pose spread, so that 100 episodes on one map differ (Webots' physics noise did that)
@@ -146,6 +151,8 @@ class MobileNavConfig:
             raise ValueError("MobileNavConfig.ir_table must start at distance 0 and increase strictly")
         if not 0 < self.tau <= 1:
             raise ValueError(f"MobileNavConfig.tau must be in (0, 1], got {self.tau}")
+        if not self.reverse_penalty >= 0:
+            raise ValueError(f"MobileNavConfig.reverse_penalty must be >= 0, got {self.reverse_penalty}")
         if self.ir_noise < 0 or self.start_pos_noise < 0 or self.start_yaw_noise < 0:
             raise ValueError("noise levels must be >= 0")
         if self.map_set not in MAP_SETS:
@@ -333,6 +340,7 @@ class MobileNavEnv(CourseEnv):
         success = self._d < cfg.success_distance
         reward = cfg.progress_weight * (d_prev - self._d) - cfg.step_cost - cfg.proximity_penalty * near
         reward += cfg.success_bonus * success - cfg.collision_penalty * self._collided
+        reward -= cfg.reverse_penalty * max(0.0, -v) / (cfg.wheel_radius * w_max)
         terminated = bool(success or (self._collided and cfg.terminate_on_collision))
         truncated = bool(self.steps >= cfg.max_steps and not terminated)
         return obs, float(reward), terminated, truncated, self._info()

@@ -208,3 +208,29 @@ def sil_variant_rows(results: dict[str, dict]) -> list[dict]:
                  "std at the end": stds[-1]}
             )  # fmt: skip
     return sorted(rows, key=lambda r: (r["variant"], r["seed"]))
+
+
+def plot_driving_direction(data: dict, labels: dict[str, str], ax: Any = None) -> list[dict]:
+    """Stacked bars from ``mobile_driving_direction.json``: for each checkpoint in ``labels`` (its key in the file ->
+    a label), the share of held-out steps its deterministic policy drives backwards, turns on the spot and drives
+    forwards, with its success written above the bar. Returns the table rows (deterministic and sampled policy)."""
+    ax = ax or plt.subplots(figsize=(8, 3.4))[1]
+    parts = (("backward_share", "backwards", "tab:red"), ("on_the_spot_share", "on the spot", "tab:gray"),
+             ("forward_share", "forwards", "tab:green"))  # fmt: skip
+    rows = []
+    for i, (key, label) in enumerate(labels.items()):
+        det, smp = data["checkpoints"][key]["deterministic"], data["checkpoints"][key]["sampled"]
+        bottom = 0.0
+        for part, name, colour in parts:
+            ax.bar(i, det[part], bottom=bottom, color=colour, label=name if i == 0 else None)
+            bottom += det[part]
+        ax.text(i, 1.02, f"success {det['success_rate']:.2f}", ha="center", fontsize=7)
+        rows.append(
+            {"policy": label, "backwards": det["backward_share"], "forwards": det["forward_share"],
+             "success": det["success_rate"], "contact": det["contact_rate"], "time-out": det["time_out_rate"],
+             "sampled: backwards": smp["backward_share"], "sampled: success": smp["success_rate"]}
+        )  # fmt: skip
+    ax.set_xticks(range(len(labels)), list(labels.values()), fontsize=7)
+    ax.set(ylabel="share of steps (deterministic)", ylim=(0, 1.12))
+    ax.legend(fontsize=7, loc="lower right")
+    return rows
