@@ -34,6 +34,7 @@ or from Python (a notebook, a benchmark)::
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
 import itertools
 import json
@@ -359,6 +360,20 @@ def _combine(callback, hook, trial, run_dir):
     return on_iteration
 
 
+def definition(exp: Experiment) -> str:
+    """A short fingerprint of what an experiment trains: its env id and settings, wrappers and agent config. A
+    sweep folder keeps it, so that a rerun after the row changed does not skip its trials as finished."""
+
+    def name(wrapper: Any) -> str:
+        func = getattr(wrapper, "func", wrapper)
+        return f"{getattr(func, '__qualname__', repr(func))}{sorted(getattr(wrapper, 'keywords', {}).items())}"
+
+    text = json.dumps(
+        [exp.env_id, exp.env_kwargs, [name(w) for w in exp.wrappers], exp.config.to_dict()], sort_keys=True, default=repr
+    )
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
 def _finished(trial_dir: Path, steps: int, previous: dict | None) -> dict | None:
     """The result of a trial already finished with this budget: from its ``trial.json`` or, on a
     cluster without a shared disk, from the sweep's own result file."""
@@ -416,6 +431,7 @@ def run(
         "algo": exp.algo,
         "task": exp.task,
         "total_steps": steps,
+        "definition": definition(exp),
     }
     old = load(result_path) if result_path.exists() else {}
     clash = {k: (old[k], v) for k, v in spec.items() if k in old and old[k] != v}
@@ -424,6 +440,7 @@ def run(
             f"sweep {name!r} in {sweep_dir} was run with other "
             + ", ".join(f"{k} ({a} there, {b} now)" for k, (a, b) in clash.items())
             + "; give this one another --name"
+            + (" (the experiment's env, wrappers or config changed since)" if "definition" in clash else "")
         )
     ray = _import_ray() if use_ray is not False else None
     if use_ray is None and ray is None:

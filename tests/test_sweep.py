@@ -244,3 +244,13 @@ def test_without_ray_the_trials_run_one_after_another_and_say_so(tiny, tmp_path,
     assert result["groups"]["default"]["metrics"]["threads_seen"]["mean"] == 2
     with pytest.raises(sweep.SweepError, match="--address auto needs Ray"):
         sweep.run(exp, [0], steps=256, root=tmp_path, address="auto", progress=False)
+
+
+def test_a_rerun_after_the_experiment_changed_refuses_to_skip_its_old_trials(tiny, tmp_path):
+    sweep.run(tiny, [0], steps=256, root=tmp_path, use_ray=False, progress=False)
+    again = sweep.run(tiny, [0], steps=256, root=tmp_path, use_ray=False, progress=False)  # the same row: skipped
+    assert again["trials"][0]["status"] == "finished"
+    changed = experiments.Experiment(**{**vars(tiny), "env_kwargs": {"max_episode_steps": 100}})
+    assert sweep.definition(changed) != sweep.definition(tiny)
+    with pytest.raises(sweep.SweepError, match="env, wrappers or config changed"):
+        sweep.run(changed, [0], steps=256, root=tmp_path, use_ray=False, progress=False)
