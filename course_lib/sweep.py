@@ -369,7 +369,9 @@ def definition(exp: Experiment) -> str:
         return f"{getattr(func, '__qualname__', repr(func))}{sorted(getattr(wrapper, 'keywords', {}).items())}"
 
     text = json.dumps(
-        [exp.env_id, exp.env_kwargs, [name(w) for w in exp.wrappers], exp.config.to_dict()], sort_keys=True, default=repr
+        [exp.env_id, exp.env_kwargs, [name(w) for w in exp.wrappers], exp.config.to_dict()],
+        sort_keys=True,
+        default=repr,
     )
     return hashlib.sha1(text.encode()).hexdigest()[:12]
 
