@@ -7,6 +7,7 @@ Beyond nbgrader's defaults (see docs/teaching.md, "What the grading guarantees")
   score 0 from that part on (course_lib.grading.GuardAnswers, which reads their source);
 - feedback pages show the visible tests only, and no traceback quotes a hidden line.
 """
+
 c = get_config()  # noqa: F821  (provided by nbgrader when it loads this file)
 
 c.CourseDirectory.course_id = "rl-for-robots"

@@ -118,6 +118,9 @@ AIMS = {
         "at least 0.3 m/s mean speed over 10 s",
     ),
 }
+# The mobile_bounded.py variants that are the registered mobile PPO rows (their env has the reverse cost); the
+# first rows, without it, are mobile_seeds.json's.
+MOBILE_ROW_VARIANTS = {"ppo": "ppo_norev", "ppo_sil": "ppo_sil_norev"}
 # Cells that the course does not ask for: a reason instead of a figure.
 NOT_ASKED = {
     ("humanoid_walk", "dqn"): "no walking row for DQN: the course lets DQN miss on the humanoid (an "
@@ -187,14 +190,16 @@ def seed_runs(column: str, algo: str) -> dict | None:
             "file": "matrix_train.json",
             "what": f"final policy after {trained['steps']} steps, {trained['episodes']} held-out episodes per seed",
         }
-    if column == "mobilenav" and algo in ("ppo", "ppo_sil"):
-        data = _load("mobile_seeds.json")
-        if data and algo in data.get("table_3", {}):
+    if column == "mobilenav" and algo in MOBILE_ROW_VARIANTS:  # the rows as registered now, over seeds
+        variant = MOBILE_ROW_VARIANTS[algo]
+        row = (_load("mobile_sil_variants.json") or {}).get("table", {}).get(variant)
+        if row:
             return {
-                "seeds": data["seeds"][algo],
-                "figures": data["table_3"][algo]["final_test_success"],
-                "file": "mobile_seeds.json",
-                "what": "held-out success after 8e5 steps, 100 test maps",
+                "seeds": row["seeds"],
+                "figures": row["final_test_success"],
+                "file": "mobile_sil_variants.json",
+                "what": f"final policy after {row['steps']} steps (mobile_bounded.py, variant {variant}), "
+                "100 test maps",
             }
     if column == "humanoid_walk" and algo == "ppo":
         seeds, figures, files = [], [], []

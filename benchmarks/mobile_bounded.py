@@ -7,7 +7,7 @@ are those of actions never executed. Each variant here changes one thing in a re
 
 - ``ppo_tanh`` / ``ppo_sil_tanh``: ``PPOConfig.action_dist="tanh"``, a tanh-squashed Gaussian
   (the action scored is the one executed; deterministic action tanh(mean));
-- ``ppo`` / ``ppo_sil``: the rows as first registered (``TRAIN_ENV``, before the reverse penalty, which every
+- ``ppo`` / ``ppo_sil``: the rows as first registered (``FIRST_TRAIN_ENV``, before the reverse penalty, which every
   variant here starts from), rerun under this protocol (for the kept policy);
 - ``ppo_sil_oh2018`` / ``ppo_sil_tanh_oh2018``: SIL as its paper's PPO code gives it
   (``SILConfig.oh2018()``: prioritised replay by (R - V)+, value weight 0.01, SIL loss x0.1).
@@ -77,7 +77,7 @@ from course_lib import experiments
 from course_lib.agents import SILConfig
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.envs.wrappers import DiscretizeAction
-from course_lib.experiments.mobilenav import TRAIN_ENV, test_map_options
+from course_lib.experiments.mobilenav import FIRST_TRAIN_ENV, test_map_options
 from course_lib.records import result_header, result_path, write_result
 
 OUT = result_path("mobile_bounded")
@@ -147,6 +147,9 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides[, wra
     # its sampled policy and its mean part ways (std 0.66-1.11 at the end of every SIL run, PPO's 0.40-0.53). With
     # the cost, SIL moving the mean only, the std left to PPO:
     "ppo_sil_norev_mean_only": ("ppo_sil", {"sil": SILConfig(imitate_std=False)}, {"reverse_penalty": 1.0}),
+    # With the cost every SIL variant peaks sooner than PPO (0.97 held-out at 100k on seed 1) and falls, while PPO
+    # alone holds at about 0.9 from 300k on. SIL as a start-up aid, then: its loss weighted by 1 - progress.
+    "ppo_sil_norev_linear": ("ppo_sil", {"sil": SILConfig(weight_schedule="linear")}, {"reverse_penalty": 1.0}),
 }
 
 
@@ -162,7 +165,7 @@ def variant(name: str) -> experiments.Experiment:
     return dataclasses.replace(
         base,
         config=config,
-        env_kwargs={**TRAIN_ENV, **env_overrides},  # the rows' env before the reverse penalty, plus the variant's
+        env_kwargs={**FIRST_TRAIN_ENV, **env_overrides},  # the rows' env before the reverse penalty, plus the variant's
         wrappers=tuple(base.wrappers) + tuple(extra_wrappers),
         notes=base.notes + (f" Changed: {changed}." if changed else ""),
     )

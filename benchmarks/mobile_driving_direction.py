@@ -10,7 +10,8 @@ held-out maps (episode i on test map i) and reads, from the robot's own motion (
 each episode (success, contact, time-out). Deterministic policy, and the sampled one::
 
     python benchmarks/mobile_driving_direction.py                                   # shipped PPO / PPO+SIL
-    python benchmarks/mobile_driving_direction.py --checkpoints runs/mobile_bounded/ppo_norev_s0/policy.pt
+    python benchmarks/mobile_driving_direction.py --checkpoints runs/mobile_bounded/ppo_norev_s0/policy.pt \
+        --labels "PPO, reverse cost, seed 0"
 
 writes ``benchmarks/results/mobile_driving_direction.json`` (``--out`` names another file); a
 checkpoint already in the file is measured again and replaced.
@@ -70,6 +71,9 @@ def main():
     parser.add_argument("--checkpoints", nargs="+", default=default)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--sampled-episodes", type=int, default=50)
+    parser.add_argument(
+        "--labels", nargs="+", default=None, help="a name per checkpoint in the file (default: its path)"
+    )
     parser.add_argument("--out", default="mobile_driving_direction", help="result name under benchmarks/results/")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -86,11 +90,14 @@ def main():
             **{k: header[k] for k in ("date", "machine")},
         }
     )
-    for path in tqdm(args.checkpoints, desc="checkpoints"):
+    labels = args.labels or args.checkpoints
+    if len(labels) != len(args.checkpoints):
+        parser.error(f"--labels gives {len(labels)} names for {len(args.checkpoints)} checkpoints")
+    for path, name in tqdm(list(zip(args.checkpoints, labels)), desc="checkpoints"):
         policy = load_policy(path)
         env = policy.make_env(interface_only=True)  # the wrappers the policy acts through, the source's reward
-        name = path  # as given: a shipped checkpoint or a run
         out["checkpoints"][name] = {
+            "checkpoint": path,
             "step": policy.metadata.get("step"),
             "deterministic": drive(policy, env, args.episodes, deterministic=True),
             "sampled": drive(policy, env, args.sampled_episodes, deterministic=False),

@@ -110,3 +110,22 @@ def test_plot_driving_direction_stacks_each_policys_shares_and_lists_them():
     heights = sorted(round(p.get_height(), 3) for p in ax.patches)  # 2 policies x 3 parts
     assert heights == sorted([0.8, 0.1, 0.1, 0.0, 0.2, 0.8])
     plt.close(fig)
+
+
+def test_bounded_as_seeds_gives_figure_1_and_table_3_from_mobile_bounded_runs():
+    def run(variant, seed, success):
+        return {"variant": variant, "seed": seed, "steps": [100, 200, 300], "train_s": [10.0, 20.0, 30.0],
+                "test_success": success}  # fmt: skip
+
+    data = {"runs": {"a s1": run("a", 1, [0.1, 0.5, 0.9]), "a s0": run("a", 0, [0.85, 0.2, 0.4]),
+                     "b s0": run("b", 0, [0.1, 0.2, 0.3])}}  # fmt: skip
+    seeds = mf.bounded_as_seeds(data, {"a": "A", "b": "B", "c": "C"}, {"A": {"steps": 1000}})
+    assert list(seeds["curves"]) == ["A", "B"] and [r["seed"] for r in seeds["curves"]["A"]] == [0, 1]
+    a, b = seeds["table_3"]["A"], seeds["table_3"]["B"]
+    assert a["steps_to_80"] == [100, 300] and a["wall_s_to_80"] == [10.0, 30.0] and a["reached"] == 2
+    assert b["steps_to_80"] == [None] and b["reached"] == 0 and b["final_test_success"] == [0.3]
+    rows = mf.table_3_rows(seeds)
+    assert rows[0]["median steps to 80 %"] == 200 and rows[0]["source: steps"] == 1000
+    assert rows[1]["median steps to 80 %"] == "not reached"
+    mf.plot_seed_success(seeds)
+    plt.close("all")

@@ -4,7 +4,7 @@ Source: [sources: mobile robot] (section 3: PPO with lr 3e-4, gamma 0.99,
 lambda 0.95, clip 0.2, 10 epochs; SIL as in :class:`SILConfig`; trained on 5 maps, tested on
 100 held-out maps). Chapters 05 and 06 and the mobile benchmarks use these rows.
 
-Choices beyond the source, the same for every row (``TRAIN_ENV``, ``WRAPPERS``), each measured
+Choices beyond the source (``TRAIN_ENV``, ``WRAPPERS``), each measured
 by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
 
 - a fresh random map every training episode (``map_set="random"``) instead of the source's 5
@@ -17,7 +17,16 @@ by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
 - the previous action appended to the observation (:class:`~course_lib.envs.wrappers.PreviousAction`):
   a one-step memory that lets a deterministic policy keep turning the way it was turning,
   instead of stopping where "away from the obstacle" and "toward the goal" balance;
-- observation normalisation (the IR values are tiny: 0.016 at 7 cm).
+- observation normalisation (the IR values are tiny: 0.016 at 7 cm);
+- a cost for driving backwards
+  (``reverse_penalty=1``: a step in reverse at full speed costs as much as a step near an
+  obstacle). The IR sensors look ahead and to the sides, only the +-150 degree pair looks back,
+  so a robot that reverses seldom sees an obstacle and seldom pays the proximity term: without
+  the cost, the PPO policies learned to drive backwards (the first PPO checkpoint on 80% of its
+  held-out steps, the first PPO+SIL one on all of them, ``benchmarks/results/mobile_driving_direction.json``),
+  and PPO+SIL, which copies the returns that paid best, lost its deterministic policy to it. With
+  the cost both drive forwards and both rows learn faster (``benchmarks/mobile_bounded.py``,
+  variants ``*_norev``, 5 seeds). The SAC and TD3 rows were trained before it and keep ``FIRST_TRAIN_ENV``.
 
 Evaluation (``benchmarks/mobile_agents.py``) uses the source's reward (``SOURCE_REWARD``), so
 returns are in the source's units, and the held-out maps (``eval_options=test_map_options``).
@@ -37,8 +46,10 @@ from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
 from course_lib.experiments import Experiment, register
 
 ENV_ID = "course_lib/MobileNav-v0"
-# Training env (see the module docstring): random maps, progress x10, proximity penalty 1, contact -10.
-TRAIN_ENV = dict(map_set="random", progress_weight=10.0, proximity_penalty=1.0, collision_penalty=10.0)
+# The first training env (see the module docstring): random maps, progress x10, proximity penalty 1, contact -10.
+FIRST_TRAIN_ENV = dict(map_set="random", progress_weight=10.0, proximity_penalty=1.0, collision_penalty=10.0)
+# The course's training env: the first one, and a cost for reversing (see the module docstring).
+TRAIN_ENV = dict(FIRST_TRAIN_ENV, reverse_penalty=1.0)
 SOURCE_REWARD = dict(progress_weight=1.0, proximity_penalty=10.0, collision_penalty=0.0)  # for evaluation
 WRAPPERS = (PreviousAction,)
 
@@ -72,6 +83,7 @@ def mobile_rows() -> list[Experiment]:
     common = dict(
         robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options, wrappers=WRAPPERS
     )
+    first = {**common, "env_kwargs": dict(FIRST_TRAIN_ENV)}  # the rows trained before the reverse cost
     return [
         Experiment(
             algo="ppo",
@@ -79,7 +91,7 @@ def mobile_rows() -> list[Experiment]:
             total_steps=800_000,
             notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
             "steps; random training maps, reshaped training reward, previous action observed, "
-            "observation normalisation (see course_lib/experiments/mobilenav.py).",
+            "observation normalisation, a cost for reversing (see course_lib/experiments/mobilenav.py).",
             **common,
         ),
         Experiment(
@@ -93,16 +105,16 @@ def mobile_rows() -> list[Experiment]:
             algo="sac",
             config=SACConfig(hidden=(256, 256), **off_policy),
             total_steps=60_000,
-            notes="SAC defaults with observation normalisation; the PPO rows' env; 60k steps (an off-policy "
-            "step costs about 40 PPO steps here).",
-            **common,
+            notes="SAC defaults with observation normalisation; the first training env (FIRST_TRAIN_ENV, without "
+            "the reverse cost); 60k steps (an off-policy step costs about 40 PPO steps here).",
+            **first,
         ),
         Experiment(
             algo="td3",
             config=TD3Config(hidden=(256, 256), **off_policy),
             total_steps=60_000,
-            notes="TD3 defaults with observation normalisation; the PPO rows' env; 60k steps.",
-            **common,
+            notes="TD3 defaults with observation normalisation; the first training env (FIRST_TRAIN_ENV); 60k steps.",
+            **first,
         ),
         Experiment(
             algo="dqn",
@@ -123,7 +135,7 @@ def mobile_rows() -> list[Experiment]:
             ),
             total_steps=150_000,
             notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
-            "the PPO rows' env; 150k steps.",
+            "the PPO rows' env (with the reverse cost); 150k steps.",
         ),
     ]
 

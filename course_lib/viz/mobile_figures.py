@@ -234,3 +234,25 @@ def plot_driving_direction(data: dict, labels: dict[str, str], ax: Any = None) -
     ax.set(ylabel="share of steps (deterministic)", ylim=(0, 1.12))
     ax.legend(fontsize=7, loc="lower right")
     return rows
+
+
+def bounded_as_seeds(data: dict, labels: dict[str, str], source_table_3: dict | None = None) -> dict:
+    """The runs of ``benchmarks/mobile_bounded.py`` (a result dict) in the shape of ``mobile_seeds.json``, for
+    :func:`plot_seed_success` and :func:`table_3_rows`: ``labels`` maps a variant to its row's label. Steps to 80 %
+    are those of the first evaluation at or above it; the minutes, its training wall-clock (``train_s``)."""
+    curves: dict[str, list] = {}
+    table_3: dict[str, dict] = {}
+    for variant, label in labels.items():
+        runs = sorted((r for r in data["runs"].values() if r["variant"] == variant), key=lambda r: r["seed"])
+        if not runs:
+            continue
+        curves[label] = [{"seed": r["seed"], "steps": r["steps"], "test_success": r["test_success"]} for r in runs]
+        first = [next((i for i, v in enumerate(r["test_success"]) if v >= 0.8), None) for r in runs]
+        table_3[label] = {
+            "steps_to_80": [None if i is None else r["steps"][i] for r, i in zip(runs, first)],
+            "wall_s_to_80": [None if i is None else r["train_s"][i] for r, i in zip(runs, first)],
+            "reached": sum(i is not None for i in first),
+            "runs": len(runs),
+            "final_test_success": [r["test_success"][-1] for r in runs],
+        }
+    return {"curves": curves, "table_3": table_3, "source_table_3": source_table_3 or {}}
