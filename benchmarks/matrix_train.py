@@ -34,9 +34,13 @@ from pathlib import Path
 import numpy as np
 
 from course_lib import experiments, sweep
+from course_lib.analysis.every_robot import measure_cell
 from course_lib.records import result_header, result_path, save_figure, write_result
 
-HELD_OUT = ("mean_return", "success_rate")  # the evaluation's figures kept per seed
+HELD_OUT = ("mean_return", "success_rate", "survived")  # the evaluation's figures kept per seed (NaN: none)
+# The matrix's own figure where the row's evaluation does not give it: standing is judged under the evaluation
+# pushes (course_lib.analysis.every_robot.measure_cell), not the training ones.
+MATRIX_FIGURE = {("humanoid", "stand"): ("humanoid_stand", "survived")}
 
 
 def parse_cells(text: str) -> list[experiments.Experiment]:
@@ -58,10 +62,13 @@ class HeldOut:
 
     def metrics(self, agent, trial, run_dir):
         exp = sweep.apply(self.exp, trial["settings"])
-        result = experiments.evaluate_checkpoint(
-            exp, checkpoint=Path(run_dir) / experiments.POLICY_FILE, episodes=self.episodes, progress=False
-        )
-        return {f"held_out_{k}": float(getattr(result, k)) for k in HELD_OUT}
+        policy = Path(run_dir) / experiments.POLICY_FILE
+        result = experiments.evaluate_checkpoint(exp, checkpoint=policy, episodes=self.episodes, progress=False)
+        out = {f"held_out_{k}": float(getattr(result, k, math.nan)) for k in HELD_OUT}
+        if (exp.robot, exp.task) in MATRIX_FIGURE:
+            column, key = MATRIX_FIGURE[(exp.robot, exp.task)]
+            out[f"held_out_{key}"] = float(measure_cell(column, exp, self.episodes, checkpoint=policy)["figure"])
+        return out
 
 
 def train_cell(
@@ -87,7 +94,7 @@ def train_cell(
         print(f"{exp.name}: trials {failed} did not finish; run the same command again to resume them")
     held_out = {}
     for key in HELD_OUT:
-        values = [t["record"][f"held_out_{key}"] for t in finished]
+        values = [t["record"].get(f"held_out_{key}", math.nan) for t in finished]
         if values and all(math.isfinite(v) for v in values):  # success_rate is NaN where the env has no success
             held_out[key] = statistics(values)
     return {
@@ -105,7 +112,9 @@ def train_cell(
         "wrappers": finished[0]["record"]["wrappers"] if finished else None,
         "wall_clock_s": result["wall_clock_s"],
         "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
-        "per_seed": [{"seed": t["seed"], **{k: t["record"][f"held_out_{k}"] for k in HELD_OUT}} for t in finished],
+        "per_seed": [
+            {"seed": t["seed"], **{k: t["record"].get(f"held_out_{k}", math.nan) for k in HELD_OUT}} for t in finished
+        ],
         "held_out": held_out,
         "failed": failed,
         "scheduler": result["scheduler"],

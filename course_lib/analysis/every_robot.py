@@ -49,11 +49,12 @@ def _measured_row(column: str, exp: Experiment) -> Experiment:
     return exp
 
 
-def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_SEED) -> dict:
+def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_SEED, checkpoint: Any = None) -> dict:
     """The figure of ``column`` (a key of ``matrix.json``'s ``aims``) for ``exp``'s shipped checkpoint
-    on ``episodes`` held-out episodes from ``seed``, deterministic policy: the success rate (underwater,
-    mobile robot), the RMS position error in mm and the share of full-length episodes (Stewart),
-    the share still standing after 10 s of pushes, or the mean forward speed over 10 s (walking)."""
+    (or ``checkpoint``, e.g. a training seed's ``policy.pt``) on ``episodes`` held-out episodes from
+    ``seed``, deterministic policy: the success rate (underwater, mobile robot), the RMS position error
+    in mm and the share of full-length episodes (Stewart), the share still standing after 10 s of
+    pushes, or the mean forward speed over 10 s (walking)."""
     if column not in ("underwater", "mobilenav", "stewart", "humanoid_stand", "humanoid_walk"):
         raise ValueError(f"unknown matrix column {column!r}")
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
@@ -65,7 +66,7 @@ def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_S
 
         env = measured_env(column, exp)
         try:
-            r = measure_walking(load_policy(exp.checkpoint, env), env, episodes=episodes, seed=seed)
+            r = measure_walking(load_policy(checkpoint or exp.checkpoint, env), env, episodes=episodes, seed=seed)
         finally:
             env.close()
         out = {
@@ -75,7 +76,8 @@ def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_S
             "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)",
         }
     else:
-        r = experiments.evaluate_checkpoint(_measured_row(column, exp), episodes=episodes, seed=seed, progress=False)
+        row = _measured_row(column, exp)
+        r = experiments.evaluate_checkpoint(row, checkpoint=checkpoint, episodes=episodes, seed=seed, progress=False)
         out = {
             "via": "course_lib.experiments.evaluate_checkpoint",
             "mean_return": r.mean_return,
