@@ -23,3 +23,19 @@ def test_a_cell_trains_over_seeds_without_ray_into_its_own_result_file(tmp_path)
     assert cell["held_out"]["success_rate"]["n"] == 2 and len(cell["per_seed"]) == 2
     assert (tmp_path / "runs" / "sweeps" / "matrix" / "underwater_ppo-4096").is_dir()
     assert (shipped.read_bytes() if shipped.exists() else None) == before  # the course's file is untouched
+
+
+def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
+    import shutil
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from matrix_train import HeldOut
+
+    from course_lib import experiments
+    from course_lib.analysis.every_robot import measure_cell
+
+    exp = experiments.get("humanoid", "ppo", "stand")
+    shutil.copy(exp.checkpoint, tmp_path / experiments.POLICY_FILE)  # a finished trial's folder
+    figures = HeldOut(exp, episodes=1).metrics(None, {"settings": {}}, tmp_path)
+    assert figures["held_out_survived"] == measure_cell("humanoid_stand", exp, 1)["figure"]
+    assert set(figures) == {"held_out_mean_return", "held_out_success_rate", "held_out_survived"}
