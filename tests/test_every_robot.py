@@ -39,7 +39,9 @@ def test_measure_cell_is_the_matrix_protocol_on_the_held_out_seeds():
     assert out["seeds"] == "1000..1001" and out["episodes"] == 2
     other = experiments.get("underwater", "ppo_sil").checkpoint  # a policy of the same env: measured instead
     theirs = er.measure_cell("underwater", exp, episodes=2, checkpoint=other)
-    assert theirs["mean_return"] == experiments.evaluate_checkpoint(exp, other, 2, seed=1000, progress=False).mean_return
+    assert (
+        theirs["mean_return"] == experiments.evaluate_checkpoint(exp, other, 2, seed=1000, progress=False).mean_return
+    )
     assert theirs["mean_return"] != out["mean_return"]  # not the shipped DQN
     with pytest.raises(ValueError, match="unknown matrix column 'moon'"):
         er.measure_cell("moon", exp, episodes=1)
