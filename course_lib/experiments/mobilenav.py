@@ -133,9 +133,9 @@ def mobile_rows() -> list[Experiment]:
                 exploration_fraction=0.2,
                 hidden=(128, 128),
             ),
-            total_steps=150_000,
+            total_steps=500_000,
             notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
-            "the PPO rows' env (with the reverse cost); 150k steps.",
+            "the PPO rows' env (with the reverse cost); 500k steps (3 seeds: 0.57 held-out mean, 150k: 0.46).",
         ),
     ]
 
