@@ -29,8 +29,8 @@ bearing to the goal relative to the heading, wrapped to [-pi, pi).
 **Reward** (source 3.1): ``r_t = (d_{t-1} - d_t) - 0.01 - 10 C_t``, where ``C_t = 1``
 when any ``p_i >= tau = 0.10`` (an obstacle within about 2 cm); +100 on reaching the
 goal (``d < 0.10`` m). Options beyond the source, for training: ``collision_penalty`` (on
-contact) and ``reverse_penalty`` (per step, times the backward share of full speed). Episodes end on success or on contact with an obstacle or wall,
-and are truncated at 500 steps (32 s).
+contact) and ``reverse_penalty`` (per step, times the backward share of full speed). Episodes
+end on success or on contact with an obstacle or wall, and are truncated at 500 steps (32 s).
 
 **Learning it.** At full wheel speed the robot closes 8.2 mm per step, less than the
 0.01 step cost, so under the source's reward the dense term barely separates driving
