@@ -157,6 +157,19 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides[, wra
     # With the cost every SIL variant peaks sooner than PPO (0.97 held-out at 100k on seed 1) and falls, while PPO
     # alone holds at about 0.9 from 300k on. SIL as a start-up aid, then: its loss weighted by 1 - progress.
     "ppo_sil_norev_linear": ("ppo_sil", {"sil": SILConfig(weight_schedule="linear")}, {"reverse_penalty": 1.0}),
+    # That reaches 80% sooner (a median 100k, PPO's 200k) and still falls while SIL's weight is above ~0.5 (300-500k);
+    # the mean-only run held until 200k. SIL for the start only, then: its weight 1 -> 0 over the first 200k steps
+    # (a quarter of training), plain PPO for the rest; with the std SIL's to move, and left to PPO.
+    "ppo_sil_norev_early": (
+        "ppo_sil",
+        {"sil": SILConfig(weight_schedule="linear", schedule_end=0.25)},
+        {"reverse_penalty": 1.0},
+    ),
+    "ppo_sil_norev_early_mean_only": (
+        "ppo_sil",
+        {"sil": SILConfig(weight_schedule="linear", schedule_end=0.25, imitate_std=False)},
+        {"reverse_penalty": 1.0},
+    ),
 }
 
 

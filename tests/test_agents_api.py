@@ -88,7 +88,7 @@ def test_sil_memory_keeps_raw_observations_under_normalisation():
 
 
 def test_sil_options_change_what_the_sil_step_moves():
-    def sil_step(**options):
+    def sil_step(progress=1.0, **options):
         agent = PPO(
             "Pendulum-v1",
             PPOConfig(
@@ -101,6 +101,7 @@ def test_sil_options_change_what_the_sil_step_moves():
             ),
         )
         agent.learn(STEPS, progress=False)  # the memory fills
+        agent.total_steps = round(agent.step / progress)  # as if this far through a longer training
         before = {k: v.detach().clone() for k, v in agent.actor.named_parameters()}
         agent.sil.update()  # one SIL stage on its own
         return {k: not torch.equal(before[k], v) for k, v in agent.actor.named_parameters()}
@@ -110,6 +111,9 @@ def test_sil_options_change_what_the_sil_step_moves():
     assert mean_only["log_std"] is False and all(v for k, v in mean_only.items() if k != "log_std")
     # With the weight decayed to 0 (training is over: step == total_steps), SIL leaves the policy alone.
     assert not any(sil_step(weight_schedule="linear").values())
+    # Half-way through: the weight is 0.5 when it falls to 0 at the end, and 0 when it falls to 0 by 40%.
+    assert all(sil_step(0.5, weight_schedule="linear").values())
+    assert not any(sil_step(0.5, weight_schedule="linear", schedule_end=0.4).values())
 
 
 def test_seeding_does_not_touch_the_global_torch_rng():

@@ -168,6 +168,8 @@ def test_sil_options_are_checked():
 
     with pytest.raises(ValueError, match="weight_schedule"):
         SILConfig(weight_schedule="cosine").validate()
+    with pytest.raises(ValueError, match="schedule_end"):
+        SILConfig(weight_schedule="linear", schedule_end=0.0)
     with pytest.raises(ValueError, match="Gaussian policy"):
         PPO("CartPole-v1", PPOConfig(sil=SILConfig(imitate_std=False)))
 

@@ -21,7 +21,8 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
 
 - ``imitate_std=False``: the imitation loss moves the mean only; the action spread stays PPO's;
 - ``weight_schedule="linear"``: the SIL loss weight falls from 1 to 0 over training, so SIL
-  speeds up the start and plain PPO finishes;
+  speeds up the start and plain PPO finishes; ``schedule_end=0.25``: it reaches 0 a quarter of the
+  way through, and plain PPO trains the remaining three quarters;
 - ``successful_only=True``: the memory keeps only episodes that reached the goal, so the
   early steps of an episode that ended in a crash are never imitated, however well they paid;
 - ``SILConfig.oh2018()``: SIL as its paper's PPO code gives it: prioritised replay by (R - V)+,
@@ -67,8 +68,10 @@ class SILConfig:
     positive_value_only: bool = False
     # False: the imitation loss sees the Gaussian's std as a constant (it moves the mean only).
     imitate_std: bool = True
-    # "linear": the SIL loss is weighted by 1 - progress (1 at the start, 0 at total_steps).
+    # "linear": the SIL loss is weighted by 1 - progress / schedule_end (1 at the start, 0 from schedule_end on,
+    # progress being step / total_steps).
     weight_schedule: str = "constant"
+    schedule_end: float = 1.0
     # True: remember only episodes that reached the goal (info["is_success"] or info["success"]).
     successful_only: bool = False
     # Prioritised replay (Oh et al., 2018): sample steps in proportion to (R - V)+ ^ priority_alpha, weighted by
@@ -119,6 +122,10 @@ class SILConfig:
             raise ValueError(f"SILConfig.gamma = {self.gamma!r} is invalid: it must lie in [0, 1]")
         if not 0 <= self.min_size <= self.capacity:
             raise ValueError(f"SILConfig.min_size = {self.min_size!r} is invalid: it must lie in [0, capacity]")
+        if not 0.0 < self.schedule_end <= 1.0:
+            raise ValueError(
+                f"SILConfig.schedule_end = {self.schedule_end!r} is invalid: it must lie in (0, 1] (a fraction of training)"
+            )
         if self.weight_schedule not in ("constant", "linear"):
             raise ValueError(
                 f"SILConfig.weight_schedule = {self.weight_schedule!r} is invalid: use 'constant' or 'linear'"
@@ -191,7 +198,8 @@ class SelfImitation:
         agent.record("sil/n", torch.tensor(float(self.buffer.size)))
         if self.buffer.size < max(c.min_size, 1):  # nothing to imitate before the first episode ends
             return
-        weight = 1.0 if c.weight_schedule == "constant" else max(0.0, 1.0 - agent.step / max(1, agent.total_steps))
+        progress = agent.step / max(1, agent.total_steps)
+        weight = 1.0 if c.weight_schedule == "constant" else max(0.0, 1.0 - progress / c.schedule_end)
         weight *= c.loss_weight
         if weight == 0.0:
             return
