@@ -120,7 +120,7 @@ AIMS = {
 }
 # The mobile_bounded.py variants that are the registered mobile PPO rows (their env has the reverse cost); the
 # first rows, without it, are mobile_seeds.json's.
-MOBILE_ROW_VARIANTS = {"ppo": "ppo_norev", "ppo_sil": "ppo_sil_norev"}
+MOBILE_ROW_VARIANTS = {"ppo": "ppo_norev", "ppo_sil": "ppo_sil_norev_early_mean_only"}
 # Cells that the course does not ask for: a reason instead of a figure.
 NOT_ASKED = {
     ("humanoid_walk", "dqn"): "no walking row for DQN: the course lets DQN miss on the humanoid (an "

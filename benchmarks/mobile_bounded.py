@@ -65,6 +65,13 @@ and what every fall shared was a robot driving backwards (``mobile_driving_direc
 200k); PPO+SIL 0.59 / 0.50 / 0.73; with tanh PPO+SIL 0.70 / 0.71 / 0.69 and PPO 0.94 / 0.87 / 0.89; SIL's weight
 1 -> 0 0.81 / 0.64 / 0.81 / 0.64 / 0.35 (80% first at a median 100k); mean-only SIL 0.25 (seed 0); Oh et al.'s
 settings 0.03 at 700k (stopped). PPO+SIL's final policy stays below PPO's on the same reward.
+
+Last, SIL for the start only (``SILConfig.start_only``: its weight 1 -> 0 over the first 200k steps, plain PPO for the
+other 600k), 5 seeds each: with the std imitated too (``ppo_sil_norev_early``) 0.90 / 0.86 / 0.89 / 0.88 / 0.90 (mean
+0.89), with the mean only (``ppo_sil_norev_early_mean_only``) 0.89 / 0.88 / 0.93 / 0.91 / 0.93 (mean 0.91; final
+validation mean 0.95 against 0.94, so this is the registered PPO+SIL row now); both reach 80 % at 100k steps in 4 of
+5 seeds (PPO: 2 of 5; median 100k against 200k). The final policy holds, and matches PPO's (0.89) within the seeds'
+spread.
 """
 
 from __future__ import annotations
@@ -159,7 +166,8 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides[, wra
     "ppo_sil_norev_linear": ("ppo_sil", {"sil": SILConfig(weight_schedule="linear")}, {"reverse_penalty": 1.0}),
     # That reaches 80% sooner (a median 100k, PPO's 200k) and still falls while SIL's weight is above ~0.5 (300-500k);
     # the mean-only run held until 200k. SIL for the start only, then: its weight 1 -> 0 over the first 200k steps
-    # (a quarter of training), plain PPO for the rest; with the std SIL's to move, and left to PPO.
+    # (a quarter of training), plain PPO for the rest; with the std SIL's to move, and left to PPO. Both hold (5 seeds:
+    # final means 0.89 and 0.91); the mean-only one, better on the validation maps, is the registered row now.
     "ppo_sil_norev_early": (
         "ppo_sil",
         {"sil": SILConfig(weight_schedule="linear", schedule_end=0.25)},
@@ -178,7 +186,9 @@ def variant(name: str) -> experiments.Experiment:
     env_overrides = rest[0] if rest else {}
     extra_wrappers = rest[1] if len(rest) > 1 else ()
     base = experiments.get("mobilenav", base_name)
-    config = dataclasses.replace(base.config, **overrides)
+    # Every variant changes the source's SIL (the row's SIL when these ran), whatever the row's SIL is today.
+    pinned = {"sil": SILConfig()} if base_name == "ppo_sil" else {}
+    config = dataclasses.replace(base.config, **{**pinned, **overrides})
     changed = {**overrides, **{f"env.{k}": v for k, v in env_overrides.items()}}
     if extra_wrappers:
         changed["wrappers"] = [f"{w.func.__name__}({w.keywords})" for w in extra_wrappers]

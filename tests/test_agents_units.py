@@ -170,6 +170,10 @@ def test_sil_options_are_checked():
         SILConfig(weight_schedule="cosine").validate()
     with pytest.raises(ValueError, match="schedule_end"):
         SILConfig(weight_schedule="linear", schedule_end=0.0)
+    # The start-only recipe is the source's SIL with a weight that reaches 0 a quarter of the way through.
+    start = SILConfig.start_only(imitate_std=False)
+    assert (start.weight_schedule, start.schedule_end, start.imitate_std) == ("linear", 0.25, False)
+    assert start.updates_per_rollout == SILConfig().updates_per_rollout
     with pytest.raises(ValueError, match="Gaussian policy"):
         PPO("CartPole-v1", PPOConfig(sil=SILConfig(imitate_std=False)))
 

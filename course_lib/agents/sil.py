@@ -105,6 +105,14 @@ class SILConfig:
         )
         return cls(**{**base, **overrides})
 
+    @classmethod
+    def start_only(cls, **overrides: Any) -> "SILConfig":
+        """Self-imitation for the start of training only: the source's settings, with the SIL loss weighted
+        1 -> 0 over the first quarter of training and plain PPO after it. On the mobile robot the source's
+        SIL reaches 80 % sooner than PPO and then falls back; this keeps the head start and lets PPO finish
+        (chapter 06, section 8; ``benchmarks/mobile_bounded.py``)."""
+        return cls(**{"weight_schedule": "linear", "schedule_end": 0.25, **overrides})
+
     def __post_init__(self):
         self.validate()
 

@@ -96,9 +96,12 @@ def mobile_rows() -> list[Experiment]:
         ),
         Experiment(
             algo="ppo_sil",
-            config=ppo_config(sil=SILConfig()),
+            config=ppo_config(sil=SILConfig.start_only(imitate_std=False)),
             total_steps=800_000,
-            notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5).",
+            notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5) for the start "
+            "only: its weight 1 -> 0 over the first 200k steps, the mean imitated and the std left to PPO "
+            "(SILConfig.start_only(imitate_std=False)); with the source's SIL throughout, the final policy fell "
+            "back (chapter 06, section 8).",
             **common,
         ),
         Experiment(
