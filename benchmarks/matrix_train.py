@@ -37,10 +37,13 @@ from course_lib import experiments, sweep
 from course_lib.analysis.every_robot import measure_cell
 from course_lib.records import result_header, result_path, save_figure, write_result
 
-HELD_OUT = ("mean_return", "success_rate", "survived")  # the evaluation's figures kept per seed (NaN: none)
-# The matrix's own figure where the row's evaluation does not give it: standing is judged under the evaluation
-# pushes (course_lib.analysis.every_robot.measure_cell), not the training ones.
-MATRIX_FIGURE = {("humanoid", "stand"): ("humanoid_stand", "survived")}
+HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed")  # the figures kept per seed (NaN: none)
+# The matrix's own figure where the row's evaluation does not give it (course_lib.analysis.every_robot.measure_cell):
+# standing is judged under the evaluation pushes, not the training ones; walking by its speed, without the hand.
+MATRIX_FIGURE = {
+    ("humanoid", "stand"): ("humanoid_stand", "survived"),
+    ("humanoid", "walk"): ("humanoid_walk", "mean_speed"),
+}
 
 
 def parse_cells(text: str) -> list[experiments.Experiment]:

@@ -1,6 +1,7 @@
 """benchmarks/matrix_train.py: a cell's seeds trained and evaluated, here without Ray (--no-ray)."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -38,4 +39,32 @@ def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
     shutil.copy(exp.checkpoint, tmp_path / experiments.POLICY_FILE)  # a finished trial's folder
     figures = HeldOut(exp, episodes=1).metrics(None, {"settings": {}}, tmp_path)
     assert figures["held_out_survived"] == measure_cell("humanoid_stand", exp, 1)["figure"]
-    assert set(figures) == {"held_out_mean_return", "held_out_success_rate", "held_out_survived"}
+    assert set(figures) == {"held_out_mean_return", "held_out_success_rate", "held_out_survived", "held_out_mean_speed"}
+    assert math.isnan(figures["held_out_mean_speed"])  # a walking row's figure, not a standing one's
+
+
+def test_the_kept_seed_is_chosen_on_validation_episodes_not_the_held_out_ones(tmp_path):
+    import shutil
+
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from promote_on_validation import VALIDATION_SEED, choose
+
+    from course_lib import experiments
+    from course_lib.analysis.every_robot import EVAL_SEED
+
+    exp = experiments.get("underwater", "ppo")
+    for k in (3, 1):  # two finished trials holding the same policy: a tie, which the lower seed wins
+        (tmp_path / f"seed{k}").mkdir()
+        shutil.copy(exp.checkpoint, tmp_path / f"seed{k}" / experiments.POLICY_FILE)
+    (tmp_path / "seed7").mkdir()  # a trial that never finished is not a candidate
+    result = choose(exp, tmp_path, episodes=2)
+    assert list(result["figures"]) == [1, 3] and result["figures"][1] == result["figures"][3]
+    assert result["kept_seed"] == 1 and result["column"] == "underwater"
+    # the matrix scores 100 held-out episodes from EVAL_SEED: the validation episodes start past them
+    assert result["validation_seed"] == VALIDATION_SEED and VALIDATION_SEED >= EVAL_SEED + 100
+    with pytest.raises(ValueError, match="validation maps"):
+        choose(experiments.get("mobilenav", "ppo"), tmp_path, episodes=2)
+    with pytest.raises(FileNotFoundError, match="train the cell first"):
+        choose(exp, tmp_path / "seed7", episodes=2)

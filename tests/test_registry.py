@@ -90,7 +90,7 @@ def test_the_command_line_help_lists_the_registries(capsys):
 
 def test_rows_of_a_robot_come_in_the_order_registered():
     assert [e.algo for e in experiments.rows("stewart")] == ["sac", "td3", "ppo", "ppo_sil", "dqn"]
-    assert [e.algo for e in experiments.rows("humanoid", "walk")] == ["ppo", "sac", "td3"]
+    assert [e.algo for e in experiments.rows("humanoid", "walk")] == ["ppo", "ppo_sil", "sac", "td3"]
     assert experiments.rows("submarine") == []
     labels = [entry.label for entry in registry.ALGORITHMS.values()]
     assert len(set(labels)) == len(labels) and registry.get("ppo_sil").label == "PPO+SIL"

@@ -167,12 +167,22 @@ def humanoid_rows() -> list[Experiment]:
             task="stand",
             env_id=STAND_ID,
             env_kwargs=dict(TRAIN_PUSHES),
-            config=_ppo(sil=SILConfig()),
+            config=_ppo(sil=SILConfig.start_only(imitate_std=False)),
             total_steps=400_000,
-            notes="The standing PPO row plus self-imitation with the mobile-robot source's SIL settings "
-            "(SILConfig(), [sources: mobile robot], 3.3), as on the underwater robot and the Stewart platform.",
+            notes="The standing PPO row plus self-imitation with the mobile robot's recipe: the source's SIL "
+            "settings ([sources: mobile robot], 3.3) for the first quarter of training, its weight 1 -> 0, the mean "
+            "imitated and the std left to PPO (SILConfig.start_only(imitate_std=False); chapter 06, section 8).",
         ),
         walk_row(),
+        walk_row(
+            algo="ppo_sil",
+            config=_ppo(sil=SILConfig.start_only(imitate_std=False)),
+            notes="The walking PPO row plus self-imitation with the mobile robot's recipe: the source's SIL settings "
+            "([sources: mobile robot], 3.3) for the first quarter of the run, its weight 1 -> 0, the mean imitated "
+            "and the std left to PPO (SILConfig.start_only(imitate_std=False); chapter 06, section 8). Its "
+            "checkpoint is a training seed's final policy (benchmarks/matrix_train.py), the seed chosen on "
+            "validation seeds (benchmarks/promote_on_validation.py).",
+        ),
         Experiment(
             robot="humanoid",
             algo="sac",

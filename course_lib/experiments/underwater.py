@@ -154,9 +154,11 @@ def underwater_rows() -> list[Experiment]:
             algo="ppo_sil",
             env_id=ENV_ID,
             wrappers=SCALED,
-            config=ppo_config(sil=SILConfig()),
+            config=ppo_config(sil=SILConfig.start_only()),
             total_steps=600_000,
-            notes="The tuned PPO row plus self-imitation with the mobile-robot source's SIL settings (002, 3.3).",
+            notes="The tuned PPO row plus self-imitation with the mobile robot's recipe: the mobile-robot source's "
+            "SIL settings (002, 3.3) for the first quarter of training, its weight 1 -> 0 (SILConfig.start_only(); "
+            "the policy is categorical, so there is no std to leave to PPO).",
         ),
         Experiment(
             robot="underwater",
