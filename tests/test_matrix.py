@@ -44,7 +44,8 @@ def test_cells_from_the_result_files_without_measuring():
     walk = bench.cell("humanoid_walk", "ppo", episodes=None)
     assert walk["training_seeds"] == 3 and len(walk["seed_runs"]["figures"]) == 3
     assert bench.cell("humanoid_walk", "dqn", episodes=None)["not_asked"]
-    assert "missing" in bench.cell("humanoid_walk", "ppo_sil", episodes=None)  # no walking row for PPO+SIL
+    walk_sil = bench.cell("humanoid_walk", "ppo_sil", episodes=None)  # its seeds come from matrix_train.json
+    assert walk_sil["training_seeds"] == 3 and walk_sil["seed_runs"]["file"] == "matrix_train.json"
 
 
 def test_shipped_matrix_is_complete_and_drawn():
