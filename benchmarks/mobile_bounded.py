@@ -98,6 +98,8 @@ OUT = result_path("mobile_bounded")
 RUNS = Path("runs") / "mobile_bounded"
 VALIDATION_MAPS = 1_000_000  # validation map i is random-set map VALIDATION_MAPS + i
 SUCCESS_TARGET = 0.8
+# The notes of every variant built on the PPO+SIL row, whose SIL variant() pins to the source's.
+SOURCE_SIL_NOTES = "The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5)."
 # The mobile-robot navigation source: Table 1 (success, 100 episodes), Table 2 (5 training maps / 100 held-out
 # maps), Table 3 (aggregated environment steps to 80% success).
 SOURCE = {
@@ -168,14 +170,10 @@ VARIANTS = {  # name: (registered row, PPOConfig overrides[, env overrides[, wra
     # the mean-only run held until 200k. SIL for the start only, then: its weight 1 -> 0 over the first 200k steps
     # (a quarter of training), plain PPO for the rest; with the std SIL's to move, and left to PPO. Both hold (5 seeds:
     # final means 0.89 and 0.91); the mean-only one, better on the validation maps, is the registered row now.
-    "ppo_sil_norev_early": (
-        "ppo_sil",
-        {"sil": SILConfig(weight_schedule="linear", schedule_end=0.25)},
-        {"reverse_penalty": 1.0},
-    ),
+    "ppo_sil_norev_early": ("ppo_sil", {"sil": SILConfig.start_only()}, {"reverse_penalty": 1.0}),
     "ppo_sil_norev_early_mean_only": (
         "ppo_sil",
-        {"sil": SILConfig(weight_schedule="linear", schedule_end=0.25, imitate_std=False)},
+        {"sil": SILConfig.start_only(imitate_std=False)},
         {"reverse_penalty": 1.0},
     ),
 }
@@ -189,6 +187,7 @@ def variant(name: str) -> experiments.Experiment:
     # Every variant changes the source's SIL (the row's SIL when these ran), whatever the row's SIL is today.
     pinned = {"sil": SILConfig()} if base_name == "ppo_sil" else {}
     config = dataclasses.replace(base.config, **{**pinned, **overrides})
+    notes = SOURCE_SIL_NOTES if pinned else base.notes
     changed = {**overrides, **{f"env.{k}": v for k, v in env_overrides.items()}}
     if extra_wrappers:
         changed["wrappers"] = [f"{w.func.__name__}({w.keywords})" for w in extra_wrappers]
@@ -197,7 +196,7 @@ def variant(name: str) -> experiments.Experiment:
         config=config,
         env_kwargs={**FIRST_TRAIN_ENV, **env_overrides},  # the rows' env before the reverse penalty, plus the variant's
         wrappers=tuple(base.wrappers) + tuple(extra_wrappers),
-        notes=base.notes + (f" Changed: {changed}." if changed else ""),
+        notes=notes + (f" Changed: {changed}." if changed else ""),
     )
 
 

@@ -26,22 +26,21 @@ from pathlib import Path
 from course_lib import experiments
 from course_lib.analysis.every_robot import measure_cell
 from course_lib.records import result_header, write_record, write_result
+from matrix import AIMS  # the matrix's columns: which robot and task, which figure, which way is better
 
 VALIDATION_SEED = 5000  # validation episode i from seed 5000 + i; the held-out ones start at 1000
-LOWER_IS_BETTER = {"stewart"}  # the RMS error in mm
 
 
 def column_of(exp: experiments.Experiment) -> str:
-    """The matrix column a row is judged in (its robot, and for the humanoid its task)."""
+    """The matrix column a row is judged in (its robot and task, as ``matrix.AIMS`` has them)."""
     if exp.robot == "mobilenav":
         raise ValueError(
             "the mobile robot's seeds are chosen on its validation maps by benchmarks/mobile_bounded.py, not here"
         )
-    if exp.robot == "humanoid":
-        if exp.task not in ("stand", "walk"):
-            raise ValueError(f"{exp.name}: no matrix column for the humanoid task {exp.task!r}")
-        return f"humanoid_{exp.task}"
-    return exp.robot
+    columns = [name for name, aim in AIMS.items() if (aim.robot, aim.task) == (exp.robot, exp.task)]
+    if not columns:
+        raise ValueError(f"{exp.name}: no column of the matrix judges {exp.robot} with task {exp.task!r}")
+    return columns[0]
 
 
 def choose(exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: int = VALIDATION_SEED) -> dict:
@@ -58,7 +57,7 @@ def choose(exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: in
         k: float(measure_cell(column, exp, episodes, seed=seed, checkpoint=d / experiments.POLICY_FILE)["figure"])
         for k, d in trials
     }
-    sign = -1.0 if column in LOWER_IS_BETTER else 1.0
+    sign = 1.0 if AIMS[column].higher_is_better else -1.0
     kept = max(figures, key=lambda k: (sign * figures[k], -k))
     return {
         "experiment": exp.name,
@@ -68,7 +67,7 @@ def choose(exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: in
         "episodes": episodes,
         "figures": figures,
         "kept_seed": kept,
-        "lower_is_better": column in LOWER_IS_BETTER,
+        "lower_is_better": not AIMS[column].higher_is_better,
     }
 
 

@@ -115,7 +115,8 @@ def underwater_rows() -> list[Experiment]:
             notes="Source PPO settings (actor lr 3e-4, critic lr 1e-3, gamma 0.99, clip 0.2) with the rollout of the "
             "SB3 learnability check (8 envs x 512 steps, minibatch 256, 10 epochs, entropy 0.01), a linear "
             "learning-rate decay and rewards scaled by 0.01 while training; 1.5M steps (over 3 seeds 0.93 soft "
-            "landings on held-out episodes, at 600k 0.71: benchmarks/results/matrix_train.json).",
+            "landings on held-out episodes, benchmarks/results/matrix_train.json; at 600k 0.71, "
+            "matrix_train_underwater_600k.json).",
         ),
         Experiment(
             robot="underwater",
