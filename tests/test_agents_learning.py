@@ -80,3 +80,8 @@ def test_td3_pendulum_minus_250_within_20k():
     agent = TD3("Pendulum-v1", TD3Config(hidden=(64, 64), gamma=0.98, learning_starts=1000))
     evals = reaches(agent, "Pendulum-v1", -250, 20_000, every=1_000)
     assert max(r for _, r in evals) >= -250, evals
+
+
+def test_dqn_with_3_step_returns_cartpole_400_within_50k():
+    evals = reaches(DQN("CartPole-v1", DQNConfig(n_step=3)), "CartPole-v1", 400, 50_000, every=5_000)
+    assert max(r for _, r in evals) >= 400, evals

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from course_lib.agents.buffers import ReplayBuffer, RolloutBuffer, SILBuffer, compute_gae
+from course_lib.agents.buffers import NStepReturns, ReplayBuffer, RolloutBuffer, SILBuffer, compute_gae
 from course_lib.agents.networks import (
     CategoricalPolicy,
     GaussianPolicy,
@@ -417,9 +417,12 @@ def test_running_mean_std_matches_batch_statistics():
 def test_replay_buffer_ring_overwrites_oldest():
     buf = ReplayBuffer(3, (1,), (), np.int64)
     for i in range(5):
-        buf.add(np.full((1, 1), i), np.array([i]), np.array([i]), np.full((1, 1), i + 1), np.array([0.0]))
+        buf.add(
+            np.full((1, 1), i), np.array([i]), np.array([i]), np.full((1, 1), i + 1), np.array([0.0]), np.array([0.9])
+        )
     assert buf.size == 3 and sorted(buf.rewards.tolist()) == [2, 3, 4]
-    obs, actions, rewards, next_obs, _ = buf.sample(50, np.random.default_rng(0))
+    obs, actions, rewards, next_obs, _, discounts = buf.sample(50, np.random.default_rng(0))
+    torch.testing.assert_close(discounts, torch.full((50,), 0.9))
     assert set(rewards.tolist()) <= {2.0, 3.0, 4.0}
     torch.testing.assert_close(next_obs[:, 0], obs[:, 0] + 1)
 
@@ -460,8 +463,81 @@ def test_replay_buffer_takes_several_envs_at_once_across_the_wrap():
     buf = ReplayBuffer(5, (1,), (), np.int64)
     for step in range(4):  # two envs: transitions 2 step and 2 step + 1
         ids = np.array([2 * step, 2 * step + 1])
-        buf.add(ids[:, None], ids, ids.astype(np.float32), ids[:, None] + 100, np.zeros(2))
+        buf.add(ids[:, None], ids, ids.astype(np.float32), ids[:, None] + 100, np.zeros(2), np.full(2, 0.9))
     assert buf.size == 5 and buf.pos == 3
     assert buf.rewards.tolist() == [5.0, 6.0, 7.0, 3.0, 4.0]  # 5, 6, 7 overwrote 0, 1, 2
     np.testing.assert_array_equal(buf.next_obs[:, 0], buf.obs[:, 0] + 100)
     np.testing.assert_array_equal(buf.actions, buf.obs[:, 0])
+
+
+def _n_step_episode(n: int, terminated: bool) -> tuple:
+    """One env, rewards 1, 2, 3, 4 from states 0..3, the episode ending at the 4th step."""
+    steps = NStepReturns(n, gamma=0.5, n_envs=1)
+    out = []
+    for t in range(4):
+        end = t == 3
+        ready = steps.add(
+            np.array([[t]]),
+            np.array([t]),
+            np.array([t + 1.0]),
+            np.array([[t + 1]]),
+            np.array([end and terminated]),
+            np.array([end]),
+        )
+        out.append(ready)
+    return out
+
+
+def test_n_step_returns_sum_n_rewards_then_flush_the_episode_end():
+    out = _n_step_episode(2, terminated=True)
+    assert out[0] == ()  # the first step waits for its second reward
+    obs, actions, returns, next_obs, terminated, discounts = out[1]
+    assert obs[:, 0].tolist() == [0] and returns.tolist() == [1 + 0.5 * 2] and next_obs[:, 0].tolist() == [2]
+    assert discounts.tolist() == [0.25] and terminated.tolist() == [0.0]
+    obs, actions, returns, next_obs, terminated, discounts = out[3]  # the end: steps 2 and 3 leave
+    assert obs[:, 0].tolist() == [2, 3] and actions.tolist() == [2, 3]
+    assert returns.tolist() == [3 + 0.5 * 4, 4.0]
+    assert next_obs[:, 0].tolist() == [4, 4]  # both bootstrap (or not) from the final state
+    assert discounts.tolist() == [0.25, 0.5] and terminated.tolist() == [1.0, 1.0]
+
+
+def test_n_step_returns_keep_the_bootstrap_of_a_truncated_episode():
+    *_, (obs, _, returns, _, terminated, discounts) = _n_step_episode(3, terminated=False)
+    assert obs[:, 0].tolist() == [1, 2, 3] and terminated.tolist() == [0.0, 0.0, 0.0]
+    assert returns.tolist() == [2 + 0.5 * 3 + 0.25 * 4, 3 + 0.5 * 4, 4.0]
+    assert discounts.tolist() == [0.125, 0.25, 0.5]
+
+
+def test_n_step_returns_keep_each_env_apart():
+    steps = NStepReturns(2, gamma=1.0, n_envs=2)
+    ends = np.array([False, False])
+    assert (
+        steps.add(np.array([[0], [10]]), np.array([0, 10]), np.array([1.0, 10.0]), np.array([[1], [11]]), ends, ends)
+        == ()
+    )
+    obs, _, returns, next_obs, _, _ = steps.add(
+        np.array([[1], [11]]), np.array([1, 11]), np.array([2.0, 20.0]), np.array([[2], [12]]), ends, ends
+    )
+    assert obs[:, 0].tolist() == [0, 10] and returns.tolist() == [3.0, 30.0] and next_obs[:, 0].tolist() == [2, 12]
+
+
+def test_n_step_returns_with_n_1_are_the_one_step_transitions():
+    steps = NStepReturns(1, gamma=0.9, n_envs=1)
+    *_, returns, _, _, discounts = steps.add(
+        np.array([[0]]), np.array([0]), np.array([5.0]), np.array([[1]]), np.array([False]), np.array([False])
+    )
+    assert returns.tolist() == [5.0] and discounts.tolist() == [np.float32(0.9)]
+    with pytest.raises(ValueError, match="n must be a positive integer"):
+        NStepReturns(0, gamma=0.9, n_envs=1)
+
+
+def test_replay_memory_of_an_old_checkpoint_gets_its_one_step_discounts():
+    buf = ReplayBuffer(4, (1,), (), np.int64)
+    buf.add(np.zeros((2, 1)), np.zeros(2, np.int64), np.ones(2), np.ones((2, 1)), np.zeros(2), np.full(2, 0.5))
+    state = buf.state_dict()
+    del state["discounts"]  # as written before the ring kept discounts
+    fresh = ReplayBuffer(4, (1,), (), np.int64)
+    with pytest.raises(ValueError, match="no discounts"):
+        fresh.load_state_dict(state)
+    fresh.load_state_dict(state, gamma=0.99)
+    np.testing.assert_allclose(fresh.discounts[:2], 0.99)

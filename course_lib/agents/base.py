@@ -33,7 +33,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from course_lib.agents.buffers import ReplayBuffer
+from course_lib.agents.buffers import NStepReturns, ReplayBuffer
 from course_lib.agents.checkpoint import (
     FORMAT,
     check_compatible,
@@ -262,9 +262,13 @@ class Agent:
         self._check_spaces()
         self.obs_dim = self.observation_space.shape[0]
         self.discrete = isinstance(self.action_space, gym.spaces.Discrete)
+        self.branched = isinstance(self.action_space, gym.spaces.MultiDiscrete)  # one choice per branch (DQN)
         self.n_actions = int(self.action_space.n) if self.discrete else None
         self.act_dim = None if self.discrete else self.action_space.shape[0]
-        self.action_shape, self.action_dtype = ((), np.int64) if self.discrete else ((self.act_dim,), np.float32)
+        if self.discrete:
+            self.action_shape, self.action_dtype = (), np.int64
+        else:
+            self.action_shape, self.action_dtype = (self.act_dim,), np.int64 if self.branched else np.float32
         self.action_map = ActionMap(self.action_space)
 
         self.device = resolve_device(config, self.supports_device)
@@ -298,7 +302,9 @@ class Agent:
                 "wrap it with gymnasium.wrappers.FlattenObservation"
             )
         act = self.action_space
-        if not isinstance(act, self.action_spaces) or (isinstance(act, gym.spaces.Box) and len(act.shape) != 1):
+        if not isinstance(act, self.action_spaces) or (
+            isinstance(act, (gym.spaces.Box, gym.spaces.MultiDiscrete)) and len(act.shape) != 1
+        ):
             kinds = " or ".join(f"flat {k.__name__}" for k in self.action_spaces)
             raise ValueError(
                 f"{name} needs a {kinds} action space, but {self.env_id!r} has {act}. {self.wrong_action_space}"
@@ -571,10 +577,14 @@ class OffPolicyConfig(AgentConfig):
     train_freq: int = 1  # update every train_freq (vector) env steps ...
     gradient_steps: int = 1  # ... with this many gradient steps
     gamma: float = 0.99  # discount factor
+    n_step: int = 1  # rewards summed before bootstrapping (NStepReturns); 1: the one-step target
 
     def validate(self) -> None:
         super().validate()
-        self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps")
+        self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps", "n_step")
+        self._require(
+            "n_step", isinstance(self.n_step, int) and not isinstance(self.n_step, bool), "must be an integer"
+        )
         self._require(
             "batch_size",
             self.batch_size <= self.buffer_size,
@@ -596,6 +606,8 @@ class OffPolicyAgent(Agent):
         self.replay = ReplayBuffer(
             c.buffer_size, self.observation_space.shape, self.action_shape, self.action_dtype, self.device
         )
+        self.one_step_discounts = np.full(self.num_envs, c.gamma, np.float32)
+        self.n_step_returns = NStepReturns(c.n_step, c.gamma, self.num_envs) if c.n_step > 1 else None
 
     def explore(self, raw_obs: np.ndarray) -> np.ndarray:
         """Normalised actions to take while training. For a continuous actor (SAC, TD3):
@@ -614,7 +626,9 @@ class OffPolicyAgent(Agent):
         """Per-step bookkeeping (e.g. a hard target-network copy)."""
 
     def sample(self) -> Any:
-        """A replay batch (obs, actions, rewards, next_obs, terminated) as tensors."""
+        """A replay batch (obs, actions, rewards, next_obs, terminated, discounts) as tensors: the
+        target is ``rewards + discounts * (1 - terminated) * value(next_obs)``, discounts gamma (or
+        gamma^k for k-step returns, ``n_step``)."""
         norm = None if self.obs_rms is None else self.obs_rms.normalize
         return self.replay.sample(self.config.batch_size, self.rng, norm)
 
@@ -623,8 +637,13 @@ class OffPolicyAgent(Agent):
         for _ in range(max(1, min(max_steps, self.chunk_steps) // self.num_envs)):
             obs = self.raw_obs
             actions = self.explore(obs)
-            _, rewards, terminated, _, final_obs = self.env_step(actions)
-            self.replay.add(obs, actions, rewards, final_obs, terminated)
+            _, rewards, terminated, truncated, final_obs = self.env_step(actions)
+            if self.n_step_returns is None:
+                self.replay.add(obs, actions, rewards, final_obs, terminated, self.one_step_discounts)
+            else:
+                ready = self.n_step_returns.add(obs, actions, rewards, final_obs, terminated, terminated | truncated)
+                if ready:
+                    self.replay.add(*ready)
             self.after_step()
             if self.step >= c.learning_starts and (self.step // self.num_envs) % c.train_freq == 0:
                 for _ in range(c.gradient_steps):
@@ -635,4 +654,4 @@ class OffPolicyAgent(Agent):
 
     def load_extra_state(self, state: dict) -> None:
         if "replay" in state:
-            self.replay.load_state_dict(state["replay"])
+            self.replay.load_state_dict(state["replay"], gamma=self.config.gamma)

@@ -2,6 +2,7 @@
 
 - ``compute_gae`` and ``RolloutBuffer``: one on-policy rollout and its advantages (PPO).
 - ``ReplayBuffer``: a ring of past transitions sampled uniformly (DQN, SAC, TD3).
+- ``NStepReturns``: turns one-step transitions into n-step ones before they enter the ring.
 - ``SILBuffer``: a ring of past (state, action, discounted return) of finished episodes
   (self-imitation, [sources: mobile robot] section 3.3).
 
@@ -93,8 +94,10 @@ class RolloutBuffer:
 
 
 class ReplayBuffer:
-    """A ring of the last ``capacity`` transitions (s, a, r, s', terminated). The ring is kept in
-    CPU memory (where the environments' arrays arrive); sampled batches go to ``device``."""
+    """A ring of the last ``capacity`` transitions (s, a, r, s', terminated, discount). ``discount``
+    is what multiplies the bootstrap value of s': gamma for a one-step transition, gamma^k for a
+    k-step one (``NStepReturns``). The ring is kept in CPU memory (where the environments' arrays
+    arrive); sampled batches go to ``device``."""
 
     def __init__(self, capacity: int, obs_shape, action_shape, action_dtype, device: Any = "cpu"):
         self.device = torch.device(device)
@@ -103,21 +106,27 @@ class ReplayBuffer:
         self.actions = np.zeros((capacity, *action_shape), action_dtype)
         self.rewards = np.zeros(capacity, np.float32)
         self.terminated = np.zeros(capacity, np.float32)
+        self.discounts = np.zeros(capacity, np.float32)
         self.capacity, self.pos, self.size = capacity, 0, 0
 
     def add(
-        self, obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray, next_obs: np.ndarray, terminated: np.ndarray
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+        discounts: np.ndarray,
     ) -> None:
-        """Add one transition per environment (arrays with a leading env axis)."""
+        """Add transitions (arrays with a leading axis: one per environment, or however many
+        ``NStepReturns`` released)."""
         n, p = len(rewards), self.pos
-        if p + n <= self.capacity:  # the usual case: one slice assignment per array
-            rows = slice(p, p + n)
-            self.obs[rows], self.actions[rows], self.rewards[rows] = obs, actions, rewards
-            self.next_obs[rows], self.terminated[rows] = next_obs, terminated
-        else:  # the ring wraps around within this batch of transitions
-            rows = (p + np.arange(n)) % self.capacity
-            self.obs[rows], self.actions[rows], self.rewards[rows] = obs, actions, rewards
-            self.next_obs[rows], self.terminated[rows] = next_obs, terminated
+        if n == 0:
+            return
+        # The usual case is one slice assignment per array; else the ring wraps within this batch.
+        rows: Any = slice(p, p + n) if p + n <= self.capacity else (p + np.arange(n)) % self.capacity
+        self.obs[rows], self.actions[rows], self.rewards[rows] = obs, actions, rewards
+        self.next_obs[rows], self.terminated[rows], self.discounts[rows] = next_obs, terminated, discounts
         self.pos = (p + n) % self.capacity
         self.size = min(self.size + n, self.capacity)
 
@@ -128,25 +137,80 @@ class ReplayBuffer:
         obs, next_obs = self.obs[idx], self.next_obs[idx]
         if normalize is not None:
             obs, next_obs = normalize(obs), normalize(next_obs)
-        batch = (obs, self.actions[idx], self.rewards[idx], next_obs, self.terminated[idx])
+        batch = (obs, self.actions[idx], self.rewards[idx], next_obs, self.terminated[idx], self.discounts[idx])
         return tuple(torch.from_numpy(x).to(self.device) for x in batch)  # .to: no copy on the CPU
+
+    FIELDS = ("obs", "next_obs", "actions", "rewards", "terminated", "discounts")
 
     def state_dict(self) -> dict:
         n = self.size
-        return {
-            "pos": self.pos,
-            "size": n,
-            **{
-                k: torch.from_numpy(getattr(self, k)[:n].copy())
-                for k in ("obs", "next_obs", "actions", "rewards", "terminated")
-            },
-        }
+        return {"pos": self.pos, "size": n, **{k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in self.FIELDS}}
 
-    def load_state_dict(self, state: dict) -> None:
+    def load_state_dict(self, state: dict, gamma: float | None = None) -> None:
+        """``gamma``: the discount of the one-step transitions of a checkpoint written before the
+        ring kept discounts (such a checkpoint has no ``discounts``)."""
         n = state["size"]
-        for k in ("obs", "next_obs", "actions", "rewards", "terminated"):
+        for k in self.FIELDS:
+            if k == "discounts" and k not in state:
+                if gamma is None:
+                    raise ValueError("this replay memory has no discounts: pass the agent's gamma")
+                self.discounts[:n] = gamma
+                continue
             getattr(self, k)[:n] = state[k].numpy()
         self.pos, self.size = state["pos"], n
+
+
+class NStepReturns:
+    """n-step transitions for the replay memory (Sutton and Barto, section 7.1; Hessel et al.'s Rainbow, docs/sources.md).
+
+    Each environment's last ``n`` steps wait here. When the oldest of them has ``n`` steps after
+    it, it leaves as the transition
+
+        (s_t, a_t, r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1}, s_{t+n}, terminated, gamma^n)
+
+    and when an episode ends, every step still waiting leaves with the k < n rewards it has left,
+    bootstrapping from the episode's final state with gamma^k (not at all if it terminated). The
+    rewards come from the behaviour policy with no correction, as in Rainbow: a bias that shrinks
+    with ``n``. ``n = 1`` gives the one-step transitions unchanged. Steps waiting when a run is
+    checkpointed are not saved (at most n - 1 per environment).
+    """
+
+    def __init__(self, n: int, gamma: float, n_envs: int):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"n must be a positive integer, got {n!r}")
+        self.n, self.gamma = n, gamma
+        self.pending: list[list[tuple]] = [[] for _ in range(n_envs)]  # per env: (obs, action, reward)
+
+    def add(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+        ends: np.ndarray,
+    ) -> tuple:
+        """One step of every environment in; the transitions ready to store out, as arrays
+        (obs, actions, returns, next_obs, terminated, discounts) with a leading axis of 0 or more."""
+        out: list[tuple] = []
+        for i, queue in enumerate(self.pending):
+            queue.append((obs[i], actions[i], float(rewards[i])))
+            if ends[i]:
+                while queue:  # the episode is over: every waiting step leaves with what it has
+                    out.append(self._leave(queue, next_obs[i], float(terminated[i])))
+            elif len(queue) == self.n:
+                out.append(self._leave(queue, next_obs[i], 0.0))
+        if not out:
+            return ()
+        return tuple(np.stack(column) for column in zip(*out))
+
+    def _leave(self, queue: list, next_obs: np.ndarray, terminated: float) -> tuple:
+        ret = 0.0
+        for _, _, reward in reversed(queue):
+            ret = reward + self.gamma * ret
+        obs, action, _ = queue.pop(0)
+        discount = self.gamma ** (len(queue) + 1)
+        return obs, action, np.float32(ret), next_obs, np.float32(terminated), np.float32(discount)
 
 
 class SILBuffer:

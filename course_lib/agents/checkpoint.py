@@ -43,6 +43,8 @@ STALE_TEMP_S = 60.0  # a temporary file of a save this much older than now was l
 def space_to_dict(space: gym.Space) -> dict:
     if isinstance(space, gym.spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
+    if isinstance(space, gym.spaces.MultiDiscrete) and len(space.shape) == 1:
+        return {"type": "MultiDiscrete", "nvec": space.nvec.tolist(), "start": space.start.tolist()}
     if isinstance(space, gym.spaces.Box):
         return {
             "type": "Box",
@@ -51,12 +53,16 @@ def space_to_dict(space: gym.Space) -> dict:
             "low": space.low.astype(float).ravel().tolist(),
             "high": space.high.astype(float).ravel().tolist(),
         }
-    raise ValueError(f"cannot store a {type(space).__name__} space in a checkpoint; only Box and Discrete")
+    raise ValueError(
+        f"cannot store a {type(space).__name__} space in a checkpoint; only Box, Discrete and flat MultiDiscrete"
+    )
 
 
 def space_from_dict(d: dict) -> gym.Space:
     if d["type"] == "Discrete":
         return gym.spaces.Discrete(d["n"], start=d["start"])
+    if d["type"] == "MultiDiscrete":
+        return gym.spaces.MultiDiscrete(d["nvec"], start=d["start"])
     shape, dtype = tuple(d["shape"]), np.dtype(d["dtype"])
     return gym.spaces.Box(
         np.reshape(d["low"], shape).astype(dtype), np.reshape(d["high"], shape).astype(dtype), shape, dtype

@@ -13,6 +13,13 @@ Pseudocode (chapter 04)::
     epsilon decays linearly from epsilon_start to epsilon_end over exploration_fraction of training
 
 Discrete actions only; a continuous robot needs ``course_lib.envs.wrappers.DiscretizeAction``.
+On a MultiDiscrete space (``DiscretizeAction(mode="branches")``: one choice per joint) the
+Q-network has one head per branch (``BranchingQNetwork``, Tavakoli et al.'s action branching):
+each branch is greedy on its own Q_d, and every branch learns toward one shared target, the
+mean over branches of their next values::
+
+    y = r + gamma * (1 - terminated) * mean_d Q_target_d(s', argmax_a Q_d(s', a))
+    minimise mean_d Huber(Q_d(s, a_d) - y)
 """
 
 from __future__ import annotations
@@ -26,7 +33,14 @@ import torch
 import torch.nn.functional as F
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
-from course_lib.agents.networks import DiscreteQNetwork, adam, clip_grad_norm, params_of, polyak_update
+from course_lib.agents.networks import (
+    BranchingQNetwork,
+    DiscreteQNetwork,
+    adam,
+    clip_grad_norm,
+    params_of,
+    polyak_update,
+)
 
 
 @dataclasses.dataclass
@@ -71,14 +85,18 @@ class DQNConfig(OffPolicyConfig):
 class DQN(OffPolicyAgent):
     Config = DQNConfig
     algo = "DQN"
-    action_spaces = (gym.spaces.Discrete,)
+    action_spaces = (gym.spaces.Discrete, gym.spaces.MultiDiscrete)
     wrong_action_space = (
         "DQN chooses among a finite set of actions: wrap a continuous env with "
         "course_lib.envs.wrappers.DiscretizeAction, or use PPO, SAC or TD3."
     )
 
     @classmethod
-    def make_actor(cls, c: DQNConfig, observation_space: gym.Space, action_space: gym.Space) -> DiscreteQNetwork:
+    def make_actor(cls, c: DQNConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
+        if isinstance(action_space, gym.spaces.MultiDiscrete):
+            return BranchingQNetwork(
+                observation_space.shape[0], action_space.nvec, c.hidden, c.activation, c.epsilon_end
+            )
         return DiscreteQNetwork(
             observation_space.shape[0], int(action_space.n), c.hidden, c.activation, epsilon=c.epsilon_end
         )
@@ -97,16 +115,19 @@ class DQN(OffPolicyAgent):
         return c.epsilon_start + min(1.0, progress) * (c.epsilon_end - c.epsilon_start)
 
     def explore(self, raw_obs: np.ndarray) -> Any:
-        explore = self.rng.random(self.num_envs) < self.epsilon()
+        # One choice per env, or per env and branch (each branch explores on its own).
+        shape = (self.num_envs, self.act_dim) if self.branched else (self.num_envs,)
+        choices = self.action_space.nvec[0] if self.branched else self.n_actions
+        explore = self.rng.random(shape) < self.epsilon()
         if explore.all():  # no need to evaluate the network
-            return self.rng.integers(0, self.n_actions, self.num_envs)
+            return self.rng.integers(0, choices, shape)
         with torch.no_grad():
             greedy = self.q(self.obs_tensor(raw_obs)).argmax(-1).cpu().numpy()
-        return np.where(explore, self.rng.integers(0, self.n_actions, self.num_envs), greedy)
+        return np.where(explore, self.rng.integers(0, choices, shape), greedy)
 
     def update(self) -> None:
         c = self.config
-        obs, actions, rewards, next_obs, terminated = self.sample()
+        obs, actions, rewards, next_obs, terminated, discounts = self.sample()
         with torch.no_grad():
             next_q = self.q_target(next_obs)
             if c.double_dqn:
@@ -114,8 +135,12 @@ class DQN(OffPolicyAgent):
                 next_value = next_q.gather(-1, best).squeeze(-1)
             else:
                 next_value = next_q.max(-1).values
-            target = rewards + c.gamma * (1.0 - terminated) * next_value
-        q_taken = self.q(obs).gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+            if self.branched:  # one target for every branch: the mean of the branches' next values
+                next_value = next_value.mean(-1)
+            target = rewards + discounts * (1.0 - terminated) * next_value
+        q_taken = self.q(obs).gather(-1, actions.unsqueeze(-1)).squeeze(-1)  # (batch,) or (batch, branches)
+        if self.branched:
+            target = target.unsqueeze(-1).expand_as(q_taken)
         loss = F.smooth_l1_loss(q_taken, target) if c.huber else F.mse_loss(q_taken, target)
 
         self.optimizers["q"].zero_grad(set_to_none=True)

@@ -194,6 +194,46 @@ class DiscreteQNetwork(nn.Module):
         return torch.where(explore, random, greedy)
 
 
+class BranchingQNetwork(nn.Module):
+    """Q_d(s, .) for each branch d of a factorised action (DQN on a MultiDiscrete space; Tavakoli,
+    Pardo and Kormushev's action branching, docs/sources.md): one choice per joint instead of one
+    among every combination. 18 joints with 5 levels each are 18 x 5 = 90 outputs where a flat
+    Q-head would need 5^18 (about 4 x 10^12).
+
+    A shared trunk, then the dueling form per branch: Q_d(s, a_d) = V(s) + A_d(s, a_d) - mean_a A_d(s, a),
+    so the state's value is learned once for all branches."""
+
+    def __init__(self, obs_dim: int, nvec: Any, hidden=(256, 256), activation="relu", epsilon=0.0):
+        super().__init__()
+        nvec = [int(n) for n in nvec]
+        if len(set(nvec)) != 1:
+            raise ValueError(f"every branch must have the same number of choices, got {nvec}")
+        self.branches, self.choices = len(nvec), nvec[0]
+        sizes = (obs_dim, *hidden)
+        layers: list[nn.Module] = []
+        for a, b in zip(sizes[:-1], sizes[1:]):
+            layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
+        self.trunk = nn.Sequential(*layers)
+        width = sizes[-1]
+        self.value = nn.Linear(width, 1)
+        self.advantages = nn.Linear(width, self.branches * self.choices)
+        self.epsilon = epsilon  # used only when acting with deterministic=False
+
+    def forward(self, obs: torch.Tensor) -> Any:
+        """(batch, branches, choices)."""
+        h = self.trunk(obs)
+        adv = self.advantages(h).unflatten(-1, (self.branches, self.choices))
+        return self.value(h).unsqueeze(-1) + adv - adv.mean(-1, keepdim=True)
+
+    def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
+        greedy = self(obs).argmax(-1)
+        if deterministic or self.epsilon == 0:
+            return greedy
+        explore = torch.rand(greedy.shape, generator=generator, device=greedy.device) < self.epsilon
+        random = torch.randint(self.choices, greedy.shape, generator=generator, device=greedy.device)
+        return torch.where(explore, random, greedy)
+
+
 class QNetwork(nn.Module):
     """Q(s, a) for a continuous action (SAC, TD3): the MLP reads [s, a]."""
 

@@ -26,19 +26,23 @@ class ActionMap:
     """Normalised policy actions -> environment actions.
 
     Box with finite bounds: [-1, 1] maps linearly onto [low, high] (so a non-symmetric box
-    such as [0, 1]^3 works); unbounded Box: passed through; Discrete: index + ``start``.
+    such as [0, 1]^3 works); unbounded Box: passed through; Discrete: index + ``start``;
+    MultiDiscrete (one choice per branch, e.g. per joint): indices + ``start``.
     """
 
     def __init__(self, space: gym.Space):
         self.space = space
         self.discrete = isinstance(space, gym.spaces.Discrete)
-        if not self.discrete:
+        self.branched = isinstance(space, gym.spaces.MultiDiscrete)
+        if not (self.discrete or self.branched):
             self.bounded = bool(np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)))
             self.low, self.high = space.low.astype(np.float64), space.high.astype(np.float64)
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
         if self.discrete:
             return a.astype(np.int64) + int(self.space.start)
+        if self.branched:
+            return a.astype(np.int64) + self.space.start.astype(np.int64)
         if self.bounded:
             a = self.low + 0.5 * (np.clip(a, -1.0, 1.0) + 1.0) * (self.high - self.low)
         return a.astype(self.space.dtype)

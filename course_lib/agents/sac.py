@@ -78,14 +78,14 @@ class SAC(OffPolicyAgent):
 
     def update(self) -> None:
         c = self.config
-        obs, actions, rewards, next_obs, terminated = self.sample()
+        obs, actions, rewards, next_obs, terminated, discounts = self.sample()
         alpha = self.log_alpha.detach().exp()
 
         # Critics: soft Bellman backup from the target critics.
         with torch.no_grad():
             next_actions, next_log_prob = self.actor.sample(next_obs, self.generator)
             next_q = torch.min(*self.critic_target(next_obs, next_actions)) - alpha * next_log_prob
-            target = rewards + c.gamma * (1.0 - terminated) * next_q
+            target = rewards + discounts * (1.0 - terminated) * next_q
         q1, q2 = self.critic(obs, actions)
         critic_loss = 0.5 * ((q1 - target).pow(2).mean() + (q2 - target).pow(2).mean())
         self.optimizers["critic"].zero_grad(set_to_none=True)

@@ -94,14 +94,14 @@ class TD3(OffPolicyAgent):
 
     def update(self) -> None:
         c = self.config
-        obs, actions, rewards, next_obs, terminated = self.sample()
+        obs, actions, rewards, next_obs, terminated, discounts = self.sample()
 
         # Twin critics towards the smoothed, pessimistic target.
         with torch.no_grad():
             next_actions = smoothed_target_action(
                 self.actor_target, next_obs, c.target_noise, c.target_noise_clip, self.generator
             )
-            target = rewards + c.gamma * (1.0 - terminated) * torch.min(*self.critic_target(next_obs, next_actions))
+            target = rewards + discounts * (1.0 - terminated) * torch.min(*self.critic_target(next_obs, next_actions))
         q1, q2 = self.critic(obs, actions)
         critic_loss = (q1 - target).pow(2).mean() + (q2 - target).pow(2).mean()
         self.optimizers["critic"].zero_grad(set_to_none=True)

@@ -1,6 +1,7 @@
 """Wrappers on the commands: a discrete menu for a continuous robot, smoothing, a rate penalty, a delay.
 
-- ``DiscretizeAction``: a continuous robot for a discrete agent (DQN), as a fixed menu of actions.
+- ``DiscretizeAction``: a continuous robot for a discrete agent (DQN), as a fixed menu of actions
+  (or as one choice of level per dimension, for DQN's branching head).
 - ``IncrementalAction``: the same by increments of a held command (precision set by the step).
 - ``ActionLowPass``: a first-order low-pass filter on the commands (smooth motors).
 - ``ActionRatePenalty``: a reward penalty on the change of action per step.
@@ -40,6 +41,9 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
     - ``mode="axes"``: the centre of the box, plus one dimension at a time pushed to each of
       its ``bins - 1`` other levels (``1 + dims * (bins - 1)`` actions; scales to a humanoid,
       but can only move one joint at a time, which is why DQN is a poor fit there).
+    - ``mode="branches"``: ``MultiDiscrete([bins] * dims)``, one level per dimension, all chosen
+      at once (``bins ** dims`` combinations without a menu: for DQN's branching Q-head, one head
+      per dimension).
     """
 
     def __init__(self, env, bins: int = 3, mode: str = "grid", max_actions: int = 4096):
@@ -61,6 +65,11 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
                     f"(more than max_actions={max_actions}); use mode='axes' or fewer bins"
                 )
             menu = np.array(list(itertools.product(*[levels[:, d] for d in range(dims)])))
+        elif mode == "branches":
+            self.levels = levels.astype(env.action_space.dtype)  # (bins, dims)
+            self.action_space = spaces.MultiDiscrete([bins] * dims)
+            self.menu = None
+            return
         elif mode == "axes":
             centre = (low + high) / 2
             menu = [centre]
@@ -72,12 +81,25 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
                         menu.append(a)
             menu = np.array(menu)
         else:
-            raise ValueError(f"mode must be 'grid' or 'axes', got {mode!r}")
+            raise ValueError(f"mode must be 'grid', 'axes' or 'branches', got {mode!r}")
         self.menu = menu.astype(env.action_space.dtype)
         self.action_space = spaces.Discrete(len(self.menu))
 
     def action(self, action: Any) -> Any:
-        return self.menu[menu_index(action, len(self.menu), "discretised")]
+        if self.menu is not None:
+            return self.menu[menu_index(action, len(self.menu), "discretised")]
+        bins, dims = self.levels.shape
+        index = np.asarray(action)
+        if (
+            index.shape != (dims,)
+            or not np.issubdtype(index.dtype, np.number)
+            or not np.all(np.isfinite(index))
+            or not np.array_equal(index, np.round(index))
+            or index.min() < 0
+            or index.max() >= bins
+        ):
+            raise ValueError(f"branched action must be {dims} integers in 0..{bins - 1}, got {action!r}")
+        return self.levels[index.astype(np.int64), np.arange(dims)]
 
 
 class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
