@@ -58,10 +58,15 @@ def parse_cells(text: str) -> list[experiments.Experiment]:
 
 
 class HeldOut:
-    """Sweep hook: evaluate a trial's final policy (its ``policy.pt``) on held-out episodes."""
+    """Sweep hook: keep the policy at every periodic checkpoint (``snapshots/step<N>.pt``, for a kept
+    policy chosen on validation episodes later), and evaluate a trial's final policy (its
+    ``policy.pt``) on held-out episodes."""
 
     def __init__(self, exp: experiments.Experiment, episodes: int):
         self.exp, self.episodes = exp, episodes
+
+    def callback(self, agent, trial, run_dir):
+        experiments.snapshot_policy(agent, run_dir)
 
     def metrics(self, agent, trial, run_dir):
         exp = sweep.apply(self.exp, trial["settings"])

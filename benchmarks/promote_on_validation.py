@@ -12,6 +12,13 @@ standing under the evaluation pushes, walking speed), the best one is promoted w
     python benchmarks/promote_on_validation.py --cell humanoid:ppo_sil:stand \\
         --sweep runs/sweeps/matrix/humanoid_ppo_sil_stand-400000 --episodes 20
     python benchmarks/promote_on_validation.py --cell underwater:ppo_sil --sweep ... --no-promote   # measure only
+    python benchmarks/promote_on_validation.py --cell underwater:sac --sweep ... --along
+
+``--along`` also scores the policies that ``matrix_train`` kept along each seed's training
+(``seed<k>/snapshots/step<N>.pt``, one per periodic checkpoint): an off-policy agent's last
+policy is often not its best. The best (seed, step) is kept (ties: the lowest seed, then the
+latest step), copied to ``seed<k>/kept/`` with its record, and promoted; the result file has
+every candidate's figure, and the final policies' beside them.
 
 The mobile robot has validation *maps* of its own and its rows are chosen in
 ``benchmarks/mobile_bounded.py``; it is refused here.
@@ -21,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 
 from course_lib import experiments
@@ -43,8 +51,21 @@ def column_of(exp: experiments.Experiment) -> str:
     return columns[0]
 
 
-def choose(exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: int = VALIDATION_SEED) -> dict:
-    """Each trained seed's validation figure, and the seed kept (the best; ties: the lowest seed)."""
+def candidates(trial_dir: Path, along: bool) -> dict[int | None, Path]:
+    """A trial's policies to score: step -> file (step None: the final ``policy.pt``)."""
+    found: dict[int | None, Path] = {None: trial_dir / experiments.POLICY_FILE}
+    if along:
+        for f in (trial_dir / experiments.SNAPSHOT_DIR).glob("step*.pt"):
+            if f.stem.removeprefix("step").isdigit():
+                found[int(f.stem.removeprefix("step"))] = f
+    return found
+
+
+def choose(
+    exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: int = VALIDATION_SEED, along: bool = False
+) -> dict:
+    """Each trained seed's validation figure, and the seed kept (the best; ties: the lowest seed).
+    ``along``: every policy kept along each seed's training too; the best (seed, step) is kept."""
     column = column_of(exp)
     trials = sorted(
         (int(d.name.removeprefix("seed")), d)
@@ -53,22 +74,54 @@ def choose(exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: in
     )
     if not trials:
         raise FileNotFoundError(f"no seed*/{experiments.POLICY_FILE} in {sweep_dir}: train the cell first")
-    figures = {
-        k: float(measure_cell(column, exp, episodes, seed=seed, checkpoint=d / experiments.POLICY_FILE)["figure"])
-        for k, d in trials
-    }
+
+    def figure(path: Path) -> float:
+        return float(measure_cell(column, exp, episodes, seed=seed, checkpoint=path)["figure"])
+
+    scored = {k: {step: figure(f) for step, f in candidates(d, along).items()} for k, d in trials}
+    figures = {k: steps[None] for k, steps in scored.items()}  # the final policies'
     sign = 1.0 if AIMS[column].higher_is_better else -1.0
-    kept = max(figures, key=lambda k: (sign * figures[k], -k))
-    return {
+    last = max(s for steps in scored.values() for s in steps if s is not None) + 1 if along else 0
+    # ties: the lowest seed, then the latest step (the final policy counts as the latest)
+    kept_seed, kept_step = max(
+        ((k, s) for k, steps in scored.items() for s in steps),
+        key=lambda ks: (sign * scored[ks[0]][ks[1]], -ks[0], last if ks[1] is None else ks[1]),
+    )
+    out = {
         "experiment": exp.name,
         "column": column,
         "sweep_dir": str(sweep_dir),
         "validation_seed": seed,
         "episodes": episodes,
         "figures": figures,
-        "kept_seed": kept,
+        "kept_seed": kept_seed,
         "lower_is_better": not AIMS[column].higher_is_better,
     }
+    if along:
+        out["along"] = {
+            str(k): {
+                ("final" if s is None else str(s)): v for s, v in sorted(steps.items(), key=lambda sv: sv[0] or last)
+            }
+            for k, steps in scored.items()
+        }
+        out["kept_step"] = "final" if kept_step is None else kept_step
+        out["kept_figure"] = scored[kept_seed][kept_step]
+    return out
+
+
+def keep(sweep_dir: Path, result: dict) -> Path:
+    """The kept policy as a run folder of its own (``seed<k>/kept/``) for ``experiments.promote``."""
+    trial = sweep_dir / f"seed{result['kept_seed']}"
+    step = result.get("kept_step", "final")
+    if step == "final":
+        return trial
+    kept = trial / "kept"
+    kept.mkdir(exist_ok=True)
+    shutil.copyfile(trial / experiments.SNAPSHOT_DIR / f"step{step}.pt", kept / experiments.POLICY_FILE)
+    record = json.loads((trial / experiments.POLICY_FILE).with_suffix(".json").read_text())
+    record.update(total_steps=int(step), kept_at_step=int(step), final_steps=record["total_steps"])
+    write_record(kept / experiments.POLICY_FILE, record)
+    return kept
 
 
 def main() -> int:
@@ -77,31 +130,45 @@ def main() -> int:
     parser.add_argument("--sweep", required=True, type=Path, help="the cell's sweep folder (seed<k>/ inside)")
     parser.add_argument("--episodes", type=int, default=20, help="validation episodes per seed (default 20)")
     parser.add_argument("--no-promote", action="store_true", help="measure and write the result file only")
+    parser.add_argument(
+        "--along", action="store_true", help="also score the policies kept along training (seed<k>/snapshots/)"
+    )
     args = parser.parse_args()
     try:
         exp = experiments.get(*args.cell.split(":"))
         if args.episodes < 1:
             raise ValueError(f"--episodes must be positive, got {args.episodes}")
-        result = choose(exp, args.sweep, args.episodes)
+        result = choose(exp, args.sweep, args.episodes, along=args.along)
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     shown = " / ".join(f"{v:.3g}" for v in result["figures"].values())
+    where = f", step {result['kept_step']} ({result['kept_figure']:.3g})" if args.along else ""
     print(
-        f"{exp.name}: validation figures of seeds {list(result['figures'])}: {shown}; kept seed {result['kept_seed']}"
+        f"{exp.name}: validation figures of seeds {list(result['figures'])} (final policies): {shown}; "
+        f"kept seed {result['kept_seed']}{where}"
     )
     write_result(
         f"validation_{exp.name}", {**result_header("promote_on_validation", seeds=list(result["figures"])), **result}
     )
     if not args.no_promote:
-        kept_dir = args.sweep / f"seed{result['kept_seed']}"
-        path = experiments.promote(exp, kept_dir)
+        path = experiments.promote(exp, keep(args.sweep, result))
         record = json.loads(path.with_suffix(".json").read_text())
         record["notes"] = exp.notes
-        record["selection"] = (
-            f"benchmarks/promote_on_validation.py: the final policy of the seed with the best validation figure "
-            f"({result['column']}, {args.episodes} episodes from seed {result['validation_seed']}; seeds "
-            f"{list(result['figures'])}: {shown}; ties: the lowest seed), seed {result['kept_seed']} of {args.sweep}"
-        )
+        if args.along:
+            what = (
+                f"the policy with the best validation figure among every seed's policies kept along training and "
+                f"its final one ({result['column']}, {args.episodes} episodes from seed {result['validation_seed']}; "
+                f"ties: the lowest seed, then the latest step): seed {result['kept_seed']}, step "
+                f"{result['kept_step']}, {result['kept_figure']:.3g}; the final policies' figures, seeds "
+                f"{list(result['figures'])}: {shown}"
+            )
+        else:
+            what = (
+                f"the final policy of the seed with the best validation figure ({result['column']}, {args.episodes} "
+                f"episodes from seed {result['validation_seed']}; seeds {list(result['figures'])}: {shown}; ties: "
+                f"the lowest seed), seed {result['kept_seed']}"
+            )
+        record["selection"] = f"benchmarks/promote_on_validation.py: {what}, of {args.sweep}"
         write_record(path, record)
     return 0
 

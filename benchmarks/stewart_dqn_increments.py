@@ -42,16 +42,22 @@ STEPS, INITIAL = (0.1, 0.01), 0.2  # the first run (60k steps) had (0.05, 0.005)
 EVAL_SEED, VALIDATION_SEED = 1000, 2000
 
 
-def increments_row(total_steps: int, steps=STEPS) -> experiments.Experiment:
-    """The stewart_dqn row with its DiscretizeAction replaced by IncrementalAction (not registered)."""
+def increments_row(total_steps: int, steps=STEPS, mode: str = "axes", n_step: int = 1) -> experiments.Experiment:
+    """The stewart_dqn row with its DiscretizeAction replaced by IncrementalAction (not registered).
+    ``mode="branches"``: every leg picks its own increment at each step, through DQN's branching head;
+    ``n_step``: the DQN's n-step returns (1: the row's one-step target)."""
     row = experiments.get("stewart", "dqn")
+    task = "increments" + ("" if mode == "axes" else f"_{mode}") + ("" if n_step == 1 else f"_{n_step}step")
     return dataclasses.replace(
         row,
-        task="increments",
+        task=task,
         total_steps=total_steps,
-        wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=steps, mode="axes", initial=INITIAL)),
-        notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={steps}, mode='axes', "
-        f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes'); {total_steps} steps.",
+        wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=steps, mode=mode, initial=INITIAL)),
+        config=dataclasses.replace(row.config, n_step=n_step),
+        notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={steps}, mode={mode!r}, "
+        f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes')"
+        + ("" if n_step == 1 else f"; {n_step}-step returns")
+        + f"; {total_steps} steps.",
     )
 
 
@@ -75,8 +81,20 @@ class MenuFollowsIKPD:
 
     def act(self, obs):
         target = self.ikpd.act(obs[: self.obs_size])
+        if self.env.menu is None:  # branches: each leg's closest increment, all legs at once
+            reachable = np.clip(
+                self.env.command[:, None] + self.env.increments, self.env.low[:, None], self.env.high[:, None]
+            )
+            return np.argmin(np.abs(reachable - target[:, None]), axis=1)
         reachable = np.clip(self.env.command + self.env.menu, self.env.low, self.env.high)
         return int(np.argmin(np.abs(reachable - target).sum(axis=1)))
+
+
+def action_count(space) -> str:
+    """``25`` for a menu; ``5 per leg x 6 legs (branching head)`` for branches."""
+    if hasattr(space, "nvec"):
+        return f"{int(space.nvec[0])} per leg x {len(space.nvec)} legs (branching head):"
+    return str(space.n)
 
 
 def main(argv=None) -> int:
@@ -85,10 +103,15 @@ def main(argv=None) -> int:
     p.add_argument("--eval-every", type=int, default=20_000)
     p.add_argument("--episodes", type=int, default=20, help="held-out circle episodes of the final test")
     p.add_argument("--increments", type=float, nargs="+", default=list(STEPS), help="the menu's step sizes")
+    p.add_argument(
+        "--mode", choices=("axes", "branches"), default="axes", help="one leg at a time, or every leg (branching head)"
+    )
+    p.add_argument("--n-step", type=int, default=1, help="DQN's n-step returns (default 1: the one-step target)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    exp, old = increments_row(args.steps, tuple(args.increments)), experiments.get("stewart", "dqn")
-    name = f"stewart_dqn_increments_{args.steps // 1000}k"
+    exp = increments_row(args.steps, tuple(args.increments), args.mode, args.n_step)
+    old = experiments.get("stewart", "dqn")
+    name = f"stewart_dqn_{exp.task}_{args.steps // 1000}k"
     header = result_header(
         name,
         budget={
@@ -127,7 +150,7 @@ def main(argv=None) -> int:
     print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
     rows = {
         "dqn_increments": {
-            "label": f"DQN, {exp.make_env().action_space.n} per-leg increments",
+            "label": f"DQN, {action_count(exp.make_env().action_space)} per-leg increments",
             "total_steps": record["total_steps"],
             "wall_clock_s": record["wall_clock_s"],
             "test": circle(agent.policy(), eval_env, args.episodes, EVAL_SEED),

@@ -11,7 +11,7 @@ from gymnasium.utils.env_checker import check_env
 import course_lib
 from course_lib.agents import DQN, SAC, DQNConfig, SACConfig
 from course_lib.agents.networks import BranchingQNetwork
-from course_lib.envs.wrappers import DiscretizeAction
+from course_lib.envs.wrappers import DiscretizeAction, IncrementalAction
 
 
 class Levels(gym.Env):
@@ -56,6 +56,23 @@ def test_branches_mode_picks_one_level_per_dimension():
     with warnings.catch_warnings():  # check_env warns that a wrapped env is not its unwrapped self
         warnings.simplefilter("ignore", UserWarning)
         check_env(DiscretizeAction(Box6(), bins=3, mode="branches"), skip_render_check=True)
+
+
+def test_incremental_branches_move_every_leg_by_its_own_increment():
+    env = IncrementalAction(Box6(), steps=(0.5, 0.1), mode="branches", initial=0.0)
+    assert env.action_space == gym.spaces.MultiDiscrete([5] * 6)  # hold, -0.5, +0.5, -0.1, +0.1
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs[2:], 0.0)  # the held command is observed
+    obs, *_ = env.step(np.array([0, 1, 2, 3, 4, 2]))
+    np.testing.assert_allclose(env.unwrapped.last, [0, -0.5, 0.5, -0.1, 0.1, 0.5])
+    np.testing.assert_allclose(obs[2:], env.unwrapped.last)
+    for _ in range(5):  # clipped to the box, [-2, 2]
+        env.step(np.full(6, 2))
+    np.testing.assert_allclose(env.unwrapped.last, [2.0] * 6)
+    with pytest.raises(ValueError, match="6 integers in 0..4"):
+        env.step(np.array([0, 0, 0, 0, 0, 5]))
+    with pytest.raises(ValueError, match="'grid', 'axes' or 'branches'"):
+        IncrementalAction(Box6(), mode="legs")
 
 
 def test_branching_q_network_is_dueling_per_branch():

@@ -68,3 +68,48 @@ def test_the_kept_seed_is_chosen_on_validation_episodes_not_the_held_out_ones(tm
         choose(experiments.get("mobilenav", "ppo"), tmp_path, episodes=2)
     with pytest.raises(FileNotFoundError, match="train the cell first"):
         choose(exp, tmp_path / "seed7", episodes=2)
+
+
+def test_training_keeps_the_policy_of_every_periodic_checkpoint(tmp_path):
+    import torch
+
+    from course_lib import experiments
+    from course_lib.agents import load_policy
+
+    exp = experiments.get("underwater", "dqn")
+    agent, _ = experiments.train(
+        exp, total_steps=9000, run_dir=tmp_path, checkpoint_every=3000, progress=False, keep_snapshots=True
+    )
+    kept = sorted(p.name for p in (tmp_path / experiments.SNAPSHOT_DIR).iterdir())
+    assert kept == ["step3000.pt", "step6000.pt", "step9000.pt"]  # the row learns from step 5000 on
+    first, last = (load_policy(tmp_path / experiments.SNAPSHOT_DIR / f"step{n}.pt") for n in (3000, 9000))
+    assert first.metadata["step"] == 3000 and last.metadata["step"] == 9000
+    final = load_policy(tmp_path / experiments.POLICY_FILE)
+    for p, q in zip(last.actor.parameters(), final.actor.parameters()):  # the last snapshot is the final policy
+        torch.testing.assert_close(p, q)
+    assert any(not torch.equal(p, q) for p, q in zip(first.actor.parameters(), final.actor.parameters()))
+
+
+def test_along_training_the_best_validation_policy_is_kept_not_the_last(tmp_path):
+    import shutil
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from promote_on_validation import choose, keep
+
+    from course_lib import experiments
+
+    exp = experiments.get("underwater", "ppo")
+    parks = experiments.get("underwater", "dqn", "source").checkpoint  # the source's DQN: parks, 0% landings
+    trial = tmp_path / "seed0"
+    (trial / experiments.SNAPSHOT_DIR).mkdir(parents=True)
+    shutil.copy(parks, trial / experiments.POLICY_FILE)  # the final policy: the poor one
+    shutil.copy(parks.with_suffix(".json"), trial / "policy.json")
+    shutil.copy(exp.checkpoint, trial / experiments.SNAPSHOT_DIR / "step500.pt")  # earlier: one that lands
+    result = choose(exp, tmp_path, episodes=2, along=True)
+    assert result["kept_seed"] == 0 and result["kept_step"] == 500
+    assert result["along"]["0"]["500"] > result["along"]["0"]["final"] == result["figures"][0]
+    folder = keep(tmp_path, result)
+    record = json.loads((folder / "policy.json").read_text())
+    assert folder == trial / "kept" and record["kept_at_step"] == 500 and record["total_steps"] == 500
+    assert (folder / experiments.POLICY_FILE).read_bytes() == exp.checkpoint.read_bytes()
+    assert choose(exp, tmp_path, episodes=2)["kept_seed"] == 0  # without --along only final policies count

@@ -481,7 +481,21 @@ class Agent:
 
     def save(self, path: str | os.PathLike, include_buffer: bool = False) -> None:
         """Write a checkpoint (atomically). ``include_buffer`` adds the replay memory, for resuming."""
-        data = {
+        write_checkpoint(self._checkpoint_data(include_buffer), path)
+        self._last_checkpoint = (os.fspath(path), self.step)
+
+    def save_policy(self, path: str | os.PathLike) -> None:
+        """Write the policy-only file that ``load_policy`` reads (no optimisers, no replay memory; a
+        few hundred kB), e.g. a snapshot along training to choose a kept policy from later."""
+        write_checkpoint({**self._checkpoint_data(include_buffer=False, resumable=False), "state": None}, path)
+
+    @property
+    def last_checkpoint(self) -> tuple[str, int] | None:
+        """(path, step) of the last full checkpoint this agent wrote, or None."""
+        return self._last_checkpoint
+
+    def _checkpoint_data(self, include_buffer: bool, resumable: bool = True) -> dict:
+        return {
             "format": FORMAT,
             "algo": self.algo,
             "env_id": self.env_id,
@@ -502,10 +516,10 @@ class Agent:
                     "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
                     "extra": self.extra_state(include_buffer),
                 }
-            ),
+            )
+            if resumable
+            else None,
         }
-        write_checkpoint(data, path)
-        self._last_checkpoint = (os.fspath(path), self.step)
 
     def load_state(self, path: str | os.PathLike) -> None:
         """Restore a checkpoint of this algorithm, env and config into this agent."""

@@ -40,6 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
+from course_lib.agents import DQNConfig
 from course_lib.agents import registry as algorithms
 from course_lib.envs import ROBOTS
 from course_lib.records import machine, write_record
@@ -50,6 +51,7 @@ if TYPE_CHECKING:
 CHECKPOINT_DIR = Path(__file__).resolve().parents[1] / "checkpoints"
 RUNS_DIR = Path("runs")  # training runs, relative to where training runs (unless $COURSE_RUNS_DIR is set)
 RUN_FILE, POLICY_FILE = "run.pt", "policy.pt"  # inside a run folder, beside POLICY_FILE's .json record
+SNAPSHOT_DIR = "snapshots"  # inside a run folder: step<N>.pt, the policy at each periodic checkpoint (keep_snapshots)
 
 
 @dataclasses.dataclass
@@ -94,6 +96,27 @@ class Experiment:
     def run_checkpoint(self) -> Path:
         """The full, resumable checkpoint of the default run."""
         return self.run_dir / RUN_FILE
+
+
+def discretised_dqn_config(**overrides: Any) -> DQNConfig:
+    """The DQN settings of the continuous robots seen through a discretisation (the Stewart platform,
+    the standing humanoid): Double DQN, lr 1e-3, batch 64, a gradient step every 4 env steps, a hard
+    target copy every 1000, epsilon 1 -> 0.04 over 30% of training, [256, 256]."""
+    base = dict(
+        seed=0,
+        learning_rate=1e-3,
+        buffer_size=100_000,
+        batch_size=64,
+        learning_starts=1000,
+        train_freq=4,
+        gradient_steps=1,
+        target_update_interval=1000,
+        double_dqn=True,
+        exploration_fraction=0.3,
+        hidden=(256, 256),
+        torch_threads=1,
+    )
+    return DQNConfig(**{**base, **overrides})
 
 
 def runs_dir() -> Path:
@@ -170,6 +193,21 @@ def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
     return Path(out)
 
 
+def snapshot_policy(agent: Any, run_dir: os.PathLike) -> Path | None:
+    """Called after a training iteration: if the agent has just written its periodic checkpoint,
+    keep its policy of that step as ``run_dir/snapshots/step<N>.pt`` (see ``train``'s
+    ``keep_snapshots``). Returns the file written, or None."""
+    last = agent.last_checkpoint
+    if last is None or last[1] != agent.step:  # no checkpoint at this very step: the weights have moved on
+        return None
+    path = Path(run_dir) / SNAPSHOT_DIR / f"step{agent.step}.pt"
+    if path.exists():
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    agent.save_policy(path)
+    return path
+
+
 def train(
     exp: Experiment,
     total_steps: int | None = None,
@@ -179,9 +217,15 @@ def train(
     resume: bool = False,
     progress: bool = True,
     callback: Any = None,
+    keep_snapshots: bool = False,
 ) -> tuple:
     """Train ``exp`` (its full budget unless ``total_steps`` is given) in the folder ``run_dir``
     (default ``runs/<name>``, see :func:`runs_dir`). Returns ``(agent, record)``.
+
+    ``keep_snapshots``: at every periodic checkpoint, also write the policy as it is then to
+    ``run_dir/snapshots/step<N>.pt`` (policy-only, small), so that a kept policy can be chosen
+    along training on validation episodes afterwards (``benchmarks/promote_on_validation.py
+    --along``): an off-policy agent's last policy is often not its best.
 
     The full checkpoint ``run_dir/run.pt`` is saved every ``checkpoint_every`` steps (default: a
     tenth of the budget) and at the end, so an interrupted run continues with ``resume=True``;
@@ -212,9 +256,16 @@ def train(
         agent.load_state(run_path)
         _resume_curricula(agent)
     start = time.perf_counter()
+    on_iteration = callback
+    if keep_snapshots:
+
+        def on_iteration(a: Any) -> Any:
+            snapshot_policy(a, folder)
+            return None if callback is None else callback(a)
+
     log = agent.learn(
         steps,
-        callback=callback,
+        callback=on_iteration,
         checkpoint=run_path,
         checkpoint_every=checkpoint_every or max(steps // 10, 1),
         progress=progress,

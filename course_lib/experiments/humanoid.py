@@ -29,7 +29,7 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.agents import PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.humanoid_rewards import RewardConfig
 from course_lib.envs.wrappers import (
     ActionRatePenalty,
@@ -40,7 +40,7 @@ from course_lib.envs.wrappers import (
     RandomizationConfig,
     domain_randomized,
 )
-from course_lib.experiments import Experiment, register
+from course_lib.experiments import Experiment, discretised_dqn_config, register
 
 STAND_ID = "course_lib/HumanoidStand-v0"
 WALK_ID = "course_lib/HumanoidWalk-v0"
@@ -225,23 +225,24 @@ def humanoid_rows() -> list[Experiment]:
             env_id=STAND_ID,
             env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
-            config=DQNConfig(
-                seed=0,
-                learning_rate=1e-3,
-                buffer_size=100_000,
-                batch_size=64,
-                learning_starts=1000,
-                train_freq=4,
-                gradient_steps=1,
-                target_update_interval=1000,
-                double_dqn=True,
-                exploration_fraction=0.3,
-                hidden=(256, 256),
-                torch_threads=1,
-            ),
+            config=discretised_dqn_config(),
             total_steps=50_000,
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
             "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run.",
+        ),
+        Experiment(
+            robot="humanoid",
+            algo="dqn",
+            task="stand_branches",
+            env_id=STAND_ID,
+            env_kwargs=dict(TRAIN_PUSHES),
+            wrappers=(functools.partial(DiscretizeAction, bins=3, mode="branches"),),
+            config=discretised_dqn_config(),
+            total_steps=300_000,
+            notes="The standing DQN row with a branching Q-head (BranchingQNetwork) instead of the 37-action menu: "
+            "DiscretizeAction(bins=3, mode='branches') gives each of the 18 joints its own choice of -0.25, 0 or "
+            "+0.25 rad at every step (3^18, about 3.9 x 10^8, combinations, which no flat Q-head can list), one "
+            "dueling head per joint; every other setting is the standing DQN row's.",
         ),
     ]
 

@@ -19,10 +19,10 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.agents import PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.stewart_rewards import PrecisionReward
 from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, TrajectoryCurriculum, domain_randomized
-from course_lib.experiments import Experiment, register
+from course_lib.experiments import Experiment, discretised_dqn_config, register
 
 ENV_ID = "course_lib/Stewart-v0"
 # The env settings the checkpoints were trained with, pinned so that a later change of the
@@ -135,20 +135,7 @@ def stewart_rows() -> list[Experiment]:
             env_kwargs=dict(ENV_KWARGS),
             total_steps=20_000,
             wrappers=(PrecisionReward, functools.partial(DiscretizeAction, bins=DQN_BINS, mode=DQN_MODE)),
-            config=DQNConfig(
-                seed=0,
-                learning_rate=1e-3,
-                buffer_size=100_000,
-                batch_size=64,
-                learning_starts=1000,
-                train_freq=4,
-                gradient_steps=1,
-                target_update_interval=1000,
-                double_dqn=True,
-                exploration_fraction=0.3,
-                hidden=(256, 256),
-                torch_threads=1,
-            ),
+            config=discretised_dqn_config(),
             notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
             "at a time; a poor fit for force control, shown by a measured run of 2e4 steps.",
         ),

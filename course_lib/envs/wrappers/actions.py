@@ -33,6 +33,21 @@ def menu_index(action: Any, size: int, what: str) -> int:
     return index
 
 
+def branch_indices(action: Any, dims: int, choices: int, what: str) -> np.ndarray:
+    """``action`` as one index per branch (``dims`` integers in 0..choices-1), or a ValueError."""
+    index = np.asarray(action)
+    if (
+        index.shape != (dims,)
+        or not np.issubdtype(index.dtype, np.number)
+        or not np.all(np.isfinite(index))
+        or not np.array_equal(index, np.round(index))
+        or index.min() < 0
+        or index.max() >= choices
+    ):
+        raise ValueError(f"{what} action must be {dims} integers in 0..{choices - 1}, got {action!r}")
+    return index.astype(np.int64)
+
+
 class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
     """Turn a Box action space into ``Discrete(n)``: action ``i`` is the i-th vector of a menu.
 
@@ -89,17 +104,7 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
         if self.menu is not None:
             return self.menu[menu_index(action, len(self.menu), "discretised")]
         bins, dims = self.levels.shape
-        index = np.asarray(action)
-        if (
-            index.shape != (dims,)
-            or not np.issubdtype(index.dtype, np.number)
-            or not np.all(np.isfinite(index))
-            or not np.array_equal(index, np.round(index))
-            or index.min() < 0
-            or index.max() >= bins
-        ):
-            raise ValueError(f"branched action must be {dims} integers in 0..{bins - 1}, got {action!r}")
-        return self.levels[index.astype(np.int64), np.arange(dims)]
+        return self.levels[branch_indices(action, dims, bins, "branched"), np.arange(dims)]
 
 
 class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
@@ -203,6 +208,10 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
     - ``mode="axes"``: hold (action 0), or one leg at a time by ``-s`` or ``+s``, in the order
       leg 0 ``-s``, leg 0 ``+s``, leg 1 ``-s``, ... for each ``s`` in ``steps``
       (``1 + 2 dims len(steps)`` actions).
+    - ``mode="branches"``: ``MultiDiscrete([1 + 2 len(steps)] * dims)``: every leg at once, each
+      choosing its own increment among hold, ``-s`` and ``+s`` for each ``s`` (choice 0 holds, then
+      ``-s``, ``+s`` in the order of ``steps``): the grid's reach without its menu, for DQN's
+      branching Q-head.
 
     The command starts each episode at ``initial`` (default: the centre of the box) and is
     clipped to the action bounds. The observation is ``[obs, command]``: the held command is
@@ -241,13 +250,19 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
                         row[d] = sign * s
                         rows.append(row)
             menu = np.array(rows)
+        elif mode == "branches":
+            menu = None
+            self.increments = np.array([0.0, *nonzero])  # each leg's choices
         else:
-            raise ValueError(f"mode must be 'grid' or 'axes', got {mode!r}")
+            raise ValueError(f"mode must be 'grid', 'axes' or 'branches', got {mode!r}")
         start = (self.low + self.high) / 2 if initial is None else np.broadcast_to(np.asarray(initial, float), (dims,))
         self.initial = np.clip(start, self.low, self.high)
         self.menu = menu
         self.command = self.initial.copy()
-        self.action_space = spaces.Discrete(len(menu))
+        if menu is None:
+            self.action_space = spaces.MultiDiscrete([len(self.increments)] * dims)
+        else:
+            self.action_space = spaces.Discrete(len(menu))
         self.observation_space = spaces.Box(
             np.concatenate([obs_space.low, act_space.low]).astype(np.float32),
             np.concatenate([obs_space.high, act_space.high]).astype(np.float32),
@@ -260,8 +275,11 @@ class IncrementalAction(gym.Wrapper, RecordConstructorArgs):
         return self._join(obs), info
 
     def step(self, action: Any) -> tuple:
-        index = menu_index(action, len(self.menu), "incremental")
-        self.command = np.clip(self.command + self.menu[index], self.low, self.high)
+        if self.menu is None:
+            delta = self.increments[branch_indices(action, len(self.command), len(self.increments), "incremental")]
+        else:
+            delta = self.menu[menu_index(action, len(self.menu), "incremental")]
+        self.command = np.clip(self.command + delta, self.low, self.high)
         obs, reward, terminated, truncated, info = self.env.step(self.command.astype(self.env.action_space.dtype))
         return self._join(obs), reward, terminated, truncated, info
 
