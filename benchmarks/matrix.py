@@ -184,12 +184,15 @@ def seed_runs(column: str, algo: str) -> dict | None:
     name = experiments.get(AIMS[column].robot, algo, AIMS[column].task).name
     trained = (_load("matrix_train.json") or {}).get("cells", {}).get(name)  # the sweeps of matrix_train.py
     if trained and AIMS[column].metric in trained.get("held_out", {}) and len(trained["seeds"]) > 1:
-        return {
+        runs = {
             "seeds": trained["seeds"],
             "figures": trained["held_out"][AIMS[column].metric]["values"],
             "file": "matrix_train.json",
             "what": f"final policy after {trained['steps']} steps, {trained['episodes']} held-out episodes per seed",
         }
+        if "full_fraction" in trained["held_out"]:  # Stewart: the share of full-length episodes counts too
+            runs["full_fractions"] = trained["held_out"]["full_fraction"]["values"]
+        return runs
     if column == "mobilenav" and algo in MOBILE_ROW_VARIANTS:  # the rows as registered now, over seeds
         variant = MOBILE_ROW_VARIANTS[algo]
         row = (_load("mobile_sil_variants.json") or {}).get("table", {}).get(variant)
@@ -319,6 +322,8 @@ def build(episodes: int | None, only: set[str] | None = None, previous: dict | N
 def _mean_meets(cell: dict) -> bool:
     runs = cell.get("seed_runs")
     if not runs:
+        return False
+    if any(f < 1.0 for f in runs.get("full_fractions", [])):  # a seed whose policy dropped the platform
         return False
     return runs["mean"] >= cell["aim"] if cell["higher_is_better"] else runs["mean"] <= cell["aim"]
 

@@ -37,11 +37,14 @@ from course_lib import experiments, sweep
 from course_lib.analysis.every_robot import measure_cell
 from course_lib.records import result_header, result_path, save_figure, write_result
 
-HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed")  # the figures kept per seed (NaN: none)
+# the figures kept per seed (NaN: none)
+HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed", "rms_position_mm", "full_fraction")
 # The matrix's own figure where the row's evaluation does not give it (course_lib.analysis.every_robot.measure_cell):
 # standing is judged under the evaluation pushes, not the training ones; walking by its speed, without the hand.
 MATRIX_FIGURE = {
+    ("stewart", None): ("stewart", "rms_position_mm"),  # with the share of full-length episodes (full_fraction)
     ("humanoid", "stand"): ("humanoid_stand", "survived"),
+    ("humanoid", "stand_branches"): ("humanoid_stand", "survived"),  # DQN's branching head, judged as standing
     ("humanoid", "walk"): ("humanoid_walk", "mean_speed"),
 }
 
@@ -75,7 +78,10 @@ class HeldOut:
         out = {f"held_out_{k}": float(getattr(result, k, math.nan)) for k in HELD_OUT}
         if (exp.robot, exp.task) in MATRIX_FIGURE:
             column, key = MATRIX_FIGURE[(exp.robot, exp.task)]
-            out[f"held_out_{key}"] = float(measure_cell(column, exp, self.episodes, checkpoint=policy)["figure"])
+            cell = measure_cell(column, exp, self.episodes, checkpoint=policy)
+            out[f"held_out_{key}"] = float(cell["figure"])
+            if cell.get("full_fraction") is not None:
+                out["held_out_full_fraction"] = float(cell["full_fraction"])
         return out
 
 

@@ -75,18 +75,23 @@ def choose(
     if not trials:
         raise FileNotFoundError(f"no seed*/{experiments.POLICY_FILE} in {sweep_dir}: train the cell first")
 
-    def figure(path: Path) -> float:
-        return float(measure_cell(column, exp, episodes, seed=seed, checkpoint=path)["figure"])
+    def measure(path: Path) -> tuple[float, float | None]:
+        cell = measure_cell(column, exp, episodes, seed=seed, checkpoint=path)
+        return float(cell["figure"]), cell.get("full_fraction")
 
-    scored = {k: {step: figure(f) for step, f in candidates(d, along).items()} for k, d in trials}
+    measured = {k: {step: measure(f) for step, f in candidates(d, along).items()} for k, d in trials}
+    scored = {k: {step: fig for step, (fig, _) in steps.items()} for k, steps in measured.items()}
     figures = {k: steps[None] for k, steps in scored.items()}  # the final policies'
     sign = 1.0 if AIMS[column].higher_is_better else -1.0
     last = max(s for steps in scored.values() for s in steps if s is not None) + 1 if along else 0
-    # ties: the lowest seed, then the latest step (the final policy counts as the latest)
-    kept_seed, kept_step = max(
-        ((k, s) for k, steps in scored.items() for s in steps),
-        key=lambda ks: (sign * scored[ks[0]][ks[1]], -ks[0], last if ks[1] is None else ks[1]),
-    )
+
+    def rank(ks: tuple) -> tuple:
+        # Where episodes must run their full length (Stewart), the share that did comes first, then the figure;
+        # ties: the lowest seed, then the latest step (the final policy counts as the latest).
+        fig, full = measured[ks[0]][ks[1]]
+        return (1.0 if full is None else full, sign * fig, -ks[0], last if ks[1] is None else ks[1])
+
+    kept_seed, kept_step = max(((k, s) for k, steps in scored.items() for s in steps), key=rank)
     out = {
         "experiment": exp.name,
         "column": column,
@@ -97,6 +102,9 @@ def choose(
         "kept_seed": kept_seed,
         "lower_is_better": not AIMS[column].higher_is_better,
     }
+    fulls = {k: steps[None][1] for k, steps in measured.items()}
+    if any(f is not None for f in fulls.values()):
+        out["full_fractions"] = fulls  # the final policies' share of full-length episodes
     if along:
         out["along"] = {
             str(k): {
@@ -104,8 +112,15 @@ def choose(
             }
             for k, steps in scored.items()
         }
+        if "full_fractions" in out:
+            out["along_full_fractions"] = {
+                str(k): {("final" if s is None else str(s)): f for s, (_, f) in steps.items()}
+                for k, steps in measured.items()
+            }
         out["kept_step"] = "final" if kept_step is None else kept_step
         out["kept_figure"] = scored[kept_seed][kept_step]
+        if "full_fractions" in out:
+            out["kept_full_fraction"] = measured[kept_seed][kept_step][1]
     return out
 
 
@@ -142,7 +157,8 @@ def main() -> int:
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     shown = " / ".join(f"{v:.3g}" for v in result["figures"].values())
-    where = f", step {result['kept_step']} ({result['kept_figure']:.3g})" if args.along else ""
+    full = f", {result['kept_full_fraction']:.0%} full length" if "kept_full_fraction" in result else ""
+    where = f", step {result['kept_step']} ({result['kept_figure']:.3g}{full})" if args.along else ""
     print(
         f"{exp.name}: validation figures of seeds {list(result['figures'])} (final policies): {shown}; "
         f"kept seed {result['kept_seed']}{where}"
@@ -158,8 +174,9 @@ def main() -> int:
             what = (
                 f"the policy with the best validation figure among every seed's policies kept along training and "
                 f"its final one ({result['column']}, {args.episodes} episodes from seed {result['validation_seed']}; "
-                f"ties: the lowest seed, then the latest step): seed {result['kept_seed']}, step "
-                f"{result['kept_step']}, {result['kept_figure']:.3g}; the final policies' figures, seeds "
+                f"where episodes must run full length, the share that did first; ties: the lowest seed, then the "
+                f"latest step): seed {result['kept_seed']}, step "
+                f"{result['kept_step']}, {result['kept_figure']:.3g}{full}; the final policies' figures, seeds "
                 f"{list(result['figures'])}: {shown}"
             )
         else:

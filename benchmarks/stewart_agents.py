@@ -48,7 +48,11 @@ from course_lib.viz.curves import smooth  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ALGOS = tuple(e.algo for e in experiments.rows("stewart"))  # sac, td3, ppo, ppo_sil, dqn
-LABELS = {**{a: registry.get(a).label for a in ALGOS}, "dqn": "DQN (13 actions)", "ik_pd": "IK+PD"}
+LABELS = {
+    **{a: registry.get(a).label for a in ALGOS},
+    "dqn": "DQN (branching head, per-leg increments)",
+    "ik_pd": "IK+PD",
+}
 TRAJECTORIES = ("circle", "figure_eight", "point_to_point")
 TARGET_MM = 5.0  # the aim for SAC on the circle (the source's bonus tolerance is 10 mm)
 EVAL_SEED = 1000

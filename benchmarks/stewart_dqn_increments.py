@@ -1,6 +1,6 @@
 """DQN on the Stewart platform through per-leg increments (issue 13's lead), against the 13-action row.
 
-The course's DQN row (``stewart_dqn``) sees the platform through ``DiscretizeAction(bins=3,
+The course's first DQN row (``stewart_dqn_levels``) sees the platform through ``DiscretizeAction(bins=3,
 mode="axes")``: 13 absolute force levels, one leg at a time at -F_max, 0 or +F_max. No menu
 entry holds the platform up (that takes about 0.2 F_max per leg), so it drops the platform in
 every episode. Here the only change is the discretisation: ``IncrementalAction`` with
@@ -12,7 +12,7 @@ Measured, on the same 20 held-out circle episodes (seeds 1000..), deterministic 
 
 - the DQN trained here (its final policy; the learning curve on 2 validation episodes, seeds
   2000.., every ``--eval-every`` steps);
-- the shipped 13-action checkpoint (``course_lib/checkpoints/stewart_dqn.pt``, 2e4 steps);
+- the shipped 13-action checkpoint (``course_lib/checkpoints/stewart_dqn_levels.pt``, 2e4 steps);
 - the menu's ceiling: IK+PD followed through the same menu (each step, the increment that
   brings the held command closest to IK+PD's), i.e. the precision the discretisation allows.
 
@@ -36,17 +36,19 @@ from course_lib.agents import load_policy
 from course_lib.controllers.ik_pd import IKPDController
 from course_lib.envs.wrappers import IncrementalAction, PrecisionReward
 from course_lib.evaluate import evaluate
+from course_lib.experiments.stewart import DQN_INCREMENTS, DQN_INITIAL
 from course_lib.records import result_header, write_result
 
-STEPS, INITIAL = (0.1, 0.01), 0.2  # the first run (60k steps) had (0.05, 0.005): its ceiling was 5.8 mm, 17/20 full
+# the row's menu; the first run (60k steps) had (0.05, 0.005): its ceiling was 5.8 mm, 17/20 full
+STEPS, INITIAL = DQN_INCREMENTS, DQN_INITIAL
 EVAL_SEED, VALIDATION_SEED = 1000, 2000
 
 
 def increments_row(total_steps: int, steps=STEPS, mode: str = "axes", n_step: int = 1) -> experiments.Experiment:
-    """The stewart_dqn row with its DiscretizeAction replaced by IncrementalAction (not registered).
+    """The stewart_dqn_levels row with its DiscretizeAction replaced by IncrementalAction (not registered).
     ``mode="branches"``: every leg picks its own increment at each step, through DQN's branching head;
     ``n_step``: the DQN's n-step returns (1: the row's one-step target)."""
-    row = experiments.get("stewart", "dqn")
+    row = experiments.get("stewart", "dqn", "levels")
     task = "increments" + ("" if mode == "axes" else f"_{mode}") + ("" if n_step == 1 else f"_{n_step}step")
     return dataclasses.replace(
         row,
@@ -54,7 +56,7 @@ def increments_row(total_steps: int, steps=STEPS, mode: str = "axes", n_step: in
         total_steps=total_steps,
         wrappers=(PrecisionReward, functools.partial(IncrementalAction, steps=steps, mode=mode, initial=INITIAL)),
         config=dataclasses.replace(row.config, n_step=n_step),
-        notes=f"The stewart_dqn row's DQN settings and reward; IncrementalAction(steps={steps}, mode={mode!r}, "
+        notes=f"The stewart_dqn_levels row's DQN settings and reward; IncrementalAction(steps={steps}, mode={mode!r}, "
         f"initial={INITIAL}) instead of DiscretizeAction(bins=3, mode='axes')"
         + ("" if n_step == 1 else f"; {n_step}-step returns")
         + f"; {total_steps} steps.",
@@ -110,7 +112,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     exp = increments_row(args.steps, tuple(args.increments), args.mode, args.n_step)
-    old = experiments.get("stewart", "dqn")
+    old = experiments.get("stewart", "dqn", "levels")
     name = f"stewart_dqn_{exp.task}_{args.steps // 1000}k"
     header = result_header(
         name,
@@ -158,8 +160,8 @@ def main(argv=None) -> int:
     }
     old_env = old.make_env()
     rows["dqn_13_levels"] = {
-        "label": "DQN, 13 absolute levels (shipped stewart_dqn.pt)",
-        "checkpoint": "course_lib/checkpoints/stewart_dqn.pt",
+        "label": "DQN, 13 absolute levels (shipped stewart_dqn_levels.pt)",
+        "checkpoint": "course_lib/checkpoints/stewart_dqn_levels.pt",
         "test": circle(load_policy(old.checkpoint, old_env), old_env, args.episodes, EVAL_SEED),
     }
     rows["menu_ceiling"] = {

@@ -38,9 +38,12 @@ def test_aims_met_and_scored_both_ways():
 
 def test_cells_from_the_result_files_without_measuring():
     bench = _benchmark()
-    cell = bench.cell("stewart", "dqn", episodes=None)  # the 13-action row: drops the platform
-    assert cell["met"] is False and cell["full_fraction"] == 0.0 and cell["training_seeds"] == 1
-    assert cell["reported"]["file"] == "stewart_agents.json" and cell["training_steps"] == 20_000
+    cell = bench.cell("stewart", "dqn", episodes=None)  # the branching row: its seeds from matrix_train.json
+    assert cell["reported"]["file"] == "stewart_agents.json" and cell["training_seeds"] == 3
+    runs = cell["seed_runs"]
+    assert len(runs["full_fractions"]) == 3 and runs["file"] == "matrix_train.json"
+    # a seed whose policy dropped the platform in some episode fails the aim over seeds, whatever its RMS
+    assert runs["mean"] <= cell["aim"] and min(runs["full_fractions"]) < 1.0 and cell["met_over_seeds"] is False
     walk = bench.cell("humanoid_walk", "ppo", episodes=None)
     assert walk["training_seeds"] == 3 and len(walk["seed_runs"]["figures"]) == 3
     assert bench.cell("humanoid_walk", "dqn", episodes=None)["not_asked"]

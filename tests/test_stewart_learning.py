@@ -33,9 +33,12 @@ def test_every_algorithm_has_a_stewart_row():
         exp.config.validate()
         assert exp.env_kwargs == ENV_KWARGS
         env = exp.make_env()
-        assert env.observation_space.shape == (24,)
-    dqn_env = experiments.get("stewart", "dqn").make_env()
-    assert isinstance(dqn_env.action_space, gym.spaces.Discrete) and dqn_env.action_space.n == 13
+        held = 6 if algo == "dqn" else 0  # DQN's increments: the held leg commands are observed too
+        assert env.observation_space.shape == (24 + held,)
+    dqn_env = experiments.get("stewart", "dqn").make_env()  # a branching head: one choice per leg
+    assert dqn_env.action_space == gym.spaces.MultiDiscrete([5] * 6)
+    levels = experiments.get("stewart", "dqn", "levels").make_env()  # the first row's 13-action menu
+    assert isinstance(levels.action_space, gym.spaces.Discrete) and levels.action_space.n == 13
     assert experiments.get("stewart", "ppo_sil").config.sil is not None
 
 

@@ -226,9 +226,11 @@ def humanoid_rows() -> list[Experiment]:
             env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
             config=discretised_dqn_config(),
-            total_steps=50_000,
+            total_steps=150_000,
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
-            "+-0.25 rad; a poor fit for 18 joints that must move together, shown by a measured run.",
+            "+-0.25 rad; a poor fit for 18 joints that must move together, shown by measured runs: 0% survive the "
+            "evaluation pushes after 50k steps, 22% after 150k (matrix_train_humanoid_dqn_menu_150k.json), about "
+            "what the PD stand alone does (20%).",
         ),
         Experiment(
             robot="humanoid",
@@ -238,11 +240,13 @@ def humanoid_rows() -> list[Experiment]:
             env_kwargs=dict(TRAIN_PUSHES),
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="branches"),),
             config=discretised_dqn_config(),
-            total_steps=300_000,
+            total_steps=150_000,
             notes="The standing DQN row with a branching Q-head (BranchingQNetwork) instead of the 37-action menu: "
             "DiscretizeAction(bins=3, mode='branches') gives each of the 18 joints its own choice of -0.25, 0 or "
             "+0.25 rad at every step (3^18, about 3.9 x 10^8, combinations, which no flat Q-head can list), one "
-            "dueling head per joint; every other setting is the standing DQN row's.",
+            "dueling head per joint; every other setting is the standing DQN row's. Measured at 150k steps, seed 0 "
+            "(matrix_train_humanoid_dqn_branches.json): 0% survive the evaluation pushes, against the menu's 22%: "
+            "exploring every joint at once at random topples the robot where the menu nudges one joint.",
         ),
     ]
 

@@ -21,7 +21,13 @@ from typing import Any
 
 from course_lib.agents import PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.stewart_rewards import PrecisionReward
-from course_lib.envs.wrappers import DiscretizeAction, RandomizationConfig, TrajectoryCurriculum, domain_randomized
+from course_lib.envs.wrappers import (
+    DiscretizeAction,
+    IncrementalAction,
+    RandomizationConfig,
+    TrajectoryCurriculum,
+    domain_randomized,
+)
 from course_lib.experiments import Experiment, discretised_dqn_config, register
 
 ENV_ID = "course_lib/Stewart-v0"
@@ -29,10 +35,15 @@ ENV_ID = "course_lib/Stewart-v0"
 # env's defaults cannot silently mismatch them (the policies read the scaled observation).
 ENV_KWARGS = {"f_max": 60.0, "leg_damping": 200.0, "obs_vel_scale": 0.1}
 
-# DQN's menu: 3 levels per leg, one leg at a time ("axes": 1 + 6 * 2 = 13 actions). A full
-# grid would be 3^6 = 729 actions; either way every leg command is -1, 0 or +1.
+# The first DQN row's menu (stewart_dqn_levels): 3 levels per leg, one leg at a time ("axes":
+# 1 + 6 * 2 = 13 actions). A full grid would be 3^6 = 729 actions; either way every leg command
+# is -1, 0 or +1, and none of them holds the platform up (that takes about 0.2 per leg).
 DQN_BINS = 3
 DQN_MODE = "axes"
+# The DQN row's per-leg increments (IncrementalAction): hold, +-0.1 or +-0.01 for every leg at
+# once, the held command starting at 0.2 (about what holds the platform up);
+# benchmarks/stewart_dqn_increments.py measured the menus.
+DQN_INCREMENTS, DQN_INITIAL = (0.1, 0.01), 0.2
 
 # The sim-to-real variant of the PPO row (chapter 10, benchmarks/sim_to_real.py): the source's
 # recipe (7.5) sized for the platform. Masses +-40% so that training covers the evaluation's
@@ -133,11 +144,30 @@ def stewart_rows() -> list[Experiment]:
             algo="dqn",
             env_id=ENV_ID,
             env_kwargs=dict(ENV_KWARGS),
+            total_steps=200_000,
+            wrappers=(
+                PrecisionReward,
+                functools.partial(IncrementalAction, steps=DQN_INCREMENTS, mode="branches", initial=DQN_INITIAL),
+            ),
+            config=discretised_dqn_config(n_step=3),
+            notes="DQN with a branching Q-head (one per leg) on per-leg increments of a held command "
+            f"(IncrementalAction(steps={DQN_INCREMENTS}, mode='branches', initial={DQN_INITIAL}): every leg holds or "
+            "moves by +-0.1 or +-0.01 at each step) and 3-step returns; the levels row's other DQN settings. "
+            "Measured one change at a time at 150k steps, seed 0 (benchmarks/results/stewart_dqn_increments_*): "
+            "increments one leg at a time 4.6 mm, 0/20 episodes full length; every leg at once (branching head) "
+            "3.1 mm, 0/20; with 3-step returns too, 15/20 full length (8.1 mm, 4.6 mm on validation at 135k).",
+        ),
+        Experiment(
+            robot="stewart",
+            algo="dqn",
+            task="levels",
+            env_id=ENV_ID,
+            env_kwargs=dict(ENV_KWARGS),
             total_steps=20_000,
             wrappers=(PrecisionReward, functools.partial(DiscretizeAction, bins=DQN_BINS, mode=DQN_MODE)),
             config=discretised_dqn_config(),
             notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
-            "at a time; a poor fit for force control, shown by a measured run of 2e4 steps.",
+            "at a time; a poor fit for force control, shown by a measured run of 2e4 steps (the first DQN row).",
         ),
         Experiment(
             robot="stewart",

@@ -21,9 +21,10 @@ Rows:
 - ``underwater_dqn_source_gamma``: the source preset with only gamma raised to 0.99, to show
   which change is the fix.
 - ``underwater_sac``, ``underwater_td3``: the continuous-thrust robot
-  (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) with the agents' defaults, a
-  smaller replay memory, 5000 random steps first and the same reward scale. Not in the source:
-  the rest of the course's robot x algorithm matrix.
+  (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) and the same reward scale: SAC
+  tuned as rl-baselines3-zoo tunes it for LunarLanderContinuous, in a shape that fits the CPU
+  (:func:`off_policy_config`); TD3 with its defaults (tried in SAC's shape too: it hovered). Not in
+  the source: the rest of the course's robot x algorithm matrix.
 """
 
 from __future__ import annotations
@@ -103,6 +104,22 @@ def source_dqn_config(**overrides: Any) -> DQNConfig:
     return DQNConfig.underwater(**{**keep, **overrides})
 
 
+def off_policy_config(config_class: type, **overrides: Any) -> Any:
+    """The continuous-thrust SAC row's shape (TD3 was measured in it too, see its row's notes): [128, 128]
+    networks and one gradient step every 2 env steps (about 4.5 ms a step on one core here, against 15 ms
+    for [256, 256] at one step per step), 10k random steps first."""
+    base = dict(
+        seed=0,
+        hidden=(128, 128),
+        buffer_size=600_000,
+        learning_starts=10_000,
+        train_freq=2,
+        gradient_steps=1,
+        torch_threads=1,
+    )
+    return config_class(**{**base, **overrides})
+
+
 def underwater_rows() -> list[Experiment]:
     return [
         Experiment(
@@ -167,10 +184,14 @@ def underwater_rows() -> list[Experiment]:
             algo="sac",
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
-            total_steps=100_000,
-            config=SACConfig(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
-            notes="SAC defaults ([256, 256], lr 3e-4, gamma 0.99, batch 256, learned temperature) on the continuous "
-            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training.",
+            total_steps=300_000,
+            config=off_policy_config(SACConfig, learning_rate=7.3e-4, tau=0.01),
+            notes="SAC tuned for the robot as rl-baselines3-zoo tunes it for LunarLanderContinuous (a like task: "
+            "land softly between flags): lr 7.3e-4, tau 0.01, 10k random steps first; [128, 128] networks and a "
+            "gradient step every 2 env steps, so that the budget fits the CPU; rewards scaled by 0.01 while "
+            "training; 300k steps, the shipped policy kept along training on validation episodes "
+            "(promote_on_validation.py --along). The first row (SAC defaults, [256, 256], 100k steps) landed in 0% "
+            "of the held-out episodes.",
         ),
         Experiment(
             robot="underwater",
@@ -180,7 +201,11 @@ def underwater_rows() -> list[Experiment]:
             total_steps=100_000,
             config=TD3Config(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
             notes="TD3 defaults ([256, 256], lr 1e-3, policy delay 2, smoothing noise 0.2) on the continuous "
-            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training.",
+            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training. In the SAC row's shape "
+            "([128, 128], a gradient step every 2 env steps, 10k random steps), no training episode landed softly "
+            "in 300k steps with exploration noise 0.1, nor in 240k with 0.3: the deterministic policy hovers to the "
+            "time limit (benchmarks/results/underwater_offpolicy_training.json), where SAC's, exploring by its "
+            "entropy, landed in 90% of its training episodes at 160-200k.",
         ),
     ]
 
