@@ -230,7 +230,7 @@ def humanoid_rows() -> list[Experiment]:
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
             "+-0.25 rad; a poor fit for 18 joints that must move together, shown by measured runs: 0% survive the "
             "evaluation pushes after 50k steps, 22% after 150k (matrix_train_humanoid_dqn_menu_150k.json), about "
-            "what the PD stand alone does (20%).",
+            "what the PD stand alone does (26% of the same held-out episodes, humanoid_agents.json).",
         ),
         Experiment(
             robot="humanoid",
