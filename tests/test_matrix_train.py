@@ -30,7 +30,7 @@ def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
     import shutil
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from matrix_train import HeldOut
+    from matrix_train import HELD_OUT, HeldOut
 
     from course_lib import experiments
     from course_lib.analysis.every_robot import measure_cell
@@ -39,8 +39,11 @@ def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
     shutil.copy(exp.checkpoint, tmp_path / experiments.POLICY_FILE)  # a finished trial's folder
     figures = HeldOut(exp, episodes=1).metrics(None, {"settings": {}}, tmp_path)
     assert figures["held_out_survived"] == measure_cell("humanoid_stand", exp, 1)["figure"]
-    assert set(figures) == {"held_out_mean_return", "held_out_success_rate", "held_out_survived", "held_out_mean_speed"}
+    assert set(figures) == {f"held_out_{k}" for k in HELD_OUT}
     assert math.isnan(figures["held_out_mean_speed"])  # a walking row's figure, not a standing one's
+    assert math.isnan(figures["held_out_rms_position_mm"]) and math.isnan(
+        figures["held_out_full_fraction"]
+    )  # Stewart's
 
 
 def test_the_kept_seed_is_chosen_on_validation_episodes_not_the_held_out_ones(tmp_path):
