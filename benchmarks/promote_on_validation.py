@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -52,12 +53,13 @@ def column_of(exp: experiments.Experiment) -> str:
 
 
 def candidates(trial_dir: Path, along: bool) -> dict[int | None, Path]:
-    """A trial's policies to score: step -> file (step None: the final ``policy.pt``)."""
-    found: dict[int | None, Path] = {None: trial_dir / experiments.POLICY_FILE}
+    """A trial's policies to score, in training order: step -> file (step None, last: the final ``policy.pt``)."""
+    found: dict[int | None, Path] = {}
     if along:
-        for f in (trial_dir / experiments.SNAPSHOT_DIR).glob("step*.pt"):
-            if f.stem.removeprefix("step").isdigit():
-                found[int(f.stem.removeprefix("step"))] = f
+        snapshots = (trial_dir / experiments.SNAPSHOT_DIR).glob("step*.pt")
+        steps = sorted(int(f.stem.removeprefix("step")) for f in snapshots if f.stem.removeprefix("step").isdigit())
+        found = {s: trial_dir / experiments.SNAPSHOT_DIR / f"step{s}.pt" for s in steps}
+    found[None] = trial_dir / experiments.POLICY_FILE
     return found
 
 
@@ -83,13 +85,12 @@ def choose(
     scored = {k: {step: fig for step, (fig, _) in steps.items()} for k, steps in measured.items()}
     figures = {k: steps[None] for k, steps in scored.items()}  # the final policies'
     sign = 1.0 if AIMS[column].higher_is_better else -1.0
-    last = max(s for steps in scored.values() for s in steps if s is not None) + 1 if along else 0
 
     def rank(ks: tuple) -> tuple:
         # Where episodes must run their full length (Stewart), the share that did comes first, then the figure;
         # ties: the lowest seed, then the latest step (the final policy counts as the latest).
         fig, full = measured[ks[0]][ks[1]]
-        return (1.0 if full is None else full, sign * fig, -ks[0], last if ks[1] is None else ks[1])
+        return (1.0 if full is None else full, sign * fig, -ks[0], math.inf if ks[1] is None else ks[1])
 
     kept_seed, kept_step = max(((k, s) for k, steps in scored.items() for s in steps), key=rank)
     out = {
@@ -107,10 +108,7 @@ def choose(
         out["full_fractions"] = fulls  # the final policies' share of full-length episodes
     if along:
         out["along"] = {
-            str(k): {
-                ("final" if s is None else str(s)): v for s, v in sorted(steps.items(), key=lambda sv: sv[0] or last)
-            }
-            for k, steps in scored.items()
+            str(k): {("final" if s is None else str(s)): v for s, v in steps.items()} for k, steps in scored.items()
         }
         if "full_fractions" in out:
             out["along_full_fractions"] = {

@@ -487,7 +487,7 @@ class Agent:
     def save_policy(self, path: str | os.PathLike) -> None:
         """Write the policy-only file that ``load_policy`` reads (no optimisers, no replay memory; a
         few hundred kB), e.g. a snapshot along training to choose a kept policy from later."""
-        write_checkpoint({**self._checkpoint_data(include_buffer=False, resumable=False), "state": None}, path)
+        write_checkpoint(self._checkpoint_data(include_buffer=False, resumable=False), path)
 
     @property
     def last_checkpoint(self) -> tuple[str, int] | None:
@@ -596,9 +596,6 @@ class OffPolicyConfig(AgentConfig):
     def validate(self) -> None:
         super().validate()
         self._positive("buffer_size", "batch_size", "train_freq", "gradient_steps", "n_step")
-        self._require(
-            "n_step", isinstance(self.n_step, int) and not isinstance(self.n_step, bool), "must be an integer"
-        )
         self._require(
             "batch_size",
             self.batch_size <= self.buffer_size,

@@ -33,17 +33,34 @@ def mlp(
 ) -> nn.Sequential:
     """Linear -> activation -> ... -> Linear. ``orthogonal`` uses the PPO initialisation
     (gain sqrt(2) on hidden layers, ``out_gain`` on the last), as in stable-baselines3."""
-    sizes = (in_dim, *hidden)
-    layers: list[nn.Module] = []
-    for a, b in zip(sizes[:-1], sizes[1:]):
-        layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
-    layers.append(nn.Linear(sizes[-1], out_dim))
+    layers = hidden_layers(in_dim, hidden, activation)
+    layers.append(nn.Linear(hidden[-1] if hidden else in_dim, out_dim))
     if orthogonal:
         linears = [m for m in layers if isinstance(m, nn.Linear)]
         for i, layer in enumerate(linears):
             nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(linears) - 1 else math.sqrt(2))
             nn.init.zeros_(layer.bias)
     return nn.Sequential(*layers)
+
+
+def hidden_layers(in_dim: int, hidden: tuple[int, ...], activation: str) -> list[nn.Module]:
+    """Linear -> activation for each hidden size: an MLP's body, without its output layer."""
+    sizes = (in_dim, *hidden)
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
+    return layers
+
+
+def epsilon_greedy(q: torch.Tensor, epsilon: float, deterministic: bool, generator: Any) -> Any:
+    """The argmax over the last axis of ``q``, or with probability ``epsilon`` (when not
+    ``deterministic``) a uniformly random choice instead, drawn for each entry on its own."""
+    greedy = q.argmax(-1)
+    if deterministic or epsilon == 0:
+        return greedy
+    explore = torch.rand(greedy.shape, generator=generator, device=greedy.device) < epsilon
+    random = torch.randint(q.shape[-1], greedy.shape, generator=generator, device=greedy.device)
+    return torch.where(explore, random, greedy)
 
 
 # ----------------------------------------------------------------------------- policies
@@ -186,12 +203,7 @@ class DiscreteQNetwork(nn.Module):
         return self.net(obs)
 
     def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
-        greedy = self(obs).argmax(-1)
-        if deterministic or self.epsilon == 0:
-            return greedy
-        explore = torch.rand(greedy.shape, generator=generator, device=greedy.device) < self.epsilon
-        random = torch.randint(self.net[-1].out_features, greedy.shape, generator=generator, device=greedy.device)
-        return torch.where(explore, random, greedy)
+        return epsilon_greedy(self(obs), self.epsilon, deterministic, generator)
 
 
 class BranchingQNetwork(nn.Module):
@@ -209,12 +221,8 @@ class BranchingQNetwork(nn.Module):
         if len(set(nvec)) != 1:
             raise ValueError(f"every branch must have the same number of choices, got {nvec}")
         self.branches, self.choices = len(nvec), nvec[0]
-        sizes = (obs_dim, *hidden)
-        layers: list[nn.Module] = []
-        for a, b in zip(sizes[:-1], sizes[1:]):
-            layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
-        self.trunk = nn.Sequential(*layers)
-        width = sizes[-1]
+        self.trunk = nn.Sequential(*hidden_layers(obs_dim, hidden, activation))
+        width = hidden[-1] if hidden else obs_dim
         self.value = nn.Linear(width, 1)
         self.advantages = nn.Linear(width, self.branches * self.choices)
         self.epsilon = epsilon  # used only when acting with deterministic=False
@@ -226,12 +234,7 @@ class BranchingQNetwork(nn.Module):
         return self.value(h).unsqueeze(-1) + adv - adv.mean(-1, keepdim=True)
 
     def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
-        greedy = self(obs).argmax(-1)
-        if deterministic or self.epsilon == 0:
-            return greedy
-        explore = torch.rand(greedy.shape, generator=generator, device=greedy.device) < self.epsilon
-        random = torch.randint(self.choices, greedy.shape, generator=generator, device=greedy.device)
-        return torch.where(explore, random, greedy)
+        return epsilon_greedy(self(obs), self.epsilon, deterministic, generator)  # each branch on its own
 
 
 class QNetwork(nn.Module):

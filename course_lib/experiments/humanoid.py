@@ -245,8 +245,8 @@ def humanoid_rows() -> list[Experiment]:
             "DiscretizeAction(bins=3, mode='branches') gives each of the 18 joints its own choice of -0.25, 0 or "
             "+0.25 rad at every step (3^18, about 3.9 x 10^8, combinations, which no flat Q-head can list), one "
             "dueling head per joint; every other setting is the standing DQN row's. Measured at 150k steps, seed 0 "
-            "(matrix_train_humanoid_dqn_branches.json): 0% survive the evaluation pushes, against the menu's 22%: "
-            "exploring every joint at once at random topples the robot where the menu nudges one joint.",
+            "(matrix_train_humanoid_dqn_branches.json): 0% survive the evaluation pushes, against the menu's 22%; "
+            "likely because exploring every joint at once at random topples the robot, where the menu nudges one.",
         ),
     ]
 

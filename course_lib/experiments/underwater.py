@@ -23,7 +23,7 @@ Rows:
 - ``underwater_sac``, ``underwater_td3``: the continuous-thrust robot
   (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) and the same reward scale: SAC
   tuned as rl-baselines3-zoo tunes it for LunarLanderContinuous, in a shape that fits the CPU
-  (:func:`off_policy_config`); TD3 with its defaults (tried in SAC's shape too: it hovered). Not in
+  (smaller networks, half the gradient steps); TD3 with its defaults (tried in SAC's shape too: it hovered). Not in
   the source: the rest of the course's robot x algorithm matrix.
 """
 
@@ -104,22 +104,6 @@ def source_dqn_config(**overrides: Any) -> DQNConfig:
     return DQNConfig.underwater(**{**keep, **overrides})
 
 
-def off_policy_config(config_class: type, **overrides: Any) -> Any:
-    """The continuous-thrust SAC row's shape (TD3 was measured in it too, see its row's notes): [128, 128]
-    networks and one gradient step every 2 env steps (about 4.5 ms a step on one core here, against 15 ms
-    for [256, 256] at one step per step), 10k random steps first."""
-    base = dict(
-        seed=0,
-        hidden=(128, 128),
-        buffer_size=600_000,
-        learning_starts=10_000,
-        train_freq=2,
-        gradient_steps=1,
-        torch_threads=1,
-    )
-    return config_class(**{**base, **overrides})
-
-
 def underwater_rows() -> list[Experiment]:
     return [
         Experiment(
@@ -185,7 +169,19 @@ def underwater_rows() -> list[Experiment]:
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
             total_steps=300_000,
-            config=off_policy_config(SACConfig, learning_rate=7.3e-4, tau=0.01),
+            # [128, 128] and a gradient step every 2 env steps: about 4.5 ms a step on one core here, against
+            # 15 ms for [256, 256] at one step per step, so three times the steps fit the same time.
+            config=SACConfig(
+                seed=0,
+                learning_rate=7.3e-4,
+                tau=0.01,
+                hidden=(128, 128),
+                buffer_size=600_000,
+                learning_starts=10_000,
+                train_freq=2,
+                gradient_steps=1,
+                torch_threads=1,
+            ),
             notes="SAC tuned for the robot as rl-baselines3-zoo tunes it for LunarLanderContinuous (a like task: "
             "land softly between flags): lr 7.3e-4, tau 0.01, 10k random steps first; [128, 128] networks and a "
             "gradient step every 2 env steps, so that the budget fits the CPU; rewards scaled by 0.01 while "
