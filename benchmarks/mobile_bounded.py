@@ -14,8 +14,8 @@ are those of actions never executed. Each variant here changes one thing in a re
 
 Protocol (``benchmarks/mobile_seeds.py``'s, plus a validation set): every ``--eval-every`` steps
 the deterministic policy's success on the 100 held-out test maps (episode i on test map i), and
-on 100 validation maps (random-set maps ``VALIDATION_MAPS + i``, neither test maps nor, but for a
-negligible chance, training maps); the policy with the best validation success is kept. The
+on 100 validation maps (``course_lib.experiments.mobilenav.validation_map_options``: random-set maps
+``VALIDATION_MAPS + i``, neither test maps nor, but for a negligible chance, training maps); the policy with the best validation success is kept. The
 final policy and the kept one are reported separately: the kept policy is chosen on validation
 maps, so its held-out success is not selected on the maps it is scored on. Wall-clock counts
 training only.
@@ -91,12 +91,11 @@ from course_lib import experiments
 from course_lib.agents import SILConfig
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.envs.wrappers import DiscretizeAction
-from course_lib.experiments.mobilenav import FIRST_TRAIN_ENV, test_map_options
+from course_lib.experiments.mobilenav import FIRST_TRAIN_ENV, test_map_options, validation_map_options
 from course_lib.records import result_header, result_path, write_result
 
 OUT = result_path("mobile_bounded")
 RUNS = Path("runs") / "mobile_bounded"
-VALIDATION_MAPS = 1_000_000  # validation map i is random-set map VALIDATION_MAPS + i
 SUCCESS_TARGET = 0.8
 # The notes of every variant built on the PPO+SIL row, whose SIL variant() pins to the source's.
 SOURCE_SIL_NOTES = "The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5)."
@@ -198,10 +197,6 @@ def variant(name: str) -> experiments.Experiment:
         wrappers=tuple(base.wrappers) + tuple(extra_wrappers),
         notes=notes + (f" Changed: {changed}." if changed else ""),
     )
-
-
-def validation_map_options(i: int) -> dict:
-    return {"map_set": "random", "map_index": VALIDATION_MAPS + i}
 
 
 def success(policy, env, options, episodes: int, deterministic: bool = True) -> float:

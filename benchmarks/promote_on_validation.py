@@ -20,13 +20,17 @@ policy is often not its best. The best (seed, step) is kept (ties: the lowest se
 latest step), copied to ``seed<k>/kept/`` with its record, and promoted; the result file has
 every candidate's figure, and the final policies' beside them.
 
-The mobile robot has validation *maps* of its own and its rows are chosen in
-``benchmarks/mobile_bounded.py``; it is refused here.
+The mobile robot's episodes are scored on its held-out *maps* whatever their seed, so its
+validation episodes run on validation maps instead
+(``course_lib.experiments.mobilenav.validation_map_options``, as ``benchmarks/mobile_bounded.py``
+chooses its kept policies): random-set maps that are neither test maps nor, but for a negligible
+chance, training ones.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import shutil
@@ -34,6 +38,7 @@ from pathlib import Path
 
 from course_lib import experiments
 from course_lib.analysis.every_robot import measure_cell
+from course_lib.experiments.mobilenav import VALIDATION_MAPS, validation_map_options
 from course_lib.records import result_header, write_record, write_result
 from matrix import AIMS  # the matrix's columns: which robot and task, which figure, which way is better
 
@@ -42,14 +47,18 @@ VALIDATION_SEED = 5000  # validation episode i from seed 5000 + i; the held-out 
 
 def column_of(exp: experiments.Experiment) -> str:
     """The matrix column a row is judged in (its robot and task, as ``matrix.AIMS`` has them)."""
-    if exp.robot == "mobilenav":
-        raise ValueError(
-            "the mobile robot's seeds are chosen on its validation maps by benchmarks/mobile_bounded.py, not here"
-        )
     columns = [name for name, aim in AIMS.items() if (aim.robot, aim.task) == (exp.robot, exp.task)]
     if not columns:
         raise ValueError(f"{exp.name}: no column of the matrix judges {exp.robot} with task {exp.task!r}")
     return columns[0]
+
+
+def validation_row(exp: experiments.Experiment) -> experiments.Experiment:
+    """The row as its validation episodes run it: the mobile robot on its validation maps (its held-out
+    figure is on the test maps whatever the episode seeds), every other robot as it is."""
+    if exp.robot == "mobilenav":
+        return dataclasses.replace(exp, eval_options=validation_map_options)
+    return exp
 
 
 def candidates(trial_dir: Path, along: bool) -> dict[int | None, Path]:
@@ -69,6 +78,7 @@ def choose(
     """Each trained seed's validation figure, and the seed kept (the best; ties: the lowest seed).
     ``along``: every policy kept along each seed's training too; the best (seed, step) is kept."""
     column = column_of(exp)
+    validated = validation_row(exp)
     trials = sorted(
         (int(d.name.removeprefix("seed")), d)
         for d in Path(sweep_dir).glob("seed*")
@@ -78,7 +88,7 @@ def choose(
         raise FileNotFoundError(f"no seed*/{experiments.POLICY_FILE} in {sweep_dir}: train the cell first")
 
     def measure(path: Path) -> tuple[float, float | None]:
-        cell = measure_cell(column, exp, episodes, seed=seed, checkpoint=path)
+        cell = measure_cell(column, validated, episodes, seed=seed, checkpoint=path)
         return float(cell["figure"]), cell.get("full_fraction")
 
     measured = {k: {step: measure(f) for step, f in candidates(d, along).items()} for k, d in trials}
@@ -103,6 +113,8 @@ def choose(
         "kept_seed": kept_seed,
         "lower_is_better": not AIMS[column].higher_is_better,
     }
+    if validated is not exp:
+        out["validation_maps"] = f"random-set map {VALIDATION_MAPS} + i (experiments.mobilenav.validation_map_options)"
     fulls = {k: steps[None][1] for k, steps in measured.items()}
     if any(f is not None for f in fulls.values()):
         out["full_fractions"] = fulls  # the final policies' share of full-length episodes
@@ -168,10 +180,14 @@ def main() -> int:
         path = experiments.promote(exp, keep(args.sweep, result))
         record = json.loads(path.with_suffix(".json").read_text())
         record["notes"] = exp.notes
+        # the episodes' seeds, and on the mobile robot the maps they ran on
+        episodes = f"{args.episodes} episodes from seed {result['validation_seed']}" + (
+            f" on {result['validation_maps']}" if "validation_maps" in result else ""
+        )
         if args.along:
             what = (
                 f"the policy with the best validation figure among every seed's policies kept along training and "
-                f"its final one ({result['column']}, {args.episodes} episodes from seed {result['validation_seed']}; "
+                f"its final one ({result['column']}, {episodes}; "
                 f"where episodes must run full length, the share that did first; ties: the lowest seed, then the "
                 f"latest step): seed {result['kept_seed']}, step "
                 f"{result['kept_step']}, {result['kept_figure']:.3g}{full}; the final policies' figures, seeds "
@@ -179,8 +195,8 @@ def main() -> int:
             )
         else:
             what = (
-                f"the final policy of the seed with the best validation figure ({result['column']}, {args.episodes} "
-                f"episodes from seed {result['validation_seed']}; seeds {list(result['figures'])}: {shown}; ties: "
+                f"the final policy of the seed with the best validation figure ({result['column']}, {episodes}; "
+                f"seeds {list(result['figures'])}: {shown}; ties: "
                 f"the lowest seed), seed {result['kept_seed']}"
             )
         record["selection"] = f"benchmarks/promote_on_validation.py: {what}, of {args.sweep}"

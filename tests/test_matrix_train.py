@@ -67,10 +67,33 @@ def test_the_kept_seed_is_chosen_on_validation_episodes_not_the_held_out_ones(tm
     assert result["kept_seed"] == 1 and result["column"] == "underwater"
     # the matrix scores 100 held-out episodes from EVAL_SEED: the validation episodes start past them
     assert result["validation_seed"] == VALIDATION_SEED and VALIDATION_SEED >= EVAL_SEED + 100
-    with pytest.raises(ValueError, match="validation maps"):
-        choose(experiments.get("mobilenav", "ppo"), tmp_path, episodes=2)
     with pytest.raises(FileNotFoundError, match="train the cell first"):
         choose(exp, tmp_path / "seed7", episodes=2)
+
+
+def test_the_mobile_robot_is_validated_on_validation_maps_not_the_held_out_ones(tmp_path):
+    import dataclasses
+    import shutil
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from promote_on_validation import choose, validation_row
+
+    from course_lib import experiments
+    from course_lib.experiments.mobilenav import test_map_options
+
+    exp = experiments.get("mobilenav", "ppo")
+    row = validation_row(exp)
+    validation_maps = {row.eval_options(i)["map_index"] for i in range(100)}
+    assert row.eval_options(0)["map_set"] == "random" and exp.eval_options is test_map_options
+    assert len(validation_maps) == 100 and validation_maps.isdisjoint(range(100))  # 100 maps, none a test map's index
+    (tmp_path / "seed0").mkdir()
+    shutil.copy(exp.checkpoint, tmp_path / "seed0" / experiments.POLICY_FILE)
+    result = choose(exp, tmp_path, episodes=3)
+    assert "validation_map_options" in result["validation_maps"]
+    on_validation = experiments.evaluate_checkpoint(row, episodes=3, seed=result["validation_seed"], progress=False)
+    assert result["figures"][0] == on_validation.success_rate
+    assert validation_row(experiments.get("underwater", "ppo")) == experiments.get("underwater", "ppo")
+    assert dataclasses.replace(row, eval_options=exp.eval_options) == exp  # nothing else changed
 
 
 def test_training_keeps_the_policy_of_every_periodic_checkpoint(tmp_path):

@@ -41,9 +41,10 @@ from __future__ import annotations
 import functools
 from typing import Any
 
-from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.agents import DQNConfig, PPOConfig, SILConfig, TD3Config
 from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
 from course_lib.experiments import Experiment, register
+from course_lib.experiments.underwater import lunar_sac_config
 
 ENV_ID = "course_lib/MobileNav-v0"
 # The first training env (see the module docstring): random maps, progress x10, proximity penalty 1, contact -10.
@@ -57,6 +58,15 @@ WRAPPERS = (PreviousAction,)
 def test_map_options(i: int) -> dict:
     """Episode ``i`` of an evaluation runs on held-out test map ``i % 100`` (source Table 2)."""
     return {"map_set": "test", "map_index": i % 100}
+
+
+VALIDATION_MAPS = 1_000_000  # validation map i is random-set map VALIDATION_MAPS + i
+
+
+def validation_map_options(i: int) -> dict:
+    """Episode ``i`` of a validation run (choosing a kept policy) runs on random-set map ``VALIDATION_MAPS + i``:
+    not a test map and, but for a negligible chance, no map a training episode drew."""
+    return {"map_set": "random", "map_index": VALIDATION_MAPS + i}
 
 
 def ppo_config(**overrides: Any) -> PPOConfig:
@@ -106,11 +116,14 @@ def mobile_rows() -> list[Experiment]:
         ),
         Experiment(
             algo="sac",
-            config=SACConfig(hidden=(256, 256), **off_policy),
-            total_steps=60_000,
-            notes="SAC defaults with observation normalisation; the first training env (FIRST_TRAIN_ENV, without "
-            "the reverse cost); 60k steps (an off-policy step costs about 40 PPO steps here).",
-            **first,
+            config=lunar_sac_config(normalize_obs=True, buffer_size=300_000),
+            total_steps=300_000,
+            notes="SAC in the underwater SAC row's shape (rl-baselines3-zoo's LunarLanderContinuous settings: lr "
+            "7.3e-4, tau 0.01, 10k random steps first; [128, 128] and a gradient step every 2 env steps, so that "
+            "the budget fits the CPU), with observation normalisation, on the PPO rows' env (with the reverse "
+            "cost); 300k steps. The first row (SAC defaults, [256, 256], 60k steps, no reverse cost) reached 0.18-0.23 "
+            "of the held-out maps.",
+            **common,
         ),
         Experiment(
             algo="td3",
@@ -135,10 +148,14 @@ def mobile_rows() -> list[Experiment]:
                 double_dqn=True,
                 exploration_fraction=0.2,
                 hidden=(128, 128),
+                n_step=3,
             ),
             total_steps=500_000,
             notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
-            "the PPO rows' env (with the reverse cost); 500k steps (3 seeds: 0.57 held-out mean, 150k: 0.46).",
+            "the PPO rows' env (with the reverse cost); 3-step returns (a goal reached many steps after the "
+            "turn that made it possible); 500k steps. Final policies, 3 seeds, 100 held-out maps: 0.72 / 0.72 / "
+            "0.68 (1-step: 0.60 / 0.69 / 0.42); training success peaks near 200k and falls back, so the kept "
+            "policy is chosen along training on validation maps.",
         ),
     ]
 

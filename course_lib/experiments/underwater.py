@@ -104,6 +104,24 @@ def source_dqn_config(**overrides: Any) -> DQNConfig:
     return DQNConfig.underwater(**{**keep, **overrides})
 
 
+def lunar_sac_config(**overrides: Any) -> SACConfig:
+    """SAC as rl-baselines3-zoo tunes it for LunarLanderContinuous (lr 7.3e-4, tau 0.01, 10k random steps
+    first), in a shape that fits the CPU: [128, 128] and a gradient step every 2 env steps, about 4.5 ms a
+    step on one core here against 15 ms for [256, 256] at one step per step, so three times the steps fit
+    the same time. The underwater SAC row, and the mobile robot's after it."""
+    base = dict(
+        seed=0,
+        learning_rate=7.3e-4,
+        tau=0.01,
+        hidden=(128, 128),
+        learning_starts=10_000,
+        train_freq=2,
+        gradient_steps=1,
+        torch_threads=1,
+    )
+    return SACConfig(**{**base, **overrides})
+
+
 def underwater_rows() -> list[Experiment]:
     return [
         Experiment(
@@ -169,19 +187,7 @@ def underwater_rows() -> list[Experiment]:
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
             total_steps=300_000,
-            # [128, 128] and a gradient step every 2 env steps: about 4.5 ms a step on one core here, against
-            # 15 ms for [256, 256] at one step per step, so three times the steps fit the same time.
-            config=SACConfig(
-                seed=0,
-                learning_rate=7.3e-4,
-                tau=0.01,
-                hidden=(128, 128),
-                buffer_size=600_000,
-                learning_starts=10_000,
-                train_freq=2,
-                gradient_steps=1,
-                torch_threads=1,
-            ),
+            config=lunar_sac_config(buffer_size=600_000),
             notes="SAC tuned for the robot as rl-baselines3-zoo tunes it for LunarLanderContinuous (a like task: "
             "land softly between flags): lr 7.3e-4, tau 0.01, 10k random steps first; [128, 128] networks and a "
             "gradient step every 2 env steps, so that the budget fits the CPU; rewards scaled by 0.01 while "
