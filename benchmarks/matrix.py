@@ -270,6 +270,8 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
         checkpoint=f"course_lib/checkpoints/{exp.checkpoint.name}",
         training_steps=record.get("total_steps"),
         wall_clock_s=record.get("wall_clock_s"),
+        # the steps that wall-clock covers: a policy kept along training comes from a longer run
+        run_steps=record.get("final_steps", record.get("total_steps")),
         training_seed=record.get("seed"),
         training_seeds=len(runs["seeds"]) if runs else 1,
         trained_on=record.get("date"),

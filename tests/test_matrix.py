@@ -11,7 +11,7 @@ import pytest
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.viz.animation import episode_frames
-from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix, score_grid
+from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix, score_grid, steps_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "benchmarks" / "results" / "matrix.json"
@@ -68,6 +68,12 @@ def test_shipped_matrix_is_complete_and_drawn():
     matplotlib.use("Agg")
     fig = plot_matrix(result)
     assert len(fig.axes[0].texts) == 25
+
+
+def test_a_policy_kept_along_training_shows_the_run_its_wall_clock_covers():
+    kept = {"training_steps": 60_000, "run_steps": 300_000}
+    assert steps_text(kept, 1e3, "k") == "60k of 300k" and steps_text(kept) == "60,000 of 300,000"
+    assert steps_text({"training_steps": 50_000}, 1e3, "k") == "50k"
 
 
 def test_episode_frames_takes_reset_options_and_a_step_limit():

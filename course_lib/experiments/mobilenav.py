@@ -26,7 +26,7 @@ by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
   held-out steps, the first PPO+SIL one on all of them, ``benchmarks/results/mobile_driving_direction.json``),
   and PPO+SIL, which copies the returns that paid best, lost its deterministic policy to it. With
   the cost both drive forwards and both rows learn faster (``benchmarks/mobile_bounded.py``,
-  variants ``*_norev``, 5 seeds). The SAC and TD3 rows were trained before it and keep ``FIRST_TRAIN_ENV``.
+  variants ``*_norev``, 5 seeds). The TD3 row was trained before it and keeps ``FIRST_TRAIN_ENV``.
 
 Evaluation (``benchmarks/mobile_agents.py``) uses the source's reward (``SOURCE_REWARD``), so
 returns are in the source's units, and the held-out maps (``eval_options=test_map_options``).
@@ -121,8 +121,9 @@ def mobile_rows() -> list[Experiment]:
             notes="SAC in the underwater SAC row's shape (rl-baselines3-zoo's LunarLanderContinuous settings: lr "
             "7.3e-4, tau 0.01, 10k random steps first; [128, 128] and a gradient step every 2 env steps, so that "
             "the budget fits the CPU), with observation normalisation, on the PPO rows' env (with the reverse "
-            "cost); 300k steps. The first row (SAC defaults, [256, 256], 60k steps, no reverse cost) reached 0.18-0.23 "
-            "of the held-out maps.",
+            "cost); 300k steps. 3 seeds: final policies 0.54 / 0.62 / 0.45 of the held-out maps; the policy kept along "
+            "training on the validation maps (seed 0, step 60k, 0.75 there) 0.77, short of 0.80. The first row (SAC "
+            "defaults, [256, 256], 60k steps, no reverse cost) reached 0.18-0.23 of the held-out maps.",
             **common,
         ),
         Experiment(

@@ -44,10 +44,15 @@ def cell_text(cell: dict, unit: str) -> str:
     text = figure_text(cell, unit)
     if "missing" in cell:
         return text
-    return (
-        f"{text}\n{cell['training_steps'] / 1e3:.0f}k steps, {_duration(cell['wall_clock_s'])}\n"
-        f"seeds: {cell['training_seeds']}"
-    )
+    return f"{text}\n{steps_text(cell, 1e3, 'k')} steps, {_duration(cell['wall_clock_s'])}\nseeds: {cell['training_seeds']}"
+
+
+def steps_text(cell: dict, scale: float = 1, suffix: str = "") -> str:
+    """The policy's training steps, and the run's where it was kept along a longer run (whose wall-clock the cell
+    gives)."""
+    kept, run = cell["training_steps"], cell.get("run_steps", cell["training_steps"])
+    text = f"{kept / scale:,.0f}{suffix}"
+    return text if run == kept else f"{text} of {run / scale:,.0f}{suffix}"
 
 
 def aim_label(aim: dict) -> str:
@@ -150,7 +155,7 @@ def matrix_rows(result: dict) -> list[dict]:
                 "met": "-" if cell["met"] is None else ("yes" if cell["met"] else "no"),
                 "seeds": cell.get("training_seeds", "-"),
                 "mean over seeds (range)": _seed_text(cell),
-                "steps": "-" if missing else f"{cell['training_steps']:,}",
+                "steps": "-" if missing else steps_text(cell),
                 "wall-clock": "-" if missing else _duration(cell["wall_clock_s"]),
             }
         )
