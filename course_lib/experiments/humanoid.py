@@ -189,10 +189,22 @@ def humanoid_rows() -> list[Experiment]:
             task="stand",
             env_id=STAND_ID,
             env_kwargs=dict(TRAIN_PUSHES),
-            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
-            total_steps=50_000,
-            notes="SAC defaults with [256, 256]; 5e4 steps (one update per step dominates the cost on the shared "
-            "machine).",
+            # a gradient step every 2 env steps, at the SAC paper's batch of 256: half the updates per env step,
+            # so four times the first row's steps fit the session; the temperature starts at 0.1 (autotuned from
+            # there) rather than 1, so that a short run spends less of itself on near-random actions
+            config=SACConfig(
+                **{**off_policy, "batch_size": 256, "learning_starts": 5000},
+                learning_rate=3e-4,
+                gamma=0.99,
+                alpha=0.1,
+                train_freq=2,
+            ),
+            total_steps=200_000,
+            notes="SAC, [256, 256], batch 256, a gradient step every 2 env steps, the temperature autotuned from 0.1, "
+            "5000 random steps first; 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.99 / 0.81 / "
+            "1.00 survive 100 held-out pushed episodes; the checkpoint is seed 0, chosen on 100 validation episodes "
+            "(0.99 / 0.74 / 0.97; benchmarks/promote_on_validation.py). The first row (SAC defaults, one step per "
+            "step at batch 128, 50k steps) survived 0% of the held-out pushes.",
         ),
         Experiment(
             robot="humanoid",
@@ -208,8 +220,8 @@ def humanoid_rows() -> list[Experiment]:
             algo="sac",
             total_steps=OFF_POLICY_WALK_STEPS,
             config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
-            notes="The standing SAC row's settings on the walking row's reward and helping hand; 5e4 "
-            "steps, the curriculum compressed into them.",
+            notes="The first standing SAC row's settings (SAC defaults, [256, 256]) on the walking row's reward and "
+            "helping hand; 5e4 steps, the curriculum compressed into them.",
         ),
         walk_row(
             algo="td3",
