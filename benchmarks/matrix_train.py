@@ -15,7 +15,7 @@ finished trials and resumes interrupted ones::
 
 writes ``benchmarks/results/matrix_train.{json,png}`` (``--out`` names another file); cells
 already in the file and not named again are kept. Per cell (key ``<robot>_<algo>[_<task>]``, the
-experiment's name): ``seeds``, ``steps``, ``wall_clock_s`` (the whole sweep) and
+experiment's name): ``seeds``, ``steps``, ``wall_clock_s`` (the whole sweep: its trials' span where a rerun only gathers them) and
 ``train_wall_clock_s`` (each seed's training), ``per_seed`` (each seed's held-out figures) and
 ``held_out``: for ``mean_return`` and, where the env reports success, ``success_rate``, the
 values over seeds with their ``mean``, ``std`` (n - 1) and ``ci95`` (95 % t-interval of the
@@ -124,7 +124,8 @@ def train_cell(
         "from 1000, the cell's eval options; returns in the units of the cell's env "
         "with its wrappers (a ScaleReward wrapper scales them)",
         "wrappers": finished[0]["record"]["wrappers"] if finished else None,
-        "wall_clock_s": result["wall_clock_s"],
+        # a re-gather of trials trained earlier (or by other processes) counts their span, not its own seconds
+        "wall_clock_s": max(result["wall_clock_s"], result.get("trials_span_s", 0.0)),
         "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
         "per_seed": [
             {"seed": t["seed"], **{k: t["record"].get(f"held_out_{k}", math.nan) for k in HELD_OUT}} for t in finished

@@ -8,7 +8,10 @@ It evaluates the pretrained policies ``course_lib/checkpoints/mobilenav_<algo>.p
 (made by ``course_lib.experiments.train``, rows in ``course_lib/experiments/mobilenav.py``) and the
 APF controller with ``course_lib.evaluate``, with the protocol of ``mobile_baselines.py``:
 100 episodes on the 5 training maps (episode i on map i % 5) and one episode on each of the
-100 held-out test maps, seeds 0..99, deterministic policies.
+100 held-out test maps, seeds 0..99, deterministic policies. ``benchmarks/matrix.py`` plays the
+same 100 held-out maps from the course's held-out seeds 1000..1099 instead: the seed draws the
+start jitter and the IR noise, so the two files can differ by a few episodes for one checkpoint
+(mobile SAC 0.75 here, 0.77 in ``matrix.json``); each figure is quoted from its own file.
 
     python benchmarks/mobile_agents.py     # writes benchmarks/results/mobile_agents.{json,png}
 """

@@ -347,6 +347,12 @@ def run_trial(
         torch.set_num_threads(threads)
 
 
+def trials_span(trials) -> float:
+    """Seconds from the first start to the last end of the finished ``trials`` (0 if none)."""
+    done = [t for t in trials if t.get("status") == "finished" and "started" in t and "ended" in t]
+    return round(max(t["ended"] for t in done) - min(t["started"] for t in done), 2) if done else 0.0
+
+
 def _combine(callback, hook, trial, run_dir):
     if callback is None and hook is None:
         return None
@@ -489,6 +495,9 @@ def run(
         result = {
             **summary,
             "wall_clock_s": round(time.perf_counter() - start, 2),
+            # first start to last end of the finished trials, over every run of this sweep: the sweep's
+            # wall-clock when this run only gathers trials an earlier one (or other processes) trained
+            "trials_span_s": trials_span(results.values()),
             "machine_at_end": machine(),
             "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "trials": sorted(results.values(), key=lambda t: t["name"]),

@@ -244,6 +244,10 @@ def test_without_ray_the_trials_run_one_after_another_and_say_so(tiny, tmp_path,
     assert result["groups"]["default"]["metrics"]["threads_seen"]["mean"] == 2
     with pytest.raises(sweep.SweepError, match="--address auto needs Ray"):
         sweep.run(exp, [0], steps=256, root=tmp_path, address="auto", progress=False)
+    span = result["trials_span_s"]
+    assert span == pytest.approx(b["ended"] - a["started"], abs=0.01) and span <= result["wall_clock_s"] + 0.01
+    again = sweep.run(exp, [0, 1], steps=256, root=tmp_path, cpus_per_trial=2, hooks=ThreadProbe(), progress=False)
+    assert again["wall_clock_s"] < span and again["trials_span_s"] == span  # a re-gather keeps the trials' span
 
 
 def test_a_rerun_after_the_experiment_changed_refuses_to_skip_its_old_trials(tiny, tmp_path):

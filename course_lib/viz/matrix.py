@@ -47,10 +47,16 @@ def cell_text(cell: dict, unit: str) -> str:
     return f"{text}\n{steps_text(cell, 1e3, 'k')} steps, {_duration(cell['wall_clock_s'])}\nseeds: {cell['training_seeds']}"
 
 
+def run_steps(cell: dict) -> int:
+    """The steps of the run whose wall-clock the cell gives: more than the policy's own where it was kept along
+    a longer run."""
+    return cell.get("run_steps", cell["training_steps"])
+
+
 def steps_text(cell: dict, scale: float = 1, suffix: str = "") -> str:
     """The policy's training steps, and the run's where it was kept along a longer run (whose wall-clock the cell
     gives)."""
-    kept, run = cell["training_steps"], cell.get("run_steps", cell["training_steps"])
+    kept, run = cell["training_steps"], run_steps(cell)
     text = f"{kept / scale:,.0f}{suffix}"
     return text if run == kept else f"{text} of {run / scale:,.0f}{suffix}"
 
