@@ -54,12 +54,18 @@ def plot(runs: dict, name: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    # an env without a success flag (standing: the figure is how long the robot stays up) shows episode length
+    with_success = any(b["success_rate"] is not None for run in runs.values() for b in run["bins"])
+    left = "success_rate" if with_success else "mean_length"
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     for label, run in runs.items():
         mid = [np.mean(b["steps"]) / 1000 for b in run["bins"]]
-        axes[0].plot(mid, [b["success_rate"] for b in run["bins"]], marker="o", ms=3, label=label)
+        axes[0].plot(mid, [b[left] for b in run["bins"]], marker="o", ms=3, label=label)
         axes[1].plot(mid, [b["mean_return"] for b in run["bins"]], marker="o", ms=3, label=label)
-    axes[0].set(xlabel="training steps (k)", ylabel="success of the training episodes", ylim=(-0.05, 1.05))
+    if with_success:
+        axes[0].set(xlabel="training steps (k)", ylabel="success of the training episodes", ylim=(-0.05, 1.05))
+    else:
+        axes[0].set(xlabel="training steps (k)", ylabel="mean training episode length (steps)")
     axes[1].set(xlabel="training steps (k)", ylabel="mean training return")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
@@ -87,8 +93,10 @@ def main(argv=None) -> int:
             "steps_trained": int(data["step"]),
             "bins": binned(data["log"], args.bin, int(data["step"])),
         }
-        shown = " ".join("-" if b["success_rate"] is None else f"{b['success_rate']:.2f}" for b in runs[label]["bins"])
-        print(f"{label}: {data['step']} steps; success by bin of {args.bin}: {shown}", flush=True)
+        bins = runs[label]["bins"]
+        success = " ".join("-" if b["success_rate"] is None else f"{b['success_rate']:.2f}" for b in bins)
+        length = " ".join("-" if b["mean_length"] is None else f"{b['mean_length']:.0f}" for b in bins)
+        print(f"{label}: {data['step']} steps; by bin of {args.bin}: success {success}; length {length}", flush=True)
     write_result(args.out, {**result_header("training_curves", budget={"bin_steps": args.bin}), "runs": runs})
     plot(runs, args.out)
     return 0

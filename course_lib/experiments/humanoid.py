@@ -214,7 +214,12 @@ def humanoid_rows() -> list[Experiment]:
             env_kwargs=dict(TRAIN_PUSHES),
             config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
             total_steps=50_000,
-            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as SAC.",
+            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as the first SAC row. A run in the standing SAC row's "
+            "shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr 3e-4, 3 seeds) was "
+            "stopped at 120k steps: its training episodes stayed at 51-76 steps (about 1 s), where SAC's passed "
+            "300 between 40k and 60k (humanoid_td3_stand_training.json); its deterministic actor pushed 88-94% of "
+            "the action components to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a bang-bang policy "
+            "that topples the robot.",
         ),
         walk_row(
             algo="sac",
@@ -227,8 +232,8 @@ def humanoid_rows() -> list[Experiment]:
             algo="td3",
             total_steps=OFF_POLICY_WALK_STEPS,
             config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
-            notes="The standing TD3 row's settings on the walking row's reward and helping hand; 5e4 "
-            "steps, the curriculum compressed into them.",
+            notes="The first standing TD3 row's settings (TD3 paper defaults, [256, 256]) on the walking row's "
+            "reward and helping hand; 5e4 steps, the curriculum compressed into them.",
         ),
         Experiment(
             robot="humanoid",
