@@ -116,14 +116,16 @@ def mobile_rows() -> list[Experiment]:
         ),
         Experiment(
             algo="sac",
-            config=lunar_sac_config(normalize_obs=True, buffer_size=300_000),
-            total_steps=300_000,
+            config=lunar_sac_config(normalize_obs=True, buffer_size=300_000, n_step=3),
+            total_steps=100_000,
             notes="SAC in the underwater SAC row's shape (rl-baselines3-zoo's LunarLanderContinuous settings: lr "
             "7.3e-4, tau 0.01, 10k random steps first; [128, 128] and a gradient step every 2 env steps, so that "
             "the budget fits the CPU), with observation normalisation, on the PPO rows' env (with the reverse "
-            "cost); 300k steps. 3 seeds: final policies 0.54 / 0.62 / 0.45 of the held-out maps; the policy kept along "
-            "training on the validation maps (seed 0, step 60k, 0.75 there) 0.77, short of 0.80. The first row (SAC "
-            "defaults, [256, 256], 60k steps, no reverse cost) reached 0.18-0.23 of the held-out maps.",
+            "cost), and 3-step returns (what lifted the mobile DQN row); 100k steps. 3 seeds: final policies 0.70 / "
+            "0.57 / 0.75 of the held-out maps (1-step returns, 300k steps: 0.54 / 0.62 / 0.45, "
+            "matrix_train_mobile_sac.json); the policy is kept along training on the validation maps, where every "
+            "seed swings from one checkpoint to the next. The first row (SAC defaults, [256, 256], 60k steps, no "
+            "reverse cost) reached 0.18-0.23 of the held-out maps.",
             **common,
         ),
         Experiment(
