@@ -541,3 +541,22 @@ def test_replay_memory_of_an_old_checkpoint_gets_its_one_step_discounts():
         fresh.load_state_dict(state)
     fresh.load_state_dict(state, gamma=0.99)
     np.testing.assert_allclose(fresh.discounts[:2], 0.99)
+
+
+def test_td3_action_penalty_keeps_the_actor_off_its_bounds():
+    """With a heavy penalty on the actor's squared action, its actions shrink towards the centre; with none
+    (the paper's TD3) nothing pulls them in."""
+    import numpy as np
+
+    from course_lib.agents import TD3, TD3Config
+
+    def mean_square(penalty):
+        c = TD3Config(seed=0, hidden=(32,), learning_starts=100, batch_size=32, action_penalty=penalty, torch_threads=1)
+        agent = TD3("Pendulum-v1", c)
+        agent.learn(600, progress=False)
+        obs = np.random.default_rng(0).uniform(-1, 1, (256, 3)).astype(np.float32)
+        with torch.no_grad():
+            return float(agent.actor(agent.obs_tensor(obs)).pow(2).mean())
+
+    free, penalised = mean_square(0.0), mean_square(1000.0)
+    assert penalised < 0.01 < free

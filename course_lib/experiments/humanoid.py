@@ -216,10 +216,13 @@ def humanoid_rows() -> list[Experiment]:
             total_steps=50_000,
             notes="TD3 paper defaults with [256, 256]; 5e4 steps, as the first SAC row. A run in the standing SAC row's "
             "shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr 3e-4, 3 seeds) was "
-            "stopped at 120k steps: its training episodes stayed at 51-76 steps (about 1 s), where SAC's passed "
-            "300 between 40k and 60k (humanoid_td3_stand_training.json); its deterministic actor pushed 88-94% of "
-            "the action components to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a bang-bang policy "
-            "that topples the robot.",
+            "stopped at 120k steps: its training episodes stayed at 43-110 steps (1-2 s) per 10k steps, where "
+            "SAC's passed 300 between 40k and 50k (humanoid_td3_stand_training.json); its deterministic actor "
+            "pushed 88-94% of the action components to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a "
+            "bang-bang policy that topples the robot. A penalty on the actor's squared action "
+            "(TD3Config.action_penalty 10 and 100, 40k-step probes, seed 0, humanoid_td3_penalty_sweep.json) kept "
+            "it off the bounds but pressed it to the centre (mean |a| 0.05 and 0.01): the PD stand's own action, "
+            "with training episodes of 241-279 steps; a smaller penalty is the next probe.",
         ),
         walk_row(
             algo="sac",
