@@ -36,6 +36,8 @@ import math
 import shutil
 from pathlib import Path
 
+from tqdm.auto import tqdm
+
 from course_lib import experiments
 from course_lib.analysis.every_robot import measure_cell
 from course_lib.experiments.mobilenav import VALIDATION_MAPS, validation_map_options
@@ -91,7 +93,10 @@ def choose(
         cell = measure_cell(column, validated, episodes, seed=seed, checkpoint=path)
         return float(cell["figure"]), cell.get("full_fraction")
 
-    measured = {k: {step: measure(f) for step, f in candidates(d, along).items()} for k, d in trials}
+    todo = [(k, step, f) for k, d in trials for step, f in candidates(d, along).items()]
+    measured: dict = {k: {} for k, _ in trials}
+    for k, step, f in tqdm(todo, desc=f"{exp.name} on validation", unit="policy"):  # minutes a policy on a robot
+        measured[k][step] = measure(f)
     scored = {k: {step: fig for step, (fig, _) in steps.items()} for k, steps in measured.items()}
     figures = {k: steps[None] for k, steps in scored.items()}  # the final policies'
     sign = 1.0 if AIMS[column].higher_is_better else -1.0

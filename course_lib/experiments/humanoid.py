@@ -220,9 +220,11 @@ def humanoid_rows() -> list[Experiment]:
             "SAC's passed 300 between 40k and 50k (humanoid_td3_stand_training.json); its deterministic actor "
             "pushed 88-94% of the action components to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a "
             "bang-bang policy that topples the robot. A penalty on the actor's squared action "
-            "(TD3Config.action_penalty 10 and 100, 40k-step probes, seed 0, humanoid_td3_penalty_sweep.json) kept "
-            "it off the bounds but pressed it to the centre (mean |a| 0.05 and 0.01): the PD stand's own action, "
-            "with training episodes of 241-279 steps; a smaller penalty is the next probe.",
+            "(TD3Config.action_penalty; 40k-step probes, seed 0, humanoid_td3_penalty_small_sweep.json and "
+            "humanoid_td3_penalty_sweep.json): at 0.1 the actor still saturates (98% at the bounds); at 10 and "
+            "100 it is pressed to the centre (mean |a| 0.05 and 0.01, the PD stand's own action); at 1 it acts "
+            "like SAC's (8.5% at the bounds, mean |a| 0.53), its training episodes 87-123 steps: the weight for a "
+            "3-seed run.",
         ),
         walk_row(
             algo="sac",
