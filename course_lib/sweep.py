@@ -347,7 +347,7 @@ def run_trial(
         torch.set_num_threads(threads)
 
 
-def trials_span(trials) -> float:
+def trials_span(trials: Iterable[dict]) -> float:
     """Seconds from the first start to the last end of the finished ``trials`` (0 if none)."""
     done = [t for t in trials if t.get("status") == "finished" and "started" in t and "ended" in t]
     return round(max(t["ended"] for t in done) - min(t["started"] for t in done), 2) if done else 0.0
