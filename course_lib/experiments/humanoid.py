@@ -126,6 +126,8 @@ def humanoid_rows() -> list[Experiment]:
         torch_threads=1,
         normalize_obs=True,
     )
+    # the standing SAC row's shape, TD3's after it: batch 256, a gradient step every 2 env steps, 5000 random steps
+    stand_shape = {**off_policy, "batch_size": 256, "learning_starts": 5000, "learning_rate": 3e-4, "train_freq": 2}
     return [
         Experiment(
             robot="humanoid",
@@ -192,13 +194,7 @@ def humanoid_rows() -> list[Experiment]:
             # a gradient step every 2 env steps, at the SAC paper's batch of 256: half the updates per env step,
             # so four times the first row's steps fit the session; the temperature starts at 0.1 (autotuned from
             # there) rather than 1, so that a short run spends less of itself on near-random actions
-            config=SACConfig(
-                **{**off_policy, "batch_size": 256, "learning_starts": 5000},
-                learning_rate=3e-4,
-                gamma=0.99,
-                alpha=0.1,
-                train_freq=2,
-            ),
+            config=SACConfig(**stand_shape, gamma=0.99, alpha=0.1),
             total_steps=200_000,
             notes="SAC, [256, 256], batch 256, a gradient step every 2 env steps, the temperature autotuned from 0.1, "
             "5000 random steps first; 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.99 / 0.81 / "
@@ -212,19 +208,23 @@ def humanoid_rows() -> list[Experiment]:
             task="stand",
             env_id=STAND_ID,
             env_kwargs=dict(TRAIN_PUSHES),
-            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
-            total_steps=50_000,
-            notes="TD3 paper defaults with [256, 256]; 5e4 steps, as the first SAC row. A run in the standing SAC row's "
-            "shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr 3e-4, 3 seeds) was "
-            "stopped at 120k steps: its training episodes stayed at 43-110 steps (1-2 s) per 10k steps, where "
-            "SAC's passed 300 between 40k and 50k (humanoid_td3_stand_training.json); its deterministic actor "
-            "pushed 88-94% of the action components to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a "
-            "bang-bang policy that topples the robot. A penalty on the actor's squared action "
-            "(TD3Config.action_penalty; 40k-step probes, seed 0, humanoid_td3_penalty_small_sweep.json and "
-            "humanoid_td3_penalty_sweep.json): at 0.1 the actor still saturates (98% at the bounds); at 10 and "
-            "100 it is pressed to the centre (mean |a| 0.05 and 0.01, the PD stand's own action); at 1 it acts "
-            "like SAC's (8.5% at the bounds, mean |a| 0.53), its training episodes 87-123 steps: the weight for a "
-            "3-seed run.",
+            # the standing SAC row's shape, plus a penalty on the actor's squared action: without it TD3's
+            # deterministic actor goes bang-bang on the 18 joints (most components at the bounds) and topples
+            config=TD3Config(**stand_shape, exploration_noise=0.1, action_penalty=1.0),
+            total_steps=200_000,
+            notes="TD3 in the standing SAC row's shape (batch 256, a gradient step every 2 env steps, 5000 random "
+            "steps first, lr 3e-4) with a penalty of weight 1 on the actor's mean squared action "
+            "(TD3Config.action_penalty); 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.98 / "
+            "0.74 / 1.00 survive 100 held-out pushed episodes; the checkpoint is seed 2, chosen on 100 validation "
+            "episodes (0.98 / 0.64 / 1.00; benchmarks/promote_on_validation.py). Why the penalty: without it (the "
+            "same shape, 3 seeds, stopped at 120k steps) the training episodes stayed at 43-110 steps per 10k "
+            "(humanoid_td3_stand_training.json) and the deterministic actor pushed 88-94% of its action components "
+            "to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a bang-bang policy that topples the "
+            "robot; 40k-step probes (seed 0) put the weight at 1: at 0.1 the actor still saturates, at 10 and 100 "
+            "it is pressed to the PD stand's own action (humanoid_td3_penalty_small_sweep.json, "
+            "humanoid_td3_penalty_sweep.json). With it the final actors put 0-1.4% of their components at the "
+            "bounds (humanoid_td3_penalty_saturation.json). The first row (TD3 paper defaults, 5e4 steps) "
+            "survived 0% of the held-out pushes.",
         ),
         walk_row(
             algo="sac",

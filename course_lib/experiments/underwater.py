@@ -104,22 +104,25 @@ def source_dqn_config(**overrides: Any) -> DQNConfig:
     return DQNConfig.underwater(**{**keep, **overrides})
 
 
+# rl-baselines3-zoo's LunarLanderContinuous settings in the CPU's shape (see lunar_sac_config); the mobile TD3 row too
+LUNAR_SHAPE: dict[str, Any] = dict(
+    seed=0,
+    learning_rate=7.3e-4,
+    tau=0.01,
+    hidden=(128, 128),
+    learning_starts=10_000,
+    train_freq=2,
+    gradient_steps=1,
+    torch_threads=1,
+)
+
+
 def lunar_sac_config(**overrides: Any) -> SACConfig:
     """SAC as rl-baselines3-zoo tunes it for LunarLanderContinuous (lr 7.3e-4, tau 0.01, 10k random steps
     first), in a shape that fits the CPU: [128, 128] and a gradient step every 2 env steps, about 4.5 ms a
     step on one core here against 15 ms for [256, 256] at one step per step, so three times the steps fit
     the same time. The underwater SAC row, and the mobile robot's after it."""
-    base = dict(
-        seed=0,
-        learning_rate=7.3e-4,
-        tau=0.01,
-        hidden=(128, 128),
-        learning_starts=10_000,
-        train_freq=2,
-        gradient_steps=1,
-        torch_threads=1,
-    )
-    return SACConfig(**{**base, **overrides})
+    return SACConfig(**{**LUNAR_SHAPE, **overrides})
 
 
 def underwater_rows() -> list[Experiment]:
