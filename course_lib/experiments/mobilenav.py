@@ -26,7 +26,7 @@ by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
   held-out steps, the first PPO+SIL one on all of them, ``benchmarks/results/mobile_driving_direction.json``),
   and PPO+SIL, which copies the returns that paid best, lost its deterministic policy to it. With
   the cost both drive forwards and both rows learn faster (``benchmarks/mobile_bounded.py``,
-  variants ``*_norev``, 5 seeds). The TD3 row was trained before it and keeps ``FIRST_TRAIN_ENV``.
+  variants ``*_norev``, 5 seeds).
 
 Evaluation (``benchmarks/mobile_agents.py``) uses the source's reward (``SOURCE_REWARD``), so
 returns are in the source's units, and the held-out maps (``eval_options=test_map_options``).
@@ -44,7 +44,7 @@ from typing import Any
 from course_lib.agents import DQNConfig, PPOConfig, SILConfig, TD3Config
 from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
 from course_lib.experiments import Experiment, register
-from course_lib.experiments.underwater import lunar_sac_config
+from course_lib.experiments.underwater import LUNAR_SHAPE, lunar_sac_config
 
 ENV_ID = "course_lib/MobileNav-v0"
 # The first training env (see the module docstring): random maps, progress x10, proximity penalty 1, contact -10.
@@ -89,11 +89,9 @@ def ppo_config(**overrides: Any) -> PPOConfig:
 
 
 def mobile_rows() -> list[Experiment]:
-    off_policy = dict(seed=0, normalize_obs=True, torch_threads=1, buffer_size=300_000, learning_starts=5000)
     common = dict(
         robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options, wrappers=WRAPPERS
     )
-    first = {**common, "env_kwargs": dict(FIRST_TRAIN_ENV)}  # the rows trained before the reverse cost
     return [
         Experiment(
             algo="ppo",
@@ -130,10 +128,17 @@ def mobile_rows() -> list[Experiment]:
         ),
         Experiment(
             algo="td3",
-            config=TD3Config(hidden=(256, 256), **off_policy),
-            total_steps=60_000,
-            notes="TD3 defaults with observation normalisation; the first training env (FIRST_TRAIN_ENV); 60k steps.",
-            **first,
+            # the SAC row's shape and env, the actor deterministic (TD3's exploration noise 0.1 in SAC's place)
+            config=TD3Config(**{**LUNAR_SHAPE, "normalize_obs": True, "buffer_size": 300_000, "n_step": 3}),
+            total_steps=100_000,
+            notes="TD3 in the SAC row's shape (lr 7.3e-4, tau 0.01, [128, 128], a gradient step every 2 env steps, "
+            "10k random steps, observation normalisation, 3-step returns) on the PPO rows' env (with the reverse "
+            "cost); 100k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.76 / 0.88 / 0.76 of the "
+            "held-out maps (matrix_train_mobile_td3.json); kept along training on the validation maps "
+            "(benchmarks/promote_on_validation.py --along), where its checkpoints swing less than SAC's: seed 1's "
+            "final policy (0.90 on validation). The first row (TD3 defaults, [256, 256], 60k steps, one-step "
+            "targets, no reverse cost) reached 0.13 of the held-out maps.",
+            **common,
         ),
         Experiment(
             algo="dqn",
