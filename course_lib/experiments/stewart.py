@@ -144,7 +144,7 @@ def stewart_rows() -> list[Experiment]:
             algo="dqn",
             env_id=ENV_ID,
             env_kwargs=dict(ENV_KWARGS),
-            total_steps=200_000,
+            total_steps=300_000,
             wrappers=(
                 PrecisionReward,
                 functools.partial(IncrementalAction, steps=DQN_INCREMENTS, mode="branches", initial=DQN_INITIAL),
@@ -155,7 +155,12 @@ def stewart_rows() -> list[Experiment]:
             "moves by +-0.1 or +-0.01 at each step) and 3-step returns; the levels row's other DQN settings. "
             "Measured one change at a time at 150k steps, seed 0 (benchmarks/results/stewart_dqn_increments_*): "
             "increments one leg at a time 4.6 mm, 0/20 episodes full length; every leg at once (branching head) "
-            "3.1 mm, 0/20; with 3-step returns too, 15/20 full length (8.1 mm, 4.6 mm on validation at 135k).",
+            "3.1 mm, 0/20; with 3-step returns too, 15/20 full length (8.1 mm, 4.6 mm on validation at 135k). 3 seeds "
+            "(benchmarks/matrix_train.py): at 200k steps the final policies 2.8-3.7 mm with 65-100% of 20 held-out "
+            "episodes full length (matrix_train_stewart_dqn_200k.json); at 300k, 2.8-5.7 mm with only 17-49% of 100 "
+            "full (matrix_train_stewart_dqn_300k.json): the final policies drop the platform. The checkpoint is "
+            "kept along training on 100 validation episodes (full length first, then the error): seed 1 at 270k, "
+            "1.95 mm, every episode full length.",
         ),
         Experiment(
             robot="stewart",
