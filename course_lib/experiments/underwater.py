@@ -23,7 +23,7 @@ Rows:
 - ``underwater_sac``, ``underwater_td3``: the continuous-thrust robot
   (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) and the same reward scale: SAC
   tuned as rl-baselines3-zoo tunes it for LunarLanderContinuous, in a shape that fits the CPU
-  (smaller networks, half the gradient steps); TD3 with its defaults (tried in SAC's shape too: it hovered). Not in
+  (smaller networks, half the gradient steps); TD3 in the same shape with 3-step returns. Not in
   the source: the rest of the course's robot x algorithm matrix.
 """
 
@@ -203,14 +203,19 @@ def underwater_rows() -> list[Experiment]:
             algo="td3",
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
-            total_steps=100_000,
-            config=TD3Config(seed=0, buffer_size=200_000, learning_starts=5000, torch_threads=1),
-            notes="TD3 defaults ([256, 256], lr 1e-3, policy delay 2, smoothing noise 0.2) on the continuous "
-            "thrusters, 5000 random steps first, rewards scaled by 0.01 while training. In the SAC row's shape "
-            "([128, 128], a gradient step every 2 env steps, 10k random steps), no training episode landed softly "
-            "in 300k steps with exploration noise 0.1, nor in 240k with 0.3: the deterministic policy hovers to the "
-            "time limit (benchmarks/results/underwater_offpolicy_training.json), where SAC's, exploring by its "
-            "entropy, landed in 90% of its training episodes at 160-200k.",
+            total_steps=200_000,
+            # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot)
+            config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3}),
+            notes="TD3 in the SAC row's shape ([128, 128], lr 7.3e-4, tau 0.01, a gradient step every 2 env steps, "
+            "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot), rewards scaled by 0.01 "
+            "while training; 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.57 / 0 / 0 soft "
+            "landings on 100 held-out episodes (matrix_train_underwater_td3_3step.json); along training, on 100 "
+            "validation episodes, seeds 0 and 1 land now and then (0.24-0.34 at 40k, 120k, 180k) and fall back "
+            "to hovering, seed 2 never; the checkpoint is seed 0's final policy, the best there (0.57). Without "
+            "3-step returns, in the same shape no training episode landed softly in 300k steps with exploration "
+            "noise 0.1, nor in 240k with 0.3: the deterministic policy hovered to the time limit "
+            "(benchmarks/results/underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed "
+            "in 90% of its training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
         ),
     ]
 
