@@ -13,6 +13,8 @@ standing under the evaluation pushes, walking speed), the best one is promoted w
         --sweep runs/sweeps/matrix/humanoid_ppo_sil_stand-400000 --episodes 20
     python benchmarks/promote_on_validation.py --cell underwater:ppo_sil --sweep ... --no-promote   # measure only
     python benchmarks/promote_on_validation.py --cell underwater:sac --sweep ... --along
+    python benchmarks/promote_on_validation.py --cell underwater:sac --sweep ... --along --from-result  # promote
+        # the choice an earlier --no-promote run wrote, without measuring again
 
 ``--along`` also scores the policies that ``matrix_train`` kept along each seed's training
 (``seed<k>/snapshots/step<N>.pt``, one per periodic checkpoint): an off-policy agent's last
@@ -41,7 +43,7 @@ from tqdm.auto import tqdm
 from course_lib import experiments
 from course_lib.analysis.every_robot import measure_cell
 from course_lib.experiments.mobilenav import VALIDATION_MAPS, validation_map_options
-from course_lib.records import result_header, write_record, write_result
+from course_lib.records import result_header, result_path, write_record, write_result
 from matrix import AIMS  # the matrix's columns: which robot and task, which figure, which way is better
 
 VALIDATION_SEED = 5000  # validation episode i from seed 5000 + i; the held-out ones start at 1000
@@ -139,6 +141,27 @@ def choose(
     return out
 
 
+def saved_choice(exp: experiments.Experiment, sweep_dir: Path, episodes: int, along: bool = False) -> dict:
+    """The choice a finished measurement made (``validation_<cell>.json``), to promote it without measuring
+    again (a mobile or Stewart cell with ``--along`` takes 15-30 min): it must be of this cell, sweep folder,
+    number of episodes and kind (``along`` or not)."""
+    path = result_path(f"validation_{exp.name}")
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: measure first (without --from-result)")
+    saved = json.loads(path.read_text())
+    wanted = {"experiment": exp.name, "sweep_dir": str(sweep_dir), "episodes": episodes, "along": along}
+    found = {**{k: saved.get(k) for k in ("experiment", "sweep_dir", "episodes")}, "along": "along" in saved}
+    for key, value in wanted.items():
+        if found[key] != value:
+            raise ValueError(f"{path.name} holds {key} = {found[key]!r}, not {value!r}: measure again")
+    header = set(result_header("promote_on_validation"))
+    result = {k: v for k, v in saved.items() if k not in header}
+    result["figures"] = {int(k): v for k, v in result["figures"].items()}  # JSON made the seeds strings
+    if "full_fractions" in result:
+        result["full_fractions"] = {int(k): v for k, v in result["full_fractions"].items()}
+    return result
+
+
 def keep(sweep_dir: Path, result: dict) -> Path:
     """The kept policy as a run folder of its own (``seed<k>/kept/``) for ``experiments.promote``."""
     trial = sweep_dir / f"seed{result['kept_seed']}"
@@ -163,12 +186,21 @@ def main() -> int:
     parser.add_argument(
         "--along", action="store_true", help="also score the policies kept along training (seed<k>/snapshots/)"
     )
+    parser.add_argument(
+        "--from-result",
+        action="store_true",
+        help="promote the choice in validation_<cell>.json (made by an earlier run with the same arguments) "
+        "instead of measuring again",
+    )
     args = parser.parse_args()
     try:
         exp = experiments.get(*args.cell.split(":"))
         if args.episodes < 1:
             raise ValueError(f"--episodes must be positive, got {args.episodes}")
-        result = choose(exp, args.sweep, args.episodes, along=args.along)
+        if args.from_result:
+            result = saved_choice(exp, args.sweep, args.episodes, along=args.along)
+        else:
+            result = choose(exp, args.sweep, args.episodes, along=args.along)
     except (ValueError, FileNotFoundError) as err:
         parser.error(str(err))
     shown = " / ".join(f"{v:.3g}" for v in result["figures"].values())
@@ -178,9 +210,11 @@ def main() -> int:
         f"{exp.name}: validation figures of seeds {list(result['figures'])} (final policies): {shown}; "
         f"kept seed {result['kept_seed']}{where}"
     )
-    write_result(
-        f"validation_{exp.name}", {**result_header("promote_on_validation", seeds=list(result["figures"])), **result}
-    )
+    if not args.from_result:  # a saved measurement keeps its file, and the date it was measured
+        write_result(
+            f"validation_{exp.name}",
+            {**result_header("promote_on_validation", seeds=list(result["figures"])), **result},
+        )
     if not args.no_promote:
         path = experiments.promote(exp, keep(args.sweep, result))
         record = json.loads(path.with_suffix(".json").read_text())

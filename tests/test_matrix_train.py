@@ -139,3 +139,33 @@ def test_along_training_the_best_validation_policy_is_kept_not_the_last(tmp_path
     assert folder == trial / "kept" and record["kept_at_step"] == 500 and record["total_steps"] == 500
     assert (folder / experiments.POLICY_FILE).read_bytes() == exp.checkpoint.read_bytes()
     assert choose(exp, tmp_path, episodes=2)["kept_seed"] == 0  # without --along only final policies count
+
+
+def test_a_saved_choice_is_promoted_without_measuring_again_only_if_it_matches(tmp_path, monkeypatch):
+    import shutil
+
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from promote_on_validation import choose, saved_choice
+
+    from course_lib import experiments
+    from course_lib.records import result_header, write_result
+
+    monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path / "results"))
+    exp = experiments.get("underwater", "ppo")
+    sweep = tmp_path / "sweep"
+    (sweep / "seed2").mkdir(parents=True)
+    shutil.copy(exp.checkpoint, sweep / "seed2" / experiments.POLICY_FILE)
+    with pytest.raises(FileNotFoundError, match="measure first"):
+        saved_choice(exp, sweep, episodes=2)
+    measured = choose(exp, sweep, episodes=2)
+    write_result(f"validation_{exp.name}", {**result_header("promote_on_validation"), **measured})
+    # the file round-trips to what choose() returned (its seeds ints again), without its header
+    assert saved_choice(exp, sweep, episodes=2) == measured
+    with pytest.raises(ValueError, match="episodes = 2, not 5"):
+        saved_choice(exp, sweep, episodes=5)
+    with pytest.raises(ValueError, match="along = False, not True"):
+        saved_choice(exp, sweep, episodes=2, along=True)
+    with pytest.raises(ValueError, match="sweep_dir"):
+        saved_choice(exp, tmp_path / "another", episodes=2)
