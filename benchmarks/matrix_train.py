@@ -12,11 +12,13 @@ finished trials and resumes interrupted ones::
 
     python benchmarks/matrix_train.py --cells underwater:ppo,mobilenav:dqn --seeds 0-2 --steps 200000
     python benchmarks/matrix_train.py --cells humanoid:ppo:stand --seeds 0-4      # the cell's own budget
+    python benchmarks/matrix_train.py --cells underwater:td3 --checkpoint-every 5000  # more snapshots to keep from
 
 writes ``benchmarks/results/matrix_train.{json,png}`` (``--out`` names another file); cells
 already in the file and not named again are kept. Per cell (key ``<robot>_<algo>[_<task>]``, the
 experiment's name): ``seeds``, ``steps``, ``wall_clock_s`` (the whole sweep: its trials' span where a rerun only gathers them) and
-``train_wall_clock_s`` (each seed's training), ``per_seed`` (each seed's held-out figures) and
+``train_wall_clock_s`` (each seed's training), ``checkpoint_every`` (the interval of the snapshots kept, for
+``promote_on_validation.py --along``), ``per_seed`` (each seed's held-out figures) and
 ``held_out``: for ``mean_return`` and, where the env reports success, ``success_rate``, the
 values over seeds with their ``mean``, ``std`` (n - 1) and ``ci95`` (95 % t-interval of the
 mean). ``benchmarks/matrix.py``, which collects the matrix from the result files, can read this
@@ -86,13 +88,20 @@ class HeldOut:
 
 
 def train_cell(
-    exp, seeds: list[int], steps: int, episodes: int, address: str | None, use_ray: bool | None = None
+    exp,
+    seeds: list[int],
+    steps: int,
+    episodes: int,
+    address: str | None,
+    use_ray: bool | None = None,
+    checkpoint_every: int | None = None,
 ) -> dict:
     """One cell's seeds as one sweep, and its entry in the result file."""
     result = sweep.run(
         exp,
         seeds,
         steps=steps,
+        checkpoint_every=checkpoint_every,
         name=f"{exp.name}-{steps}",
         root=experiments.runs_dir() / "sweeps" / "matrix",
         hooks=HeldOut(exp, episodes),
@@ -119,6 +128,7 @@ def train_cell(
         "seeds": [t["seed"] for t in finished],
         "steps": steps,
         "trained_steps": [t["record"]["total_steps"] for t in finished],
+        "checkpoint_every": checkpoint_every or max(1, steps // 10),  # the snapshots a kept policy is chosen from
         "episodes": episodes,
         "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
         "from 1000, the cell's eval options; returns in the units of the cell's env "
@@ -197,6 +207,12 @@ def main() -> int:
     parser.add_argument("--seeds", default="0-2", help="a range 0-4 or a list 0,2,7 (default 0-2)")
     parser.add_argument("--steps", type=int, default=None, help="training steps per trial (default: each cell's)")
     parser.add_argument("--episodes", type=int, default=20, help="held-out evaluation episodes per trial (default 20)")
+    parser.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        help="steps between checkpoints, each kept as a snapshot to choose from on validation (default: a tenth)",
+    )
     parser.add_argument("--address", default=None, help="a Ray cluster: auto or ray://HOST:10001 (default: local)")
     parser.add_argument(
         "--no-ray",
@@ -209,6 +225,8 @@ def main() -> int:
         cells, seeds = parse_cells(args.cells), sweep.parse_seeds(args.seeds)
         if args.steps is not None and args.steps < 1 or args.episodes < 1:
             raise ValueError(f"--steps and --episodes must be positive, got {args.steps} and {args.episodes}")
+        if args.checkpoint_every is not None and args.checkpoint_every < 1:
+            raise ValueError(f"--checkpoint-every must be positive, got {args.checkpoint_every}")
     except ValueError as err:  # SweepError is a ValueError too
         parser.error(str(err))
     path = result_path(args.out)
@@ -226,7 +244,13 @@ def main() -> int:
         print(f"{exp.name}: seeds {seeds}, {steps} steps each", flush=True)
         try:
             out["cells"][exp.name] = cell = train_cell(
-                exp, seeds, steps, args.episodes, args.address, use_ray=False if args.no_ray else None
+                exp,
+                seeds,
+                steps,
+                args.episodes,
+                args.address,
+                use_ray=False if args.no_ray else None,
+                checkpoint_every=args.checkpoint_every,
             )
         except sweep.SweepError as err:
             print(f"matrix_train: {exp.name}: {err}")

@@ -15,6 +15,7 @@ def test_a_cell_trains_over_seeds_without_ray_into_its_own_result_file(tmp_path)
     before = shipped.read_bytes() if shipped.exists() else None
     env = {**os.environ, "COURSE_RESULTS_DIR": str(tmp_path / "results"), "COURSE_RUNS_DIR": str(tmp_path / "runs")}
     args = ["--cells", "underwater:ppo", "--seeds", "0,1", "--steps", "4096", "--episodes", "2", "--no-ray"]
+    args += ["--checkpoint-every", "4096"]
     done = subprocess.run(
         [sys.executable, "benchmarks/matrix_train.py", *args], cwd=ROOT, env=env, capture_output=True, text=True
     )
@@ -22,8 +23,18 @@ def test_a_cell_trains_over_seeds_without_ray_into_its_own_result_file(tmp_path)
     cell = json.loads((tmp_path / "results" / "matrix_train.json").read_text())["cells"]["underwater_ppo"]
     assert cell["seeds"] == [0, 1] and cell["episodes"] == 2 and "ray" not in cell["scheduler"]
     assert cell["held_out"]["success_rate"]["n"] == 2 and len(cell["per_seed"]) == 2
-    assert (tmp_path / "runs" / "sweeps" / "matrix" / "underwater_ppo-4096").is_dir()
+    sweep_dir = tmp_path / "runs" / "sweeps" / "matrix" / "underwater_ppo-4096"
+    assert cell["checkpoint_every"] == 4096
+    assert sorted(p.name for p in sweep_dir.glob("*/snapshots/*.pt")) == ["step4096.pt"] * 2  # one per seed
     assert (shipped.read_bytes() if shipped.exists() else None) == before  # the course's file is untouched
+
+
+def test_a_checkpoint_interval_below_one_step_is_refused_by_name():
+    args = ["--cells", "underwater:ppo", "--checkpoint-every", "0", "--no-ray"]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/matrix_train.py", *args], cwd=ROOT, capture_output=True, text=True
+    )
+    assert done.returncode == 2 and "--checkpoint-every must be positive, got 0" in done.stderr
 
 
 def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
