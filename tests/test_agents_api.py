@@ -197,6 +197,7 @@ def test_continuous_agents_respect_a_non_symmetric_box(name):
         (lambda: TD3Config(policy_delay=0), "policy_delay"),
         (lambda: TD3Config(hidden=(0, 64)), "hidden"),
         (lambda: TD3Config(action_penalty=-1.0), "action_penalty"),
+        (lambda: TD3Config(preactivation_penalty=-0.1), "preactivation_penalty"),
         (lambda: PPOConfig(num_minibatches=2.5), r"PPOConfig.num_minibatches = 2.5 is invalid: it must be an integer"),
         (lambda: PPOConfig(n_steps="64"), r"PPOConfig.n_steps = '64' is invalid: it must be an integer"),
         (

@@ -1,5 +1,6 @@
 """Unit tests of the agents' pieces against hand-computed cases (fast, no training)."""
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -560,3 +561,27 @@ def test_td3_action_penalty_keeps_the_actor_off_its_bounds():
 
     free, penalised = mean_square(0.0), mean_square(1000.0)
     assert penalised < 0.01 < free
+
+
+def test_td3_preactivation_penalty_revives_an_actor_output_stuck_past_its_tanh():
+    """An actor output driven far past its tanh (here started at -50, as the underwater robot's bottom thruster
+    drifted to -90) gets an exactly zero gradient: neither the critic nor the penalty on the action can move it,
+    and the thruster stays off. The penalty on the output before the tanh still can."""
+    import numpy as np
+
+    from course_lib.agents import TD3, TD3Config
+
+    def mean_preactivation(**penalty):
+        c = TD3Config(seed=0, hidden=(32,), learning_starts=100, batch_size=32, learning_rate=1e-2, torch_threads=1)
+        agent = TD3("Pendulum-v1", dataclasses.replace(c, **penalty))
+        with torch.no_grad():
+            for actor in (agent.actor, agent.actor_target):
+                actor.net[-1].bias.fill_(-50.0)
+        agent.learn(600, progress=False)
+        obs = np.random.default_rng(0).uniform(-1, 1, (256, 3)).astype(np.float32)
+        with torch.no_grad():
+            return float(agent.actor.preactivation(agent.obs_tensor(obs)).mean())
+
+    stuck = mean_preactivation()
+    assert stuck < -49 and mean_preactivation(action_penalty=1000.0) == stuck
+    assert mean_preactivation(preactivation_penalty=1.0) > -20

@@ -181,7 +181,11 @@ class DeterministicActor(nn.Module):
         self.noise_std = noise_std
 
     def forward(self, obs: torch.Tensor) -> Any:
-        return torch.tanh(self.net(obs))
+        return torch.tanh(self.preactivation(obs))
+
+    def preactivation(self, obs: torch.Tensor) -> Any:
+        """mu(s) before the tanh: where it is large, tanh is flat and the actor's gradient vanishes."""
+        return self.net(obs)
 
     def act(self, obs: torch.Tensor, deterministic: bool = False, generator: torch.Generator | None = None) -> Any:
         a = self(obs)

@@ -43,12 +43,22 @@ class TD3Config(OffPolicyConfig):
     # weight of the actor's mean squared (normalised) action in its loss; 0: the paper's TD3. Nothing else keeps a
     # deterministic actor off the bounds of its tanh (SAC has its entropy term): see benchmarks/action_saturation.py
     action_penalty: float = 0.0
+    # weight of the actor's mean squared output *before* its tanh; 0: the paper's TD3. Where that output is large the
+    # tanh is flat, so the critic's gradient no longer reaches the actor and a thruster can stay off for good (the
+    # underwater robot's bottom thruster: see the underwater TD3 row); a penalty on the action itself vanishes there too
+    preactivation_penalty: float = 0.0
 
     def validate(self) -> None:
         super().validate()
         self._positive("learning_rate", "policy_delay")
         self._require("tau", 0 < self.tau <= 1, "must be in (0, 1]")
-        for name in ("exploration_noise", "target_noise", "target_noise_clip", "action_penalty"):
+        for name in (
+            "exploration_noise",
+            "target_noise",
+            "target_noise_clip",
+            "action_penalty",
+            "preactivation_penalty",
+        ):
             self._require(name, getattr(self, name) >= 0, "must be >= 0")
         self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
 
@@ -115,10 +125,13 @@ class TD3(OffPolicyAgent):
         # Delayed actor and target updates.
         self.n_updates += 1
         if self.n_updates % c.policy_delay == 0:
-            policy_actions = self.actor(obs)
+            preactivation = self.actor.preactivation(obs)
+            policy_actions = torch.tanh(preactivation)
             actor_loss = -self.critic.q1(obs, policy_actions).mean()
             if c.action_penalty:
                 actor_loss = actor_loss + c.action_penalty * policy_actions.pow(2).mean()
+            if c.preactivation_penalty:
+                actor_loss = actor_loss + c.preactivation_penalty * preactivation.pow(2).mean()
             self.optimizers["actor"].zero_grad(set_to_none=True)
             actor_loss.backward(inputs=params_of(self.actor))  # the critic's weight gradients are not needed
             self.optimizers["actor"].step()
