@@ -11,7 +11,9 @@ seeds stay unseen) and reports the mean |action| and the share of components at 
         --run "SAC, 100k=runs/sweeps/matrix/humanoid_sac_stand-200000/seed0/snapshots/step100000.pt"
 
 writes ``benchmarks/results/<out>.json``: per policy, ``mean_abs_action`` and
-``share_at_bounds`` (components with |a| > ``AT_BOUNDS``, in the normalised [-1, 1] actions).
+``share_at_bounds`` (components with |a| > ``AT_BOUNDS``, in the normalised [-1, 1] actions), that
+share per action component, and for TD3's actor the range of its output before the tanh
+(``preactivation``: per component mean, min and max over the steps played).
 """
 
 from __future__ import annotations
@@ -31,11 +33,14 @@ VALIDATION_SEED = 5000
 
 def saturation(policy, env, steps: int, seed: int = VALIDATION_SEED) -> dict:
     """Play ``steps`` deterministic steps (a new episode, from the next seed, after each end) and
-    measure the actions, normalised to [-1, 1] by the action space's bounds."""
+    measure the actions, normalised to [-1, 1] by the action space's bounds: overall and per action
+    component, and, for an actor with an output before its tanh (TD3's), that output's range per
+    component: far past +-3 the tanh is flat and the component no longer learns."""
     low, high = env.action_space.low, env.action_space.high
     obs, _ = env.reset(seed=seed)
-    actions, episodes = [], 1
+    actions, observations, episodes = [], [], 1
     for _ in range(steps):
+        observations.append(np.asarray(obs, dtype=np.float32))
         action = np.asarray(policy.act(obs, deterministic=True), dtype=np.float64)
         actions.append(2.0 * (action - low) / (high - low) - 1.0)
         obs, _, terminated, truncated, _ = env.step(action)
@@ -43,12 +48,35 @@ def saturation(policy, env, steps: int, seed: int = VALIDATION_SEED) -> dict:
             obs, _ = env.reset(seed=seed + episodes)
             episodes += 1
     normalised = np.abs(np.array(actions))
-    return {
+    out = {
         "steps": steps,
         "episodes_begun": episodes,
         "mean_abs_action": round(float(normalised.mean()), 4),
         "share_at_bounds": round(float((normalised > AT_BOUNDS).mean()), 4),
+        "share_at_bounds_per_component": np.round((normalised > AT_BOUNDS).mean(axis=0), 4).tolist(),
     }
+    pre = preactivations(policy, np.array(observations))
+    if pre is not None:
+        out["preactivation"] = {
+            "mean": np.round(pre.mean(axis=0), 2).tolist(),
+            "min": np.round(pre.min(axis=0), 2).tolist(),
+            "max": np.round(pre.max(axis=0), 2).tolist(),
+        }
+    return out
+
+
+def preactivations(policy, observations: np.ndarray) -> np.ndarray | None:
+    """The actor's output before its tanh on these observations (normalised as the policy
+    normalises them), or None where the actor has none to show (SAC's, a stub)."""
+    actor = getattr(policy, "actor", None)
+    if not hasattr(actor, "preactivation"):
+        return None
+    import torch
+
+    if getattr(policy, "obs_rms", None) is not None:
+        observations = policy.obs_rms.normalize(observations)
+    with torch.no_grad():
+        return actor.preactivation(torch.from_numpy(observations.astype(np.float32))).numpy().astype(np.float64)
 
 
 def main(argv=None) -> int:
@@ -72,7 +100,16 @@ def main(argv=None) -> int:
         finally:
             env.close()
         r = runs[label]
-        print(f"{label}: mean |a| {r['mean_abs_action']:.3f}, at the bounds {r['share_at_bounds']:.1%}", flush=True)
+        shares = " / ".join(f"{v:.0%}" for v in r["share_at_bounds_per_component"])
+        pre = (
+            f"; before the tanh {r['preactivation']['min']} .. {r['preactivation']['max']}"
+            if "preactivation" in r
+            else ""
+        )
+        print(
+            f"{label}: mean |a| {r['mean_abs_action']:.3f}, at the bounds {r['share_at_bounds']:.1%} ({shares}){pre}",
+            flush=True,
+        )
     header = result_header("action_saturation", budget={"steps": args.steps}, seeds=f"{VALIDATION_SEED}..")
     write_result(args.out, {**header, "cell": exp.name, "at_bounds": AT_BOUNDS, "runs": runs})
     return 0
