@@ -23,8 +23,9 @@ Rows:
 - ``underwater_sac``, ``underwater_td3``: the continuous-thrust robot
   (``UnderwaterContinuous-v0``: three thrusters, each in [0, 1]) and the same reward scale: SAC
   tuned as rl-baselines3-zoo tunes it for LunarLanderContinuous, in a shape that fits the CPU
-  (smaller networks, half the gradient steps); TD3 in the same shape with 3-step returns. Not in
-  the source: the rest of the course's robot x algorithm matrix.
+  (smaller networks, half the gradient steps); TD3 in the same shape with 3-step returns and a
+  penalty that keeps its actor's output inside the tanh's slope. Not in the source: the rest of
+  the course's robot x algorithm matrix.
 """
 
 from __future__ import annotations
@@ -204,18 +205,22 @@ def underwater_rows() -> list[Experiment]:
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
             total_steps=200_000,
-            # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot)
-            config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3}),
+            # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot), and a penalty on the
+            # actor's output before its tanh, which had run to -90 and switched the bottom thruster off for good
+            config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3, "preactivation_penalty": 1e-3}),
             notes="TD3 in the SAC row's shape ([128, 128], lr 7.3e-4, tau 0.01, a gradient step every 2 env steps, "
-            "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot), rewards scaled by 0.01 "
-            "while training; 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.57 / 0 / 0 soft "
-            "landings on 100 held-out episodes (matrix_train_underwater_td3_3step.json); along training, on 100 "
-            "validation episodes, seeds 0 and 1 land now and then (0.24-0.34 at 40k, 120k, 180k) and fall back "
-            "to hovering, seed 2 never; the checkpoint is seed 0's final policy, the best there (0.57). Without "
-            "3-step returns, in the same shape no training episode landed softly in 300k steps with exploration "
-            "noise 0.1, nor in 240k with 0.3: the deterministic policy hovered to the time limit "
-            "(benchmarks/results/underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed "
-            "in 90% of its training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
+            "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot) and a penalty of 1e-3 on "
+            "the actor's mean squared output before its tanh, rewards scaled by 0.01 while training; 200k steps. "
+            "Without the penalty (3 seeds, matrix_train_underwater_td3_3step.json) the final policies landed softly "
+            "in 0.57 / 0 / 0 of 100 held-out episodes, and their bottom thruster sat at its bound in 99 / 59 / 100% "
+            "of validation steps, its pre-tanh output down to -39 / -13 / -26, where tanh is flat "
+            "(underwater_td3_saturation.json). With it (matrix_train_underwater_td3_pre.json), those outputs stay "
+            "within -4.8..4.5 and the final policies land in 0 / 0.85 / 0: seeds 0 and 2 still hover or drift off; "
+            "the checkpoint is seed 1's final policy, kept on 100 validation episodes along training (0.81 there; "
+            "its checkpoints rose 0.15, 0.29, 0.81 over the last 60k steps). Without 3-step returns no training "
+            "episode landed softly in 300k steps with exploration noise 0.1, nor in 240k with 0.3 "
+            "(underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed in 90% of its "
+            "training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
         ),
     ]
 
