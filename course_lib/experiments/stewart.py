@@ -137,7 +137,11 @@ def stewart_rows() -> list[Experiment]:
             wrappers=(PrecisionReward,),
             total_steps=100_000,
             config=ppo_config(sil=SILConfig()),
-            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps.",
+            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps. 3 seeds "
+            "(benchmarks/matrix_train.py, matrix_train_stewart_ppo_sil.json): 0.97 / 1.39 / 0.92 mm RMS on the circle, "
+            "every one of 100 held-out episodes full length; the checkpoint is seed 2's, chosen on 100 validation "
+            "episodes (0.96 / 1.38 / 0.92 mm). The first checkpoint (seed 0, trained 2026-12-13, 1.20 mm) is not "
+            "reproduced by retraining seed 0 now (0.97 mm).",
         ),
         Experiment(
             robot="stewart",
