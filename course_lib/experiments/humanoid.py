@@ -138,7 +138,9 @@ def humanoid_rows() -> list[Experiment]:
             config=_ppo(),
             total_steps=400_000,
             notes="Source PPO settings (PPOConfig.humanoid) with log_std_init -1, 4 envs x 512 steps, observation "
-            "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES).",
+            "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES). 3 seeds "
+            "(benchmarks/matrix_train.py, matrix_train_humanoid_ppo_stand.json): 1.00 / 1.00 / 0.86 of 100 held-out "
+            "episodes survive; the checkpoint is seed 0's, chosen on 100 validation episodes (1.00 / 1.00 / 0.90).",
         ),
         Experiment(
             robot="humanoid",

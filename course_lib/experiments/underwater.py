@@ -204,23 +204,25 @@ def underwater_rows() -> list[Experiment]:
             algo="td3",
             env_id=CONTINUOUS_ID,
             wrappers=SCALED,
-            total_steps=200_000,
+            total_steps=300_000,
             # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot), and a penalty on the
             # actor's output before its tanh, which had run to -90 and switched the bottom thruster off for good
             config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3, "preactivation_penalty": 1e-3}),
             notes="TD3 in the SAC row's shape ([128, 128], lr 7.3e-4, tau 0.01, a gradient step every 2 env steps, "
             "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot) and a penalty of 1e-3 on "
-            "the actor's mean squared output before its tanh, rewards scaled by 0.01 while training; 200k steps. "
-            "Without the penalty (3 seeds, matrix_train_underwater_td3_3step.json) the final policies landed softly "
-            "in 0.57 / 0 / 0 of 100 held-out episodes, and their bottom thruster sat at its bound in 99 / 59 / 100% "
-            "of validation steps, its pre-tanh output down to -39 / -13 / -26, where tanh is flat "
-            "(underwater_td3_saturation.json). With it (matrix_train_underwater_td3_pre.json), those outputs stay "
-            "within -4.8..4.5 and the final policies land in 0 / 0.85 / 0: seeds 0 and 2 still hover or drift off; "
-            "the checkpoint is seed 1's final policy, kept on 100 validation episodes along training (0.81 there; "
-            "its checkpoints rose 0.15, 0.29, 0.81 over the last 60k steps). Without 3-step returns no training "
-            "episode landed softly in 300k steps with exploration noise 0.1, nor in 240k with 0.3 "
-            "(underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed in 90% of its "
-            "training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
+            "the actor's mean squared output before its tanh, rewards scaled by 0.01 while training; 300k steps. "
+            "Without the penalty (3 seeds, 200k steps, matrix_train_underwater_td3_3step.json) the final policies "
+            "landed softly in 0.57 / 0 / 0 of 100 held-out episodes, and their bottom thruster sat at its bound in "
+            "99 / 59 / 100% of validation steps, its pre-tanh output down to -39 / -13 / -26, where tanh is flat "
+            "(underwater_td3_saturation.json). With it those outputs stay within -4.8..4.5; at 200k steps the final "
+            "policies land in 0 / 0.85 / 0 (matrix_train_underwater_td3_pre.json), and the three runs resumed to 300k "
+            "(matrix_train_underwater_td3_300k.json; train_wall_clock_s there counts the last 100k only) in "
+            "0 / 0.97 / 0: seeds 0 and 2 hover or drift off. The checkpoint is seed 1's final policy, kept on 100 "
+            "validation episodes along training (0.98 there; its checkpoints rose from 0.81 at 200k to 0.87, 0.96 and 0.98 at "
+            "260k, 280k and 300k). "
+            "Without 3-step returns no training episode landed softly in 300k steps with exploration noise 0.1, nor "
+            "in 240k with 0.3 (underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed in "
+            "90% of its training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
         ),
     ]
 
