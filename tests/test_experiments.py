@@ -95,6 +95,19 @@ def test_resume_continues_the_step_count(tiny):
     assert agent.step == 1024 and record["total_steps"] == 1024
 
 
+def test_a_resumed_run_records_the_wall_clock_of_the_whole_run(tiny):
+    exp, run_dir = tiny
+    _, first = experiments.train(exp, total_steps=512, run_dir=run_dir, progress=False)
+    _, record = experiments.train(exp, total_steps=1024, run_dir=run_dir, resume=True, progress=False)
+    assert record["resumed_from"]["steps"] == 512 and record["resumed_from"]["wall_clock_s"] == first["wall_clock_s"]
+    assert record["wall_clock_s"] > first["wall_clock_s"]
+    (run_dir / experiments.POLICY_FILE).with_suffix(".json").unlink()  # the earlier part's record is gone
+    _, again = experiments.train(exp, total_steps=1536, run_dir=run_dir, resume=True, progress=False)
+    assert "resumed part only" in again["resumed_from"]
+    _, fresh = experiments.train(exp, total_steps=256, run_dir=run_dir / "new", progress=False)
+    assert "resumed_from" not in fresh
+
+
 def test_resume_without_a_run_says_it_starts_from_scratch(tiny, tmp_path):
     exp, _ = tiny
     with pytest.warns(UserWarning, match="run.pt does not exist: training cartpole_ppo from scratch"):

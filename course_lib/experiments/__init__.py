@@ -250,11 +250,13 @@ def train(
     agent = exp.agent_class()(exp.make_env, config)
     if resume and not run_path.exists():  # say so: a typo in --out must not pass for a resumed run
         warnings.warn(f"resume=True but {run_path} does not exist: training {exp.name} from scratch", stacklevel=2)
-    if resume and run_path.exists():
+    earlier, resumed = None, resume and run_path.exists()
+    if resumed:
         # Load here rather than in learn(): a curriculum counted by the env copies (ProgressCurriculum)
         # must continue where the run stopped, not start over with the helping hand at full force.
         agent.load_state(run_path)
         _resume_curricula(agent)
+        earlier = _earlier_training(policy_path, agent.step)
     start = time.perf_counter()
     on_iteration = callback
     if keep_snapshots:
@@ -281,15 +283,31 @@ def train(
         "total_steps": int(agent.step),
         "requested_steps": steps,
         "seed": config.seed,
-        "wall_clock_s": time.perf_counter() - start,
+        "wall_clock_s": time.perf_counter() - start + (earlier["wall_clock_s"] if earlier else 0.0),
         "episodes": len(log),
         "final_recent_return": float(log.recent_return()) if len(log) else None,
         "machine": machine(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "notes": exp.notes,
     }
+    if resumed:
+        # a resumed run's wall-clock is the whole run's where the earlier part's record says how long it took
+        record["resumed_from"] = earlier or "an interrupted run: wall_clock_s counts the resumed part only"
     write_record(policy_path, record)
     return agent, record
+
+
+def _earlier_training(policy_record: Path, step: int) -> dict | None:
+    """What the record of the run being resumed says of it (its steps, wall-clock and date), if that
+    record belongs to the very checkpoint resumed from (the same step); None where it does not."""
+    path = policy_record.with_suffix(".json")
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if record.get("total_steps") != step or not isinstance(record.get("wall_clock_s"), (int, float)):
+        return None
+    return {"steps": step, "wall_clock_s": float(record["wall_clock_s"]), "date": record.get("date")}
 
 
 def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
