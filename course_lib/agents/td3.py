@@ -10,6 +10,8 @@ Pseudocode (chapter 08)::
                                  minimise sum_i (Q_i(s, a) - y)^2
         every policy_delay updates (delayed actor):
             maximise Q_1(s, mu(s));  mu_target, Q_target <- Polyak averages
+            (optional, 0 in the paper: minus action_penalty * mu(s)^2 and preactivation_penalty * u(s)^2,
+             u = mu before its tanh, which keep the actor off the flat ends of the tanh)
 
 Continuous (Box) actions only, squashed into the bounds by tanh.
 """
