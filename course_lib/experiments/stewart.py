@@ -116,7 +116,10 @@ def stewart_rows() -> list[Experiment]:
                 torch_threads=1,
             ),
             notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch, and "
-            "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps.",
+            "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps. "
+            "3 seeds (benchmarks/matrix_train.py, matrix_train_stewart_td3.json): 1.05 / 1.43 / 1.19 mm RMS on the "
+            "circle, every one of 100 held-out episodes full length (seed 0 reproduces the first checkpoint); the "
+            "checkpoint is the seed chosen on 100 validation episodes (validation_stewart_td3.json).",
         ),
         Experiment(
             robot="stewart",
