@@ -564,8 +564,8 @@ def test_td3_action_penalty_keeps_the_actor_off_its_bounds():
 
 
 def test_td3_preactivation_penalty_revives_an_actor_output_stuck_past_its_tanh():
-    """An actor output driven far past its tanh (here started at -50, as the underwater robot's bottom thruster
-    drifted to -90) gets an exactly zero gradient: neither the critic nor the penalty on the action can move it,
+    """An actor output driven far past its tanh (here started at -50; the underwater robot's thrusters drifted
+    to -39 and -89) gets an exactly zero gradient: neither the critic nor the penalty on the action can move it,
     and the thruster stays off. The penalty on the output before the tanh still can."""
     import numpy as np
 

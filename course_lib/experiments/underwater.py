@@ -206,7 +206,7 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             total_steps=300_000,
             # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot), and a penalty on the
-            # actor's output before its tanh, which had run to -90 and switched the bottom thruster off for good
+            # actor's output before its tanh, which had run to -39 (a side thruster's to -89), switching the bottom thruster off
             config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3, "preactivation_penalty": 1e-3}),
             notes="TD3 in the SAC row's shape ([128, 128], lr 7.3e-4, tau 0.01, a gradient step every 2 env steps, "
             "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot) and a penalty of 1e-3 on "
