@@ -1,6 +1,7 @@
 """What was measured, on what, and where it is written: one module for every record the course keeps.
 
 - :func:`machine`: the machine a number was measured on (platform, cores, Python, load).
+- :func:`code_version`: the git commit of the code that measured it (and whether the tree had changes).
 - :func:`result_header` and :func:`write_result`: the result files of ``benchmarks/`` (one JSON
   per benchmark, with its figure beside it), all with the same header: benchmark, date, machine,
   budget and seeds. ``write_result`` adds the load at the end of the run.
@@ -17,6 +18,7 @@ import datetime
 import json
 import os
 import platform
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +48,26 @@ def machine(**extra: Any) -> dict:
         "load_average": load_average(),
         **extra,
     }
+
+
+def code_version(repo: os.PathLike | None = None) -> dict | None:
+    """The git commit of the course's code (``repo``: default, the clone this package is in) and
+    whether tracked files differed from it (``dirty``), so that a checkpoint's record says which
+    code trained it. None where there is no git or no clone (an installed package, a zip)."""
+    folder = Path(repo) if repo is not None else Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(["git", "-C", str(folder), *args], capture_output=True, text=True, timeout=10)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip() if out.returncode == 0 else None
+
+    commit = git("rev-parse", "HEAD")
+    if not commit:
+        return None
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "dirty": None if status is None else bool(status)}
 
 
 def utc_now() -> str:

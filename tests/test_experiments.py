@@ -108,6 +108,15 @@ def test_a_resumed_run_records_the_wall_clock_of_the_whole_run(tiny):
     assert "resumed_from" not in fresh
 
 
+def test_a_training_record_names_the_code_that_trained_it(tiny, monkeypatch):
+    exp, run_dir = tiny
+    monkeypatch.setattr(experiments, "code_version", lambda: {"commit": "abc123", "dirty": True})
+    _, record = experiments.train(exp, total_steps=256, run_dir=run_dir, progress=False)
+    assert record["code_version"] == {"commit": "abc123", "dirty": True}
+    saved = json.loads((run_dir / experiments.POLICY_FILE).with_suffix(".json").read_text())
+    assert saved["code_version"] == record["code_version"]
+
+
 def test_resume_without_a_run_says_it_starts_from_scratch(tiny, tmp_path):
     exp, _ = tiny
     with pytest.warns(UserWarning, match="run.pt does not exist: training cartpole_ppo from scratch"):

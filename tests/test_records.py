@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ast
 import json
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -28,6 +30,25 @@ def test_header_names_benchmark_date_machine_budget_and_seeds():
     assert machine["cpu_count"] >= 1 and machine["python"].startswith("3.")
     assert machine["torch_threads"] == 1 and machine["note"] == "idle"
     assert "load_average" not in machine and "load_average_before" in machine
+
+
+def _git(folder, *args):
+    subprocess.run(["git", "-C", str(folder), *args], check=True, capture_output=True)
+
+
+@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
+def test_code_version_names_the_commit_and_whether_tracked_files_changed(tmp_path):
+    assert records.code_version(tmp_path) is None  # not a clone: nothing to name
+    _git(tmp_path, "init", "-q")
+    (tmp_path / "a.py").write_text("x = 1\n")
+    _git(tmp_path, "add", "a.py")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    head = subprocess.run(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], capture_output=True, text=True).stdout
+    assert records.code_version(tmp_path) == {"commit": head.strip(), "dirty": False}
+    (tmp_path / "new.py").write_text("untracked files do not count\n")
+    assert records.code_version(tmp_path)["dirty"] is False
+    (tmp_path / "a.py").write_text("x = 2\n")
+    assert records.code_version(tmp_path)["dirty"] is True
 
 
 def test_write_result_adds_the_final_load_and_writes_where_told(results_dir):

@@ -43,7 +43,7 @@ import course_lib  # noqa: F401  (registers the environments)
 from course_lib.agents import DQNConfig
 from course_lib.agents import registry as algorithms
 from course_lib.envs import ROBOTS
-from course_lib.records import machine, write_record
+from course_lib.records import code_version, machine, write_record
 
 if TYPE_CHECKING:
     from course_lib.evaluate import EvalResult
@@ -247,6 +247,7 @@ def train(
         )
     folder.mkdir(parents=True, exist_ok=True)
     run_path, policy_path = folder / RUN_FILE, folder / POLICY_FILE
+    code = code_version()  # at the start: the code that trains, even if the tree changes meanwhile
     agent = exp.agent_class()(exp.make_env, config)
     if resume and not run_path.exists():  # say so: a typo in --out must not pass for a resumed run
         warnings.warn(f"resume=True but {run_path} does not exist: training {exp.name} from scratch", stacklevel=2)
@@ -287,6 +288,7 @@ def train(
         "episodes": len(log),
         "final_recent_return": float(log.recent_return()) if len(log) else None,
         "machine": machine(),
+        "code_version": code,
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "notes": exp.notes,
     }
