@@ -25,10 +25,10 @@ import numpy as np
 
 from course_lib import experiments
 from course_lib.agents import load_policy
+from course_lib.analysis.every_robot import VALIDATION_SEED
 from course_lib.records import result_header, write_result
 
 AT_BOUNDS = 0.95  # |a| above this counts as at the bound
-VALIDATION_SEED = 5000
 
 
 def saturation(policy, env, steps: int, seed: int = VALIDATION_SEED) -> dict:

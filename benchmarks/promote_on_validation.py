@@ -41,12 +41,10 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from course_lib import experiments
-from course_lib.analysis.every_robot import measure_cell
+from course_lib.analysis.every_robot import VALIDATION_SEED, measure_cell
 from course_lib.experiments.mobilenav import VALIDATION_MAPS, validation_map_options
 from course_lib.records import result_header, result_path, write_record, write_result
 from matrix import AIMS  # the matrix's columns: which robot and task, which figure, which way is better
-
-VALIDATION_SEED = 5000  # validation episode i from seed 5000 + i; the held-out ones start at 1000
 
 
 def column_of(exp: experiments.Experiment) -> str:

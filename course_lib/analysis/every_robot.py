@@ -26,6 +26,7 @@ from course_lib import experiments
 from course_lib.experiments import Experiment
 
 EVAL_SEED = 1000  # the held-out seeds of the course: episode i from seed 1000 + i
+VALIDATION_SEED = 5000  # the validation seeds (kept policies are chosen on them): episode i from seed 5000 + i
 STEWART_MAX_STEPS = 1000  # a full-length Stewart episode: 10 s at 100 Hz
 TWO_D = ("underwater", "mobilenav")  # drawn by course_lib.viz.animation; the others by meshcat
 
