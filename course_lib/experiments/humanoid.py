@@ -64,7 +64,10 @@ WALK_REWARD = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocit
 WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock; the clock probes did not help)
 WALK_ASSIST = dict(force=50.0, fade=0.5)  # AssistForce settings of the walking row
 WALK_STEPS = 3_000_000
-OFF_POLICY_WALK_STEPS = 50_000  # SAC and TD3: as on the standing task (one update per step)
+# SAC and TD3 walk in their standing rows' shapes (a gradient step every 2 env steps); the budgets are what
+# one 2-core session trains, one run per core
+SAC_WALK_STEPS = 500_000
+TD3_WALK_STEPS = 700_000
 NUM_ENVS = 4
 
 # Pushes while training standing and while evaluating it (see the module docstring).
@@ -230,17 +233,21 @@ def humanoid_rows() -> list[Experiment]:
         ),
         walk_row(
             algo="sac",
-            total_steps=OFF_POLICY_WALK_STEPS,
-            config=SACConfig(learning_rate=3e-4, gamma=0.99, **off_policy),
-            notes="The first standing SAC row's settings (SAC defaults, [256, 256]) on the walking row's reward and "
-            "helping hand; 5e4 steps, the curriculum compressed into them.",
+            total_steps=SAC_WALK_STEPS,
+            config=SACConfig(**stand_shape, gamma=0.99, alpha=0.1),
+            notes="The standing SAC row's settings (batch 256, a gradient step every 2 env steps, the temperature "
+            "autotuned from 0.1, 5000 random steps first) on the walking row's reward, curriculum and helping hand, "
+            "compressed into 500k steps. The first walking row (SAC defaults, one step per step at batch 128, 5e4 "
+            "steps: the settings that also failed standing) walked 0.025 m/s.",
         ),
         walk_row(
             algo="td3",
-            total_steps=OFF_POLICY_WALK_STEPS,
-            config=TD3Config(learning_rate=1e-3, exploration_noise=0.1, **off_policy),
-            notes="The first standing TD3 row's settings (TD3 paper defaults, [256, 256]) on the walking row's "
-            "reward and helping hand; 5e4 steps, the curriculum compressed into them.",
+            total_steps=TD3_WALK_STEPS,
+            config=TD3Config(**stand_shape, exploration_noise=0.1, action_penalty=1.0),
+            notes="The standing TD3 row's settings (the standing SAC row's shape plus a penalty of weight 1 on the "
+            "actor's mean squared action, which kept the 18 joints off their bounds when standing) on the walking "
+            "row's reward, curriculum and helping hand, compressed into 700k steps. The first walking row (TD3 paper "
+            "defaults, 5e4 steps) walked 0.068 m/s.",
         ),
         Experiment(
             robot="humanoid",
