@@ -208,6 +208,11 @@ def snapshot_policy(agent: Any, run_dir: os.PathLike) -> Path | None:
     return path
 
 
+def default_checkpoint_every(steps: int) -> int:
+    """The steps between a run's checkpoints (and snapshots) when none are asked for: a tenth of the run."""
+    return max(int(steps) // 10, 1)
+
+
 def train(
     exp: Experiment,
     total_steps: int | None = None,
@@ -270,7 +275,7 @@ def train(
         steps,
         callback=on_iteration,
         checkpoint=run_path,
-        checkpoint_every=checkpoint_every or max(steps // 10, 1),
+        checkpoint_every=checkpoint_every or default_checkpoint_every(steps),
         progress=progress,
     )
     export_policy(run_path, policy_path)
