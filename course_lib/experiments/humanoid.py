@@ -246,8 +246,11 @@ def humanoid_rows() -> list[Experiment]:
             config=TD3Config(**stand_shape, exploration_noise=0.1, action_penalty=1.0),
             notes="The standing TD3 row's settings (the standing SAC row's shape plus a penalty of weight 1 on the "
             "actor's mean squared action, which kept the 18 joints off their bounds when standing) on the walking "
-            "row's reward, curriculum and helping hand, compressed into 700k steps. The first walking row (TD3 paper "
-            "defaults, 5e4 steps) walked 0.068 m/s.",
+            "row's reward, curriculum and helping hand, compressed into 700k steps. One seed (benchmarks/matrix_train.py, "
+            "matrix_train_humanoid_td3_walk.json, 83 min): its final policy walks 0.053 m/s on 100 held-out episodes "
+            "(aim 0.3); on 100 validation episodes every snapshot along training (every 70k steps) stayed between "
+            "-0.05 and 0.06 m/s and the final one, 0.059, is kept (validation_humanoid_td3_walk.json). The first "
+            "walking row (TD3 paper defaults, 5e4 steps) walked 0.068 m/s on 10 held-out episodes.",
         ),
         Experiment(
             robot="humanoid",
