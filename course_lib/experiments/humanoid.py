@@ -250,7 +250,8 @@ def humanoid_rows() -> list[Experiment]:
             "matrix_train_humanoid_td3_walk.json, 83 min): its final policy walks 0.053 m/s on 100 held-out episodes "
             "(aim 0.3); on 100 validation episodes every snapshot along training (every 70k steps) stayed between "
             "-0.05 and 0.06 m/s and the final one, 0.059, is kept (validation_humanoid_td3_walk.json). The first "
-            "walking row (TD3 paper defaults, 5e4 steps) walked 0.068 m/s on 10 held-out episodes.",
+            "walking row (TD3 paper defaults, 5e4 steps) moved 0.068 m/s on 100 held-out episodes by falling forward "
+            "(up 1.1 s of 10). Why this row does not walk: benchmarks/walking_hand.py (humanoid_td3_walk_hand.json).",
         ),
         Experiment(
             robot="humanoid",
