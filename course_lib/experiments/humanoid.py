@@ -237,8 +237,16 @@ def humanoid_rows() -> list[Experiment]:
             config=SACConfig(**stand_shape, gamma=0.99, alpha=0.1),
             notes="The standing SAC row's settings (batch 256, a gradient step every 2 env steps, the temperature "
             "autotuned from 0.1, 5000 random steps first) on the walking row's reward, curriculum and helping hand, "
-            "compressed into 500k steps. The first walking row (SAC defaults, one step per step at batch 128, 5e4 "
-            "steps: the settings that also failed standing) walked 0.025 m/s.",
+            "compressed into 500k steps, then trained on to 700k with the curriculum at its end (no hand, standing "
+            "share 0.2; benchmarks/matrix_train.py --steps 700000 resuming the 500k run). One seed, 116 min in all: its "
+            "final policies walk 0.072 m/s (500k, matrix_train_humanoid_sac_walk_500k.json) and 0.052 m/s (700k, "
+            "matrix_train_humanoid_sac_walk_700k.json) on 100 held-out episodes. Along training the policy swings "
+            "(-0.22 to 0.35 m/s on 100 validation episodes, every 50k steps, then every 20k after 500k); the one kept "
+            "there, after 580k steps (0.347), walks 0.301 m/s on the held-out episodes (aim 0.3: met, barely, by one "
+            "policy of one seed; validation_humanoid_sac_walk.json). benchmarks/walking_hand.py "
+            "(humanoid_sac_walk_hand.json) shows each policy alone and with the hand. The first walking row (SAC "
+            "defaults, one step per step at batch 128, 5e4 steps: the settings that also failed standing) walked "
+            "0.025 m/s.",
         ),
         walk_row(
             algo="td3",
