@@ -128,8 +128,8 @@ def train_cell(
         "seeds": [t["seed"] for t in finished],
         "steps": steps,
         "trained_steps": [t["record"]["total_steps"] for t in finished],
-        "checkpoint_every": checkpoint_every
-        or experiments.default_checkpoint_every(steps),  # the snapshots a kept policy is chosen from
+        # the snapshots a kept policy is chosen from
+        "checkpoint_every": checkpoint_every or experiments.default_checkpoint_every(steps),
         "episodes": episodes,
         "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
         "from 1000, the cell's eval options; returns in the units of the cell's env "

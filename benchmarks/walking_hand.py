@@ -18,7 +18,6 @@ writes ``benchmarks/results/<out>.{json,png}``: per policy (by training step) th
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
 from course_lib import experiments
@@ -26,6 +25,7 @@ from course_lib.agents import load_policy
 from course_lib.analysis import measure_walking
 from course_lib.analysis.every_robot import VALIDATION_SEED, measured_env
 from course_lib.records import result_header, save_figure, write_result
+from promote_on_validation import candidates  # the policies along a run, as the kept one is chosen from
 
 
 def alone_and_with_hand(act, exp: experiments.Experiment, episodes: int, seed: int = VALIDATION_SEED) -> dict:
@@ -42,14 +42,10 @@ def alone_and_with_hand(act, exp: experiments.Experiment, episodes: int, seed: i
 
 
 def policies_of(run: Path) -> list[tuple[int | str, Path]]:
-    """The policies kept along a run (by step), then its final one."""
-    snaps = sorted(
-        (int(m.group(1)), p)
-        for p in (run / "snapshots").glob("step*.pt")
-        if (m := re.fullmatch(r"step(\d+)\.pt", p.name))
-    )
-    final = run / experiments.POLICY_FILE
-    return [*snaps, *([("final", final)] if final.exists() else [])]
+    """The policies kept along a run (by step), then its final one where it exists."""
+    return [
+        ("final" if step is None else step, path) for step, path in candidates(run, along=True).items() if path.exists()
+    ]
 
 
 def plot(result: dict, name: str) -> None:

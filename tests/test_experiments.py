@@ -115,6 +115,11 @@ def test_a_training_record_names_the_code_that_trained_it(tiny, monkeypatch):
     assert record["code_version"] == {"commit": "abc123", "dirty": True}
     saved = json.loads((run_dir / experiments.POLICY_FILE).with_suffix(".json").read_text())
     assert saved["code_version"] == record["code_version"]
+    # resumed under other code: the record names both, the earlier part's in resumed_from
+    monkeypatch.setattr(experiments, "code_version", lambda: {"commit": "def456", "dirty": False})
+    _, resumed = experiments.train(exp, total_steps=512, run_dir=run_dir, resume=True, progress=False)
+    assert resumed["code_version"]["commit"] == "def456"
+    assert resumed["resumed_from"]["code_version"] == {"commit": "abc123", "dirty": True}
 
 
 def test_resume_without_a_run_says_it_starts_from_scratch(tiny, tmp_path):

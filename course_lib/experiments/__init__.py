@@ -305,8 +305,9 @@ def train(
 
 
 def _earlier_training(policy_record: Path, step: int) -> dict | None:
-    """What the record of the run being resumed says of it (its steps, wall-clock and date), if that
-    record belongs to the very checkpoint resumed from (the same step); None where it does not."""
+    """What the record of the run being resumed says of it (its steps, wall-clock, date and the code
+    that trained it), if that record belongs to the very checkpoint resumed from (the same step);
+    None where it does not."""
     path = policy_record.with_suffix(".json")
     try:
         record = json.loads(path.read_text())
@@ -314,7 +315,12 @@ def _earlier_training(policy_record: Path, step: int) -> dict | None:
         return None
     if record.get("total_steps") != step or not isinstance(record.get("wall_clock_s"), (int, float)):
         return None
-    return {"steps": step, "wall_clock_s": float(record["wall_clock_s"]), "date": record.get("date")}
+    return {
+        "steps": step,
+        "wall_clock_s": float(record["wall_clock_s"]),
+        "date": record.get("date"),
+        "code_version": record.get("code_version"),  # the resumed part's is the record's own
+    }
 
 
 def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
