@@ -95,7 +95,11 @@ def stewart_rows() -> list[Experiment]:
             "temperature of 0.1 instead of 1 (with 0.99 and 1, our SAC stayed at 40-60 mm for 6e4 steps and "
             "stable-baselines3's at 45 mm after 3e4; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
             "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
-            "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5.",
+            "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5. 3 seeds (benchmarks/matrix_train.py, "
+            "matrix_train_stewart_sac.json, 8 min a seed, two at a time): 1.02 / 1.09 / 0.84 mm RMS on the circle, "
+            "every one of 100 held-out episodes full length (seed 0 reproduces the first checkpoint, made by "
+            "benchmarks/stewart_train.py, to 1e-6 mm); the checkpoint is the seed chosen on 100 validation "
+            "episodes (validation_stewart_sac.json).",
         ),
         Experiment(
             robot="stewart",
