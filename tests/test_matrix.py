@@ -11,7 +11,7 @@ import pytest
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.viz.animation import episode_frames
-from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix, score_grid, steps_text
+from course_lib.viz.matrix import ALGOS, figure_text, matrix_rows, plot_matrix, score_grid, steps_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "benchmarks" / "results" / "matrix.json"
@@ -74,6 +74,13 @@ def test_a_policy_kept_along_training_shows_the_run_its_wall_clock_covers():
     kept = {"training_steps": 60_000, "run_steps": 300_000}
     assert steps_text(kept, 1e3, "k") == "60k of 300k" and steps_text(kept) == "60,000 of 300,000"
     assert steps_text({"training_steps": 50_000}, 1e3, "k") == "50k"
+
+
+def test_a_walking_square_says_how_long_the_robot_stayed_up_when_it_fell():
+    cell = {"figure": 0.31, "measured": {"mean_seconds": 4.0}}
+    assert figure_text(cell, " m/s") == "0.31 m/s, up 4.0 s"  # the speed figure alone would hide the falls
+    assert figure_text({"figure": 0.65, "measured": {"mean_seconds": 10.0}}, " m/s") == "0.65 m/s"
+    assert figure_text({"figure": 0.97}, "") == "97%"
 
 
 def test_episode_frames_takes_reset_options_and_a_step_limit():

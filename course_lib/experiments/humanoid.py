@@ -251,15 +251,26 @@ def humanoid_rows() -> list[Experiment]:
         walk_row(
             algo="td3",
             total_steps=TD3_WALK_STEPS,
-            config=TD3Config(**stand_shape, exploration_noise=0.1, action_penalty=1.0),
-            notes="The standing TD3 row's settings (the standing SAC row's shape plus a penalty of weight 1 on the "
-            "actor's mean squared action, which kept the 18 joints off their bounds when standing) on the walking "
-            "row's reward, curriculum and helping hand, compressed into 700k steps. One seed (benchmarks/matrix_train.py, "
-            "matrix_train_humanoid_td3_walk.json, 83 min): its final policy walks 0.053 m/s on 100 held-out episodes "
-            "(aim 0.3); on 100 validation episodes every snapshot along training (every 70k steps) stayed between "
-            "-0.05 and 0.06 m/s and the final one, 0.059, is kept (validation_humanoid_td3_walk.json). The first "
-            "walking row (TD3 paper defaults, 5e4 steps) moved 0.068 m/s on 100 held-out episodes by falling forward "
-            "(up 1.1 s of 10). Why this row does not walk: benchmarks/walking_hand.py (humanoid_td3_walk_hand.json).",
+            # a penalty on the actor's pre-tanh output rather than the standing row's on its action: both keep the
+            # joints off their bounds, but the action penalty also pulls every joint toward the PD stand's zero
+            # action, which a gait has to leave
+            config=TD3Config(**stand_shape, exploration_noise=0.1, preactivation_penalty=1e-3),
+            notes="The standing TD3 row's shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr "
+            "3e-4) with a penalty of weight 1e-3 on the actor's squared pre-tanh output "
+            "(TD3Config.preactivation_penalty, what kept underwater TD3's tanh on its slope) in place of the standing"
+            " row's penalty on the squared action, on the walking row's reward, curriculum and helping hand, "
+            "compressed into 700k steps. One seed (benchmarks/matrix_train.py, "
+            "matrix_train_humanoid_td3_walk_preact.json, 46 min): its final policy moves 0.043 m/s on 100 held-out "
+            "episodes. On 100 validation episodes its snapshots (every 70k steps) stay between -0.02 and 0.14 m/s up "
+            "to 560k steps, reach 0.34 at 630k and are back at 0.05 at the end; the one kept, after 630k steps, moves"
+            " 0.307 m/s on the held-out episodes (aim 0.3: met on the figure, distance over 10 s) but stays up only "
+            "4.0 s of 10 on average: a fast stride that falls, in every episode (validation_humanoid_td3_walk.json; "
+            "benchmarks/walking_hand.py, humanoid_td3_walk_preact_hand.json). The row before it, with the standing "
+            "row's action penalty (weight 1): final policy 0.053 m/s, every snapshot between -0.05 and 0.06 m/s on "
+            "validation (matrix_train_humanoid_td3_walk.json, validation_humanoid_td3_walk_action_penalty.json); with"
+            " the hand its policies moved 0.50 m/s, alone they stood (humanoid_td3_walk_hand.json). The first walking"
+            " row (TD3 paper defaults, 5e4 steps) moved 0.068 m/s on 100 held-out episodes by falling forward (up 1.1"
+            " s of 10).",
         ),
         Experiment(
             robot="humanoid",
@@ -273,7 +284,10 @@ def humanoid_rows() -> list[Experiment]:
             notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
             "+-0.25 rad; a poor fit for 18 joints that must move together, shown by measured runs: 0% survive the "
             "evaluation pushes after 50k steps, 22% after 150k (matrix_train_humanoid_dqn_menu_150k.json), about "
-            "what the PD stand alone does (26% of the same held-out episodes, humanoid_agents.json).",
+            "what the PD stand alone does (26% of the same held-out episodes, humanoid_agents.json). 3 seeds "
+            "(benchmarks/matrix_train.py, matrix_train_humanoid_dqn_stand.json, 2 min a seed): 22% / 27% / 0% "
+            "(seed 0 reproduces the first run); the checkpoint is the seed chosen on 100 validation episodes "
+            "(validation_humanoid_dqn_stand.json).",
         ),
         Experiment(
             robot="humanoid",

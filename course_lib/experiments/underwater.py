@@ -150,8 +150,12 @@ def underwater_rows() -> list[Experiment]:
             total_steps=700_000,
             notes="DQN tuned for the robot: gamma 0.99 (the landing is 200-300 steps away), Double DQN, lr 5e-4, "
             "[128, 128], a hard target copy every 1000 steps, epsilon 1 -> 0.02 over 20% of training, "
-            "rewards scaled by 0.01 while training. The checkpoint: 400k steps, then resumed to 700k "
-            "(at 400k it landed but 20% on the flag; soft-landing success in training was still rising).",
+            "rewards scaled by 0.01 while training. 3 seeds (benchmarks/matrix_train.py, "
+            "matrix_train_underwater_dqn.json, 4-5 min a seed): final policies 0.93 / 0.81 / 0.97 soft landings "
+            "on 100 held-out episodes; the checkpoint is seed 2's final policy, kept among every policy along the "
+            "three runs on 100 validation episodes (1.00; validation_underwater_dqn.json). The first checkpoint "
+            "(400k steps, then resumed to 700k: at 400k it landed but 20% on the flag) landed in all 100 held-out "
+            "episodes.",
         ),
         Experiment(
             robot="underwater",

@@ -21,6 +21,7 @@ import numpy as np
 ALGOS = ("dqn", "ppo", "ppo_sil", "sac", "td3")
 ALGO_LABELS = {"dqn": "DQN", "ppo": "PPO", "ppo_sil": "PPO+SIL", "sac": "SAC", "td3": "TD3"}
 SCORE_CAP = 2.0  # scores above twice the aim are drawn as twice the aim
+WALK_SECONDS = 10.0  # a walking episode's length (measure_walking): a robot up that long never fell
 
 
 def _duration(seconds: float | None) -> str:
@@ -36,6 +37,10 @@ def figure_text(cell: dict, unit: str) -> str:
     text = f"{cell['figure']:.2f}{unit}" if unit else f"{cell['figure']:.0%}"
     if cell.get("full_fraction") is not None and cell["full_fraction"] < 1:
         text += f", {cell['full_fraction']:.0%} full"
+    # walking's figure is distance over the whole 10 s, so a fast start and a fall can reach it: say how long it stood
+    seconds = cell.get("measured", {}).get("mean_seconds")
+    if seconds is not None and seconds < WALK_SECONDS - 0.05:
+        text += f", up {seconds:.1f} s"
     return text
 
 
