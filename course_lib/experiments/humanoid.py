@@ -246,7 +246,7 @@ def humanoid_rows() -> list[Experiment]:
             "seed (seed 1, trained straight to 700k steps, the same schedule: the curriculum's length is the row's 500k; "
             "matrix_train_humanoid_sac_walk_s1.json, 99 min): its final policy walks 0.330 m/s on 100 held-out "
             "episodes (0.265 on validation), its snapshots swing from -0.16 to 0.30 m/s on validation, and its best "
-            "there, after 575k steps, walks 0.325 m/s held-out, up 9.96 s of 10 on average. Over both seeds the "
+            "there is after 575k steps (0.301). Over both seeds the "
             "policy kept on validation stays seed 0's (validation_humanoid_sac_walk.json; a third seed was stopped at "
             "375k steps for want of time). benchmarks/walking_hand.py "
             "(humanoid_sac_walk_hand.json) shows each policy alone and with the hand. The first walking row (SAC "
@@ -256,9 +256,9 @@ def humanoid_rows() -> list[Experiment]:
         walk_row(
             algo="td3",
             total_steps=TD3_WALK_STEPS,
-            # a penalty on the actor's pre-tanh output rather than the standing row's on its action: both keep the
-            # joints off their bounds, but the action penalty also pulls every joint toward the PD stand's zero
-            # action, which a gait has to leave
+            # a penalty on the actor's pre-tanh output (it kept underwater TD3's tanh off its flat ends) rather than
+            # the standing row's on its action, which also pulls every joint toward the PD stand's zero action,
+            # the action a gait has to leave
             config=TD3Config(**stand_shape, exploration_noise=0.1, preactivation_penalty=1e-3),
             notes="The standing TD3 row's shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr "
             "3e-4) with a penalty of weight 1e-3 on the actor's squared pre-tanh output "
@@ -269,7 +269,7 @@ def humanoid_rows() -> list[Experiment]:
             "episodes. On 100 validation episodes its snapshots (every 70k steps) stay between -0.02 and 0.14 m/s up "
             "to 560k steps, reach 0.34 at 630k and are back at 0.05 at the end; the one kept, after 630k steps, moves"
             " 0.307 m/s on the held-out episodes (aim 0.3: met on the figure, distance over 10 s) but stays up only "
-            "4.0 s of 10 on average: a fast stride that falls, in every episode (validation_humanoid_td3_walk.json; "
+            "4.0 s of 10 on average and walks no episode: a fast stride that falls (validation_humanoid_td3_walk.json; "
             "benchmarks/walking_hand.py, humanoid_td3_walk_preact_hand.json). The row before it, with the standing "
             "row's action penalty (weight 1): final policy 0.053 m/s, every snapshot between -0.05 and 0.06 m/s on "
             "validation (matrix_train_humanoid_td3_walk.json, validation_humanoid_td3_walk_action_penalty.json); with"
