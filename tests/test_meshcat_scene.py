@@ -254,3 +254,35 @@ def test_the_course_humanoid_plays_in_meshcat():
     anim = scene.animate(rec["qpos"])
     assert len(objects(scene)) >= 10 and len(anim.lower()) >= 10  # many moving bodies
     env.close()
+
+
+def vertices(obj) -> np.ndarray:
+    """The vertex positions of a decoded mesh object (meshcat packs them as a float32 typed array)."""
+    packed = obj["geometries"][0]["data"]["attributes"]["position"]["array"]
+    return np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
+
+
+def test_a_travelling_robot_stays_on_the_drawn_floor_and_in_view():
+    """A walker covers metres: the floor is drawn past the end of its path (an infinite plane is
+    otherwise DEFAULT_PLANE_SIZE m each way) and the camera aims at the middle of the path."""
+    import gymnasium as gym
+
+    import course_lib  # noqa: F401
+
+    env = gym.make("course_lib/HumanoidWalk-v0")
+    model = env.unwrapped.model
+    frames = np.repeat(model.qpos0[None], 11, axis=0)
+    frames[:, 0] = np.linspace(0.0, 7.0, 11)  # 7 m along x, as a 0.7 m/s walk does in 10 s
+    scene = ms.travelling_scene(env, frames)
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    reach = np.abs(vertices(objects(scene)[f"/meshcat/robot/000_world/geom{floor:03d}"])).max()
+    assert reach >= 7.0 + 1.0 > ms.DEFAULT_PLANE_SIZE
+    camera = [c for c in decoded(scene) if c["path"] == "/Cameras/default" and c["type"] == "set_transform"][-1]
+    assert np.asarray(camera["matrix"]).reshape(4, 4).T[0, 3] == pytest.approx(3.5)  # the path's middle
+    standing = ms.MeshcatScene(model)  # a robot that stays put keeps the default floor
+    assert np.abs(vertices(objects(standing)[f"/meshcat/robot/000_world/geom{floor:03d}"])).max() == pytest.approx(
+        ms.DEFAULT_PLANE_SIZE
+    )
+    with pytest.raises(ValueError, match="qpos_frames"):
+        ms.travelling_scene(env, np.zeros(5))
+    env.close()

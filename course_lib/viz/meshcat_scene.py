@@ -258,8 +258,9 @@ def _cylinder_mesh(radius: float, half_length: float, n: int = 32):
     return verts, np.array(faces)
 
 
-def geom_shape(model: mujoco.MjModel, geom_id: int) -> Any:
-    """The meshcat geometry of one MuJoCo geom (in the geom's own frame), or None."""
+def geom_shape(model: mujoco.MjModel, geom_id: int, plane_size: float = DEFAULT_PLANE_SIZE) -> Any:
+    """The meshcat geometry of one MuJoCo geom (in the geom's own frame), or None. An infinite
+    plane (size 0) is drawn ``plane_size`` metres each way from its centre."""
     kind, size = model.geom_type[geom_id], model.geom_size[geom_id]
     T = mujoco.mjtGeom
     if kind == T.mjGEOM_SPHERE:
@@ -267,8 +268,8 @@ def geom_shape(model: mujoco.MjModel, geom_id: int) -> Any:
     if kind == T.mjGEOM_BOX:
         return g.Box((2 * size).tolist())
     if kind == T.mjGEOM_PLANE:
-        sx = size[0] if size[0] > 0 else DEFAULT_PLANE_SIZE
-        sy = size[1] if size[1] > 0 else DEFAULT_PLANE_SIZE
+        sx = size[0] if size[0] > 0 else plane_size
+        sy = size[1] if size[1] > 0 else plane_size
         verts = np.array([[-sx, -sy, 0], [sx, -sy, 0], [sx, sy, 0], [-sx, sy, 0]])
         return g.TriangularMeshGeometry(verts, np.array([[0, 1, 2], [0, 2, 3]]))
     if kind == T.mjGEOM_CAPSULE:
@@ -316,6 +317,7 @@ class MeshcatScene:
         prefix: str = "robot",
         groups=VISIBLE_GROUPS,
         data: mujoco.MjData | None = None,
+        plane_size: float = DEFAULT_PLANE_SIZE,
     ):
         self.model = model
         self.vis = vis if vis is not None else static_visualizer()
@@ -326,7 +328,7 @@ class MeshcatScene:
             if model.geom_group[geom] not in groups:
                 continue
             rgba = geom_rgba(model, geom)
-            shape = geom_shape(model, geom)
+            shape = geom_shape(model, geom, plane_size)
             if shape is None or rgba[3] <= 0:
                 continue
             body = int(model.geom_bodyid[geom])
@@ -511,6 +513,28 @@ def stewart_scene(env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, lift
 
 # ---------------------------------------------------------------------------------------
 # Recording an episode, and MuJoCo's own offscreen pictures
+def travelling_scene(
+    env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, height: float = 0.8, margin: float = 2.0
+) -> MeshcatScene:
+    """An episode of a robot that travels (the walking humanoid) as a page: the floor drawn far
+    enough to hold the whole path (an infinite plane is otherwise drawn DEFAULT_PLANE_SIZE m each
+    way, and a walker leaves it within seconds), the camera framing the path from start to end.
+
+    ``qpos_frames`` start with a free joint: columns 0 and 1 are the root's x and y.
+    """
+    q = np.asarray(qpos_frames, dtype=float)
+    if q.ndim != 2 or len(q) < 1 or q.shape[1] < 2:
+        raise ValueError(f"qpos_frames must be (frames, nq) with nq >= 2, got shape {q.shape}")
+    xy = q[:, :2]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    reach = float(np.abs(np.concatenate([lo, hi])).max())
+    scene = MeshcatScene(env.unwrapped.model, plane_size=max(DEFAULT_PLANE_SIZE, reach + margin))
+    centre = (lo + hi) / 2
+    scene.look_at(target=(centre[0], centre[1], height), distance=3.0 + float(np.linalg.norm(hi - lo)))
+    scene.animate(q, fps=fps)
+    return scene
+
+
 # ---------------------------------------------------------------------------------------
 def record_episode(
     env: gym.Env,
