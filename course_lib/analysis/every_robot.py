@@ -157,7 +157,7 @@ def show_acting(column: str, exp: Experiment, frames: int = 40, max_steps: int |
         finally:
             env.close()
         return HTML(animate(pictures).to_jshtml())
-    from course_lib.viz.meshcat_scene import MeshcatScene, record_episode, stewart_scene, travelling_scene
+    from course_lib.viz.meshcat_scene import record_episode, stewart_scene, travelling_scene
 
     env = measured_env(column, exp)
     try:
@@ -169,12 +169,7 @@ def show_acting(column: str, exp: Experiment, frames: int = 40, max_steps: int |
         episode = record_episode(env, policy, seed=EVAL_SEED, options=options, max_steps=max_steps, every=4)
         if column == "stewart":
             return stewart_scene(env, episode["qpos"]).show(height=340)
-        if column == "humanoid_walk":  # the floor drawn, and the camera aimed, along the whole path
-            return travelling_scene(env, episode["qpos"]).show(height=340)
-        scene = MeshcatScene(env.unwrapped.model)
-        scene.look_at(target=(0, 0, 0.8), distance=3.0)
-        scene.animate(episode["qpos"], fps=25)
-        return scene.show(height=340)
+        return travelling_scene(env, episode["qpos"]).show(height=340)  # the humanoid, standing or walking
     finally:
         env.close()
 

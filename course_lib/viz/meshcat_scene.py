@@ -511,14 +511,13 @@ def stewart_scene(env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, lift
     return scene
 
 
-# ---------------------------------------------------------------------------------------
-# Recording an episode, and MuJoCo's own offscreen pictures
 def travelling_scene(
     env: gym.Env, qpos_frames: np.ndarray, fps: float = 25.0, height: float = 0.8, margin: float = 2.0
 ) -> MeshcatScene:
-    """An episode of a robot that travels (the walking humanoid) as a page: the floor drawn far
-    enough to hold the whole path (an infinite plane is otherwise drawn DEFAULT_PLANE_SIZE m each
-    way, and a walker leaves it within seconds), the camera framing the path from start to end.
+    """An episode of a free-floating robot (the humanoid) as a page: the floor drawn far enough to
+    hold the whole path (an infinite plane is otherwise drawn DEFAULT_PLANE_SIZE m each way, and a
+    walker leaves it within seconds), the camera framing the path from start to end. A robot that
+    stays put (standing) gets about the default floor, the camera on it.
 
     ``qpos_frames`` start with a free joint: columns 0 and 1 are the root's x and y.
     """
@@ -536,6 +535,7 @@ def travelling_scene(
 
 
 # ---------------------------------------------------------------------------------------
+# Recording an episode, and MuJoCo's own offscreen pictures
 def record_episode(
     env: gym.Env,
     policy: Any,
