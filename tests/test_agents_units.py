@@ -443,6 +443,21 @@ def test_polyak_update():
         torch.testing.assert_close(pa, 0.75 * p0 + 0.25 * pb)
 
 
+def test_mlp_forward_and_gradients_are_nn_sequential_s_bit_for_bit():
+    # MLP skips nn.Module.__call__ per layer; the arithmetic, the gradients and the checkpoint keys must not change
+    net = mlp(4, (8, 8), 3, "tanh", orthogonal=True)
+    ref = torch.nn.Sequential(*net)  # the same layer objects, called the usual way
+    assert (
+        list(net.state_dict()) == list(ref.state_dict()) == [f"{i}.{k}" for i in (0, 2, 4) for k in ("weight", "bias")]
+    )
+    x = torch.randn(5, 4)
+    out, ref_out = net(x), ref(x)
+    assert torch.equal(out, ref_out)
+    (g,) = torch.autograd.grad(out.pow(2).sum(), net[0].weight)
+    (g_ref,) = torch.autograd.grad(ref_out.pow(2).sum(), ref[0].weight)
+    assert torch.equal(g, g_ref)
+
+
 def test_clip_grad_norm_matches_torch():
     from course_lib.agents.networks import clip_grad_norm
 

@@ -23,6 +23,18 @@ ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "silu": nn.SiLU}
 LOG_2PI = math.log(2.0 * math.pi)
 
 
+class MLP(nn.Sequential):
+    """``nn.Sequential`` whose forward calls each layer's ``forward`` itself: the same arithmetic,
+    without ``nn.Module.__call__``'s hook dispatch per layer. For the small networks and batches of
+    robot control that dispatch is a large share of the time (DQN acting on one observation, or
+    learning from batches of 32: benchmarks/agents_vs_sb3.py). Hooks on the layers inside do not fire."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        for layer in self._modules.values():
+            x = layer.forward(x)  # type: ignore[union-attr]
+        return x
+
+
 def mlp(
     in_dim: int,
     hidden: tuple[int, ...],
@@ -30,7 +42,7 @@ def mlp(
     activation: str = "tanh",
     orthogonal: bool = False,
     out_gain: float = 1.0,
-) -> nn.Sequential:
+) -> MLP:
     """Linear -> activation -> ... -> Linear. ``orthogonal`` uses the PPO initialisation
     (gain sqrt(2) on hidden layers, ``out_gain`` on the last), as in stable-baselines3."""
     layers = hidden_layers(in_dim, hidden, activation)
@@ -40,7 +52,7 @@ def mlp(
         for i, layer in enumerate(linears):
             nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(linears) - 1 else math.sqrt(2))
             nn.init.zeros_(layer.bias)
-    return nn.Sequential(*layers)
+    return MLP(*layers)
 
 
 def hidden_layers(in_dim: int, hidden: tuple[int, ...], activation: str) -> list[nn.Module]:
@@ -225,7 +237,7 @@ class BranchingQNetwork(nn.Module):
         if len(set(nvec)) != 1:
             raise ValueError(f"every branch must have the same number of choices, got {nvec}")
         self.branches, self.choices = len(nvec), nvec[0]
-        self.trunk = nn.Sequential(*hidden_layers(obs_dim, hidden, activation))
+        self.trunk = MLP(*hidden_layers(obs_dim, hidden, activation))
         width = hidden[-1] if hidden else obs_dim
         self.value = nn.Linear(width, 1)
         self.advantages = nn.Linear(width, self.branches * self.choices)
