@@ -49,7 +49,7 @@ ISSUE_SB3_RATES = {"PPO": 1543, "DQN": 2317, "SAC": 135, "TD3": 138, "DQN-sb3-de
 # Aims of issue 13 for the speed ratio course_lib / stable-baselines3 (PPO and DQN: issue 5's 1.5x).
 AIM_RATIO = {"PPO": 1.5, "DQN": 1.5, "SAC": 3.0, "TD3": 3.0, "DQN-sb3-defaults": 2.0}
 AIM_COMPUTE_FRACTION = 0.6  # issue 13, SAC and TD3
-UPDATE_ROUNDS, UPDATES_PER_ROUND, MATMUL_WIDTH = 5, 40, 256
+UPDATE_ROUNDS, UPDATES_PER_ROUND, MATMUL_WIDTH = 9, 40, 256
 
 
 def linear(start):
@@ -300,6 +300,7 @@ def main():
     parser.add_argument("--full", action="store_true", help="the zoo's step budgets instead of the short ones")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--algos", nargs="+", default=list(PAIRS), choices=list(PAIRS))
+    parser.add_argument("--note", default="", help="what else the result file should say about this run's machine")
     args = parser.parse_args()
 
     header = result_header(
@@ -310,9 +311,9 @@ def main():
         stable_baselines3=sb3.__version__,
         torch_threads=1,
         device="cpu (both libraries)",
-        note="a 2-core machine SHARED with other engineers' jobs while this ran: absolute rates are "
-        "lower and noisier than on an idle machine; both libraries ran in the same process, "
-        "alternating, so the ratio is the meaningful figure",
+        note="both libraries ran in the same process, alternating, so the ratio is the meaningful figure: "
+        "absolute rates move with the machine's load (load_average_before/after) and with the virtual "
+        "machine's speed, which the matmul probe of each update round shows" + (f"; {args.note}" if args.note else ""),
     )  # before the runs: its load average is the load before them
     results = {}
     for name in args.algos:
@@ -401,7 +402,7 @@ def plot(results):
         axes[0].bar(x + dx, [np.mean(r) for r in rates], 0.4, yerr=[np.std(r) for r in rates], color=color, label=lib)
         rets = [[r["mean_return"] for r in results[n]["runs"][lib]] for n in names]
         axes[2].bar(x + dx, [np.mean(r) for r in rets], 0.4, yerr=[np.std(r) for r in rets], color=color, label=lib)
-    axes[0].set(title="training steps / s (1 thread, shared machine)", xticks=x, xticklabels=labels, yscale="log")
+    axes[0].set(title="training steps / s (1 thread)", xticks=x, xticklabels=labels, yscale="log")
     axes[1].bar(x, [results[n]["speed_ratio_mean"] for n in names], 0.5, color="tab:blue")
     axes[1].scatter(x, [results[n]["speed_ratio_aim"] for n in names], marker="_", s=600, color="k", label="aim")
     axes[1].set(title="speed ratio course_lib / sb3 (env + updates)", xticks=x, xticklabels=labels)
