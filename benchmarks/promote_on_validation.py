@@ -74,6 +74,13 @@ def candidates(trial_dir: Path, along: bool) -> dict[int | None, Path]:
     return found
 
 
+def rank_key(figure: float, full: float | None, sign: float, seed: int, step: int | None) -> tuple:
+    """The order in which kept policies are ranked (the largest is kept): where episodes must run their full
+    length (Stewart), the share that did comes first, then the figure (``sign`` -1 where lower is better);
+    ties: the lowest seed, then the latest step (``None``, the final policy, counts as the latest)."""
+    return (1.0 if full is None else full, sign * figure, -seed, math.inf if step is None else step)
+
+
 def choose(
     exp: experiments.Experiment, sweep_dir: Path, episodes: int, seed: int = VALIDATION_SEED, along: bool = False
 ) -> dict:
@@ -102,10 +109,7 @@ def choose(
     sign = 1.0 if AIMS[column].higher_is_better else -1.0
 
     def rank(ks: tuple) -> tuple:
-        # Where episodes must run their full length (Stewart), the share that did comes first, then the figure;
-        # ties: the lowest seed, then the latest step (the final policy counts as the latest).
-        fig, full = measured[ks[0]][ks[1]]
-        return (1.0 if full is None else full, sign * fig, -ks[0], math.inf if ks[1] is None else ks[1])
+        return rank_key(*measured[ks[0]][ks[1]], sign, *ks)
 
     kept_seed, kept_step = max(((k, s) for k, steps in scored.items() for s in steps), key=rank)
     out = {

@@ -180,3 +180,50 @@ def test_a_saved_choice_is_promoted_without_measuring_again_only_if_it_matches(t
         saved_choice(exp, sweep, episodes=2, along=True)
     with pytest.raises(ValueError, match="sweep_dir"):
         saved_choice(exp, tmp_path / "another", episodes=2)
+
+
+def test_each_seed_s_kept_policy_is_chosen_on_validation_and_measured_held_out(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    import pytest
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from kept_per_seed import best_per_seed, main
+    from promote_on_validation import choose
+
+    from course_lib import experiments
+    from course_lib.analysis.every_robot import EVAL_SEED, measure_cell
+    from course_lib.records import result_header, write_result
+
+    monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path / "results"))
+    exp = experiments.get("underwater", "ppo")
+    parks = experiments.get("underwater", "dqn", "source").checkpoint  # the source's DQN: parks, 0% landings
+    sweep = tmp_path / "sweep"
+    for k, final in ((0, parks), (1, exp.checkpoint)):
+        (sweep / f"seed{k}" / experiments.SNAPSHOT_DIR).mkdir(parents=True)
+        shutil.copy(final, sweep / f"seed{k}" / experiments.POLICY_FILE)
+    shutil.copy(exp.checkpoint, sweep / "seed0" / experiments.SNAPSHOT_DIR / "step500.pt")  # seed 0 landed earlier
+    shutil.copy(parks, sweep / "seed1" / experiments.SNAPSHOT_DIR / "step500.pt")
+    validation = choose(exp, sweep, episodes=2, along=True)
+    write_result(f"validation_{exp.name}", {**result_header("promote_on_validation"), **validation})
+    saved = json.loads((tmp_path / "results" / f"validation_{exp.name}.json").read_text())
+    picked = best_per_seed(saved)
+    assert {k: v["step"] for k, v in picked.items()} == {0: 500, 1: "final"}  # per seed, on validation
+
+    assert main(["--cell", "underwater:ppo", "--sweep", str(sweep), "--episodes", "2"]) == 0
+    result = json.loads((tmp_path / "results" / f"kept_per_seed_{exp.name}.json").read_text())
+    held_out = measure_cell("underwater", exp, 2, seed=EVAL_SEED)["figure"]  # both kept policies are the shipped one
+    assert [v["held_out_figure"] for v in result["seeds_kept"].values()] == [held_out, held_out]
+    assert result["mean"] == held_out and result["final_held_out"] == {}  # no matrix_train file for this sweep
+    assert (tmp_path / "results" / f"kept_per_seed_{exp.name}.png").exists()
+
+    # where episodes must run full length, the share that did outranks a better figure
+    stewart = {"lower_is_better": True, "along": {"0": {"100": 0.5, "200": 0.9, "final": 0.7}}}
+    stewart["along_full_fractions"] = {"0": {"100": 0.5, "200": 1.0, "final": 1.0}}
+    assert best_per_seed(stewart)[0]["step"] == "final"  # 0.7 mm beats 0.9; 0.5 mm ran short
+    with pytest.raises(ValueError, match="--along"):
+        best_per_seed({"lower_is_better": False, "figures": {"0": 1.0}})
+    (sweep / "seed0" / experiments.SNAPSHOT_DIR / "step500.pt").unlink()
+    with pytest.raises(SystemExit):
+        main(["--cell", "underwater:ppo", "--sweep", str(sweep), "--episodes", "2"])
+    assert "step500.pt is missing" in capsys.readouterr().err
