@@ -178,6 +178,25 @@ def reported(column: str, algo: str) -> dict | None:
     return None
 
 
+def kept_seed_runs(column: str, algo: str) -> dict | None:
+    """Where ``benchmarks/kept_per_seed.py`` measured each training seed's own policy kept on validation:
+    their held-out figures (``kept_per_seed_<cell>.json``). None where it did not."""
+    name = experiments.get(AIMS[column].robot, algo, AIMS[column].task).name
+    data = _load(f"kept_per_seed_{name}.json")
+    if not data:
+        return None
+    kept = data["seeds_kept"]
+    return {
+        "seeds": [int(k) for k in kept],
+        "steps": [v["step"] for v in kept.values()],
+        "figures": [v["held_out_figure"] for v in kept.values()],
+        "mean": data["mean"],
+        "range": [data["min"], data["max"]],
+        "file": f"kept_per_seed_{name}.json",
+        "what": f"each seed's policy kept on validation episodes, {data['episodes']} held-out episodes per seed",
+    }
+
+
 def seed_runs(column: str, algo: str) -> dict | None:
     """Where a benchmark trained the row over several seeds: each seed's final figure (the
     shipped checkpoint is one of them). None where only one seed was trained."""
@@ -302,6 +321,10 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
     out["score"] = aim.score(out["figure"], out["full_fraction"])
     if runs:  # the shipped checkpoint is one seed; the aim over seeds is judged on their mean
         out["met_over_seeds"] = _mean_meets(out)
+    kept = kept_seed_runs(column, algo)
+    if kept:  # each seed's own kept policy rather than its final one
+        out["kept_seed_runs"] = kept
+        out["met_over_kept_seeds"] = _mean_meets(out, "kept_seed_runs")
     return out
 
 
@@ -321,8 +344,8 @@ def build(episodes: int | None, only: set[str] | None = None, previous: dict | N
     return cells
 
 
-def _mean_meets(cell: dict) -> bool:
-    runs = cell.get("seed_runs")
+def _mean_meets(cell: dict, runs_key: str = "seed_runs") -> bool:
+    runs = cell.get(runs_key)
     if not runs:
         return False
     if any(f < 1.0 for f in runs.get("full_fractions", [])):  # a seed whose policy dropped the platform
@@ -342,6 +365,11 @@ def summary(cells: dict) -> dict:
             "with_3_seeds": sum(c.get("training_seeds", 0) >= 3 for c in group),
             # of those, how many meet the aim with the mean over their seeds
             "met_over_3_seeds": sum(c.get("training_seeds", 0) >= 3 and _mean_meets(c) for c in group),
+            # ... or with the mean of each seed's own policy kept on validation (kept_per_seed.py), where measured
+            "met_over_3_seeds_kept": sum(
+                c.get("training_seeds", 0) >= 3 and (_mean_meets(c) or _mean_meets(c, "kept_seed_runs"))
+                for c in group
+            ),
         }
 
     asked = [c for c in cells.values() if not c.get("not_asked")]

@@ -51,6 +51,22 @@ def test_cells_from_the_result_files_without_measuring():
     assert walk_sil["training_seeds"] == 3 and walk_sil["seed_runs"]["file"] == "matrix_train.json"
 
 
+def test_each_seed_s_kept_policy_is_judged_apart_from_the_final_policies():
+    bench = _benchmark()
+    walk = bench.cell("humanoid_walk", "sac", episodes=None)
+    kept = json.loads((ROOT / "benchmarks" / "results" / "kept_per_seed_humanoid_sac_walk.json").read_text())
+    runs = walk["kept_seed_runs"]
+    assert runs["seeds"] == [0, 1, 2] and runs["figures"] == [v["held_out_figure"] for v in kept["seeds_kept"].values()]
+    assert runs["mean"] >= walk["aim"] and walk["met_over_kept_seeds"] is True  # each seed's kept policy walks
+    assert walk["met_over_seeds"] is False  # their final policies do not, on the mean
+    # the kept seed's figure in the file is the shipped checkpoint's, measured the matrix's way
+    shipped = json.loads(SHIPPED.read_text())["cells"]["humanoid_walk/sac"]
+    assert runs["figures"][shipped["training_seed"]] == pytest.approx(shipped["figure"])
+    close = {"aim": 0.95, "higher_is_better": True, "kept_seed_runs": {"mean": 0.947}}
+    assert not bench._mean_meets(close, "kept_seed_runs")  # 0.947 rounds to 0.95 but does not meet it
+    assert "kept_seed_runs" not in bench.cell("stewart", "ppo", episodes=None)  # measured only where a file says
+
+
 def test_shipped_matrix_is_complete_and_drawn():
     result = json.loads(SHIPPED.read_text())
     assert result["budget"]["measured"] and result["budget"]["episodes"] >= 20
