@@ -68,7 +68,7 @@ def policy_file(exp: experiments.Experiment, sweep_dir: Path, seed: int, step: i
     shipped = Path(exp.checkpoint)
     record_path = shipped.with_suffix(".json")
     record = json.loads(record_path.read_text()) if record_path.exists() else {}
-    if record.get("kept_at_step") == step and f"seed {seed}," in record.get("selection", ""):
+    if record.get("kept_at_step") == step and record.get("seed") == seed:
         return shipped
     raise FileNotFoundError(
         f"{path} is missing, and the shipped checkpoint {shipped} is not seed {seed}'s policy after step {step}"
