@@ -367,8 +367,7 @@ def summary(cells: dict) -> dict:
             "met_over_3_seeds": sum(c.get("training_seeds", 0) >= 3 and _mean_meets(c) for c in group),
             # ... or with the mean of each seed's own policy kept on validation (kept_per_seed.py), where measured
             "met_over_3_seeds_kept": sum(
-                c.get("training_seeds", 0) >= 3 and (_mean_meets(c) or _mean_meets(c, "kept_seed_runs"))
-                for c in group
+                c.get("training_seeds", 0) >= 3 and (_mean_meets(c) or _mean_meets(c, "kept_seed_runs")) for c in group
             ),
         }
 
