@@ -167,7 +167,11 @@ def main(argv=None) -> int:
         "mean": mean,
         "min": float(np.min(figures)),
         "max": float(np.max(figures)),
-        "mean_meets_aim": bool(mean >= aim.aim if aim.higher_is_better else mean <= aim.aim),
+        # as the matrix judges seeds: where episodes must run full length (Stewart), every seed's must
+        "mean_meets_aim": bool(
+            (mean >= aim.aim if aim.higher_is_better else mean <= aim.aim)
+            and all(c.get("full_fraction") is None or c["full_fraction"] >= 1.0 for c in chosen.values())
+        ),
         "final_held_out": finals,
     }
     name = f"kept_per_seed_{exp.name}"

@@ -186,7 +186,13 @@ def kept_seed_runs(column: str, algo: str) -> dict | None:
     if not data:
         return None
     kept = data["seeds_kept"]
+    fulls = (
+        {"full_fractions": [v["full_fraction"] for v in kept.values()]}
+        if all(v.get("full_fraction") is not None for v in kept.values())
+        else {}
+    )  # Stewart: a seed whose policy dropped the platform fails the aim over seeds (_mean_meets)
     return {
+        **fulls,
         "seeds": [int(k) for k in kept],
         "steps": [v["step"] for v in kept.values()],
         "figures": [v["held_out_figure"] for v in kept.values()],

@@ -64,6 +64,8 @@ def test_each_seed_s_kept_policy_is_judged_apart_from_the_final_policies():
     assert runs["figures"][shipped["training_seed"]] == pytest.approx(shipped["figure"])
     close = {"aim": 0.95, "higher_is_better": True, "kept_seed_runs": {"mean": 0.947}}
     assert not bench._mean_meets(close, "kept_seed_runs")  # 0.947 rounds to 0.95 but does not meet it
+    dropped = {"aim": 5.0, "higher_is_better": False, "kept_seed_runs": {"mean": 1.0, "full_fractions": [1.0, 0.9]}}
+    assert not bench._mean_meets(dropped, "kept_seed_runs")  # a kept Stewart policy that dropped the platform
     assert "kept_seed_runs" not in bench.cell("stewart", "ppo", episodes=None)  # measured only where a file says
 
 
