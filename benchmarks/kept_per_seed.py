@@ -29,7 +29,7 @@ from tqdm.auto import tqdm
 
 from course_lib import experiments
 from course_lib.analysis.every_robot import EVAL_SEED, measure_cell
-from course_lib.records import result_header, result_path, results_dir, save_figure, write_result
+from course_lib.records import result_header, result_path, save_figure, write_result
 from matrix import AIMS
 from promote_on_validation import rank_key
 
@@ -76,22 +76,15 @@ def policy_file(exp: experiments.Experiment, sweep_dir: Path, seed: int, step: i
 
 
 def final_figures(exp: experiments.Experiment, sweep_dir: Path, metric: str) -> dict[str, float]:
-    """The final policies' held-out figures of this sweep, as ``matrix_train.py`` reported them (the
-    ``matrix_train*.json`` cell of this experiment and sweep folder with the most seeds; {} if none)."""
-    best: dict[str, float] = {}
-    for path in sorted(results_dir().glob("matrix_train*.json")):
-        for cell in json.loads(path.read_text()).get("cells", {}).values():
-            dirs = cell.get("sweep_dir")
-            dirs = (
-                set(dirs) if isinstance(dirs, list) else {dirs}
-            )  # a cell gathered from several runs lists each seed's
-            if cell.get("experiment") != exp.name or dirs != {str(sweep_dir)}:
-                continue
-            rows = {str(r["seed"]): r.get(metric) for r in cell.get("per_seed", [])}
-            rows = {k: float(v) for k, v in rows.items() if v is not None and math.isfinite(v)}
-            if len(rows) > len(best):
-                best = rows
-    return best
+    """The final policies' held-out figures of this sweep, as ``matrix_train.json`` holds them ({} where its
+    cell for this experiment came from another sweep folder, or there is none)."""
+    path = result_path("matrix_train")
+    cell = json.loads(path.read_text()).get("cells", {}).get(exp.name, {}) if path.exists() else {}
+    dirs = cell.get("sweep_dir")
+    if set(dirs if isinstance(dirs, list) else [dirs]) != {str(sweep_dir)}:  # a gathered cell lists each seed's
+        return {}
+    rows = {str(r["seed"]): r.get(metric) for r in cell.get("per_seed", [])}
+    return {k: float(v) for k, v in rows.items() if v is not None and math.isfinite(v)}
 
 
 def shown_path(path: Path) -> str:
@@ -168,9 +161,8 @@ def main(argv=None) -> int:
         "min": float(np.min(figures)),
         "max": float(np.max(figures)),
         # as the matrix judges seeds: where episodes must run full length (Stewart), every seed's must
-        "mean_meets_aim": bool(
-            (mean >= aim.aim if aim.higher_is_better else mean <= aim.aim)
-            and all(c.get("full_fraction") is None or c["full_fraction"] >= 1.0 for c in chosen.values())
+        "mean_meets_aim": aim.met(
+            mean, min((c["full_fraction"] for c in chosen.values() if "full_fraction" in c), default=None)
         ),
         "final_held_out": finals,
     }

@@ -196,8 +196,6 @@ def kept_seed_runs(column: str, algo: str) -> dict | None:
         "seeds": [int(k) for k in kept],
         "steps": [v["step"] for v in kept.values()],
         "figures": [v["held_out_figure"] for v in kept.values()],
-        "mean": data["mean"],
-        "range": [data["min"], data["max"]],
         "file": f"kept_per_seed_{name}.json",
         "what": f"each seed's policy kept on validation episodes, {data['episodes']} held-out episodes per seed",
     }
@@ -303,11 +301,7 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
         notes=exp.notes,
     )
     if runs:
-        out["seed_runs"] = {
-            **runs,
-            "mean": float(np.mean(runs["figures"])),
-            "range": [float(min(runs["figures"])), float(max(runs["figures"]))],
-        }
+        out["seed_runs"] = _with_spread(runs)
         out["seeds_note"] = (
             f"{len(runs['seeds'])} training seeds in {runs['file']}; the shipped checkpoint is "
             f"seed {record.get('seed')}'s"
@@ -329,7 +323,7 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
         out["met_over_seeds"] = _mean_meets(out)
     kept = kept_seed_runs(column, algo)
     if kept:  # each seed's own kept policy rather than its final one
-        out["kept_seed_runs"] = kept
+        out["kept_seed_runs"] = _with_spread(kept)
         out["met_over_kept_seeds"] = _mean_meets(out, "kept_seed_runs")
     return out
 
@@ -348,6 +342,12 @@ def build(episodes: int | None, only: set[str] | None = None, previous: dict | N
             shown = "-" if c.get("figure") is None else f"{c['figure']:.3g}"
             print(f"{column:15s} {algo:8s} figure {shown:>7s}  met {c['met']}  {c.get('missing', '')}", flush=True)
     return cells
+
+
+def _with_spread(runs: dict) -> dict:
+    """Seed figures with their mean and range."""
+    figures = runs["figures"]
+    return {**runs, "mean": float(np.mean(figures)), "range": [float(min(figures)), float(max(figures))]}
 
 
 def _mean_meets(cell: dict, runs_key: str = "seed_runs") -> bool:
