@@ -2,6 +2,7 @@
 
     python benchmarks/stewart_train.py sac --promote  # the row's full budget, then the course's checkpoint
     python benchmarks/stewart_train.py td3 --steps 20000 --resume
+    python benchmarks/stewart_train.py sac --seed 1      # another training seed, in its own folder
 
 It is ``experiments.train`` (the run under ``runs/stewart_<algo>/``: full checkpoint, policy-only
 export and its ``.json`` record; ``--promote`` then makes it the course's
@@ -9,7 +10,9 @@ export and its ``.json`` record; ``--promote`` then makes it the course's
 that, every ``--eval-every`` steps, runs the current deterministic policy on a few
 circle episodes with held-out seeds and writes their RMS position error to
 ``benchmarks/results/stewart_<algo>_progress.json``: the learning curve in millimetres
-that ``benchmarks/stewart_agents.py`` plots beside the return curve.
+that ``benchmarks/stewart_agents.py`` plots beside the return curve. ``--seed K`` (other than the
+row's) trains in ``runs/stewart_<algo>_seed<K>/`` and writes ``stewart_<algo>_progress_seed<K>.json``,
+so the row's own run and curve are left alone.
 """
 
 from __future__ import annotations
@@ -32,13 +35,21 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=None, help="training budget (default: the row's)")
     p.add_argument("--eval-every", type=int, default=5000)
     p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--seed", type=int, default=None, help="training seed (default: the row's)")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--promote", action="store_true", help="make the finished run the course's checkpoint")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
 
     exp = experiments.get("stewart", args.algo)
-    name = f"stewart_{args.algo}_progress"
+    if args.steps is not None and args.steps < 1 or args.eval_every < 1 or args.eval_episodes < 1:
+        p.error("--steps, --eval-every and --eval-episodes must be positive")
+    if args.seed is not None and not 0 <= args.seed < 2**32:
+        p.error(f"--seed must lie in [0, 2**32), got {args.seed}")
+    seed = exp.config.seed if args.seed is None else args.seed
+    own = seed != exp.config.seed  # another seed: its own run folder and curve
+    name = f"stewart_{args.algo}_progress" + (f"_seed{seed}" if own else "")
+    run_dir = exp.run_dir.with_name(f"{exp.run_dir.name}_seed{seed}") if own else None
     out = result_path(name)
     history = (
         json.loads(out.read_text())
@@ -53,7 +64,7 @@ def main(argv=None) -> int:
                 "eval_every": args.eval_every,
                 "eval_episodes": args.eval_episodes,
             },
-            seeds={"train": exp.config.seed, "eval": "2000.."},
+            seeds={"train": seed, "eval": "2000.."},
             torch_threads=1,
         )
     )
@@ -95,11 +106,20 @@ def main(argv=None) -> int:
         return True
 
     _, record = experiments.train(
-        exp, total_steps=args.steps, resume=args.resume, callback=callback, progress=False, checkpoint_every=10_000
+        exp,
+        total_steps=args.steps,
+        seed=seed,
+        run_dir=run_dir,
+        resume=args.resume,
+        callback=callback,
+        progress=False,
+        checkpoint_every=10_000,
     )
-    print(f"trained {exp.name}: {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True)
+    print(
+        f"trained {exp.name} (seed {seed}): {record['total_steps']} steps in {record['wall_clock_s']:.0f} s", flush=True
+    )
     if args.promote:
-        experiments.promote(exp)
+        experiments.promote(exp, run_dir)
     return 0
 
 
