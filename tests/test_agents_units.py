@@ -17,6 +17,7 @@ from course_lib.agents.networks import (
     squashed_log_prob,
     polyak_update,
     mlp,
+    adam,
 )
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap
@@ -600,3 +601,45 @@ def test_td3_preactivation_penalty_revives_an_actor_output_stuck_past_its_tanh()
     stuck = mean_preactivation()
     assert stuck < -49 and mean_preactivation(action_penalty=1000.0) == stuck
     assert mean_preactivation(preactivation_penalty=1.0) > -20
+
+
+def _train_with(make_optimizer, steps, start=None):
+    """Two nets in two parameter groups with their own learning rates (PPO's), a parameter that
+    gets no gradient; ``steps`` Adam steps (``start``: (params, optimizer state) to continue from)."""
+    torch.manual_seed(0)
+    actor, critic, unused = mlp(3, (8,), 2), mlp(3, (8,), 1), torch.nn.Parameter(torch.ones(2))
+    params = [*actor.parameters(), *critic.parameters(), unused]
+    x = torch.randn(16, 3)
+    groups = [{"params": actor.parameters(), "lr": 1e-2}, {"params": [*critic.parameters(), unused], "lr": 3e-3}]
+    opt = make_optimizer(groups, 1e-2, eps=1e-5)
+    if start is not None:
+        with torch.no_grad():
+            for p, q in zip(params, start[0]):
+                p.copy_(q)
+        opt.load_state_dict(start[1])
+    for _ in range(steps):
+        opt.zero_grad(set_to_none=True)
+        (actor(x).pow(2).mean() + critic(x).sin().mean()).backward()
+        opt.step()
+    return [p.detach().clone() for p in params], opt.state_dict()
+
+
+def torch_adam(groups, lr, **kwargs):
+    return torch.optim.Adam(groups, lr=lr, fused=True, **kwargs)
+
+
+def test_fused_adam_is_torch_adam_bit_for_bit_and_its_state_dict_is_torchs():
+    ours, theirs = _train_with(adam, 6), _train_with(torch_adam, 6)
+    assert all(torch.equal(a, b) for a, b in zip(ours[0], theirs[0]))
+    assert torch.equal(ours[0][-1], torch.ones(2))  # no gradient, no step
+    assert not torch.equal(ours[0][0], _train_with(adam, 0)[0][0])  # the others moved
+    # torch's optimizer state, loaded into the short step, continues exactly as torch's own
+    halfway = _train_with(torch_adam, 3)
+    resumed = _train_with(adam, 3, start=halfway)
+    assert all(torch.equal(a, b) for a, b in zip(resumed[0], theirs[0]))
+    assert resumed[1]["state"][0]["step"].item() == 6
+
+
+def test_adam_refuses_settings_its_short_step_does_not_implement():
+    with pytest.raises(ValueError, match="amsgrad"):
+        adam(mlp(2, (4,), 1).parameters(), 1e-3, amsgrad=True)

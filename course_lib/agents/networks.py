@@ -291,10 +291,64 @@ class ValueNetwork(nn.Module):
         return self.net(obs).squeeze(-1)
 
 
-def adam(params: Any, lr: float, **kwargs: Any) -> torch.optim.Adam:
-    """Adam with the fused kernel: one call updates every tensor, several times faster than the
-    default per-tensor loop for the small networks of robot control (same arithmetic)."""
-    return torch.optim.Adam(params, lr=lr, fused=True, **kwargs)
+class FusedAdam(torch.optim.Adam):
+    """``torch.optim.Adam(fused=True)`` (one kernel call updates every tensor, several times faster
+    than the default per-tensor loop for the small networks of robot control) with a short
+    ``step``: the same kernel on the same state, without the generic bookkeeping around it (step
+    hooks, profiler ranges, grouping by device and dtype), which costs more than the kernel itself
+    when an update takes a millisecond (DQN: benchmarks/agents_vs_sb3.py). The first step, which
+    creates the state, is torch's own; state dicts are torch's, so checkpoints load either way."""
+
+    @torch.no_grad()
+    def step(self, closure: Any = None) -> None:  # type: ignore[override]
+        if closure is not None:
+            raise ValueError("FusedAdam.step takes no closure")
+        for group in self.param_groups:
+            params = [p for p in group["params"] if p.grad is not None]
+            if not params:
+                continue
+            states = [self.state[p] for p in params]
+            if not all(states):  # a tensor's first step: torch creates its state
+                super().step()
+                return
+            steps = [s["step"] for s in states]
+            torch._foreach_add_(steps, 1)
+            beta1, beta2 = group["betas"]
+            torch._fused_adam_(
+                params,
+                [p.grad for p in params],
+                [s["exp_avg"] for s in states],
+                [s["exp_avg_sq"] for s in states],
+                [],
+                steps,
+                amsgrad=False,
+                lr=group["lr"],
+                beta1=beta1,
+                beta2=beta2,
+                weight_decay=group["weight_decay"],
+                eps=group["eps"],
+                maximize=False,
+                grad_scale=None,
+                found_inf=None,
+            )
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        if not set_to_none:
+            return super().zero_grad(set_to_none=False)
+        for group in self.param_groups:
+            for p in group["params"]:
+                p.grad = None
+
+
+def adam(params: Any, lr: float, **kwargs: Any) -> FusedAdam:
+    """Adam with the fused kernel (``FusedAdam``; same arithmetic as ``torch.optim.Adam``)."""
+    optimizer = FusedAdam(params, lr=lr, fused=True, **kwargs)
+    for group in optimizer.param_groups:  # the settings the short step supports
+        if any(group.get(k) for k in ("amsgrad", "maximize", "differentiable", "capturable", "decoupled_weight_decay")):
+            raise ValueError(
+                "adam(): amsgrad, maximize, differentiable, capturable and decoupled weight decay are not supported"
+            )
+    return optimizer
 
 
 def clip_grad_norm(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:
