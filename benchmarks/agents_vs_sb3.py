@@ -2,9 +2,12 @@
 
 For each pair (PPO and DQN on CartPole-v1, SAC and TD3 on Pendulum-v1, and DQN at
 stable-baselines3's own defaults, "DQN-sb3-defaults") and each seed, both libraries train in this
-one process, one after the other, with one torch thread and no progress bar. Reported per run:
-training steps per second (wall clock of ``learn``) and the final policy's mean return over 10
-deterministic evaluation episodes (env seeds 1000..1009, the same for both). The hyper-parameters
+one process, one after the other, with one torch thread and no progress bar, ``--repeats`` times
+(default 3; which library goes first alternates). Reported per run: training steps per second
+(wall clock of ``learn``) and the final policy's mean return over 10 deterministic evaluation
+episodes (env seeds 1000..1009, the same for both). A seed's speed ratio is the ratio of the two
+libraries' median rates over its repeats: on a shared virtual machine one run's rate can move by
+a third with the host's load, and the median of three alternating runs damps that. The hyper-parameters
 are rl-baselines3-zoo's tuned ones for these tasks, set identically on both sides (see ``PAIRS``);
 only the step budget is shortened by default, so the run takes minutes on a shared 2-core
 machine (``--full`` uses the zoo's budgets).
@@ -266,6 +269,12 @@ def evaluate(act, env_id):
     return float(np.mean(returns))
 
 
+def seed_rate(runs, seed):
+    """A seed's training rate: the median steps/s over its repeated runs (same seed, same result,
+    so the repeats differ only in how fast the machine was; one slow moment moves the median little)."""
+    return float(np.median([r["steps_per_s"] for r in runs if r["seed"] == seed]))
+
+
 def run_ours(name, seed, steps):
     env_id, _, _, make_ours, _ = PAIRS[name]
     agent = make_ours(seed, steps)
@@ -300,13 +309,22 @@ def main():
     parser.add_argument("--full", action="store_true", help="the zoo's step budgets instead of the short ones")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--algos", nargs="+", default=list(PAIRS), choices=list(PAIRS))
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="runs of each library per seed, alternating; a seed's rate is their median (default 3)",
+    )
     parser.add_argument("--note", default="", help="what else the result file should say about this run's machine")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
 
     header = result_header(
         "agents_vs_sb3",
         budget={"steps": "zoo (full)" if args.full else "short (see steps per algorithm; returns are not converged)"},
         seeds=args.seeds,
+        repeats=args.repeats,
         torch=torch.__version__,
         stable_baselines3=sb3.__version__,
         torch_threads=1,
@@ -322,17 +340,18 @@ def main():
         runs = {"course_lib": [], "sb3": []}
         trained = {}
         for seed in args.seeds:
-            # Alternate which library goes first, so a change in the machine's load hits both.
-            order = [("course_lib", run_ours), ("sb3", run_sb3)]
-            for lib, fn in order if seed % 2 == 0 else order[::-1]:
-                learner, r = fn(name, seed, steps)
-                trained.setdefault(lib, learner)  # the first seed's, for the update timing
-                runs[lib].append({"seed": seed, **r})
-                print(
-                    f"{name:4s} {lib:10s} seed {seed}: {r['steps_per_s']:7.0f} steps/s, "
-                    f"return {r['mean_return']:8.1f} ({r['seconds']:.0f} s)",
-                    flush=True,
-                )
+            for repeat in range(args.repeats):
+                # Alternate which library goes first, so a change in the machine's load hits both.
+                order = [("course_lib", run_ours), ("sb3", run_sb3)]
+                for lib, fn in order if (seed + repeat) % 2 == 0 else order[::-1]:
+                    learner, r = fn(name, seed, steps)
+                    trained.setdefault(lib, learner)  # the first seed's, for the update timing
+                    runs[lib].append({"seed": seed, "repeat": repeat, **r})
+                    print(
+                        f"{name:4s} {lib:10s} seed {seed} run {repeat + 1}/{args.repeats}: "
+                        f"{r['steps_per_s']:7.0f} steps/s, return {r['mean_return']:8.1f} ({r['seconds']:.0f} s)",
+                        flush=True,
+                    )
         summary = {
             lib: {
                 "steps_per_s_mean": float(np.mean([r["steps_per_s"] for r in rs])),
@@ -341,7 +360,7 @@ def main():
             }
             for lib, rs in runs.items()
         }
-        ratios = [o["steps_per_s"] / s["steps_per_s"] for o, s in zip(runs["course_lib"], runs["sb3"])]
+        ratios = [seed_rate(runs["course_lib"], seed) / seed_rate(runs["sb3"], seed) for seed in args.seeds]
         results[name] = {
             "env": env_id,
             "steps": steps,

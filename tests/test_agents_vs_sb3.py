@@ -36,3 +36,10 @@ def test_update_flops_by_hand():
 
 def test_matmul_probe_measures_a_positive_rate():
     assert _benchmark().matmul_gflops(8, width=16, repeats=5) > 0
+
+
+def test_a_seeds_rate_is_the_median_of_its_repeats():
+    bench = _benchmark()
+    runs = [{"seed": 0, "steps_per_s": v} for v in (100.0, 40.0, 110.0)] + [{"seed": 1, "steps_per_s": 7.0}]
+    assert bench.seed_rate(runs, 0) == 100.0  # one slow run does not pull the seed's rate down
+    assert bench.seed_rate(runs, 1) == 7.0
