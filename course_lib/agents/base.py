@@ -626,7 +626,7 @@ class OffPolicyAgent(Agent):
         (its sample, or its output plus noise). DQN overrides this with epsilon-greedy."""
         if self.step < self.config.learning_starts:
             return self.rng.uniform(-1.0, 1.0, (self.num_envs, self.act_dim)).astype("float32")
-        with torch.no_grad():
+        with torch.inference_mode():  # acting: no autograd bookkeeping at all (cheaper than no_grad per op)
             return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).cpu().numpy()
 
     def update(self) -> None:

@@ -121,7 +121,7 @@ class DQN(OffPolicyAgent):
         explore = self.rng.random(shape) < self.epsilon()
         if explore.all():  # no need to evaluate the network
             return self.rng.integers(0, choices, shape)
-        with torch.no_grad():
+        with torch.inference_mode():  # acting: the action goes to numpy, never to autograd
             greedy = self.q(self.obs_tensor(raw_obs)).argmax(-1).cpu().numpy()
         return np.where(explore, self.rng.integers(0, choices, shape), greedy)
 

@@ -79,7 +79,7 @@ class Policy:
         batch = obs[None] if single else obs
         if self.obs_rms is not None:
             batch = self.obs_rms.normalize(batch)
-        with torch.no_grad():
+        with torch.inference_mode():
             a = self.actor.act(torch.from_numpy(batch).to(self.device), deterministic, self.generator).cpu().numpy()
         a = self.action_map(a)
         if single:
