@@ -224,7 +224,7 @@ class PPO(Agent):
             if raw is not None:
                 raw[t] = self.raw_obs  # SIL keeps raw observations: its memory outlives the normaliser's stats
             obs = self.normalize(self.raw_obs)
-            with torch.no_grad():
+            with torch.inference_mode():  # acting: the action goes to numpy, never to autograd
                 action = self.actor.act(torch.from_numpy(obs), generator=self.generator).numpy()
             _, rewards, terminated, truncated, final_obs = self.env_step(action)
             buf.add(t, obs, action, rewards, terminated, truncated, self.normalize(final_obs))
