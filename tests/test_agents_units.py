@@ -643,3 +643,20 @@ def test_fused_adam_is_torch_adam_bit_for_bit_and_its_state_dict_is_torchs():
 def test_adam_refuses_settings_its_short_step_does_not_implement():
     with pytest.raises(ValueError, match="amsgrad"):
         adam(mlp(2, (4,), 1).parameters(), 1e-3, amsgrad=True)
+
+
+def test_fused_adam_steps_each_group_once_when_a_parameter_takes_its_first_step_late():
+    # the critic gets gradients from the third step on, when the actor's state already exists
+    finals = []
+    for make in (adam, torch_adam):
+        torch.manual_seed(0)
+        actor, critic = mlp(3, (8,), 2), mlp(3, (8,), 1)
+        x = torch.randn(16, 3)
+        opt = make([{"params": actor.parameters()}, {"params": critic.parameters(), "lr": 3e-3}], 1e-2)
+        for step in range(5):
+            opt.zero_grad()
+            loss = actor(x).pow(2).mean() + (critic(x).sin().mean() if step >= 2 else 0.0)
+            loss.backward()
+            opt.step()
+        finals.append([p.detach().clone() for p in (*actor.parameters(), *critic.parameters())])
+    assert all(torch.equal(a, b) for a, b in zip(*finals))

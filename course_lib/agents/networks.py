@@ -299,18 +299,27 @@ class FusedAdam(torch.optim.Adam):
     when an update takes a millisecond (DQN: benchmarks/agents_vs_sb3.py). The first step, which
     creates the state, is torch's own; state dicts are torch's, so checkpoints load either way."""
 
+    UNSUPPORTED = ("amsgrad", "maximize", "differentiable", "capturable", "decoupled_weight_decay")
+
+    def add_param_group(self, param_group: dict) -> None:
+        super().add_param_group(param_group)  # (torch's __init__ adds every group through here)
+        if any(self.param_groups[-1].get(k) for k in self.UNSUPPORTED):
+            raise ValueError(f"FusedAdam's short step does not implement {', '.join(self.UNSUPPORTED)}")
+
     @torch.no_grad()
     def step(self, closure: Any = None) -> None:  # type: ignore[override]
         if closure is not None:
             raise ValueError("FusedAdam.step takes no closure")
+        todo = []
         for group in self.param_groups:
             params = [p for p in group["params"] if p.grad is not None]
-            if not params:
-                continue
             states = [self.state[p] for p in params]
-            if not all(states):  # a tensor's first step: torch creates its state
+            if not all(states):  # a tensor's first step: torch's own step creates its state (every group's)
                 super().step()
                 return
+            if params:
+                todo.append((group, params, states))
+        for group, params, states in todo:
             steps = [s["step"] for s in states]
             torch._foreach_add_(steps, 1)
             beta1, beta2 = group["betas"]
@@ -342,13 +351,7 @@ class FusedAdam(torch.optim.Adam):
 
 def adam(params: Any, lr: float, **kwargs: Any) -> FusedAdam:
     """Adam with the fused kernel (``FusedAdam``; same arithmetic as ``torch.optim.Adam``)."""
-    optimizer = FusedAdam(params, lr=lr, fused=True, **kwargs)
-    for group in optimizer.param_groups:  # the settings the short step supports
-        if any(group.get(k) for k in ("amsgrad", "maximize", "differentiable", "capturable", "decoupled_weight_decay")):
-            raise ValueError(
-                "adam(): amsgrad, maximize, differentiable, capturable and decoupled weight decay are not supported"
-            )
-    return optimizer
+    return FusedAdam(params, lr=lr, fused=True, **kwargs)
 
 
 def clip_grad_norm(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:
