@@ -45,13 +45,14 @@ teach: $(STAMP)
 
 # Every test: lint (ruff check), format (ruff format --check) and types (mypy), then unit and
 # integration tests, then every notebook and solution run top to bottom on a fresh kernel,
-# with COURSE_QUICK=1 shrinking the long budgets.
+# with COURSE_QUICK=1 shrinking the long budgets. No MUJOCO_GL: as for a user, `import course_lib`
+# picks EGL or OSMesa on a machine without a display (course_lib/rendering_backend.py).
 test: $(STAMP)
 	$(BIN)/ruff check course_lib tests benchmarks
 	$(BIN)/ruff format --check course_lib tests benchmarks
 	$(BIN)/mypy course_lib
-	MUJOCO_GL=egl COURSE_QUICK=1 $(BIN)/python -m pytest -q tests
-	MUJOCO_GL=egl COURSE_QUICK=1 $(BIN)/python -m pytest -q --nbmake --nbmake-timeout=600 notebooks/ solutions/
+	COURSE_QUICK=1 $(BIN)/python -m pytest -q tests
+	COURSE_QUICK=1 $(BIN)/python -m pytest -q --nbmake --nbmake-timeout=600 notebooks/ solutions/
 
 demo: $(STAMP)
 	$(BIN)/python -m course_lib demo

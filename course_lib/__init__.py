@@ -3,15 +3,21 @@
 Importing it registers the course's environments with gymnasium
 (``course_lib/GridWorld-v0``, ``course_lib/Underwater-v0``, ...). Heavy pieces
 (torch agents, MuJoCo robots, plots) load only when first used, so that
-``import course_lib`` stays fast.
+``import course_lib`` stays fast. On a machine without a display it picks MuJoCo's
+offscreen backend first (EGL, else OSMesa; see ``course_lib.rendering_backend``).
 """
 
 from __future__ import annotations
 
 import importlib
 
-from course_lib import envs  # noqa: F401  (registers the environments)
-from course_lib.settings import QUICK, budget
+from course_lib.rendering_backend import use_headless_backend
+
+# Before anything imports mujoco (it reads MUJOCO_GL once): EGL or OSMesa on a machine without a display.
+use_headless_backend()
+
+from course_lib import envs  # noqa: E402, F401  (registers the environments)
+from course_lib.settings import QUICK, budget  # noqa: E402
 
 __version__ = "0.1.0"
 

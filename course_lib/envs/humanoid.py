@@ -372,7 +372,7 @@ class HumanoidEnv(CourseEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            # Needs an OpenGL context: set MUJOCO_GL=egl (or osmesa) on a machine without a display.
+            # Needs an OpenGL context: headless, import course_lib set MUJOCO_GL to egl or osmesa.
             self._renderer = mujoco.Renderer(self.model, self.config.render_height, self.config.render_width)
         self._renderer.update_scene(self.data, camera="track")
         return self._renderer.render()

@@ -600,7 +600,7 @@ class StewartEnv(CourseEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, *self._size)  # needs MUJOCO_GL=egl when headless
+            self._renderer = mujoco.Renderer(self.model, *self._size)  # headless: import course_lib set MUJOCO_GL
         self._renderer.update_scene(self.data, camera="side")
         return self._renderer.render()
 

@@ -21,7 +21,7 @@ meshcat 0.3.2 quirks, handled here: ``Visualizer.close()`` raises (the window ha
 ``close``), so ``close_visualizer`` stops the server process itself; ``get_image()``
 waits forever for a browser that never connects, so ``get_image`` here times out with
 an error, and ``render_rgb`` renders a picture through MuJoCo instead (offscreen,
-``MUJOCO_GL=egl`` on a machine without a display).
+EGL or OSMesa on a machine without a display, chosen by ``import course_lib``).
 """
 
 from __future__ import annotations
@@ -571,8 +571,8 @@ def render_rgb(
 ) -> np.ndarray:
     """An RGB picture of ``data`` through MuJoCo's offscreen renderer.
 
-    Needs an OpenGL context: on a machine without a display set ``MUJOCO_GL=egl`` before
-    MuJoCo is imported (the course's test command does).
+    Needs an OpenGL context: on a machine without a display ``import course_lib`` sets
+    ``MUJOCO_GL`` to EGL or OSMesa before MuJoCo is imported (``course_lib.rendering_backend``).
     """
     renderer = mujoco.Renderer(model, height, width)
     try:
