@@ -35,20 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from course_lib import experiments, sweep
-from course_lib.analysis.every_robot import measure_cell
+from course_lib import experiments, seed_stats, sweep
+from course_lib.experiments.protocol import measure
 from course_lib.records import result_header, result_path, save_figure, write_result
 
 # the figures kept per seed (NaN: none)
-HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed", "rms_position_mm", "full_fraction")
-# The matrix's own figure where the row's evaluation does not give it (course_lib.analysis.every_robot.measure_cell):
-# standing is judged under the evaluation pushes, not the training ones; walking by its speed, without the hand.
-MATRIX_FIGURE = {
-    ("stewart", None): ("stewart", "rms_position_mm"),  # with the share of full-length episodes (full_fraction)
-    ("humanoid", "stand"): ("humanoid_stand", "survived"),
-    ("humanoid", "stand_branches"): ("humanoid_stand", "survived"),  # DQN's branching head, judged as standing
-    ("humanoid", "walk"): ("humanoid_walk", "mean_speed"),
-}
+HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed", "rms_position_mm", "full_fraction", "upright")
 
 
 def parse_cells(text: str) -> list[experiments.Experiment]:
@@ -63,9 +55,10 @@ def parse_cells(text: str) -> list[experiments.Experiment]:
 
 
 class HeldOut:
-    """Sweep hook: keep the policy at every periodic checkpoint (``snapshots/step<N>.pt``, for a kept
-    policy chosen on validation episodes later), and evaluate a trial's final policy (its
-    ``policy.pt``) on held-out episodes."""
+    """Sweep hook: keep the policy at every periodic checkpoint (``snapshots/step<N>.pt``), and judge a
+    trial's two policies on held-out episodes by the row's protocol (``experiments.protocol.measure``):
+    its kept policy (``best.pt``, the best on validation episodes during training: the seed's figure)
+    as ``kept_<figure>``, and its final one (``policy.pt``) as ``held_out_<figure>``."""
 
     def __init__(self, exp: experiments.Experiment, episodes: int):
         self.exp, self.episodes = exp, episodes
@@ -75,16 +68,47 @@ class HeldOut:
 
     def metrics(self, agent, trial, run_dir):
         exp = sweep.apply(self.exp, trial["settings"])
-        policy = Path(run_dir) / experiments.POLICY_FILE
-        result = experiments.evaluate_checkpoint(exp, checkpoint=policy, episodes=self.episodes, progress=False)
-        out = {f"held_out_{k}": float(getattr(result, k, math.nan)) for k in HELD_OUT}
-        if (exp.robot, exp.task) in MATRIX_FIGURE:
-            column, key = MATRIX_FIGURE[(exp.robot, exp.task)]
-            cell = measure_cell(column, exp, self.episodes, checkpoint=policy)
-            out[f"held_out_{key}"] = float(cell["figure"])
-            if cell.get("full_fraction") is not None:
-                out["held_out_full_fraction"] = float(cell["full_fraction"])
+        out = figures(exp, measure(exp, Path(run_dir) / experiments.POLICY_FILE, self.episodes), "held_out")
+        best = Path(run_dir) / experiments.BEST_FILE
+        if best.exists():
+            out.update(figures(exp, measure(exp, best, self.episodes), "kept"))
+            out["kept_at_step"] = json.loads(best.with_suffix(".json").read_text())["kept_at_step"]
         return out
+
+
+def figures(exp: experiments.Experiment, measured: dict, prefix: str) -> dict:
+    """One measurement's figures under the names of HELD_OUT (NaN where the row's protocol has none)."""
+    out = {f"{prefix}_{k}": math.nan for k in HELD_OUT}
+    out[f"{prefix}_{exp.evaluation.figure}"] = float(measured["figure"])
+    for key in ("mean_return", "full_fraction", "upright"):
+        if key in measured:
+            out[f"{prefix}_{key}"] = float(measured[key])
+    return out
+
+
+def over_seeds(exp: experiments.Experiment, finished: list[dict], prefix: str) -> dict | None:
+    """The row's figure over the seeds (mean, IQM, worst, 95% bootstrap interval), with the aims of its
+    protocol met or not on the mean and on every seed; None where a seed lacks it."""
+    protocol = exp.evaluation
+    rows = []
+    for t in finished:
+        r = t["record"]
+        row = {"figure": r.get(f"{prefix}_{protocol.figure}", math.nan)}
+        for key in ("full_fraction", "upright"):
+            if math.isfinite(r.get(f"{prefix}_{key}", math.nan)):
+                row[key] = r[f"{prefix}_{key}"]
+        rows.append(row)
+    if not rows or not all(math.isfinite(row["figure"]) for row in rows):
+        return None
+    out = seed_stats.over_seeds([row["figure"] for row in rows], protocol.higher_is_better)
+    mean = {"figure": out["mean"]}
+    for key in ("full_fraction", "upright"):
+        if all(key in row for row in rows):
+            out[key] = [row[key] for row in rows]
+            mean[key] = float(np.mean(out[key]))
+    out["met_on_mean"] = protocol.met(mean, over="mean")
+    out["met_every_seed"] = all(protocol.met(row, over="seed") for row in rows) if protocol.seed_aim else None
+    return out
 
 
 def train_cell(
@@ -139,9 +163,20 @@ def train_cell(
         "wall_clock_s": max(result["wall_clock_s"], result.get("trials_span_s", 0.0)),
         "train_wall_clock_s": [round(t["record"]["wall_clock_s"], 1) for t in finished],
         "per_seed": [
-            {"seed": t["seed"], **{k: t["record"].get(f"held_out_{k}", math.nan) for k in HELD_OUT}} for t in finished
+            {
+                "seed": t["seed"],
+                **{k: t["record"].get(f"held_out_{k}", math.nan) for k in HELD_OUT},
+                "kept": {k: t["record"].get(f"kept_{k}", math.nan) for k in HELD_OUT},
+            }
+            for t in finished
         ],
         "held_out": held_out,
+        # the row's figure over seeds, each seed's kept policy (best.pt: its seed's figure) and its final one
+        "figure": exp.evaluation.figure,
+        "aim": {"mean": exp.evaluation.aim, "every_seed": exp.evaluation.seed_aim, "text": exp.evaluation.text},
+        "kept": over_seeds(exp, finished, "kept"),
+        "final": over_seeds(exp, finished, "held_out"),
+        "kept_at_step": [t["record"].get("kept_at_step") for t in finished],
         "failed": failed,
         "scheduler": result["scheduler"],
         "cpus_per_trial": result["cpus_per_trial"],
@@ -266,6 +301,15 @@ def main() -> int:
                 f"{m['ci95'][1]:.3g}], seeds {cell['seeds']}); sweep {cell['wall_clock_s']:.0f} s",
                 flush=True,
             )
+        for which in ("kept", "final"):
+            if cell[which]:
+                k = cell[which]
+                print(
+                    f"{exp.name}: {which} policies' {cell['figure']}: mean {k['mean']:.3g}, IQM {k['iqm']:.3g}, "
+                    f"worst {k['worst']:.3g}, 95% [{k['ci95'][0]:.3g}, {k['ci95'][1]:.3g}]; aim met on the mean: "
+                    f"{k['met_on_mean']}, every seed: {k['met_every_seed']}",
+                    flush=True,
+                )
     print(f"wrote {path}")
     return 0
 

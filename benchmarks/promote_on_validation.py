@@ -42,7 +42,7 @@ from tqdm.auto import tqdm
 
 from course_lib import experiments
 from course_lib.analysis.every_robot import VALIDATION_SEED, measure_cell
-from course_lib.experiments.mobilenav import VALIDATION_MAPS, validation_map_options
+from course_lib.experiments.mobilenav import VALIDATION_MAPS
 from course_lib.records import result_header, result_path, write_record, write_result
 from matrix import AIMS  # the matrix's columns: which robot and task, which figure, which way is better
 
@@ -58,8 +58,11 @@ def column_of(exp: experiments.Experiment) -> str:
 def validation_row(exp: experiments.Experiment) -> experiments.Experiment:
     """The row as its validation episodes run it: the mobile robot on its validation maps (its held-out
     figure is on the test maps whatever the episode seeds), every other robot as it is."""
-    if exp.robot == "mobilenav":
-        return dataclasses.replace(exp, eval_options=validation_map_options)
+    protocol = exp.evaluation
+    if protocol.validation_options is not None and protocol.validation_options is not protocol.test_options:
+        return dataclasses.replace(
+            exp, protocol=dataclasses.replace(protocol, test_options=protocol.validation_options)
+        )
     return exp
 
 

@@ -84,8 +84,16 @@ def train(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
     exp = _experiment(args)
-    _, record = experiments.train(exp, total_steps=args.steps, seed=args.seed, run_dir=args.out, resume=args.resume)
+    _, record = experiments.train(
+        exp, total_steps=args.steps, seed=args.seed, run_dir=args.out, resume=args.resume, keep_best=not args.no_best
+    )
     folder = Path(args.out) if args.out else exp.run_dir
+    if "best" in record:
+        b = record["best"]
+        print(
+            f"kept {folder / experiments.BEST_FILE}: the policy after {b['kept_at_step']:,} steps, "
+            f"{exp.evaluation.figure} {b['figure']:.3g} on {b['episodes']} validation episodes (seeds {b['seeds']})"
+        )
     extra = (
         ""
         if record["total_steps"] == record["requested_steps"]
@@ -186,6 +194,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=_positive_int, default=None, help="training budget (default: the experiment's)")
     p.add_argument("--seed", type=_seed, default=None, help="seed, 0 <= seed < 2**32 (default: the experiment's)")
     p.add_argument("--resume", action="store_true", help="continue the run in its folder if it has a run.pt")
+    p.add_argument(
+        "--no-best",
+        action="store_true",
+        help="do not judge the policy on validation episodes at each checkpoint nor keep the best as best.pt",
+    )
     p.set_defaults(func=train)
     p = sub.add_parser("promote", help="make a finished run the course's shipped checkpoint")
     _experiment_args(p)

@@ -18,6 +18,7 @@ ALLOWED = {
     "seeds": set(),
     "records": set(),
     "tabular": set(),
+    "seed_stats": set(),
     "rendering_backend": set(),  # chosen on import course_lib, before anything imports mujoco
     "model_free": {"tabular"},
     "envs": BASE,

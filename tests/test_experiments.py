@@ -26,7 +26,7 @@ def tiny(tmp_path):
 def test_train_writes_its_run_folder_then_evaluates(tiny):
     exp, run_dir = tiny
     agent, record = experiments.train(exp, run_dir=run_dir, progress=False)
-    assert {p.name for p in run_dir.iterdir()} == {"run.pt", "policy.pt", "policy.json"}
+    assert {p.name for p in run_dir.iterdir()} == {"run.pt", "policy.pt", "policy.json", "best.pt", "best.json"}
     saved = json.loads((run_dir / "policy.json").read_text())
     assert saved == json.loads(json.dumps(record))
     assert saved["total_steps"] == agent.step == 1024 and saved["requested_steps"] == 1024

@@ -104,7 +104,7 @@ def test_the_mobile_robot_is_validated_on_validation_maps_not_the_held_out_ones(
     on_validation = experiments.evaluate_checkpoint(row, episodes=3, seed=result["validation_seed"], progress=False)
     assert result["figures"][0] == on_validation.success_rate
     assert validation_row(experiments.get("underwater", "ppo")) == experiments.get("underwater", "ppo")
-    assert dataclasses.replace(row, eval_options=exp.eval_options) == exp  # nothing else changed
+    assert dataclasses.replace(row, protocol=exp.protocol) == exp  # nothing else changed
 
 
 def test_training_keeps_the_policy_of_every_periodic_checkpoint(tmp_path):

@@ -44,8 +44,9 @@ def test_every_robot_has_its_module_and_registered_envs():
     for robot, env_ids in ROBOTS.items():
         assert (EXPERIMENTS_DIR / f"{robot}.py").exists(), robot
         assert env_ids and all(i in ENV_IDS and i in gym.registry for i in env_ids), robot
-    # experiments/ holds the rows only: one module per robot and nothing else
-    modules = {p.stem for p in EXPERIMENTS_DIR.glob("*.py")} - {"__init__"}
+    # experiments/ holds the rows: one module per robot, beside the row's evaluation protocol and the
+    # kept-policy rule of train (protocol.py, best.py)
+    modules = {p.stem for p in EXPERIMENTS_DIR.glob("*.py")} - {"__init__", "protocol", "best"}
     assert modules == set(ROBOTS)
 
 

@@ -12,14 +12,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
+# measure_walking lives with the walking protocol it serves (the experiment rows' own); the chapters import it here.
+from course_lib.experiments.protocol import WALK_COMMAND, measure_walking
+
 # The walking aim of the course (issue #8): forward at WALK_SPEED or more for 10 s without falling.
-WALK_SPEED = 0.5  # m/s, also the command of the walking test
+WALK_SPEED = WALK_COMMAND  # m/s, also the command of the walking test
+
+__all__ = ["WALK_SPEED", "measure_walking", "training_phases"]
 
 
 def training_phases(steps: Any, returns: Any, window: int = 20) -> dict:
@@ -38,42 +41,3 @@ def training_phases(steps: Any, returns: Any, window: int = 20) -> dict:
     start = int(steps[np.argmax(s >= lo + 0.1 * (hi - lo))])
     end = int(steps[np.argmax(s >= lo + 0.9 * (hi - lo))])
     return {"exploration_end_step": start, "rapid_learning_end_step": end, "final_step": int(steps[-1])}
-
-
-def measure_walking(
-    act: Callable[[np.ndarray], np.ndarray],
-    env: gym.Env,
-    episodes: int = 3,
-    seed: int = 1000,
-    command: float = WALK_SPEED,
-) -> dict:
-    """Play ``episodes`` walking episodes at ``command`` m/s and measure how far and how long
-    the robot went: per episode the seconds it stayed up, the forward distance of the torso
-    (m) and its mean speed over the full 10 s (distance / episode length, so a fall early
-    scores low). An episode *walks* when the robot stays up to the time limit at a mean speed
-    of at least ``command``."""
-    base = env.unwrapped
-    rows = []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k, options={"command": command})
-        x0 = float(base.data.qpos[0])
-        terminated = truncated = False
-        while not (terminated or truncated):
-            obs, _, terminated, truncated, info = env.step(act(obs))
-        distance = float(base.data.qpos[0]) - x0
-        rows.append(
-            dict(
-                seconds=info["time"],
-                distance_m=distance,
-                mean_speed=distance / base.config.episode_seconds,
-                walked=bool(truncated and not terminated and distance / base.config.episode_seconds >= command),
-            )
-        )
-    return dict(
-        command=command,
-        episodes=rows,
-        seed=seed,
-        mean_seconds=sum(r["seconds"] for r in rows) / episodes,
-        mean_speed=sum(r["mean_speed"] for r in rows) / episodes,
-        walked=sum(r["walked"] for r in rows) / episodes,
-    )

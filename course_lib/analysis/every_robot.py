@@ -15,8 +15,6 @@ a column whose cell has no checkpoint of the algorithm is left out.
 
 from __future__ import annotations
 
-import dataclasses
-import time
 from typing import Any
 
 import gymnasium as gym
@@ -24,76 +22,39 @@ import numpy as np
 
 from course_lib import experiments
 from course_lib.experiments import Experiment
+from course_lib.experiments.protocol import TEST_SEED, VALIDATION_SEED, WALK_COMMAND, measure
 
-EVAL_SEED = 1000  # the held-out seeds of the course: episode i from seed 1000 + i
-VALIDATION_SEED = 5000  # the validation seeds (kept policies are chosen on them): episode i from seed 5000 + i
+EVAL_SEED = TEST_SEED  # the held-out seeds of the course: episode i from seed 1000 + i (validation: from 5000)
 STEWART_MAX_STEPS = 1000  # a full-length Stewart episode: 10 s at 100 Hz
 TWO_D = ("underwater", "mobilenav")  # drawn by course_lib.viz.animation; the others by meshcat
 
 
 def measured_env(column: str, exp: Experiment, **overrides: Any) -> gym.Env:
-    """The env that ``column`` of the matrix is measured on: the row's own env, except standing
-    under the evaluation pushes (100 N; the row trains under 120 N) and walking without the
-    helping hand that training uses."""
-    if column == "humanoid_walk":
-        from course_lib.experiments.humanoid import walk_row
-
-        return walk_row(assist={}).make_env(**overrides)
-    return _measured_row(column, exp).make_env(**overrides)
+    """The env that ``column`` of the matrix is measured on: the one of the row's protocol
+    (``exp.evaluation.make_env``: standing under the evaluation pushes, 100 N where the row trains
+    under 120 N; walking without the helping hand that training uses)."""
+    _check_column(column)
+    return exp.evaluation.make_env(exp, **overrides)
 
 
-def _measured_row(column: str, exp: Experiment) -> Experiment:
-    if column == "humanoid_stand":
-        from course_lib.experiments.humanoid import EVAL_PUSHES
-
-        return dataclasses.replace(exp, env_kwargs={**exp.env_kwargs, **EVAL_PUSHES})
-    return exp
+def _check_column(column: str) -> None:
+    if column not in ("underwater", "mobilenav", "stewart", "humanoid_stand", "humanoid_walk"):
+        raise ValueError(f"unknown matrix column {column!r}")
 
 
 def measure_cell(column: str, exp: Experiment, episodes: int, seed: int = EVAL_SEED, checkpoint: Any = None) -> dict:
     """The figure of ``column`` (a key of ``matrix.json``'s ``aims``) for ``exp``'s shipped checkpoint
-    (or ``checkpoint``, e.g. a training seed's ``policy.pt``) on ``episodes`` held-out episodes from
-    ``seed``, deterministic policy: the success rate (underwater, mobile robot), the RMS position error
-    in mm and the share of full-length episodes (Stewart), the share still standing after 10 s of
-    pushes, or the mean forward speed over 10 s (walking)."""
-    if column not in ("underwater", "mobilenav", "stewart", "humanoid_stand", "humanoid_walk"):
-        raise ValueError(f"unknown matrix column {column!r}")
+    (or ``checkpoint``, e.g. a training seed's ``policy.pt``) on ``episodes`` episodes from ``seed``
+    (held out: 1000), by the row's own protocol (:func:`course_lib.experiments.protocol.measure`):
+    the success rate (underwater, mobile robot), the RMS position error in mm and the share of
+    full-length episodes (Stewart), the share still standing after 10 s of pushes, or the mean
+    forward speed over 10 s and the share of episodes upright all the way (walking)."""
+    _check_column(column)
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
-    start = time.perf_counter()
-    if column == "humanoid_walk":
-        from course_lib.agents import load_policy
-        from course_lib.analysis import measure_walking
-
-        env = measured_env(column, exp)
-        try:
-            r = measure_walking(load_policy(checkpoint or exp.checkpoint, env), env, episodes=episodes, seed=seed)
-        finally:
-            env.close()
-        out = {
-            "figure": r["mean_speed"],
-            "walked": r["walked"],
-            "mean_seconds": r["mean_seconds"],
-            "via": "course_lib.analysis.measure_walking (0.5 m/s command, no helping hand)",
-        }
-    else:
-        row = _measured_row(column, exp)
-        r = experiments.evaluate_checkpoint(row, checkpoint=checkpoint, episodes=episodes, seed=seed, progress=False)
-        out = {
-            "via": "course_lib.experiments.evaluate_checkpoint",
-            "mean_return": r.mean_return,
-            "mean_steps": r.mean_steps,
-        }
-        if column in TWO_D:
-            out["figure"] = r.success_rate
-        elif column == "stewart":
-            out["figure"] = 1000 * r.extra["rms_position_error"]
-            out["full_fraction"] = float(np.mean([n >= STEWART_MAX_STEPS for n in r.lengths]))
-        else:  # standing: up at the end of the 10 s (the env ends an episode when the robot falls)
-            out["figure"] = 1.0 - r.extra["fallen"]
-            out["mean_time_s"] = r.extra["time"]
-    out["episodes"], out["seeds"] = int(episodes), f"{seed}..{seed + episodes - 1}"
-    out["eval_wall_s"] = round(time.perf_counter() - start, 1)
+    split = "validation" if seed >= VALIDATION_SEED else "test"
+    out = measure(exp, checkpoint or exp.checkpoint, int(episodes), split=split, seed=seed)
+    out["via"] = "course_lib.experiments.protocol.measure (the row's protocol)"
     return out
 
 
@@ -163,9 +124,7 @@ def show_acting(column: str, exp: Experiment, frames: int = 40, max_steps: int |
     try:
         policy = load_policy(exp.checkpoint, env)
         if column == "humanoid_walk":
-            from course_lib.analysis import WALK_SPEED
-
-            options = {**(options or {}), "command": WALK_SPEED}
+            options = {**(options or {}), "command": WALK_COMMAND}
         episode = record_episode(env, policy, seed=EVAL_SEED, options=options, max_steps=max_steps, every=4)
         if column == "stewart":
             return stewart_scene(env, episode["qpos"]).show(height=340)

@@ -43,6 +43,8 @@ import course_lib  # noqa: F401  (registers the environments)
 from course_lib.agents import DQNConfig
 from course_lib.agents import registry as algorithms
 from course_lib.envs import ROBOTS
+from course_lib.experiments.best import BEST_FILE, KeepBest
+from course_lib.experiments.protocol import Protocol
 from course_lib.records import code_version, machine, write_record
 
 if TYPE_CHECKING:
@@ -66,8 +68,20 @@ class Experiment:
     # Applied in order to the made env: wrapper classes of course_lib.envs.wrappers (or partials of them, or
     # functions that return them), never lambdas, so that a checkpoint records them and policy.make_env() rebuilds them.
     wrappers: tuple[Callable[[gym.Env], gym.Env], ...] = ()
-    eval_options: Callable[[int], dict] | dict | None = None  # reset options per evaluation episode
+    # How its policies are judged (figure, evaluation env, test and validation episodes, aims): one
+    # protocol for train's kept policy, `evaluate`, the matrix and the chapters. None: mean return.
+    protocol: Protocol | None = None
     notes: str = ""  # why this config: what was tuned and why
+
+    @property
+    def evaluation(self) -> Protocol:
+        """The row's protocol (the default, mean return on the row's env, where it names none)."""
+        return self.protocol if self.protocol is not None else Protocol()
+
+    @property
+    def eval_options(self) -> Callable[[int], dict] | dict | None:
+        """The reset options of the held-out episodes (the protocol's ``test_options``)."""
+        return self.evaluation.test_options
 
     @property
     def name(self) -> str:
@@ -208,9 +222,10 @@ def snapshot_policy(agent: Any, run_dir: os.PathLike) -> Path | None:
     return path
 
 
-def default_checkpoint_every(steps: int) -> int:
-    """The steps between a run's checkpoints (and snapshots) when none are asked for: a tenth of the run."""
-    return max(int(steps) // 10, 1)
+def default_checkpoint_every(steps: int, rounds: int = 10) -> int:
+    """The steps between a run's checkpoints (and snapshots, and validation rounds) when none are
+    asked for: a tenth of the run (``rounds``: the row protocol's ``validations``)."""
+    return max(int(steps) // rounds, 1)
 
 
 def train(
@@ -223,9 +238,16 @@ def train(
     progress: bool = True,
     callback: Any = None,
     keep_snapshots: bool = False,
+    keep_best: bool = True,
 ) -> tuple:
     """Train ``exp`` (its full budget unless ``total_steps`` is given) in the folder ``run_dir``
     (default ``runs/<name>``, see :func:`runs_dir`). Returns ``(agent, record)``.
+
+    ``keep_best`` (the default): at every periodic checkpoint and at the end, judge the policy on
+    the row's validation episodes (its protocol's, never the held-out ones) and keep the best as
+    ``run_dir/best.pt`` with its record ``best.json`` (:mod:`course_lib.experiments.best`); the
+    default interval (a tenth of the budget, the protocol's ``validations``) gives 10 rounds and the
+    final policy's. ``record["best"]`` says which step was kept.
 
     ``keep_snapshots``: at every periodic checkpoint, also write the policy as it is then to
     ``run_dir/snapshots/step<N>.pt`` (policy-only, small), so that a kept policy can be chosen
@@ -264,20 +286,17 @@ def train(
         _resume_curricula(agent)
         earlier = _earlier_training(policy_path, agent.step)
     start = time.perf_counter()
-    on_iteration = callback
-    if keep_snapshots:
+    every = checkpoint_every or default_checkpoint_every(steps, exp.evaluation.validations)
+    best = KeepBest(exp, folder, every, start_step=agent.step if resumed else 0) if keep_best else None
 
-        def on_iteration(a: Any) -> Any:
+    def on_iteration(a: Any) -> Any:
+        if keep_snapshots:
             snapshot_policy(a, folder)
-            return None if callback is None else callback(a)
+        if best is not None:
+            best(a)
+        return None if callback is None else callback(a)
 
-    log = agent.learn(
-        steps,
-        callback=on_iteration,
-        checkpoint=run_path,
-        checkpoint_every=checkpoint_every or default_checkpoint_every(steps),
-        progress=progress,
-    )
+    log = agent.learn(steps, callback=on_iteration, checkpoint=run_path, checkpoint_every=every, progress=progress)
     export_policy(run_path, policy_path)
     record = {
         "experiment": exp.name,
@@ -300,6 +319,9 @@ def train(
     if resumed:
         # a resumed run's wall-clock is the whole run's where the earlier part's record says how long it took
         record["resumed_from"] = earlier or "an interrupted run: wall_clock_s counts the resumed part only"
+    if best is not None:
+        kept = best.finish(agent, record)
+        record["best"] = {"file": BEST_FILE, "kept_at_step": kept["kept_at_step"], **kept["validation"]}
     write_record(policy_path, record)
     return agent, record
 
@@ -380,7 +402,10 @@ def _resume_curricula(agent) -> None:
 def evaluate_checkpoint(
     exp: Experiment, checkpoint: os.PathLike | None = None, episodes: int = 20, seed: int = 1000, progress: bool = True
 ) -> EvalResult:
-    """Evaluate a saved policy of ``exp`` with the course's protocol (held-out seeds from 1000)."""
+    """Evaluate a saved policy of ``exp`` on held-out episodes (seeds from 1000) of the env its protocol
+    measures it on (``exp.evaluation.make_env``: standing under the evaluation pushes, walking without
+    the helping hand), with the protocol's test reset options (the mobile robot's test maps). The
+    row's figure itself: :func:`course_lib.experiments.protocol.measure`."""
     from course_lib.agents import load_policy
     from course_lib.evaluate import evaluate
 
@@ -392,7 +417,7 @@ def evaluate_checkpoint(
             f"(then evaluate runs/{exp.name}/policy.pt, or make it the course's checkpoint with "
             f"python -m course_lib promote {names})"
         )
-    env = exp.make_env()
+    env = exp.evaluation.make_env(exp)
     try:
         policy = load_policy(path, env)
         return evaluate(

@@ -26,6 +26,7 @@ steps; the source gives none).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -41,6 +42,7 @@ from course_lib.envs.wrappers import (
     domain_randomized,
 )
 from course_lib.experiments import Experiment, discretised_dqn_config, register
+from course_lib.experiments.protocol import WALK_COMMAND, Protocol
 
 STAND_ID = "course_lib/HumanoidStand-v0"
 WALK_ID = "course_lib/HumanoidWalk-v0"
@@ -322,5 +324,31 @@ def humanoid_rows() -> list[Experiment]:
     ]
 
 
+# Standing is judged under the evaluation pushes (EVAL_PUSHES), walking without the helping hand at a
+# 0.5 m/s command: the mean speed over the 10 s, and the share of episodes upright all the way.
+STAND_PROTOCOL = Protocol(
+    figure="survived",
+    aim=0.95,
+    seed_aim=0.85,
+    eval_env_kwargs=EVAL_PUSHES,
+    text="at least 95% survive 10 s with 100 N pushes every 2 s (every seed 85%)",
+)
+WALK_PROTOCOL = Protocol(
+    figure="mean_speed",
+    unit=" m/s",
+    aim=0.3,
+    seed_aim=0.2,
+    upright_aim=0.9,
+    upright_seed_aim=0.75,
+    training_only=(AssistForce,),
+    text=f"at least 0.3 m/s at a {WALK_COMMAND} m/s command, upright all 10 s in 90% of episodes "
+    "(every seed 0.2 m/s, 75%)",
+)
+
+
+def protocol_of_task(task: str | None) -> Protocol:
+    return WALK_PROTOCOL if task is not None and task.startswith("walk") else STAND_PROTOCOL
+
+
 for _row in humanoid_rows():
-    register(_row)
+    register(dataclasses.replace(_row, protocol=_row.protocol or protocol_of_task(_row.task)))

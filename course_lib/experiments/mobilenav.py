@@ -44,6 +44,7 @@ from typing import Any
 from course_lib.agents import DQNConfig, PPOConfig, SILConfig, TD3Config
 from course_lib.envs.wrappers import DiscretizeAction, PreviousAction
 from course_lib.experiments import Experiment, register
+from course_lib.experiments.protocol import Protocol
 from course_lib.experiments.underwater import LUNAR_SHAPE, lunar_sac_config
 
 ENV_ID = "course_lib/MobileNav-v0"
@@ -69,6 +70,17 @@ def validation_map_options(i: int) -> dict:
     return {"map_set": "random", "map_index": VALIDATION_MAPS + i}
 
 
+# The mobile robot's cells are judged on the 100 held-out test maps, kept policies chosen on validation maps.
+PROTOCOL = Protocol(
+    figure="success_rate",
+    aim=0.80,
+    seed_aim=0.70,
+    test_options=test_map_options,
+    validation_options=validation_map_options,
+    text="at least 0.80 success on held-out maps (every seed 0.70)",
+)
+
+
 def ppo_config(**overrides: Any) -> PPOConfig:
     """The source's PPO settings (002, section 3.2) on 8 envs x 256 steps."""
     base = dict(
@@ -89,9 +101,7 @@ def ppo_config(**overrides: Any) -> PPOConfig:
 
 
 def mobile_rows() -> list[Experiment]:
-    common = dict(
-        robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), eval_options=test_map_options, wrappers=WRAPPERS
-    )
+    common = dict(robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), protocol=PROTOCOL, wrappers=WRAPPERS)
     return [
         Experiment(
             algo="ppo",

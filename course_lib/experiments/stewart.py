@@ -16,6 +16,7 @@ steps): each row's ``notes`` say what was tuned and why.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -29,6 +30,7 @@ from course_lib.envs.wrappers import (
     domain_randomized,
 )
 from course_lib.experiments import Experiment, discretised_dqn_config, register
+from course_lib.experiments.protocol import Protocol
 
 ENV_ID = "course_lib/Stewart-v0"
 # The env settings the checkpoints were trained with, pinned so that a later change of the
@@ -216,5 +218,17 @@ def stewart_rows() -> list[Experiment]:
     ]
 
 
+# Every Stewart cell is judged by its RMS position error on the circle, every episode its full 10 s
+# (1000 steps: a policy that drops the platform early must not score a small error over a short episode).
+PROTOCOL = Protocol(
+    figure="rms_position_mm",
+    higher_is_better=False,
+    unit=" mm",
+    aim=5.0,
+    seed_aim=7.5,
+    full_length=1000,
+    text="at most 5 mm RMS on the circle, every episode full length (every seed 7.5 mm)",
+)
+
 for _row in stewart_rows():
-    register(_row)
+    register(dataclasses.replace(_row, protocol=_row.protocol or PROTOCOL))

@@ -30,6 +30,7 @@ Rows:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -37,6 +38,7 @@ from course_lib.agents import DQNConfig, PPOConfig, SACConfig, SILConfig, TD3Con
 from course_lib.envs.underwater_rewards import REWARD_SCALE
 from course_lib.envs.wrappers import ScaleReward
 from course_lib.experiments import Experiment, register
+from course_lib.experiments.protocol import Protocol
 
 ENV_ID = "course_lib/Underwater-v0"
 CONTINUOUS_ID = "course_lib/UnderwaterContinuous-v0"
@@ -231,5 +233,8 @@ def underwater_rows() -> list[Experiment]:
     ]
 
 
+# Every underwater cell is judged by its soft landings on held-out episodes.
+PROTOCOL = Protocol(figure="success_rate", aim=0.95, seed_aim=0.85, text="at least 95% soft landings (every seed 85%)")
+
 for _row in underwater_rows():
-    register(_row)
+    register(dataclasses.replace(_row, protocol=_row.protocol or PROTOCOL))
