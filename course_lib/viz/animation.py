@@ -4,10 +4,15 @@
     HTML(animate(frames).to_jshtml())                   # in a notebook
 
 The 3-D robots have their own viewer (:mod:`course_lib.viz.meshcat_scene`).
+
+matplotlib's animation page links its buttons' icons (font-awesome) from a CDN: with no internet
+the buttons are blank grey squares. ``animate`` returns an animation whose ``to_jshtml`` draws the
+same buttons with inline SVG icons and no link, so a chapter works offline.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import gymnasium as gym
@@ -49,6 +54,35 @@ def episode_frames(
     return frames, info
 
 
+# font-awesome's classes in matplotlib's buttons -> the same icon as inline SVG (16 x 16 paths).
+_ICON_PATHS = {
+    "fa-minus": "M2 7h12v2H2z",
+    "fa-plus": "M7 2h2v5h5v2H9v5H7V9H2V7h5z",
+    "fa-fast-backward": "M1 2h2v12H1zM9 2 3 8l6 6zM15 2 9 8l6 6z",
+    "fa-step-backward": "M3 2h2v12H3zM13 2 5 8l8 6z",
+    "fa-play fa-flip-horizontal": "M12 2 2 8l10 6z",
+    "fa-pause": "M3 2h4v12H3zM9 2h4v12H9z",
+    "fa-play": "M4 2l10 6-10 6z",
+    "fa-step-forward": "M11 2h2v12h-2zM3 2l8 6-8 6z",
+    "fa-fast-forward": "M13 2h2v12h-2zM1 2l6 6-6 6zM7 2l6 6-6 6z",
+}
+_ICON = re.compile(r'<i class="fa ([a-z -]+)"></i>')
+_CDN_STYLESHEET = re.compile(r"<link[^>]*font-awesome[^>]*>\s*")
+
+
+def _svg_icon(match: re.Match) -> str:
+    path = _ICON_PATHS.get(match.group(1))
+    if path is None:  # an icon matplotlib added since: left as it is (tests/test_offline_html.py fails)
+        return match.group(0)
+    svg = '<svg viewBox="0 0 16 16" width="1em" height="1em" aria-hidden="true">'
+    return f'{svg}<path fill="currentColor" d="{path}"/></svg>'
+
+
+def offline_jshtml(page: str) -> str:
+    """matplotlib's animation HTML without its CDN stylesheet, the icons drawn inline."""
+    return _ICON.sub(_svg_icon, _CDN_STYLESHEET.sub("", page))
+
+
 def animate(frames: list, interval_ms: int = 100, width_in: float = 5.0) -> Any:
     """A matplotlib animation of rendered frames (``HTML(anim.to_jshtml())`` in a notebook,
     ``anim.save("x.gif", writer=PillowWriter(fps=10))`` to a file)."""
@@ -67,6 +101,10 @@ def animate(frames: list, interval_ms: int = 100, width_in: float = 5.0) -> Any:
         image.set_data(frames[i])
         return [image]
 
-    anim = animation.FuncAnimation(fig, show, frames=len(frames), interval=interval_ms, blit=True)
+    class OfflineAnimation(animation.FuncAnimation):  # here, so matplotlib loads only when animating
+        def to_jshtml(self, *args: Any, **kwargs: Any) -> str:  # also what _repr_html_ shows
+            return offline_jshtml(super().to_jshtml(*args, **kwargs))
+
+    anim = OfflineAnimation(fig, show, frames=len(frames), interval=interval_ms, blit=True)
     plt.close(fig)
     return anim
