@@ -30,9 +30,11 @@ The MDP (source section 2.2):
 - reward: the dense term ``-[Kp (d_t - d_{t-1}) + Kv (v_t - v_{t-1}) + Ka (a_t - a_{t-1})]``
   (distance to the flag, speed, absolute tilt), minus an energy cost per thruster-frame;
   +100 per waypoint passed; -200 for touching down faster than ``max_landing_speed``.
-  The dense term is a difference of a potential, ``Phi = -(Kp d + Kv v + Ka a)``, so over an
-  episode it adds up to ``Phi_end - Phi_start``: it guides every step without changing
-  which landing is best.
+  The dense term is the undiscounted difference of a potential, ``Phi = -(Kp d + Kv v + Ka a)``,
+  so over an episode it adds up to ``Phi_end - Phi_start`` (no back-and-forth earns extra). It is
+  not Ng et al.'s policy-invariant shaping ``gamma Phi(s') - Phi(s)``: for an agent with
+  ``gamma < 1`` it equals that term plus a running cost ``(1 - gamma) Phi(s') <= 0`` per step, and
+  ``Phi_end`` at touchdown is kept, so it can change which behaviour is best (chapter 02).
 - episode end: touching the seabed (terminated), leaving the world (terminated), or
   ``max_episode_steps`` (truncated).
 
