@@ -9,6 +9,7 @@
 - ``promote --robot R --algo A [--task T] [--run-dir DIR]``: make a finished run the course's
   checkpoint (``course_lib/checkpoints/``), saying what it replaces.
 - ``evaluate --robot R --algo A [--task T]``: evaluate its checkpoint with the course's protocol.
+- ``report``: regenerate ``docs/results.md``, its figures and the README's matrix from ``benchmarks/results/``.
 
 An unknown robot, algorithm or task is a one-line error naming the known ones (exit code 2).
 """
@@ -134,6 +135,15 @@ def sweep_cmd(args: argparse.Namespace) -> int:
     return sweep.main(args, _experiment(args))
 
 
+def report_cmd(args: argparse.Namespace) -> int:
+    """docs/results.md, docs/figures/ and the README's matrix block, from the result files (course_lib/report/)."""
+    from course_lib import report
+
+    for path in report.write(Path(args.root), figures=not args.no_figures):
+        print(f"wrote {path}")
+    return 0
+
+
 def _experiment_args(p) -> None:
     """--robot, --algo and --task, their help read from the registries (course_lib.envs.ROBOTS and
     course_lib.agents.registry); ``list`` shows which robot x algorithm x task rows exist."""
@@ -244,6 +254,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-ray", action="store_true", help="run the trials one after another in this process")
     p.add_argument("--metric", default="final_recent_return", help="the record field the progress view ranks by")
     p.set_defaults(func=sweep_cmd)
+    p = sub.add_parser("report", help="regenerate docs/results.md and the README's matrix from the result files")
+    p.add_argument(
+        "--root", default=str(Path(__file__).resolve().parents[1]), help="the course's root (default: this clone)"
+    )
+    p.add_argument("--no-figures", action="store_true", help="write the page only, not docs/figures/*.png")
+    p.set_defaults(func=report_cmd)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -32,7 +32,8 @@ ALLOWED = {
     "analysis": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
     "demo": BASE
     | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz", "analysis", "tabular"},
-    "cli": BASE | {"envs", "agents", "experiments", "demo", "grading", "sweep"},
+    "cli": BASE | {"envs", "agents", "experiments", "demo", "grading", "sweep", "report"},
+    "report": BASE | {"records", "viz"},  # docs/results.md from the result files: reads files, draws with viz
     "__main__": {"cli"},
     # parts that other branches add (h-sweep, h-grading): their rules are written here already
     "sweep": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
