@@ -60,7 +60,7 @@ def baselines(results: Results) -> list[Table]:
         )
     tables = [table]
     if humanoid:
-        pushes = Table(["push every 2 s (N)", "share of 10 s episodes standing", "mean time up"])
+        pushes = Table(["push force (N)", "share of episodes standing to the end", "mean time up"])
         for force in sorted(humanoid["pushes"], key=float):
             row = humanoid["pushes"][force]
             pushes.add(
