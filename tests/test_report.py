@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from course_lib import report
+from course_lib.report import catalogue
 from course_lib.records import SHIPPED_RESULTS_DIR
 from course_lib.report.tables import Results
 
@@ -68,7 +69,8 @@ def unsourced(markdown: str, folder: Path) -> list[str]:
     for cells in table_rows(markdown):
         files = SOURCE.findall(cells[-1])
         if not files:
-            bad.append(f"a row names no result file: {cells}")
+            if any(NUMBER.search(cell) for cell in cells[:-1]):
+                bad.append(f"a row names no result file: {cells}")
             continue
         for cell in cells[:-1]:
             for match in NUMBER.finditer(cell):
@@ -90,6 +92,17 @@ def test_the_page_and_the_readme_block_are_current():
     assert committed == report.page(results), "docs/results.md is stale: run  python -m course_lib report"
     readme = (ROOT / "README.md").read_text()
     assert readme_block(readme) == report.readme_block(results), "README's matrix is stale: python -m course_lib report"
+
+
+def test_the_benchmarks_running_times_are_current_and_sourced():
+    text = (ROOT / "benchmarks" / "README.md").read_text()
+    block = text[text.index(catalogue.START) : text.index(catalogue.END) + len(catalogue.END)]
+    assert block == catalogue.block(Results(SHIPPED_RESULTS_DIR), ROOT / "benchmarks"), (
+        "benchmarks/README.md's running times are stale: run  python -m course_lib report"
+    )
+    scripts = sorted(p.stem for p in (ROOT / "benchmarks").glob("*.py"))
+    assert all(f"| `{s}.py` |" in block for s in scripts)
+    assert unsourced(block, SHIPPED_RESULTS_DIR) == []
 
 
 def test_every_number_in_the_tables_is_in_the_file_its_row_names():

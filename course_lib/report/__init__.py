@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from course_lib.report import curves, matrix_tables, robots, speed
+from course_lib.report import catalogue, curves, matrix_tables, robots, speed
 from course_lib.report.tables import Results, Table
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -146,12 +146,12 @@ def readme_block(results: Results) -> str:
     return f"{START}\n{note}\n\n{table.render()}\n\n![the matrix](docs/figures/matrix.png)\n{END}"
 
 
-def replace_block(text: str, block: str) -> str:
+def replace_block(text: str, block: str, start_mark: str = START, end_mark: str = END) -> str:
     """``text`` with the part between the markers (included) replaced by ``block``."""
-    start, end = text.find(START), text.find(END)
+    start, end = text.find(start_mark), text.find(end_mark)
     if start < 0 or end < start:
-        raise ValueError(f"README.md has no {START} ... {END} block")
-    return text[:start] + block + text[end + len(END) :]
+        raise ValueError(f"no {start_mark} ... {end_mark} block to replace")
+    return text[:start] + block + text[end + len(end_mark) :]
 
 
 def write(root: Path = ROOT, results: Results | None = None, figures: bool = True) -> list[Path]:
@@ -161,4 +161,10 @@ def write(root: Path = ROOT, results: Results | None = None, figures: bool = Tru
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page(results, root / FIGURES if figures else None))
     readme.write_text(replace_block(readme.read_text(), readme_block(results)))
-    return [path, readme]
+    written = [path, readme]
+    benchmarks = root / "benchmarks" / "README.md"
+    if benchmarks.exists():  # the catalogue's running times
+        block = catalogue.block(results, benchmarks.parent)
+        benchmarks.write_text(replace_block(benchmarks.read_text(), block, catalogue.START, catalogue.END))
+        written.append(benchmarks)
+    return written
