@@ -42,7 +42,7 @@ from course_lib import experiments
 from course_lib.analysis.every_robot import EVAL_SEED, measure_cell
 from course_lib.records import SHIPPED_RESULTS_DIR, result_header, results_dir, save_figure, write_result
 from course_lib.results import markdown_table
-from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix
+from course_lib.viz.matrix import ALGOS, matrix_rows, plot_matrix, plot_seed_matrix
 
 
 @dataclasses.dataclass(frozen=True)
@@ -247,6 +247,29 @@ def seed_runs(column: str, algo: str) -> dict | None:
     return None
 
 
+def five_seeds(column: str, algo: str) -> dict | None:
+    """The cell trained over seeds 0-4 with each seed's own kept policy (``matrix_train.py --out
+    matrix_seeds_<cell>.json``): each seed's ``best.pt`` on held-out episodes (mean, IQM, worst seed,
+    95% bootstrap interval, the aims met on the mean and on every seed), its final policy beside it,
+    and each seed's wall-clock. None where that file does not exist yet."""
+    name = experiments.get(AIMS[column].robot, algo, AIMS[column].task).name
+    data = _load(f"matrix_seeds_{name}.json")
+    trained = (data or {}).get("cells", {}).get(name)
+    if not trained or not trained.get("kept"):
+        return None
+    return {
+        "kept": trained["kept"],
+        "final": trained["final"],
+        "seeds": trained["seeds"],
+        "steps": trained["steps"],
+        "kept_at_step": trained["kept_at_step"],
+        "train_wall_clock_s": trained["train_wall_clock_s"],
+        "episodes": trained["episodes"],
+        "shipped": trained.get("shipped"),
+        "source": f"matrix_seeds_{name}.json",
+    }
+
+
 # -- measuring again -----------------------------------------------------------------------
 def measure(column: str, exp, episodes: int) -> dict:
     """The cell's checkpoint on held-out episodes from seed 1000, deterministic policy: the
@@ -321,6 +344,9 @@ def cell(column: str, algo: str, episodes: int | None) -> dict:
     out["score"] = aim.score(out["figure"], out["full_fraction"])
     if runs:  # the shipped checkpoint is one seed; the aim over seeds is judged on their mean
         out["met_over_seeds"] = _mean_meets(out)
+    seeds5 = five_seeds(column, algo)
+    if seeds5:
+        out["seeds5"] = seeds5
     kept = kept_seed_runs(column, algo)
     if kept:  # each seed's own kept policy rather than its final one
         out["kept_seed_runs"] = _with_spread(kept)
@@ -377,8 +403,21 @@ def summary(cells: dict) -> dict:
             ),
         }
 
+    def count5(group):  # the five-seed protocol: each seed's best.pt held out
+        done = [c["seeds5"]["kept"] for c in group if c.get("seeds5")]
+        return {
+            "cells": len(group),
+            "with_5_seeds": sum(len(k["values"]) >= 5 for k in done),
+            "met_on_mean": sum(k["met_on_mean"] is True for k in done),
+            "met_every_seed": sum(k["met_every_seed"] is True for k in done),
+            "met_both": sum(k["met_on_mean"] is True and k["met_every_seed"] is True for k in done),
+        }
+
     asked = [c for c in cells.values() if not c.get("not_asked")]
+    standing = [c for c in asked if c["column"] != "humanoid_walk"]
+    walking = [c for c in asked if c["column"] == "humanoid_walk"]
     return {
+        "five_seeds": {**count5(standing), "walking": count5(walking)},
         **count([c for c in asked if c["column"] != "humanoid_walk"]),
         "walking": count([c for c in asked if c["column"] == "humanoid_walk"]),
     }
@@ -442,6 +481,8 @@ def main(argv=None) -> int:
 
     matplotlib.use("Agg")
     save_figure(plot_matrix(result), "matrix")
+    if any(c.get("seeds5") for c in cells.values()):
+        save_figure(plot_seed_matrix(result), "matrix_seeds")
     print(markdown_table(matrix_rows(result)))
     print(f"wrote {path} and {Path(path).with_suffix('.png')}: {result['summary']}")
     return 0

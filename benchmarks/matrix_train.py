@@ -37,7 +37,7 @@ import numpy as np
 
 from course_lib import experiments, seed_stats, sweep
 from course_lib.experiments.protocol import measure
-from course_lib.records import result_header, result_path, save_figure, write_result
+from course_lib.records import result_header, result_path, save_figure, write_record, write_result
 
 # the figures kept per seed (NaN: none)
 HELD_OUT = ("mean_return", "success_rate", "survived", "mean_speed", "rms_position_mm", "full_fraction", "upright")
@@ -187,6 +187,33 @@ def train_cell(
     }
 
 
+def promote_median(exp: experiments.Experiment, cell: dict) -> dict:
+    """Ship the median seed's kept policy as the cell's checkpoint: what the chapters show is then what a
+    student's run should give, not the luckiest seed's. The seeds are ordered by their kept policy's
+    validation figure (``best.json``, the protocol's rank; the held-out figures choose nothing), and the
+    middle one (the lower middle for an even count) is promoted with ``experiments.promote``."""
+    protocol = exp.evaluation
+    kept = []
+    for seed in cell["seeds"]:
+        folder = Path(cell["sweep_dir"]) / f"seed{seed}"
+        record = json.loads((folder / experiments.BEST_FILE).with_suffix(".json").read_text())
+        kept.append((protocol.rank(record["validation"]), seed, folder, record))
+    kept.sort(key=lambda k: (k[0], -k[1]))  # worst first; ties: the higher seed first
+    _, seed, folder, record = kept[(len(kept) - 1) // 2]
+    target = experiments.promote(exp, folder, policy=experiments.BEST_FILE)
+    selection = {
+        "rule": f"the median of {len(kept)} seeds by their kept policy's validation {protocol.figure}",
+        "seed": seed,
+        "kept_at_step": record["kept_at_step"],
+        "validation_figure": record["validation"]["figure"],
+        "validation_by_seed": {str(k[1]): k[3]["validation"]["figure"] for k in sorted(kept, key=lambda k: k[1])},
+        "result_file": f"benchmarks/results/{cell['result_file']}",
+    }
+    shipped = json.loads(target.with_suffix(".json").read_text())
+    write_record(target, {**shipped, "selection": selection})
+    return selection
+
+
 def statistics(values: list[float]) -> dict:
     """Mean, standard deviation (n - 1) and 95 % t-interval over seeds, as the sweep gives them."""
     stats = sweep.summarise(
@@ -256,6 +283,11 @@ def main() -> int:
         help="run the trials here, one after another (what a failed Ray start suggests)",
     )
     parser.add_argument("--out", default="matrix_train.json", help="result file name in benchmarks/results")
+    parser.add_argument(
+        "--promote-median",
+        action="store_true",
+        help="make the median seed's best.pt (by its validation figure) the cell's shipped checkpoint",
+    )
     args = parser.parse_args()
     try:
         cells, seeds = parse_cells(args.cells), sweep.parse_seeds(args.seeds)
@@ -291,6 +323,10 @@ def main() -> int:
         except sweep.SweepError as err:
             print(f"matrix_train: {exp.name}: {err}")
             return 2
+        cell["result_file"] = path.name
+        if args.promote_median and cell["kept"] and not cell["failed"]:
+            cell["shipped"] = promote_median(exp, cell)
+            print(f"{exp.name}: shipped seed {cell['shipped']['seed']}'s kept policy (the median on validation)")
         header = result_header("matrix_train", seeds=seeds)
         out["date"], out["machine"] = header["date"], header["machine"]
         write_result(path.stem, out)

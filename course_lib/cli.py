@@ -115,7 +115,9 @@ def promote(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
     exp = _experiment(args)
-    target = experiments.promote(exp, args.run_dir)
+    target = experiments.promote(
+        exp, args.run_dir, policy=experiments.POLICY_FILE if args.final else experiments.BEST_FILE
+    )
     print(f"promoted to {target}")
     return 0
 
@@ -213,6 +215,9 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("promote", help="make a finished run the course's shipped checkpoint")
     _experiment_args(p)
     p.add_argument("--run-dir", default=None, help="the run's folder (default: runs/<robot>_<algo>[_<task>])")
+    p.add_argument(
+        "--final", action="store_true", help="promote the run's final policy.pt instead of best.pt (kept on validation)"
+    )
     p.set_defaults(func=promote)
     p = sub.add_parser("evaluate", help="evaluate a trained experiment's checkpoint")
     _experiment_args(p)

@@ -345,9 +345,10 @@ def _earlier_training(policy_record: Path, step: int) -> dict | None:
     }
 
 
-def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
-    """Make a finished run the course's checkpoint of ``exp``: copy ``run_dir/policy.pt`` and its
-    record to ``exp.checkpoint`` (``course_lib/checkpoints/<name>.pt`` and ``.json``).
+def promote(exp: Experiment, run_dir: os.PathLike | None = None, policy: str = POLICY_FILE) -> Path:
+    """Make a finished run the course's checkpoint of ``exp``: copy ``run_dir/policy.pt`` (or
+    ``policy="best.pt"``, the run's policy kept on validation) and its record to ``exp.checkpoint``
+    (``course_lib/checkpoints/<name>.pt`` and ``.json``).
 
     The only way the shipped checkpoints change. The old record is replaced, not merged, and
     what was replaced is printed (its steps, seed and date). Returns the new checkpoint's path.
@@ -355,7 +356,9 @@ def promote(exp: Experiment, run_dir: os.PathLike | None = None) -> Path:
     from course_lib.agents.checkpoint import read_checkpoint
 
     folder = Path(run_dir) if run_dir is not None else exp.run_dir
-    source, record_file = folder / POLICY_FILE, (folder / POLICY_FILE).with_suffix(".json")
+    if policy not in (POLICY_FILE, BEST_FILE):
+        raise ValueError(f"policy must be {POLICY_FILE!r} (the final one) or {BEST_FILE!r} (kept on validation)")
+    source, record_file = folder / policy, (folder / policy).with_suffix(".json")
     for f in (source, record_file):
         if not f.exists():
             task = f" --task {exp.task}" if exp.task else ""

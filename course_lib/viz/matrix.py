@@ -143,6 +143,50 @@ def plot_matrix(result: dict, ax: Any = None) -> Any:
     return fig
 
 
+def plot_seed_matrix(result: dict) -> Any:
+    """Every cell as its training seeds: one panel per column (robot), the algorithms along x; each
+    seed's kept policy held out (dots), the mean with its 95% bootstrap interval (bar), the final
+    policies' mean (cross) and the aim (dashed line). Cells not yet trained over seeds are left empty."""
+    import matplotlib.pyplot as plt
+
+    columns = list(result["aims"])
+    fig, axes = plt.subplots(1, len(columns), figsize=(3.1 * len(columns), 3.4), squeeze=False)
+    for ax, column in zip(axes[0], columns):
+        aim = result["aims"][column]
+        scale = 100.0 if not aim["unit"] else 1.0  # shares in percent
+        for x, algo in enumerate(ALGOS):
+            seeds5 = result["cells"].get(f"{column}/{algo}", {}).get("seeds5")
+            if not seeds5:
+                continue
+            kept, final = seeds5["kept"], seeds5["final"]
+            values = np.asarray(kept["values"]) * scale
+            ax.scatter(x + np.linspace(-0.15, 0.15, len(values)), values, s=14, color="C0", alpha=0.7, zorder=3)
+            lo, hi = (np.asarray(kept["ci95"]) * scale).tolist()
+            ax.errorbar(
+                x,
+                kept["mean"] * scale,
+                yerr=[[kept["mean"] * scale - lo], [hi - kept["mean"] * scale]],
+                fmt="o",
+                color="C1",
+                ms=6,
+                capsize=5,
+                zorder=4,
+            )
+            if final:
+                ax.scatter([x + 0.3], [final["mean"] * scale], marker="x", color="0.4", zorder=4)
+        ax.axhline(aim["aim"] * scale, color="C2", ls="--", lw=1)
+        ax.set_xticks(range(len(ALGOS)), [ALGO_LABELS[a] for a in ALGOS], fontsize=8)
+        ax.set_xlim(-0.6, len(ALGOS) - 0.4)
+        ax.set_title(aim["label"].replace("\n", " "), fontsize=9)
+        ax.set_ylabel(f"{aim['metric']}{' (%)' if not aim['unit'] else ' (' + aim['unit'].strip() + ')'}", fontsize=8)
+    fig.suptitle(
+        "each seed's kept policy held out (dots), mean and 95% interval (bar), final policies' mean (x), aim (dashed)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
 def _seed_text(cell: dict) -> str:
     runs = cell.get("seed_runs")
     if not runs:
