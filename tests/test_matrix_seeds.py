@@ -48,7 +48,11 @@ def test_the_median_seed_on_validation_is_shipped(fake_cell):
     selection = promote_median(exp, cell)
     assert selection["seed"] == 2 and selection["validation_figure"] == 50.0
     shipped = json.loads(exp.checkpoint.with_suffix(".json").read_text())
-    assert shipped["selection"]["seed"] == 2 and shipped["seed"] == 2 and shipped["kept_at_step"] == selection["kept_at_step"]
+    assert (
+        shipped["selection"]["seed"] == 2
+        and shipped["seed"] == 2
+        and shipped["kept_at_step"] == selection["kept_at_step"]
+    )
     assert exp.checkpoint.read_bytes() == (Path(cell["sweep_dir"]) / "seed2" / "best.pt").read_bytes()
     assert str(experiments.CHECKPOINT_DIR) in str(exp.checkpoint)
 
