@@ -66,15 +66,16 @@ class UsageError(Exception):
 def _experiment(args):
     """The experiment the command line names, or a UsageError naming the known robots, algorithms or tasks."""
     from course_lib import experiments
+    from course_lib.agents import registry
 
     rows = experiments.all_experiments()
     robots = sorted({e.robot for e in rows})
     if args.robot not in robots:
         raise UsageError(f"unknown robot {args.robot!r}; known robots: {', '.join(robots)}")
-    algos = sorted({e.algo for e in rows if e.robot == args.robot})
-    if args.algo not in algos:
-        raise UsageError(f"unknown algorithm {args.algo!r} for robot {args.robot!r}; known: {', '.join(algos)}")
-    tasks = sorted((e.task or "") for e in rows if e.robot == args.robot and e.algo == args.algo)
+    if args.algo not in registry.ALGORITHMS:  # any registered algorithm trains on any robot (a default row)
+        raise UsageError(f"unknown algorithm {args.algo!r}; known: {', '.join(registry.names())}")
+    tuned = [e for e in rows if e.robot == args.robot and e.algo == args.algo]
+    tasks = sorted({(e.task or "") for e in (tuned or [e for e in rows if e.robot == args.robot])})
     if (args.task or "") not in tasks:
         known = ", ".join(repr(t) if t else "none (leave out --task)" for t in tasks)
         raise UsageError(f"unknown task {args.task!r} for {args.robot} {args.algo}; known tasks: {known}")

@@ -55,7 +55,7 @@ def test_train_defaults_to_runs_under_the_cwd(tmp_path):
             ["--robot", "submarine", "--algo", "ppo"],
             "unknown robot 'submarine'; known robots: humanoid, mobilenav, stewart, underwater",
         ),
-        (["--robot", "underwater", "--algo", "a2c"], "unknown algorithm 'a2c' for robot 'underwater'; known: dqn, ppo"),
+        (["--robot", "underwater", "--algo", "nope"], "unknown algorithm 'nope'; known: "),
         (
             ["--robot", "humanoid", "--algo", "ppo", "--task", "fly"],
             "unknown task 'fly' for humanoid ppo; known tasks: 'stand'",

@@ -133,7 +133,7 @@ def test_unknown_experiment_is_named():
     with pytest.raises(ValueError, match="no experiment 'nowhere_ppo'"):
         experiments.get("nowhere", "ppo")
     with pytest.raises(ValueError, match="unknown algorithm"):
-        experiments.register(experiments.Experiment("x", "a2c", "CartPole-v1", PPOConfig(), 10))
+        experiments.register(experiments.Experiment("x", "nope", "CartPole-v1", PPOConfig(), 10))
 
 
 def test_missing_checkpoint_says_how_to_make_it(tiny, tmp_path):

@@ -23,10 +23,11 @@ def test_every_algorithm_entry_loads_and_matches_its_checkpoint_name():
         assert agent.algo == entry.checkpoint_name, name  # what load_policy looks up
         assert agent.Config is config, name
         assert registry.agent_for_checkpoint(agent.algo) is agent
-    with pytest.raises(ValueError, match="unknown algorithm 'a2c'; known: dqn, ppo, ppo_sil, sac, td3"):
-        registry.get("a2c")
-    with pytest.raises(ValueError, match="unknown algorithm 'A2C' in checkpoint"):
-        registry.agent_for_checkpoint("A2C")
+    known = ", ".join(registry.names())
+    with pytest.raises(ValueError, match=f"unknown algorithm 'nope'; known: {known}"):
+        registry.get("nope")
+    with pytest.raises(ValueError, match="unknown algorithm 'NOPE' in checkpoint"):
+        registry.agent_for_checkpoint("NOPE")
 
 
 def test_every_row_uses_a_registered_algorithm_and_robot():

@@ -26,15 +26,9 @@ import numpy as np
 import torch
 
 from course_lib.agents.base import Agent, AgentConfig
-from course_lib.agents.buffers import RolloutBuffer, compute_gae
-from course_lib.agents.networks import (
-    CategoricalPolicy,
-    GaussianPolicy,
-    TanhGaussianPolicy,
-    ValueNetwork,
-    adam,
-    clip_grad_norm,
-)
+from course_lib.agents.buffers import RolloutBuffer
+from course_lib.agents.networks import ValueNetwork, adam, clip_grad_norm
+from course_lib.agents.on_policy import collect_rollout, policy_network, rollout_advantages
 from course_lib.agents.sil import SelfImitation, SILConfig
 
 
@@ -158,11 +152,7 @@ class PPO(Agent):
 
     @classmethod
     def make_actor(cls, c: PPOConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
-        obs_dim = observation_space.shape[0]
-        if hasattr(action_space, "n"):
-            return CategoricalPolicy(obs_dim, int(action_space.n), c.actor_hidden, c.activation)
-        policy = TanhGaussianPolicy if c.action_dist == "tanh" else GaussianPolicy
-        return policy(obs_dim, action_space.shape[0], c.actor_hidden, c.activation, c.log_std_init)
+        return policy_network(c, observation_space, action_space)
 
     def build(self) -> None:
         c = self.config
@@ -213,35 +203,14 @@ class PPO(Agent):
 
     def iteration(self, max_steps: int) -> None:
         """One rollout and its updates (the last rollout may run past ``total_steps``)."""
-        c, buf = self.config, self.buffer
+        c = self.config
         # 1. Collect a rollout with the current policy (the critic is evaluated afterwards, in one batch).
         if c.std_schedule is not None:
             self.set_std()
-        raw = np.empty((c.n_steps, *self.raw_obs.shape), np.float32) if self.sil is not None else None
-        # SIL only: which episode ends were successes.
-        successes = np.zeros((c.n_steps, c.num_envs), bool) if raw is not None else None
-        for t in range(c.n_steps):
-            if raw is not None:
-                raw[t] = self.raw_obs  # SIL keeps raw observations: its memory outlives the normaliser's stats
-            obs = self.normalize(self.raw_obs)
-            with torch.inference_mode():  # acting: the action goes to numpy, never to autograd
-                action = self.actor.act(torch.from_numpy(obs), generator=self.generator).numpy()
-            _, rewards, terminated, truncated, final_obs = self.env_step(action)
-            buf.add(t, obs, action, rewards, terminated, truncated, self.normalize(final_obs))
-            if raw is not None:
-                successes[t] = self.last_success & (terminated | truncated)
+        raw, successes = collect_rollout(self, keep_raw=self.sil is not None)
 
         # 2. Old log-probabilities, values, and GAE advantages of the whole rollout.
-        obs, actions = buf.flat(buf.obs, buf.actions)
-        value_of = lambda o: self.critic(torch.from_numpy(o)).numpy()  # noqa: E731  (any leading shape)
-        with torch.no_grad():
-            old_log_prob, _ = self.actor.log_prob_entropy(obs, actions)
-            values = value_of(buf.obs)  # (n_steps, num_envs)
-            next_values = buf.next_values(values, value_of(self.normalize(self.raw_obs)), value_of)
-        advantages, returns = compute_gae(
-            buf.rewards, values, next_values, buf.terminated, buf.ends, c.gamma, c.gae_lambda
-        )
-        advantages, returns = buf.flat(advantages, returns)
+        obs, actions, old_log_prob, advantages, returns = rollout_advantages(self)
 
         # 3. Epochs x minibatches of clipped-surrogate updates.
         self.set_learning_rate()
@@ -278,7 +247,7 @@ class PPO(Agent):
 
         # 4. Self-imitation (if configured): extra updates on the best past episodes.
         if self.sil is not None:
-            self.sil.add_rollout(raw, buf.actions, buf.rewards, buf.ends, successes)
+            self.sil.add_rollout(raw, self.buffer.actions, self.buffer.rewards, self.buffer.ends, successes)
             self.sil.update()
 
     def extra_state(self, include_buffer: bool) -> dict:

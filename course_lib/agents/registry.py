@@ -44,6 +44,9 @@ ALGORITHMS: dict[str, Algorithm] = {
         "PPO+SIL",
         "PPO with self-imitation, PPOConfig(sil=SILConfig())",
     ),
+    "a2c": Algorithm(
+        "course_lib.agents.a2c:A2C", "course_lib.agents.a2c:A2CConfig", "A2C", "advantage actor-critic (synchronous)"
+    ),
     "sac": Algorithm("course_lib.agents.sac:SAC", "course_lib.agents.sac:SACConfig", "SAC", "soft actor-critic"),
     "td3": Algorithm("course_lib.agents.td3:TD3", "course_lib.agents.td3:TD3Config", "TD3", "twin delayed DDPG"),
 }

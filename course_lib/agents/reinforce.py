@@ -28,7 +28,7 @@ import torch
 
 from course_lib.agents.base import Agent, AgentConfig
 from course_lib.agents.networks import ValueNetwork, adam
-from course_lib.agents.ppo import PPO
+from course_lib.agents.on_policy import policy_network
 
 
 @dataclasses.dataclass
@@ -82,8 +82,8 @@ class REINFORCE(Agent):
 
     @classmethod
     def make_actor(cls, c: REINFORCEConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
-        """PPO's policy networks (a softmax or a Gaussian), so that chapter 05's comparison is fair."""
-        return PPO.make_actor(c, observation_space, action_space)
+        """The on-policy agents' networks (a softmax or a Gaussian), so that chapter 05's comparison is fair."""
+        return policy_network(c, observation_space, action_space)
 
     def build(self) -> None:
         c = self.config

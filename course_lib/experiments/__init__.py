@@ -188,12 +188,38 @@ def rows(robot: str, task: str | None = None) -> list[Experiment]:
 
 
 def get(robot: str, algo: str, task: str | None = None) -> Experiment:
+    """The tuned row of ``robot`` x ``algo`` (x ``task``), or, for a registered algorithm that the robot
+    has no row for, its default row (:func:`default_row`)."""
     _load_all()
     name = "_".join(p for p in (robot, algo, task) if p)
-    if name not in _REGISTRY:
-        known = ", ".join(sorted(_REGISTRY)) or "none yet"
-        raise ValueError(f"no experiment {name!r}; known: {known}")
-    return _REGISTRY[name]
+    if name in _REGISTRY:
+        return _REGISTRY[name]
+    if algo in algorithms.ALGORITHMS and rows(robot, task):
+        return default_row(robot, algo, task)
+    known = ", ".join(sorted(_REGISTRY)) or "none yet"
+    raise ValueError(f"no experiment {name!r}; known: {known}")
+
+
+def default_row(robot: str, algo: str, task: str | None = None) -> Experiment:
+    """A row for any registered algorithm on any robot, before anyone tunes one: the algorithm's default
+    config (seed 0, one torch thread) on the env, budget and protocol of the robot's row for ``task``
+    whose config the algorithm's config extends (A2C's extends PPO's), else of the robot's first row.
+    A tuned row, registered in ``course_lib/experiments/<robot>.py``, replaces it."""
+    template_rows = rows(robot, task)
+    if not template_rows:
+        raise ValueError(f"robot {robot!r} has no rows for task {task!r} to take a default row's env from")
+    config_class = algorithms.config_class(algo)
+    related = [
+        r for r in template_rows if isinstance(r.config, type(r.config)) and issubclass(config_class, type(r.config))
+    ]
+    template = (related or template_rows)[0]
+    config = config_class(seed=0, torch_threads=1)
+    return dataclasses.replace(
+        template,
+        algo=algo,
+        config=config,
+        notes=f"default row: {algorithms.get(algo).label}'s default settings on the env of {template.name}",
+    )
 
 
 def export_policy(full_checkpoint: os.PathLike, out: os.PathLike) -> Path:
