@@ -22,12 +22,16 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 # JupyterLab saves outputs into the notebooks; nbstripout, as a git filter, keeps them out of
-# commits (and out of `git diff`); --keep-id keeps the cell ids nbgrader's release relies on. Only in a
-# git checkout: an unpacked archive has nothing to filter.
+# commits (and out of `git diff`); --keep-id keeps the cell ids nbgrader's release relies on. The
+# kernel also writes metadata.language_info (Python's version, ...) into a notebook it runs:
+# stripped too, so a chapter only opened and run stays clean in `git status` (the kernelspec stays:
+# JupyterLab starts the kernel it names). The committed notebooks are this filter's output
+# (tests/test_notebook_filter.py). Only in a git checkout: an unpacked archive has nothing to filter.
+NBSTRIPOUT_ARGS = --keep-id --extra-keys metadata.language_info
 git-filter:
 	@if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then \
 		$(BIN)/nbstripout --install --attributes .gitattributes && \
-		git config filter.nbstripout.clean "'$(abspath $(BIN))/python' -m nbstripout --keep-id" && \
+		git config filter.nbstripout.clean "'$(abspath $(BIN))/python' -m nbstripout $(NBSTRIPOUT_ARGS)" && \
 		echo "nbstripout: notebooks are committed without outputs"; \
 	else echo "nbstripout: not a git checkout, no filter installed"; fi
 
