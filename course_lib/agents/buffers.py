@@ -170,8 +170,9 @@ class NStepReturns:
 
     and when an episode ends, every step still waiting leaves with the k < n rewards it has left,
     bootstrapping from the episode's final state with gamma^k (not at all if it terminated). The
-    rewards come from the behaviour policy with no correction, as in Rainbow: a bias that shrinks
-    with ``n``. ``n = 1`` gives the one-step transitions unchanged. Steps waiting when a run is
+    rewards come from the behaviour policy with no correction, as in Rainbow: off-policy, the
+    intermediate actions were an older policy's, so the target is biased, and the bias grows with
+    ``n`` (what shrinks is the weight gamma^n on the bootstrapped value). ``n = 1`` gives the one-step transitions unchanged. Steps waiting when a run is
     checkpointed are not saved (at most n - 1 per environment).
     """
 
