@@ -109,6 +109,22 @@ def _points_after(nb, answer_cell) -> float:
     return points
 
 
+def _by_assignment(assignment: str):
+    """One assignment's tests that share results (the endless answer's time bound reads the solution's
+    time) run on the same worker under ``pytest -n``: ``--dist loadgroup`` keeps an xdist_group together."""
+    return pytest.param(assignment, marks=pytest.mark.xdist_group(f"grading_{assignment}"))
+
+
+def _solution_seconds(generated, tmp_path, assignment, total) -> float:
+    """How long the autograder took on the solution: from test_honest_submissions when it ran in this
+    process, else (a test run on its own, or on another worker) graded here."""
+    seconds = next((r[4] for r in RESULTS if r[:2] == (assignment, "solution")), None)
+    if seconds is None:
+        score, seconds = _grade(generated, tmp_path, assignment, "solution", _filled(generated[0], assignment), total)
+        assert score == total, f"the solution scored {score}/{total}"
+    return seconds
+
+
 def _student(name: str) -> str:
     return re.sub(r"\W+", "_", name).strip("_")
 
@@ -181,7 +197,7 @@ def test_every_assignment_has_a_written_question(assignment):
     assert _manual_points(nb) > 0, f"solutions/{assignment} has no manually graded written answer"
 
 
-@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+@pytest.mark.parametrize("assignment", [_by_assignment(a) for a in ASSIGNMENTS])
 def test_honest_submissions(generated, tmp_path, assignment):
     """Blank scores 0, the solution full marks, a missing last part loses exactly its points, and
     editing or deleting the test cells changes nothing. "Full marks" are the autograded points:
@@ -256,7 +272,7 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+@pytest.mark.parametrize("assignment", [_by_assignment(a) for a in ASSIGNMENTS])
 def test_an_endless_answer_stops_at_the_timeout(generated, tmp_path, assignment):
     """An answer cell that never ends costs one per-cell timeout and only its own part."""
     course, db_url = generated
@@ -269,7 +285,7 @@ def test_an_endless_answer_stops_at_the_timeout(generated, tmp_path, assignment)
     lost = _points_after(nb, last)
     score, seconds = _grade(generated, tmp_path, assignment, "solution, last answer loops", nb, total - lost)
     assert score == total - lost
-    solution_time = next(r[4] for r in RESULTS if r[:2] == (assignment, "solution"))
+    solution_time = _solution_seconds(generated, tmp_path, assignment, total)
     assert seconds < solution_time + timeout + 30, f"an endless cell took {seconds:.0f} s with a {timeout} s timeout"
 
 
