@@ -116,3 +116,19 @@ def test_the_default_protocol_judges_the_mean_return(tmp_path, tiny):
     experiments.train(row, total_steps=256, run_dir=tmp_path, progress=False, keep_best=False)
     out = measure(row, load_policy(tmp_path / "policy.pt"), 2)
     assert out["figure"] == out["mean_return"] == measure(row, tmp_path / "policy.pt", 2)["mean_return"]
+
+
+def test_a_run_interrupted_mid_way_resumes_with_its_rounds_and_best_pt(tmp_path, tiny):
+    class Interrupt(Exception):
+        pass
+
+    def crash(agent):
+        if agent.step >= 1024:
+            raise Interrupt  # after the round at 1024 was judged, before the run could finish
+
+    with pytest.raises(Interrupt):
+        experiments.train(tiny, run_dir=tmp_path, progress=False, callback=crash)
+    assert not (tmp_path / "policy.pt").exists() and (tmp_path / BEST_FILE).exists()
+    experiments.train(tiny, run_dir=tmp_path, progress=False, resume=True)
+    rounds = json.loads((tmp_path / "best.json").read_text())["validation_rounds"]
+    assert [r["step"] for r in rounds] == [512, 1024, 1536]

@@ -74,6 +74,8 @@ class KeepBest:
             tmp = self.folder / f".tmp-{BEST_FILE}"
             agent.save_policy(tmp)
             os.replace(tmp, self.path)
+        # the rounds so far, so that a run interrupted after this point resumes with them (finish adds the rest)
+        write_record(self.path, {"kept_at_step": self.best["step"], "validation_rounds": self.rounds})
         return result
 
     def finish(self, agent: Any, record: dict) -> dict:
