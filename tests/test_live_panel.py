@@ -115,3 +115,12 @@ def test_stop_ends_training_at_the_end_of_the_current_episode():
     assert panel.history["step"] == [EPISODE, 2 * EPISODE]
     assert panel.values["episode"] == 2 and "stopped after 2 episodes" in panel.status.value
     assert panel.train_button.description == "Train" and not panel.train_button.disabled
+
+
+def test_a_loaded_policy_is_a_reference_not_this_run_s_best(panel):
+    panel.step_button.click()
+    best = panel.values["best"]
+    out = panel.show_policy(IKPDController(panel.env))  # e.g. the pretrained checkpoint beside a fresh run
+    assert panel.values["best"] == best  # the readout's best stays this run's, as the curve shows it
+    assert panel.values["loaded"] == f"{out['return']:.1f} ({out['rms_mm']:.1f} mm)"
+    assert "Loaded policy" in panel.readout.value and "Best (this run)" in panel.readout.value

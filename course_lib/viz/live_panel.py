@@ -5,7 +5,7 @@ is the platform centre). On the right, the reward curve, growing as training goe
 them the source's controls and readouts::
 
     [Train]  [Step]  Speed [----o----]
-    Episode: 12   Error: 7.3 mm   Reward: 4210.5   Steps: 12,000   Best: 4388.0 (6.1 mm)
+    Episode: 12   Error: 7.3 mm   Reward: 4210.5   Steps: 12,000   Best (this run): 4388.0 (6.1 mm)
 
 - **Train** starts training *from scratch* (a fresh agent, same seed) and runs
   ``train_episodes`` episodes, redrawing after each; while it runs the button reads
@@ -18,8 +18,10 @@ them the source's controls and readouts::
 
 The readouts are of the displayed episode: its RMS position error and its return; ``Steps``
 counts the agent's environment steps, ``Episode`` the panel's episodes so far (one per Step, or
-per episode of Train: the count the status line gives when training ends), ``Best`` the best
-displayed return so far (with its error).
+per episode of Train: the count the status line gives when training ends), ``Best (this run)``
+the best return of this run's displayed episodes (with its error). A policy loaded from elsewhere
+and shown with ``show_policy`` (a checkpoint) is a reference: ``Loaded policy`` in the readout and
+a dashed line on the curve, never this run's best.
 
 The view is a static meshcat page in an iframe (``viz/meshcat_scene.py``), rebuilt after
 each episode, so the panel needs no meshcat server. Everything the buttons do is a method
@@ -78,7 +80,8 @@ class LivePanel:
         self.env = make_env()
         self.agent = None
         self.history = {"step": [], "return": [], "rms_mm": []}  # one entry per displayed episode
-        self.best: tuple[float, float] | None = None  # (return, rms mm) of the best displayed episode
+        self.best: tuple[float, float] | None = None  # (return, rms mm) of the best episode of this run shown
+        self.reference: tuple[float, float] | None = None  # (return, rms mm) of a loaded policy shown (show_policy)
         self._last_qpos = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -113,7 +116,7 @@ class LivePanel:
             self.agent.close()
         self.agent = self.make_agent(self.make_env)
         self.history = {"step": [], "return": [], "rms_mm": []}
-        self.best = None
+        self.best = None  # the best episode shown of this run (Step / Train)
 
     def step(self) -> dict:
         """Learn for one episode's worth of steps, then play and show one episode."""
@@ -177,7 +180,9 @@ class LivePanel:
             self.history["step"].append(int(step))
             self.history["return"].append(ret)
             self.history["rms_mm"].append(float(rms_mm))
-        if self.best is None or ret > self.best[0]:
+        if step is None:  # a policy from elsewhere (a checkpoint): a reference line, not this run's best
+            self.reference = (ret, float(rms_mm))
+        elif self.best is None or ret > self.best[0]:
             self.best = (ret, float(rms_mm))
         self._last_qpos = ep["qpos"]
         self._redraw_view()
@@ -222,7 +227,9 @@ class LivePanel:
         ax.set_xlabel("environment steps")
         ax.set_ylabel("episode return")
         ax.set_title("reward curve")
-        if ax.has_data():
+        if self.reference is not None:
+            ax.axhline(self.reference[0], color="tab:green", ls="--", lw=1, label="loaded policy")
+        if ax.has_data() or self.reference is not None:
             ax.legend(fontsize=7, loc="lower right")
         fig.tight_layout()
         buf = io.BytesIO()
@@ -238,9 +245,13 @@ class LivePanel:
         reward = "--" if ret is None else f"{ret:.1f}"
         best = "--" if self.best is None else f"{self.best[0]:.1f} ({self.best[1]:.1f} mm)"
         self.values = {"episode": episodes, "error": error, "reward": reward, "steps": steps, "best": best}
+        loaded = ""
+        if self.reference is not None:
+            self.values["loaded"] = f"{self.reference[0]:.1f} ({self.reference[1]:.1f} mm)"
+            loaded = f" &nbsp; <b>Loaded policy:</b> {self.values['loaded']}"
         self.readout.value = (
             f"<b>Episode:</b> {episodes} &nbsp; <b>Error:</b> {error} &nbsp; "
-            f"<b>Reward:</b> {reward} &nbsp; <b>Steps:</b> {steps:,} &nbsp; <b>Best:</b> {best}"
+            f"<b>Reward:</b> {reward} &nbsp; <b>Steps:</b> {steps:,} &nbsp; <b>Best (this run):</b> {best}{loaded}"
         )
 
     def _ipython_display_(self):
