@@ -43,7 +43,7 @@ def test_train_defaults_to_runs_under_the_cwd(tmp_path):
     assert out.returncode == 0, out.stderr
     files = {p.name for p in (tmp_path / "runs" / "underwater_dqn").iterdir()}
     assert files == {"run.pt", "policy.pt", "policy.json", "best.pt", "best.json"}  # best.pt: kept on validation
-    assert "kept " in out.stdout and "validation episodes (seeds 5000..5019)" in out.stdout
+    assert "kept " in out.stdout and "validation episodes (seeds 5000.." in out.stdout
     assert hashes(CHECKPOINT_DIR) == before
     assert "for 200 steps in" in out.stdout and "asked for" not in out.stdout  # DQN stops at the budget
 

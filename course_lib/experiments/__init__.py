@@ -248,10 +248,9 @@ def snapshot_policy(agent: Any, run_dir: os.PathLike) -> Path | None:
     return path
 
 
-def default_checkpoint_every(steps: int, rounds: int = 10) -> int:
-    """The steps between a run's checkpoints (and snapshots, and validation rounds) when none are
-    asked for: a tenth of the run (``rounds``: the row protocol's ``validations``)."""
-    return max(int(steps) // rounds, 1)
+def default_checkpoint_every(steps: int) -> int:
+    """The steps between a run's checkpoints (and snapshots) when none are asked for: a tenth of the run."""
+    return max(int(steps) // 10, 1)
 
 
 def train(
@@ -271,9 +270,10 @@ def train(
 
     ``keep_best`` (the default): at every periodic checkpoint and at the end, judge the policy on
     the row's validation episodes (its protocol's, never the held-out ones) and keep the best as
-    ``run_dir/best.pt`` with its record ``best.json`` (:mod:`course_lib.experiments.best`); the
-    default interval (a tenth of the budget, the protocol's ``validations``) gives 10 rounds and the
-    final policy's. ``record["best"]`` says which step was kept.
+    ``run_dir/best.pt`` with its record ``best.json`` (:mod:`course_lib.experiments.best`): a round at
+    checkpoints at least ``total_steps / protocol.validations`` apart (10 rounds by default, a
+    checkpoint every tenth of the run) and one for the final policy. ``record["best"]`` says which
+    step was kept.
 
     ``keep_snapshots``: at every periodic checkpoint, also write the policy as it is then to
     ``run_dir/snapshots/step<N>.pt`` (policy-only, small), so that a kept policy can be chosen
@@ -312,8 +312,10 @@ def train(
         _resume_curricula(agent)
         earlier = _earlier_training(policy_path, agent.step)
     start = time.perf_counter()
-    every = checkpoint_every or default_checkpoint_every(steps, exp.evaluation.validations)
-    best = KeepBest(exp, folder, every, start_step=agent.step if resumed else 0) if keep_best else None
+    every = checkpoint_every or default_checkpoint_every(steps)
+    # validation rounds at checkpoints (so that a resumed run's rounds match its run.pt), at most the protocol's count
+    rounds_every = max(every, steps // exp.evaluation.validations)
+    best = KeepBest(exp, folder, rounds_every, start_step=agent.step if resumed else 0) if keep_best else None
 
     def on_iteration(a: Any) -> Any:
         if keep_snapshots:

@@ -57,7 +57,9 @@ class KeepBest:
         self.best = next(r for r in rounds if r["step"] == kept)
 
     def __call__(self, agent: Any) -> None:
-        if agent.step - self.last >= self.every:
+        last = agent.last_checkpoint
+        at_checkpoint = last is not None and last[1] == agent.step  # rounds only where run.pt was just saved
+        if at_checkpoint and agent.step - self.last >= self.every:
             self.validate(agent)
 
     def validate(self, agent: Any) -> dict:

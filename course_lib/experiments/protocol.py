@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from course_lib.settings import budget
+
 if TYPE_CHECKING:
     from course_lib.experiments import Experiment
 
@@ -60,8 +62,10 @@ class Protocol:
     validation_options: Callable[[int], dict] | dict | None = None  # ... of validation episode i
     test_seed: int = TEST_SEED
     validation_seed: int = VALIDATION_SEED
-    validations: int = 10  # validation rounds in a training run (train's default checkpoint interval)
-    validation_episodes: int = 20  # validation episodes per round
+    # Validation rounds in a training run (at periodic checkpoints, and the final policy), and episodes per
+    # round; COURSE_QUICK=1 (tests, notebooks under test) makes both small, as it does every budget.
+    validations: int = dataclasses.field(default_factory=lambda: budget(full=10, quick=2))
+    validation_episodes: int = dataclasses.field(default_factory=lambda: budget(full=20, quick=2))
     text: str = ""  # the aim in words
 
     def __post_init__(self) -> None:
