@@ -9,23 +9,26 @@ import nbformat
 import pytest
 
 from course_lib.viz import quiz as quiz_module
-from course_lib.viz.quiz import Question, QuickCheck, load
+from course_lib.viz.quiz import Question, QuickCheck, load, read_answers, right_index
 
 CHAPTERS = sorted(
     p.name.split("_")[0] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb")
 )
+ANSWERS = read_answers()  # tests/quiz_answers.json: the plain keys, which no chapter points to
 
 
 def test_quiz_tells_right_from_wrong():
     quiz = QuickCheck(
         [
-            Question("2 + 2?", ["3", "4", "5"], answer=1, explain="arithmetic"),
-            Question("gamma in", ["[0, 1)", "[1, 2)"], answer=0),
+            Question.sealed("2 + 2?", ["3", "4", "5"], answer=1, explain="arithmetic"),
+            Question.sealed("gamma in", ["[0, 1)", "[1, 2)"], answer="[0, 1)"),
         ],
         show=False,
     )
     assert quiz.answer(0, 0) is False and "Not quite" in quiz._feedback[0].value
+    assert "arithmetic" not in quiz._feedback[0].value  # no explanation before the right answer
     assert quiz.answer(0, 1) is True and "Correct" in quiz._feedback[0].value
+    assert "arithmetic" in quiz._feedback[0].value  # the sealed explanation opens with the right option
     assert quiz.score == 1
     assert quiz.answer(1, 0) and quiz.score == 2
 
@@ -38,23 +41,27 @@ def test_every_chapter_has_a_quiz_in_the_package():
 
 
 def test_answer_positions_are_shuffled_with_a_fixed_seed():
-    positions = collections.Counter(q.answer for ch in CHAPTERS for q in load(ch))
-    total = sum(positions.values())
-    assert len(positions) >= 3 and max(positions.values()) < 0.6 * total, positions  # not all option 1
+    for shuffle in (False, True):  # neither the file's order nor the shown one gives the answer away
+        positions = collections.Counter(right_index(q, ANSWERS) for ch in CHAPTERS for q in load(ch, shuffle=shuffle))
+        total = sum(positions.values())
+        assert len(positions) >= 3 and max(positions.values()) < 0.5 * total, (shuffle, positions)
     assert [q.options for q in load("05")] == [q.options for q in load("05")]  # same order every time
     for ch in CHAPTERS:
-        for q in load(ch):  # the explanation follows its right option through the shuffle
-            assert q.check(q.answer)[0] and not q.check((q.answer + 1) % len(q.options))[0]
+        for q in load(ch):  # the hash and the explanation follow the right option through the shuffle
+            k = right_index(q, ANSWERS)
+            right, message = q.check(k)
+            assert right and message == ("✅ Correct. " + ANSWERS[q.id]["explain"]).strip()
+            assert not any(q.check(j)[0] for j in range(len(q.options)) if j != k)
 
 
 def test_the_chapter_score_is_shown():
     check = QuickCheck(load("04"), show=False)
     n = len(check.questions)
     assert f"Score: 0 / {n}" in check.score_line.value
-    wrong = (check.questions[0].answer + 1) % len(check.questions[0].options)
-    check.answer(0, wrong)
-    check.answer(0, check.questions[0].answer)
-    check.answer(1, check.questions[1].answer)
+    first, second = (right_index(q, ANSWERS) for q in check.questions[:2])
+    check.answer(0, (first + 1) % len(check.questions[0].options))
+    check.answer(0, first)
+    check.answer(1, second)
     assert check.score == 2
     assert f"Score: 2 / {n}" in check.score_line.value and f"1 / {n} at the first try" in check.score_line.value
 
@@ -71,14 +78,19 @@ def test_notebook_loads_its_quiz_and_holds_no_answers(chapter):
     path = next((Path(__file__).resolve().parents[1] / "notebooks").glob(f"{chapter}_*.ipynb"))
     source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
     assert f'quiz("{chapter}")' in source, f"{path.name} does not end with its quick check"
-    assert "Question(" not in source and "answer=" not in source, f"{path.name} still holds quiz answers"
+    assert "Question" not in source and "answer=" not in source, f"{path.name} still holds quiz answers"
+    assert "quiz_answers" not in path.read_text(encoding="utf-8"), f"{path.name} points to the answer keys"
 
 
 def test_quiz_refuses_bad_questions():
     with pytest.raises(ValueError, match="out of range"):
-        Question("?", ["a", "b"], answer=2)
+        Question.sealed("?", ["a", "b"], answer=2)
+    with pytest.raises(ValueError, match="not one of the options"):
+        Question.sealed("?", ["a", "b"], answer="c")
     with pytest.raises(ValueError, match="at least two"):
-        Question("?", ["a"], answer=0)
+        Question.sealed("?", ["a"], answer=0)
+    with pytest.raises(ValueError, match="kind"):
+        Question.sealed("?", ["a", "b"], answer=0, kind="trivia")
 
 
 def test_demo_prints_and_writes_png(tmp_path):
