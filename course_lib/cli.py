@@ -126,9 +126,28 @@ def promote(args: argparse.Namespace) -> int:
 def evaluate_cmd(args: argparse.Namespace) -> int:
     from course_lib import experiments
 
+    from course_lib.experiments.protocol import measure
+
     exp = _experiment(args)
     result = experiments.evaluate_checkpoint(exp, args.checkpoint, episodes=args.episodes, seed=args.seed)
     print(result)
+    # the row's own figure, by its protocol: what the matrix and the chapters report for this cell
+    protocol = exp.evaluation
+    figure = measure(exp, args.checkpoint or exp.checkpoint, args.episodes, seed=args.seed)
+    extra = ", ".join(f"{k} {figure[k]:.2f}" for k in ("full_fraction", "upright") if k in figure)
+    met = protocol.met(figure, over="seed")
+    print(
+        f"{exp.name}: {protocol.figure} {figure['figure']:.3g}{protocol.unit}"
+        + (f" ({extra})" if extra else "")
+        + f" on {args.episodes} episodes from seed {args.seed}"
+        + (
+            ""
+            if met is None
+            else f"; one seed's aim, {'>=' if protocol.higher_is_better else '<='} {protocol.seed_aim:g}"
+            f"{protocol.unit}{' and every episode full length' if protocol.full_length else ''}: "
+            + ("met" if met else "not met")
+        )
+    )
     return 0
 
 
@@ -179,6 +198,19 @@ def _seed(text: str) -> int:
         return check_seed(int(text))
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err) if text.lstrip("-").isdigit() else f"{text!r} is not a whole number")
+
+
+def grade_cmd(args: argparse.Namespace) -> int:
+    from course_lib import grading
+
+    rows = grading.grade_class(Path(args.root), args.assignment, args.student)
+    for row in rows:
+        why = "; ".join(row["reasons"]) or "ok"
+        print(f"{row['student']}\t{row['score']:g}/{row['max_score']:g}\t{row['seconds']:.1f} s\t{why}")
+    print(
+        f"{len(rows)} submissions graded; report: {Path(args.root) / 'grading_reports' / (args.assignment + '.json')}"
+    )
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -266,6 +298,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--no-figures", action="store_true", help="write the page only, not docs/figures/*.png")
     p.set_defaults(func=report_cmd)
+    p = sub.add_parser(
+        "grade", help="autograde every submission of an assignment (nbgrader, sandboxed; docs/teaching.md)"
+    )
+    p.add_argument("assignment", help="the assignment id, e.g. 01_mdp")
+    p.add_argument("--student", action="append", default=None, help="only this student (repeatable)")
+    p.add_argument("--root", default=".", help="course root holding nbgrader_config.py (default: .)")
+    p.set_defaults(func=grade_cmd)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -89,3 +89,10 @@ def test_bad_numbers_are_usage_errors(flag, value, message):
 def test_promote_without_a_run_says_how_to_make_one(tmp_path):
     out = cli("promote", "--robot", "underwater", "--algo", "ppo", "--run-dir", str(tmp_path / "none"), timeout=60)
     assert out.returncode == 1 and "train the run first" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_evaluate_prints_the_row_s_own_figure_by_its_protocol(tmp_path):
+    out = cli("evaluate", "--robot", "stewart", "--algo", "ppo", "--episodes", "1", cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stderr
+    line = [row for row in out.stdout.splitlines() if row.startswith("stewart_ppo: rms_position_mm")]
+    assert line and "full_fraction 1.00" in line[0] and "every episode full length: met" in line[0]
