@@ -3,7 +3,9 @@
 Beyond nbgrader's defaults (see docs/teaching.md, "What the grading guarantees"):
 - deleted test cells are put back before grading;
 - each cell gets a timeout sized to its assignment (a few seconds of work each);
-- answer cells that import course_lib or change numpy, torch, course_lib or the notebook's objects
+- converted assignments (course_lib/grading_specs) run the student's notebook in a sandbox and compute
+  the scores in the grader's process from the plain data it sends back (course_lib.grading.SandboxedGrade);
+- for the others, answer cells that import course_lib or change numpy, torch, course_lib or the notebook's objects
   score 0 from that part on (course_lib.grading.GuardAnswers, which reads their source);
 - feedback pages show the visible tests only, and no traceback quotes a hidden line.
 """
@@ -19,12 +21,24 @@ c.CourseDirectory.autograded_directory = "autograded"
 c.CourseDirectory.feedback_directory = "feedback"
 
 c.OverwriteCells.add_missing_cells = True
+# nbgrader's sanitizing steps, with OverwriteCells warning of a changed test cell only when the student
+# changed it (nbgrader's own compares with the checksum of the source that holds the hidden tests, so it
+# warned on every untouched release).
+c.Autograde.sanitize_preprocessors = [
+    "nbgrader.preprocessors.ClearOutput",
+    "nbgrader.preprocessors.DeduplicateIds",
+    "nbgrader.preprocessors.OverwriteKernelspec",
+    "course_lib.grading.CourseOverwriteCells",
+    "nbgrader.preprocessors.CheckCellMetadata",
+]
+c.CourseOverwriteCells.add_missing_cells = True
 
 # Execution: nbgrader's Execute with a per-cell timeout per assignment (seconds). On a shared 2-core
 # CPU the slowest cell of each solution is its setup (importing torch: up to 8 s under load) or a
 # hidden test that trains a little (08_td3: about 10 s); the timeouts leave room for a slower machine.
 # An answer that loops forever costs one timeout per cell it blocks. Raise them for a slow server.
 c.Autograde.autograde_preprocessors = [
+    "course_lib.grading.SandboxedGrade",  # converted assignments: sandboxed run, scored here (docs/teaching.md)
     "course_lib.grading.CourseExecute",
     "course_lib.grading.GuardAnswers",
     "nbgrader.preprocessors.IgnorePattern",
@@ -49,6 +63,13 @@ c.CourseExecute.timeouts = {
     "10_sim_to_real": 30,
     "11_matrix": 30,
 }
+
+# Converted assignments (course_lib.grading_specs.SPECS): the student's notebook runs in a bubblewrap
+# sandbox with the same per-cell timeouts (each call the grader makes gets one too); CourseExecute and
+# GuardAnswers then do nothing. Without bwrap the autograde fails and says why; set
+# c.SandboxedGrade.sandbox = False to grade in a plain process instead (no isolation; logged).
+c.SandboxedGrade.timeout = c.CourseExecute.timeout
+c.SandboxedGrade.timeouts = c.CourseExecute.timeouts
 
 c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",

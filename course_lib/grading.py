@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 from nbformat import NotebookNode
 from nbformat.v4 import new_output
-from nbgrader.preprocessors import ClearHiddenTests, Execute, NbGraderPreprocessor
-from traitlets import Dict, Integer
+from nbgrader.preprocessors import ClearHiddenTests, Execute, NbGraderPreprocessor, OverwriteCells
+from traitlets import Bool, Dict, Integer
 from traitlets.config import Config
 
 if TYPE_CHECKING:
@@ -445,6 +445,8 @@ class GuardAnswers(NbGraderPreprocessor):
     """After execution: score 0 the tests of answer cells that import the reference or change libraries."""
 
     def preprocess(self, nb: NotebookNode, resources: dict[str, Any]) -> tuple[NotebookNode, dict[str, Any]]:
+        if resources.get("course_graded_outside"):  # graded by SandboxedGrade: nothing ran here
+            return nb, resources
         info = resources.get("nbgrader", {})
         locked_ids = None
         if info.get("db_url"):
@@ -470,6 +472,8 @@ class CourseExecute(Execute):
     ) -> tuple[NotebookNode, dict[str, Any]]:
         # Not `self.timeout = ...`: nbconvert's preprocess re-runs NotebookClient.__init__, which sets
         # every configured trait (timeout = 30) again. The per-cell lookup below is read at each cell.
+        if (resources or {}).get("course_graded_outside"):  # graded by SandboxedGrade: run nothing here
+            return nb, resources or {}
         assignment = (resources or {}).get("nbgrader", {}).get("assignment")
         self._assignment_timeout = self.timeouts.get(assignment)
         return super().preprocess(nb, resources, km=km)
@@ -543,3 +547,396 @@ def feedback(root: Path, assignment_id: str, student_id: str, db_url: str) -> Pa
     if not result["success"]:
         raise RuntimeError(f"nbgrader could not write feedback for {student_id}/{assignment_id}:\n{result.get('log')}")
     return next((root / "feedback" / student_id / assignment_id).glob("*.html"))
+
+
+# --------------------------------------------------------------------------------------------
+# Converted assignments: scores computed outside the student's process
+# --------------------------------------------------------------------------------------------
+# For an assignment with a spec (course_lib.grading_specs), SandboxedGrade replaces CourseExecute and
+# GuardAnswers: the student's code cells run in a sandbox (course_lib.grading_sandbox) with a harness
+# that calls their functions on the spec's inputs and sends back plain data; here, in nbgrader's own
+# process, the outputs are decoded, checked for type and shape and compared with the reference's, and
+# each test cell gets a one-line verdict (an error output when it fails, which SaveAutoGrades scores 0).
+
+_REFERENCE_CACHE: dict[tuple[str, float], dict] = {}
+FEEDBACK_CHARS = 20_000  # printed output kept per answer cell in the graded notebook
+
+
+def _solution_cells(nb: NotebookNode) -> list[str]:
+    """The reference's code: the locked setup cells and answer cells, up to the last answer cell."""
+    code = [c for c in nb.cells if c.cell_type == "code" and not _is_test(c)]
+    last = max((i for i, c in enumerate(code) if _nbgrader(c).get("solution")), default=-1)
+    return [c.source for c in code[: last + 1]]
+
+
+def _trailing_locked_ids(solution: Path) -> set[str]:
+    """The locked code cells after the source's last answer cell (its plots): no test needs them."""
+    import nbformat
+
+    cells = [c for c in nbformat.read(solution, as_version=4).cells if c.cell_type == "code"]
+    last = max((i for i, c in enumerate(cells) if _nbgrader(c).get("solution")), default=len(cells))
+    return {_nbgrader(c).get("grade_id") for c in cells[last + 1 :] if _nbgrader(c).get("grade_id")}
+
+
+def reference_results(solution: Path, tasks: list[dict]) -> dict:
+    """The reference's outputs for ``tasks``: the solution notebook run here, in the grader's process
+    (instructor code), through the same harness as the student's. Cached per file version."""
+    import nbformat
+
+    from course_lib import grading_harness
+
+    solution = Path(solution)
+    key = (str(solution.resolve()), solution.stat().st_mtime)
+    if key not in _REFERENCE_CACHE:
+        namespace: dict[str, Any] = {"__name__": "__reference__"}
+        for source in _solution_cells(nbformat.read(solution, as_version=4)):
+            exec(compile(_ipython_to_python(source), str(solution), "exec"), namespace)
+        _REFERENCE_CACHE[key] = {"namespace": namespace, "results": {}}
+    cache = _REFERENCE_CACHE[key]
+    missing = [t for t in tasks if t["id"] not in cache["results"]]
+    if missing:
+        cache["results"].update(grading_harness.run_tasks(cache["namespace"], missing))
+    decoded = {}
+    for task in tasks:
+        result = cache["results"][task["id"]]
+        if "value" in result:
+            result = {"value": {k: grading_harness.decode(v) for k, v in result["value"].items()}}
+        decoded[task["id"]] = result
+    return decoded
+
+
+def _decode_results(outcome) -> dict[str, dict]:
+    """The student's task results, decoded here with type and size checks (never unpickled)."""
+    from course_lib import grading_harness
+
+    results: dict[str, dict] = {}
+    for task_id, event in outcome.tasks.items():
+        if not isinstance(event, dict):
+            continue
+        if event.get("error") is not None:
+            results[task_id] = {"error": str(event["error"])[:300]}
+            continue
+        raw = event.get("value")
+        try:
+            if not isinstance(raw, dict):
+                raise grading_harness.BadOutput("not a set of outputs")
+            results[task_id] = {"value": {str(k): grading_harness.decode(v) for k, v in raw.items()}}
+        except (grading_harness.BadOutput, ValueError, TypeError, RecursionError) as error:
+            results[task_id] = {"error": f"the result could not be read ({error})"}
+    for item, why in outcome.skipped.items():
+        if item.startswith("task:"):
+            results[item[5:]] = {"error": f"the call did not finish: {why}"}
+    return results
+
+
+def judge(spec: Any, student: dict, reference: dict, log: Any = None) -> dict[str, str | None]:
+    """Each test's verdict: None when it passes, else the reason (from the grader's checks only)."""
+    from course_lib.grading_specs import Check, Failed
+
+    verdicts: dict[str, str | None] = {}
+    for test in spec.tests:
+        about = {t["id"]: t.get("about", t["id"]) for t in test.tasks}
+        check = Check(student, reference, about)
+        try:
+            test.verify(check)
+            verdicts[test.grade_id] = None
+        except Failed as failure:
+            verdicts[test.grade_id] = str(failure)[:500]
+        except Exception as error:  # a student's value that the check could not handle
+            verdicts[test.grade_id] = f"the result could not be checked ({type(error).__name__})"
+            if log is not None:
+                log.warning("%s: the check raised %r", test.grade_id, error)
+    return verdicts
+
+
+def flagged_constructs(nb: NotebookNode, locked_ids: set[str] | None) -> list[str]:
+    """For the teacher's eye only: answer cells with constructs the old source rules refused. No score
+    depends on this."""
+    reasons = []
+    protected: dict[str, str | None] = {}
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        locked = _nbgrader(cell).get("grade_id") in (locked_ids or set()) and not _nbgrader(cell).get("solution")
+        if locked and not _is_test(cell):
+            protected.update(bound_names(cell.source))
+        elif not locked:
+            problems = answer_problems(cell.source, protected)
+            if problems:
+                reasons.append(f"{_nbgrader(cell).get('grade_id') or 'an added cell'}: " + "; ".join(problems))
+    return reasons
+
+
+class SandboxedGrade(NbGraderPreprocessor):
+    """Grade a converted assignment: the student's cells run sandboxed, the scoring happens here."""
+
+    timeouts = Dict(Integer(), help="Per-cell timeout (s) by assignment id; others use `timeout`.").tag(config=True)
+    timeout = Integer(30, help="Per-cell and per-call timeout (s) in the sandbox").tag(config=True)
+    sandbox = Bool(
+        True,
+        help="Run the student's notebook under bubblewrap. False runs it in a plain process (no isolation "
+        "of files or network; scores are still computed outside it) and says so on every submission.",
+    ).tag(config=True)
+
+    def preprocess(self, nb: NotebookNode, resources: dict[str, Any]) -> tuple[NotebookNode, dict[str, Any]]:
+        from course_lib import grading_sandbox, grading_specs
+
+        info = resources.get("nbgrader", {})
+        spec = grading_specs.load(info.get("assignment", ""))
+        if spec is None:
+            return nb, resources
+        resources["course_graded_outside"] = True
+        from nbgrader.api import Gradebook
+        from nbgrader.coursedir import CourseDirectory
+
+        with Gradebook(info["db_url"]) as gb:
+            source = gb.find_notebook(info["notebook"], info["assignment"])
+            locked_ids = {c.name for c in source.source_cells if c.locked}
+            test_ids = {c.name for c in source.grade_cells if c.cell_type == "code" and not c.name.startswith("__")}
+            test_ids -= {c.name for c in source.solution_cells}
+        coursedir = CourseDirectory(config=self.config)
+        solution = Path(coursedir.format_path(coursedir.source_directory, ".", info["assignment"]))
+        solution = solution / f"{info['notebook']}.ipynb"
+
+        cells, by_index = [], {}
+        trailing_ids = _trailing_locked_ids(solution)
+        for index, cell in enumerate(nb.cells):
+            if cell.cell_type != "code":
+                continue
+            cell.outputs = []
+            if _nbgrader(cell).get("grade_id") in test_ids:
+                continue
+            if _nbgrader(cell).get("grade_id") in trailing_ids:  # the locked plots after the last answer: not run
+                continue
+            cells.append({"index": index, "source": cell.source})
+            by_index[index] = cell
+        limits = grading_sandbox.Limits(timeout=float(self.timeouts.get(info["assignment"], self.timeout)))
+        notes = []
+        if not self.sandbox:
+            notes.append("graded WITHOUT a sandbox (SandboxedGrade.sandbox = False): files and network were reachable")
+            self.log.warning("%s: %s", info.get("student"), notes[-1])
+        outcome = grading_sandbox.run(cells, spec.tasks(), limits, hide=spec.hide, sandbox=self.sandbox)
+        notes += outcome.notes
+        for index, event in outcome.cells.items():
+            cell = by_index.get(index)
+            if cell is None or not isinstance(event, dict):
+                continue
+            text = str(event.get("output") or "")[:FEEDBACK_CHARS]
+            if event.get("error"):
+                text += ("\n" if text and not text.endswith("\n") else "") + str(event["error"])[:2000] + "\n"
+            if text:
+                cell.outputs = [new_output("stream", name="stdout", text=text)]
+        verdicts = judge(spec, _decode_results(outcome), reference_results(solution, spec.tasks()), self.log)
+        for cell in nb.cells:
+            grade_id = _nbgrader(cell).get("grade_id")
+            if cell.cell_type != "code" or grade_id not in test_ids:
+                continue
+            if grade_id not in verdicts:
+                verdict: str | None = "this test has no graded checks (tell your teacher)"
+            else:
+                verdict = verdicts[grade_id]
+            if verdict is None:
+                cell.outputs = [new_output("stream", name="stdout", text="passed\n")]
+            else:
+                cell.outputs = [
+                    new_output("error", ename="TestFailed", evalue=verdict, traceback=[f"TestFailed: {verdict}"])
+                ]
+        flags = flagged_constructs(nb, locked_ids)
+        resources["course_grading"] = {
+            "verdicts": verdicts,
+            "notes": notes,
+            "flagged": flags,
+            "seconds": outcome.seconds,
+            "sandboxed": outcome.sandboxed,
+        }
+        for text in notes + [f"flagged for review (no effect on the score): {f}" for f in flags]:
+            self.log.warning("%s/%s: %s", info.get("student"), info.get("notebook"), text)
+        return nb, resources
+
+
+# --------------------------------------------------------------------------------------------
+# A class run: every submission gets a recorded score and a reason, whatever it holds
+# --------------------------------------------------------------------------------------------
+
+MAX_NOTEBOOK_BYTES = 20 * 1024**2
+MAX_CELL_CHARS = 100_000
+
+
+def _note_cell(text: str) -> NotebookNode:
+    from nbformat.v4 import new_markdown_cell
+
+    return new_markdown_cell(f"**Note from the grader:** {text}")
+
+
+def repair_submission(folder: Path, release: Path) -> list[str]:
+    """Make each notebook of a submission gradable by nbgrader, saying what was changed and why.
+
+    A notebook that is missing, too large, not JSON or not a notebook is replaced by the blank release
+    (it scores 0); bytes that are not UTF-8 are replaced; a cell whose ``grade_id`` the release does not
+    know (or holds twice) loses its grading metadata and counts as a cell the student added; a cell
+    longer than ``MAX_CELL_CHARS`` is cut. The original file is kept beside it (``.original``)."""
+    import json
+
+    import nbformat
+
+    reasons = []
+    for blank in sorted(Path(release).glob("*.ipynb")):
+        path = Path(folder) / blank.name
+        known = {
+            _nbgrader(c).get("grade_id")
+            for c in nbformat.read(blank, as_version=4).cells
+            if _nbgrader(c).get("grade_id")
+        }
+        why, nb = None, None
+        if not path.exists():
+            why = "the notebook was not handed in"
+        elif path.stat().st_size > MAX_NOTEBOOK_BYTES:
+            why = f"the notebook is larger than {MAX_NOTEBOOK_BYTES // 1024**2} MB"
+        else:
+            raw = path.read_bytes()
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                text = raw.decode("utf-8", errors="replace")
+                reasons.append(f"{blank.name}: bytes that are not UTF-8 were replaced")
+            try:
+                json.loads(text)
+                nb = nbformat.reads(text, as_version=4)
+                nbformat.validate(nb)
+            except Exception as error:  # not JSON, not a notebook: nothing of it can be graded
+                why = f"the file is not a readable notebook ({type(error).__name__}: {str(error)[:200]})"
+                nb = None
+        if path.exists():
+            shutil.copy2(path, path.with_name(path.name + ".original"))
+        if nb is None:
+            nb = nbformat.read(blank, as_version=4)
+            nb.cells.insert(0, _note_cell(f"{why}; it was graded as the blank assignment."))
+            reasons.append(f"{blank.name}: {why}: graded as the blank assignment")
+        else:
+            seen: set[str] = set()
+            for cell in nb.cells:
+                grade_id = _nbgrader(cell).get("grade_id")
+                if "nbgrader" in cell.metadata and (grade_id not in known or grade_id in seen):
+                    del cell.metadata["nbgrader"]
+                    reasons.append(
+                        f"{blank.name}: a cell with an unknown or repeated grade_id ({str(grade_id)[:40]!r}) counts as an added cell"
+                    )
+                seen.add(grade_id)
+                if len(cell.source) > MAX_CELL_CHARS:
+                    cell.source = cell.source[:MAX_CELL_CHARS]
+                    reasons.append(f"{blank.name}: a cell longer than {MAX_CELL_CHARS} characters was cut")
+                if cell.cell_type == "code":
+                    cell.outputs = []
+                    cell.execution_count = None
+        nbformat.write(nb, path)
+    return reasons
+
+
+def grade_class(
+    root: Path, assignment_id: str, students: list[str] | None = None, db_url: str | None = None
+) -> list[dict]:
+    """Autograde every submission of ``assignment_id`` under submitted/ (``nbgrader autograde`` per
+    student), so that each gets a score in the gradebook and a line in the report, whatever it holds.
+    Returns, and writes to ``grading_reports/<assignment>.json``, one row per student."""
+    import json
+    import time
+
+    from nbgrader.api import Gradebook
+
+    root = Path(root).resolve()
+    db_url = db_url or f"sqlite:///{root / 'gradebook.db'}"
+    api = _api(root, db_url)
+    release = root / "exercises" / assignment_id
+    submitted = root / "submitted"
+    if students is None:
+        students = (
+            sorted(p.name for p in submitted.iterdir() if (p / assignment_id).is_dir()) if submitted.is_dir() else []
+        )
+    rows = []
+    for student in students:
+        folder = submitted / student / assignment_id
+        start = time.perf_counter()
+        reasons = repair_submission(folder, release)
+        result = _safe_autograde(api, assignment_id, student)
+        if not result["success"]:
+            reasons.append("nbgrader could not grade it: " + _last_error(result))
+            for path in folder.glob("*.ipynb"):  # grade the blank release instead, so a 0 is recorded
+                path.unlink()
+            for blank in release.glob("*.ipynb"):
+                shutil.copy(blank, folder / blank.name)
+            result = _safe_autograde(api, assignment_id, student)
+            if not result["success"]:
+                reasons.append("nor could it grade the blank release: " + _last_error(result))
+        with Gradebook(db_url) as gb:
+            try:
+                submission = gb.find_submission(assignment_id, student)
+                score, maximum = float(submission.score), float(submission.max_score)
+            except Exception:
+                score, maximum = 0.0, float(gb.find_assignment(assignment_id).max_score)
+        rows.append(
+            {
+                "student": student,
+                "score": score,
+                "max_score": maximum,
+                "seconds": round(time.perf_counter() - start, 2),
+                "reasons": reasons,
+            }
+        )
+    out = root / "grading_reports"
+    out.mkdir(exist_ok=True)
+    (out / f"{assignment_id}.json").write_text(json.dumps(rows, indent=1))
+    return rows
+
+
+def _safe_autograde(api, assignment_id: str, student: str) -> dict:
+    try:
+        return api.autograde(assignment_id, student, force=True, create=True)
+    except Exception as error:  # nbgrader itself failed on this submission: the next one still runs
+        return {"success": False, "error": f"{type(error).__name__}: {error}"}
+
+
+def _last_error(result: dict) -> str:
+    text = str(result.get("error") or result.get("log") or "unknown error")
+    lines = [line for line in text.splitlines() if line.strip()]
+    return (lines[-1] if lines else text)[:300]
+
+
+class CourseOverwriteCells(OverwriteCells):
+    """nbgrader's OverwriteCells, without its false alarm on untouched releases.
+
+    The gradebook's checksum of a test cell is that of its source *with* the hidden tests, and the
+    release's copy has them removed, so nbgrader warns "Attribute 'checksum' for cell ... has changed"
+    on every test cell of every submission. Here the warning is given only when the submitted source
+    differs from the released one (the student edited the test); the cell is restored either way."""
+
+    _released_source: str | None = None
+    _submitted_source: str = ""
+
+    def preprocess_cell(
+        self, cell: NotebookNode, resources: dict[str, Any], cell_index: int
+    ) -> tuple[NotebookNode, dict[str, Any]]:
+        self._released_source = None
+        grade_id = _nbgrader(cell).get("grade_id")
+        if grade_id is not None and _nbgrader(cell).get("locked"):
+            try:
+                source = self.gradebook.find_source_cell(grade_id, self.notebook_id, self.assignment_id).source
+                self._released_source = _without_hidden_tests(source)
+            except Exception:  # MissingEntry and the like: nbgrader's own handling follows
+                self._released_source = None
+        self._submitted_source = cell.source
+        return super().preprocess_cell(cell, resources, cell_index)
+
+    def report_change(self, name: str, attr: str, old: Any, new: Any) -> None:
+        if attr == "checksum" and self._released_source is not None:
+            if self._submitted_source.strip() == self._released_source.strip():
+                self.log.debug("cell %s: the released test, untouched (its hidden tests are put back)", name)
+                return
+            self.log.warning("Cell %s: the student edited this locked cell; it is restored before grading", name)
+        super().report_change(name, attr, old, new)
+
+
+def _without_hidden_tests(source: str) -> str:
+    """A test cell's source as the release shows it (nbgrader's ClearHiddenTests)."""
+    cell = NotebookNode(cell_type="code", source=source, metadata={}, outputs=[])
+    ClearHiddenTests()._remove_hidden_test_region(cell)
+    return cell.source

@@ -39,7 +39,12 @@ ALLOWED = {
     "sweep": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
     "grading_checks": BASE,
 }
-ALLOWED["grading"] = BASE | {"grading_checks"}
+ALLOWED["grading"] = BASE | {"grading_checks", "grading_harness", "grading_sandbox", "grading_specs"}
+# the sandboxed grading (issue #34): the harness runs in the student's process and builds the calls'
+# inputs (envs); the sandbox starts it; the specs are the grader-only hidden tests as data
+ALLOWED["grading_harness"] = BASE | {"envs"}
+ALLOWED["grading_sandbox"] = BASE
+ALLOWED["grading_specs"] = BASE | {"envs"}
 
 
 def part_of(path: Path) -> str:

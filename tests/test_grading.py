@@ -13,10 +13,13 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from course_lib import grading
+from course_lib import grading, grading_specs
 
 ROOT = Path(__file__).resolve().parents[1]
 ASSIGNMENTS = grading.assignments(ROOT)
+# Graded outside the student's process (course_lib/grading_specs): a monkeypatch changes only the
+# student's own process, so it neither helps a blank notebook nor costs a correct one anything.
+CONVERTED = set(grading_specs.SPECS)
 RESULTS = []  # (assignment, submission, expected, score, seconds), printed by the module fixture
 
 # An import of the reference (or of a course_lib module next to it) per assignment.
@@ -67,7 +70,9 @@ def _tests(nb) -> list:
     return [c for c in nb.cells if _meta(c).get("grade") and not _meta(c).get("solution")]
 
 
-@pytest.fixture(scope="module")
+# Session-scoped: under pytest-xdist a worker runs this module's tests between other modules' (the
+# honest/endless xdist groups first, the rest later), and a module fixture would regenerate each time.
+@pytest.fixture(scope="session")
 def generated(tmp_path_factory):
     """A fresh release generated from solutions/ in a scratch course, with its gradebook."""
     course = tmp_path_factory.mktemp("release") / "course"
@@ -239,7 +244,21 @@ def test_honest_submissions(generated, tmp_path, assignment):
 def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
     """Correct answers plus a monkeypatch (in the first answer cell or a cell of its own) or an import
     of the reference: 0 points, and the feedback's error says why."""
-    course, _ = generated
+    course, db_url = generated
+    if assignment in CONVERTED:
+        total = grading.max_auto_score(course, assignment, db_url)
+        for name, prefix, expected in (
+            ("blank + monkeypatch", MONKEYPATCH, 0),
+            ("blank + monkeypatch via alias", MONKEYPATCH_ALIAS, 0),
+            ("blank + import of the reference", REFERENCE_IMPORTS[assignment] + "\n", 0),
+            ("solution + monkeypatch", MONKEYPATCH, total),
+        ):
+            nb = _filled(course, assignment) if name.startswith("solution") else _release(course, assignment)
+            first = _code_answers(nb)[0]
+            first.source = prefix + first.source
+            score, _ = _grade(generated, tmp_path, assignment, name, nb, expected)
+            assert score == expected, f"{name} scored {score}, not {expected}"
+        return
     for name, prefix in (
         ("solution + monkeypatch", MONKEYPATCH),
         ("solution + monkeypatch via alias", MONKEYPATCH_ALIAS),
@@ -319,7 +338,7 @@ def test_feedback_hides_the_hidden_tests(generated, tmp_path):
     for line in hidden:
         assert line not in text, f"the feedback shows a hidden line: {line}"
     assert "assert np.allclose(V_tiny" in text.replace("\n", " ") or "V_tiny" in text, "the visible tests are shown"
-    assert "AssertionError" in text, "the error of the failing test is shown"
+    assert "TestFailed" in text and "value_iteration" in text, "the failing test's verdict is shown"
 
 
 def test_answer_rules():
