@@ -51,12 +51,18 @@ teach: $(STAMP)
 # integration tests, then every notebook and solution run top to bottom on a fresh kernel,
 # with COURSE_QUICK=1 shrinking the long budgets. No MUJOCO_GL: as for a user, `import course_lib`
 # picks EGL or OSMesa on a machine without a display (course_lib/rendering_backend.py).
+# Tests and notebooks run on every core (pytest-xdist: WORKERS=auto is one worker per core; WORKERS=0
+# runs them one after another in one process); --dist loadgroup keeps tests that share a result
+# (an xdist_group mark, tests/test_grading.py) on one worker. OMP_NUM_THREADS=1: one torch thread per kernel.
+WORKERS ?= auto
+XDIST = -n $(WORKERS) --dist loadgroup
+
 test: $(STAMP)
 	$(BIN)/ruff check course_lib tests benchmarks
 	$(BIN)/ruff format --check course_lib tests benchmarks
 	$(BIN)/mypy course_lib
-	COURSE_QUICK=1 $(BIN)/python -m pytest -q tests
-	COURSE_QUICK=1 $(BIN)/python -m pytest -q --nbmake --nbmake-timeout=600 notebooks/ solutions/
+	COURSE_QUICK=1 $(BIN)/python -m pytest -q $(XDIST) tests
+	COURSE_QUICK=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -q $(XDIST) --nbmake --nbmake-timeout=600 notebooks/ solutions/
 
 demo: $(STAMP)
 	$(BIN)/python -m course_lib demo

@@ -39,6 +39,11 @@ def ray_2cpus():
     ray.shutdown()
 
 
+# The tests on Ray run on one pytest-xdist worker (make test: --dist loadgroup), one after another:
+# one Ray start for all of them, not one per worker.
+on_ray = pytest.mark.xdist_group("ray")
+
+
 def test_grid_names_and_typed_settings():
     config = PPOConfig(sil=None)
     settings = sweep.parse_settings(
@@ -145,6 +150,7 @@ def test_statistics_are_the_t_interval_over_seeds():
     assert m["ret"]["ci95"] == pytest.approx([2.0 - 12.706, 2.0 + 12.706])  # t(0.975, 1) * std / sqrt(2) = 12.706
 
 
+@on_ray
 def test_two_trials_run_in_parallel_on_ray_and_a_rerun_skips_them(tiny, ray_2cpus, tmp_path):
     result = sweep.run(tiny, [0, 1], steps=STEPS, root=tmp_path, progress=False)
     assert result["scheduler"].startswith("ray")
@@ -170,6 +176,7 @@ class Interrupt:
             raise RuntimeError("killed midway")
 
 
+@on_ray
 def test_a_killed_trial_resumes_on_the_next_run(tiny, ray_2cpus, tmp_path):
     first = sweep.run(tiny, [0], steps=STEPS, root=tmp_path, checkpoint_every=256, callback=Interrupt(), progress=False)
     trial = first["trials"][0]
@@ -183,6 +190,7 @@ def test_a_killed_trial_resumes_on_the_next_run(tiny, ray_2cpus, tmp_path):
     assert read_checkpoint(tmp_path / tiny.name / "seed0" / "run.pt")["step"] == STEPS
 
 
+@on_ray
 def test_a_trial_gives_the_same_record_and_weights_as_train(tiny, ray_2cpus, tmp_path):
     result = sweep.run(tiny, [3], steps=STEPS, root=tmp_path, progress=False)
     # The trial trained on its one CPU's thread; float sums differ with the thread count, so `train` gets one too.
