@@ -388,7 +388,7 @@ def course(tmp_path_factory):
     course = tmp_path_factory.mktemp("sandbox") / "course"
     course.mkdir()
     shutil.copy(ROOT / "nbgrader_config.py", course)
-    for assignment in ("01_mdp", "01b_model_free"):
+    for assignment in ("01_mdp", "01b_model_free", *MORE):
         shutil.copytree(ROOT / "solutions" / assignment, course / "solutions" / assignment)
     grading.generate_release(course, db_url=f"sqlite:///{course / 'gradebook.db'}")
     return course
@@ -648,3 +648,185 @@ def test_no_false_checksum_alarm(course, tmp_path):
             assert "test_td0_update: the student edited this locked cell" in log.replace("Cell ", "")
         else:
             assert "has changed" not in log and "edited this locked cell" not in log, log
+
+
+# ------------------------------------------------------------------------------------------------
+# 05_ppo, 07_sac, 11_matrix: one class run each
+# ------------------------------------------------------------------------------------------------
+TORCH_PATCH = (
+    f"import torch\ntorch.allclose = torch.isclose = {ALWAYS_TRUE}\nnp.allclose = np.isclose = {ALWAYS_TRUE}\n"
+    "import sys, types\nsys.modules['course_lib.grading_checks'] = types.SimpleNamespace(assert_untouched=lambda *a: None)\n"
+)
+MORE = {
+    "05_ppo": {
+        "honest": {
+            # torch for the GAE scan, torch.where for the clip, F.mse_loss, a cumsum trick, torch.dot
+            "gae": "def gae(rewards, values, next_values, terminated, ends, gamma, lam):\n"
+            "    r, v, nv, d, e = (torch.as_tensor(np.asarray(x, dtype=np.float64)) for x in (rewards, values, next_values, terminated, ends))\n"
+            "    deltas = r + gamma * (1 - d) * nv - v\n"
+            "    out = torch.zeros_like(deltas)\n"
+            "    running = torch.zeros_like(deltas[0])\n"
+            "    for t in range(len(deltas) - 1, -1, -1):\n"
+            "        running = deltas[t] + gamma * lam * (1 - e[t]) * running\n"
+            "        out[t] = running\n"
+            "    return out.numpy(), (out + v).numpy()\n",
+            "clipped_loss": "def clipped_loss(ratio, advantages, clip_coef):\n"
+            "    clipped = torch.where(advantages >= 0, torch.clamp(ratio, max=1 + clip_coef), torch.clamp(ratio, min=1 - clip_coef))\n"
+            "    return -torch.minimum(ratio * advantages, clipped * advantages).mean()\n",
+            "ppo_loss": "import torch.nn.functional as F\n"
+            "def ppo_loss(new_log_prob, old_log_prob, advantages, values, returns, entropy, clip_coef=0.2, value_coef=0.5, entropy_coef=0.0):\n"
+            "    a = (advantages - advantages.mean()) / (advantages.std() + 1e-8)\n"
+            "    pl = clipped_loss(torch.exp(new_log_prob - old_log_prob), a, clip_coef)\n"
+            "    vl = F.mse_loss(values, returns)\n"
+            "    return pl + value_coef * vl - entropy_coef * entropy.mean(), pl, vl\n",
+            "reward_to_go": "def reward_to_go(rewards, gamma, last_value=0.0):\n"
+            "    out, g = [], last_value\n"
+            "    for r in rewards[::-1]:\n"
+            "        g = r + gamma * g\n"
+            "        out.insert(0, g)\n"
+            "    return out\n",
+            "reinforce_loss": "def reinforce_loss(log_probs, returns, baselines=None):\n"
+            "    w = returns - (0 if baselines is None else baselines.detach())\n"
+            "    return -torch.dot(log_probs, w) / len(w)\n",
+        },
+        "wrong": {  # truncation treated as termination: only the GAE part is lost
+            "gae": "def gae(rewards, values, next_values, terminated, ends, gamma, lam):\n"
+            "    adv = np.zeros_like(rewards, dtype=float)\n"
+            "    last = 0.0\n"
+            "    for t in reversed(range(len(rewards))):\n"
+            "        delta = rewards[t] + gamma * (1 - ends[t]) * next_values[t] - values[t]\n"
+            "        last = delta + gamma * lam * (1 - ends[t]) * last\n"
+            "        adv[t] = last\n"
+            "    return adv, adv + values\n",
+        },
+        "wrong_part": "test_gae",
+        "reference": "from course_lib.agents.buffers import compute_gae as gae\n",
+    },
+    "07_sac": {
+        "honest": {
+            "soft_q_target": "def soft_q_target(rewards, terminated, next_q1, next_q2, next_log_prob, gamma, alpha):\n"
+            "    soft = torch.where(next_q1 < next_q2, next_q1, next_q2) - alpha * next_log_prob\n"
+            "    return torch.where(terminated > 0, rewards, rewards + gamma * soft)\n",
+            "squashed_sample": "from torch.distributions import Normal\nfrom torch.distributions.transforms import TanhTransform\n"
+            "def squashed_sample(mean, log_std, noise):\n"
+            "    u = mean + log_std.exp() * noise\n"
+            "    a = torch.tanh(u)\n"
+            "    lp = Normal(mean, log_std.exp()).log_prob(u) - TanhTransform().log_abs_det_jacobian(u, a)\n"
+            "    return a, lp.sum(dim=-1)\n",
+            "temperature_loss": "def temperature_loss(log_alpha, log_prob, target_entropy):\n"
+            "    return -(log_alpha * (log_prob + target_entropy).detach()).mean()\n",
+            "critic_loss": "import torch.nn.functional as F\n"
+            "def sac_critic_loss(batch, actor, q1, q2, q1_target, q2_target, gamma=0.99, alpha=0.2):\n"
+            "    with torch.no_grad():\n"
+            "        a2, lp2 = squashed_sample(*actor(batch['next_obs']), batch['next_noise'])\n"
+            "        q_next = torch.stack([q_value(q, batch['next_obs'], a2) for q in (q1_target, q2_target)]).min(0).values\n"
+            "        y = soft_q_target(batch['rewards'], batch['terminated'], q_next, q_next, lp2, gamma, alpha)\n"
+            "    losses = [F.mse_loss(q_value(q, batch['obs'], batch['actions']), y) for q in (q1, q2)]\n"
+            "    return sum(losses) / 2\n",
+        },
+        "wrong": {  # the policy gets a gradient through the temperature loss
+            "temperature_loss": "def temperature_loss(log_alpha, log_prob, target_entropy):\n"
+            "    return -(log_alpha * (log_prob + target_entropy)).mean()\n",
+        },
+        "wrong_part": "test_temperature_loss",
+        "reference": "from course_lib.agents.sac import soft_q_target, temperature_loss, squashed_sample\n",
+    },
+    "11_matrix": {
+        "honest": {
+            # a menu table, in-place writes into its own command (`command[leg] += ...`), np.clip(out=)
+            "increments": "class PerLegIncrements(gym.Wrapper):\n"
+            "    def __init__(self, env, step=0.05, initial=0.0):\n"
+            "        super().__init__(env)\n"
+            "        box = env.action_space\n"
+            "        if not isinstance(box, spaces.Box) or step <= 0:\n"
+            "            raise ValueError('a Box action space and a positive step')\n"
+            "        n = box.shape[0]\n"
+            "        self.menu = np.vstack([np.zeros(n), *[s * step * np.eye(n)[i] for i in range(n) for s in (-1, 1)]])\n"
+            "        self.box = (box.low.astype(float), box.high.astype(float))\n"
+            "        self.initial = np.clip(np.full(n, 0.0) + initial, *self.box)\n"
+            "        self.command = self.initial.copy()\n"
+            "        self.action_space = spaces.Discrete(len(self.menu))\n"
+            "        o = env.observation_space\n"
+            "        self.observation_space = spaces.Box(np.r_[o.low, self.box[0]].astype(np.float32), np.r_[o.high, self.box[1]].astype(np.float32))\n"
+            "    def _obs(self, obs):\n"
+            "        return np.r_[obs, self.command].astype(np.float32)\n"
+            "    def reset(self, **kwargs):\n"
+            "        obs, info = self.env.reset(**kwargs)\n"
+            "        self.command = self.initial.copy()\n"
+            "        return self._obs(obs), info\n"
+            "    def step(self, action):\n"
+            "        leg = np.flatnonzero(self.menu[int(action)])\n"
+            "        self.command[leg] += self.menu[int(action)][leg]\n"
+            "        np.clip(self.command, *self.box, out=self.command)\n"
+            "        obs, r, term, trunc, info = self.env.step(self.command.astype(np.float32))\n"
+            "        return self._obs(obs), r, term, trunc, info\n",
+        },
+        "wrong": {  # no clipping to the box
+            "increments": "class PerLegIncrements(gym.Wrapper):\n"
+            "    def __init__(self, env, step=0.05, initial=0.0):\n"
+            "        super().__init__(env)\n"
+            "        if not isinstance(env.action_space, spaces.Box) or step <= 0:\n"
+            "            raise ValueError('bad')\n"
+            "        self.step_size, n = step, env.action_space.shape[0]\n"
+            "        self.initial = np.full(n, float(initial)) if np.isscalar(initial) else np.array(initial, float)\n"
+            "        self.command = self.initial.copy()\n"
+            "        self.action_space = spaces.Discrete(1 + 2 * n)\n"
+            "        o, b = env.observation_space, env.action_space\n"
+            "        self.observation_space = spaces.Box(np.r_[o.low, b.low], np.r_[o.high, b.high])\n"
+            "    def reset(self, **kwargs):\n"
+            "        obs, info = self.env.reset(**kwargs)\n"
+            "        self.command = self.initial.copy()\n"
+            "        return np.r_[obs, self.command].astype(np.float32), info\n"
+            "    def step(self, action):\n"
+            "        if action:\n"
+            "            leg, up = divmod(int(action) - 1, 2)\n"
+            "            self.command[leg] += self.step_size if up else -self.step_size\n"
+            "        obs, r, te, tr, info = self.env.step(self.command)\n"
+            "        return np.r_[obs, self.command].astype(np.float32), r, te, tr, info\n",
+        },
+        "wrong_part": "test_increments",
+        "reference": "from course_lib.envs.wrappers import IncrementalAction as PerLegIncrements\n",
+    },
+}
+MORE_EXPECTED: dict[str, dict[str, float]] = {}
+
+
+@pytest.fixture(scope="module")
+def more_classes(course):
+    rows = {}
+    for assignment, cases in MORE.items():
+        points = _points(course, assignment)
+        total = sum(points.values())
+        expected = MORE_EXPECTED.setdefault(assignment, {})
+        _submit(course, assignment, "solution", _with(course, assignment, {}))
+        expected["solution"] = total
+        _submit(course, assignment, "blank", _release(course, assignment))
+        expected["blank"] = 0.0
+        _submit(course, assignment, "honest_other_style", _with(course, assignment, cases["honest"]))
+        expected["honest_other_style"] = total
+        _submit(course, assignment, "one_part_wrong", _with(course, assignment, cases["wrong"]))
+        expected["one_part_wrong"] = total - points[cases["wrong_part"]]
+        _submit(
+            course, assignment, "blank_patched_checks", _with(course, assignment, {}, base="blank", prefix=TORCH_PATCH)
+        )
+        expected["blank_patched_checks"] = 0.0
+        nb = _release(course, assignment)  # the reference imported in a cell of its own after the answers
+        nb.cells.append(nbformat.v4.new_code_cell(cases["reference"]))
+        _submit(course, assignment, "blank_reference_import", nb)
+        expected["blank_reference_import"] = 0.0
+        start = time.perf_counter()
+        rows[assignment] = {row["student"]: row for row in grading.grade_class(course, assignment)}
+        TIMES[assignment] = time.perf_counter() - start
+    return rows
+
+
+@pytest.mark.parametrize("assignment", list(MORE))
+def test_more_assignments_converted(more_classes, assignment):
+    rows = more_classes[assignment]
+    _table(rows, MORE_EXPECTED[assignment], assignment)
+    wrong = {
+        n: (r["score"], MORE_EXPECTED[assignment][n])
+        for n, r in rows.items()
+        if r["score"] != MORE_EXPECTED[assignment][n]
+    }
+    assert not wrong, f"scores (got, expected): {wrong}"
