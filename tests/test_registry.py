@@ -96,3 +96,29 @@ def test_rows_of_a_robot_come_in_the_order_registered():
     assert experiments.rows("submarine") == []
     labels = [entry.label for entry in registry.ALGORITHMS.values()]
     assert len(set(labels)) == len(labels) and registry.get("ppo_sil").label == "PPO+SIL"
+
+
+NOTES_LIMIT = 200  # characters: two lines of a printed row
+RESULT_FILE = re.compile(r"[\w./-]+\.json")
+
+
+def test_every_rows_notes_are_short_and_name_existing_result_files():
+    """A row holds settings: its notes say in at most two lines what they are for and name the result
+    file that holds the record (benchmarks/results/<file>.json); the history is in docs/history.md."""
+    results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    for exp in experiments.all_experiments():
+        assert exp.notes and len(exp.notes) <= NOTES_LIMIT and "\n" not in exp.notes, (exp.name, len(exp.notes))
+        named = RESULT_FILE.findall(exp.notes)
+        assert any(n.startswith("benchmarks/results/") for n in named), f"{exp.name}: no result file named"
+        for name in named:
+            assert (results / Path(name).name).is_file(), f"{exp.name}: {name} does not exist"
+
+
+def test_the_notes_rule_catches_a_long_note_and_a_missing_file(monkeypatch):
+    row = experiments.get("stewart", "ppo")
+    long = dataclasses.replace(row, notes="x" * (NOTES_LIMIT + 1) + " benchmarks/results/matrix.json")
+    missing = dataclasses.replace(row, notes="Settings. Record: benchmarks/results/no_such_file.json")
+    for bad in (long, missing):
+        monkeypatch.setattr(experiments, "all_experiments", lambda bad=bad: [bad])
+        with pytest.raises(AssertionError):
+            test_every_rows_notes_are_short_and_name_existing_result_files()

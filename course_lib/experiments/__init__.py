@@ -71,7 +71,7 @@ class Experiment:
     # How its policies are judged (figure, evaluation env, test and validation episodes, aims): one
     # protocol for train's kept policy, `evaluate`, the matrix and the chapters. None: mean return.
     protocol: Protocol | None = None
-    notes: str = ""  # why this config: what was tuned and why
+    notes: str = ""  # at most two lines: what the settings are for, and the result file of the record
 
     @property
     def evaluation(self) -> Protocol:

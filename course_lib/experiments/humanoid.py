@@ -113,11 +113,8 @@ def walk_row(
         env_kwargs=dict(reward=RewardConfig(**(WALK_REWARD if reward is None else reward))),
         wrappers=wrappers + (functools.partial(ProgressCurriculum, steps=max(1, total_steps // num_envs)),),
         notes=notes
-        or "Source PPO settings; the standing share falls from 0.8 (source) to 0.2 over the run "
-        "(ProgressCurriculum); linear velocity kernel, velocity scale 2 (WALK_REWARD); a helping hand "
-        "of up to 50 N, gone at half of the run (WALK_ASSIST). The course's checkpoint is the run's "
-        "best policy on validation seeds: train it with `python benchmarks/humanoid_walk.py row`; "
-        "`python -m course_lib train` keeps the last policy, which walked less in our run.",
+        or "The source's PPO settings, the standing share 0.8 -> 0.2, a linear velocity kernel, a 50 N hand gone at "
+        "half of the run. Record: benchmarks/results/humanoid_walk_assist50_fade05_3M.json",
     )
 
 
@@ -142,10 +139,8 @@ def humanoid_rows() -> list[Experiment]:
             env_kwargs=dict(TRAIN_PUSHES),
             config=_ppo(),
             total_steps=400_000,
-            notes="Source PPO settings (PPOConfig.humanoid) with log_std_init -1, 4 envs x 512 steps, observation "
-            "normalisation; trained under 120 N pushes every 2 s, evaluated under 100 N (EVAL_PUSHES). 3 seeds "
-            "(benchmarks/matrix_train.py, matrix_train_humanoid_ppo_stand.json): 1.00 / 1.00 / 0.86 of 100 held-out "
-            "episodes survive; the checkpoint is seed 0's, chosen on 100 validation episodes (1.00 / 1.00 / 0.90).",
+            notes="The source's PPO settings, log_std_init -1, 4 envs x 512 steps, trained under 120 N pushes. "
+            "Record: benchmarks/results/matrix_seeds_humanoid_ppo_stand.json",
         ),
         Experiment(
             robot="humanoid",
@@ -156,8 +151,8 @@ def humanoid_rows() -> list[Experiment]:
             wrappers=(functools.partial(domain_randomized, config=RANDOMIZATION, push_body="torso"),),
             config=_ppo(),
             total_steps=400_000,
-            notes="The standing row trained under domain randomisation ([sources: parallel robots], 7.5): masses and inertias "
-            "+-20%, friction x0.7-1.3, sensor noise 0.01, actuator delay 1-3 steps, plus the pushes.",
+            notes="The standing row under domain randomisation (RANDOMIZATION; [sources: parallel robots], 7.5). "
+            "Record: benchmarks/results/sim_to_real.json",
         ),
         Experiment(
             robot="humanoid",
@@ -168,7 +163,8 @@ def humanoid_rows() -> list[Experiment]:
             wrappers=(functools.partial(ActionRatePenalty, weight=RATE_PENALTY),),
             config=_ppo(),
             total_steps=400_000,
-            notes=f"The standing row with an action-rate penalty ([sources: parallel robots], 7.3), weight {RATE_PENALTY}.",
+            notes="The standing row with an action-rate penalty (RATE_PENALTY; [sources: parallel robots], 7.3). "
+            "Record: benchmarks/results/sim_to_real.json",
         ),
         Experiment(
             robot="humanoid",
@@ -178,19 +174,15 @@ def humanoid_rows() -> list[Experiment]:
             env_kwargs=dict(TRAIN_PUSHES),
             config=_ppo(sil=SILConfig.start_only(imitate_std=False)),
             total_steps=400_000,
-            notes="The standing PPO row plus self-imitation with the mobile robot's recipe: the source's SIL "
-            "settings ([sources: mobile robot], 3.3) for the first quarter of training, its weight 1 -> 0, the mean "
-            "imitated and the std left to PPO (SILConfig.start_only(imitate_std=False); chapter 06, section 8).",
+            notes="The standing PPO row plus the source's SIL for the first quarter of training, the mean imitated. "
+            "Record: benchmarks/results/matrix_train.json",
         ),
         walk_row(),
         walk_row(
             algo="ppo_sil",
             config=_ppo(sil=SILConfig.start_only(imitate_std=False)),
-            notes="The walking PPO row plus self-imitation with the mobile robot's recipe: the source's SIL settings "
-            "([sources: mobile robot], 3.3) for the first quarter of the run, its weight 1 -> 0, the mean imitated "
-            "and the std left to PPO (SILConfig.start_only(imitate_std=False); chapter 06, section 8). Its "
-            "checkpoint is a training seed's final policy (benchmarks/matrix_train.py), the seed chosen on "
-            "validation seeds (benchmarks/promote_on_validation.py).",
+            notes="The walking PPO row plus the source's SIL for the first quarter of training, the mean imitated. "
+            "Record: benchmarks/results/matrix_train.json",
         ),
         Experiment(
             robot="humanoid",
@@ -203,11 +195,8 @@ def humanoid_rows() -> list[Experiment]:
             # there) rather than 1, so that a short run spends less of itself on near-random actions
             config=SACConfig(**stand_shape, gamma=0.99, alpha=0.1),
             total_steps=200_000,
-            notes="SAC, [256, 256], batch 256, a gradient step every 2 env steps, the temperature autotuned from 0.1, "
-            "5000 random steps first; 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.99 / 0.81 / "
-            "1.00 survive 100 held-out pushed episodes; the checkpoint is seed 0, chosen on 100 validation episodes "
-            "(0.99 / 0.74 / 0.97; benchmarks/promote_on_validation.py). The first row (SAC defaults, one step per "
-            "step at batch 128, 50k steps) survived 0% of the held-out pushes.",
+            notes="SAC, [256, 256], batch 256, a gradient step every 2 env steps, the temperature from 0.1. "
+            "Record: benchmarks/results/matrix_train_humanoid_sac_stand.json",
         ),
         Experiment(
             robot="humanoid",
@@ -219,44 +208,15 @@ def humanoid_rows() -> list[Experiment]:
             # deterministic actor goes bang-bang on the 18 joints (most components at the bounds) and topples
             config=TD3Config(**stand_shape, exploration_noise=0.1, action_penalty=1.0),
             total_steps=200_000,
-            notes="TD3 in the standing SAC row's shape (batch 256, a gradient step every 2 env steps, 5000 random "
-            "steps first, lr 3e-4) with a penalty of weight 1 on the actor's mean squared action "
-            "(TD3Config.action_penalty); 200k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.98 / "
-            "0.74 / 1.00 survive 100 held-out pushed episodes; the checkpoint is seed 2, chosen on 100 validation "
-            "episodes (0.98 / 0.64 / 1.00; benchmarks/promote_on_validation.py). Why the penalty: without it (the "
-            "same shape, 3 seeds, stopped at 120k steps) the training episodes stayed at 43-110 steps per 10k "
-            "(humanoid_td3_stand_training.json) and the deterministic actor pushed 88-94% of its action components "
-            "to the bounds (SAC's 10-15%, humanoid_td3_saturation.json), a bang-bang policy that topples the "
-            "robot; 40k-step probes (seed 0) put the weight at 1: at 0.1 the actor still saturates, at 10 and 100 "
-            "it is pressed to the PD stand's own action (humanoid_td3_penalty_small_sweep.json, "
-            "humanoid_td3_penalty_sweep.json). With it the final actors put 0-1.4% of their components at the "
-            "bounds (humanoid_td3_penalty_saturation.json). The first row (TD3 paper defaults, 5e4 steps) "
-            "survived 0% of the held-out pushes.",
+            notes="TD3 in the standing SAC row's shape, a penalty on its squared action against bang-bang joints. "
+            "Record: benchmarks/results/matrix_train_humanoid_td3_penalty.json",
         ),
         walk_row(
             algo="sac",
             total_steps=SAC_WALK_STEPS,
             config=SACConfig(**stand_shape, gamma=0.99, alpha=0.1),
-            notes="The standing SAC row's settings (batch 256, a gradient step every 2 env steps, the temperature "
-            "autotuned from 0.1, 5000 random steps first) on the walking row's reward, curriculum and helping hand, "
-            "compressed into 500k steps, then trained on to 700k with the curriculum at its end (no hand, standing "
-            "share 0.2; benchmarks/matrix_train.py --steps 700000 resuming the 500k run). One seed, 116 min in all: its "
-            "final policies walk 0.072 m/s (500k, matrix_train_humanoid_sac_walk_500k.json) and 0.052 m/s (700k, "
-            "matrix_train_humanoid_sac_walk_700k.json) on 100 held-out episodes. Along training the policy swings "
-            "(-0.22 to 0.35 m/s on 100 validation episodes, every 50k steps, then every 20k after 500k); the one kept "
-            "there, after 580k steps (0.347), walks 0.301 m/s on the held-out episodes (aim 0.3: met, barely). A second "
-            "seed (seed 1, trained straight to 700k steps, the same schedule: the curriculum's length is the row's 500k; "
-            "matrix_train_humanoid_sac_walk_s1.json, 99 min): its final policy walks 0.330 m/s on 100 held-out "
-            "episodes (0.265 on validation), its snapshots swing from -0.16 to 0.30 m/s on validation, and its best "
-            "there is after 575k steps (0.301). A third seed (seed 2, 375k steps in one session, resumed from its "
-            "checkpoint to 700k in the next; matrix_train_humanoid_sac_walk_s2.json, 44 min for the resumed part) "
-            "ends standing still (-0.003 m/s held-out, 0.011 on validation); its snapshots swing from -0.23 to 0.33 m/s "
-            "on validation, its best there after 300k steps (0.330). Final policies over the 3 seeds: 0.052 / 0.330 / "
-            "-0.003 m/s (mean 0.126, matrix_train_humanoid_sac_walk.json). Over the 3 seeds the policy kept on "
-            "validation stays seed 0's after 580k steps (validation_humanoid_sac_walk.json). benchmarks/walking_hand.py "
-            "(humanoid_sac_walk_hand.json) shows each policy alone and with the hand. The first walking row (SAC "
-            "defaults, one step per step at batch 128, 5e4 steps: the settings that also failed standing) walked "
-            "0.025 m/s.",
+            notes="The standing SAC row's settings on the walking row's reward, curriculum and hand, in 500k steps. "
+            "Record: benchmarks/results/matrix_train_humanoid_sac_walk.json",
         ),
         walk_row(
             algo="td3",
@@ -265,28 +225,8 @@ def humanoid_rows() -> list[Experiment]:
             # the standing row's on its action, which also pulls every joint toward the PD stand's zero action,
             # the action a gait has to leave
             config=TD3Config(**stand_shape, exploration_noise=0.1, preactivation_penalty=1e-3),
-            notes="The standing TD3 row's shape (batch 256, a gradient step every 2 env steps, 5000 random steps first, lr "
-            "3e-4) with a penalty of weight 1e-3 on the actor's squared pre-tanh output "
-            "(TD3Config.preactivation_penalty, what kept underwater TD3's tanh on its slope) in place of the standing"
-            " row's penalty on the squared action, on the walking row's reward, curriculum and helping hand, "
-            "compressed into 700k steps. 3 seeds (benchmarks/matrix_train.py, "
-            "matrix_train_humanoid_td3_walk_preact.json; 46 min for seed 0, 64 and 67 min for seeds 1 and 2, two "
-            "runs at a time): final policies 0.043 / 0.116 / 0.114 m/s on 100 held-out episodes (mean 0.091). On 100 "
-            "validation episodes seed 0's snapshots (every 70k steps) stay between -0.02 and 0.14 m/s up to 560k "
-            "steps, reach 0.34 at 630k and are back at 0.05 at the end; seed 1's never pass 0.19 (after 280k), seed "
-            "2's 0.15 (its final policy). The one kept over the 3 seeds, seed 0's after 630k steps, moves"
-            " 0.307 m/s on the held-out episodes (aim 0.3: met on the figure, distance over 10 s) but stays up only "
-            "4.0 s of 10 on average and walks no episode: a fast stride that falls (validation_humanoid_td3_walk.json; "
-            "benchmarks/walking_hand.py, humanoid_td3_walk_preact_hand.json). With 3-step returns added (n_step=3, what "
-            "made TD3 learn on the mobile robot and underwater; 2 seeds, 7e5 steps, matrix_train_humanoid_td3_walk_nstep_s0"
-            ".json and _s1.json) the final policies move 0.083 and 0.124 m/s held-out and no snapshot passes 0.11 m/s on "
-            "validation (validation_humanoid_td3_walk_nstep.json): no better, so the row keeps one-step returns. The "
-            "row before it, with the standing "
-            "row's action penalty (weight 1): final policy 0.053 m/s, every snapshot between -0.05 and 0.06 m/s on "
-            "validation (matrix_train_humanoid_td3_walk.json, validation_humanoid_td3_walk_action_penalty.json); with"
-            " the hand its policies moved 0.50 m/s, alone they stood (humanoid_td3_walk_hand.json). The first walking"
-            " row (TD3 paper defaults, 5e4 steps) moved 0.068 m/s on 100 held-out episodes by falling forward (up 1.1"
-            " s of 10).",
+            notes="The standing TD3 row's shape, a penalty on its pre-tanh output, on the walking env, in 700k steps. "
+            "Record: benchmarks/results/matrix_train_humanoid_td3_walk_preact.json",
         ),
         Experiment(
             robot="humanoid",
@@ -297,13 +237,8 @@ def humanoid_rows() -> list[Experiment]:
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="axes"),),
             config=discretised_dqn_config(),
             total_steps=150_000,
-            notes="DQN through DiscretizeAction(bins=3, mode='axes'): 37 actions that move one joint at a time by "
-            "+-0.25 rad; a poor fit for 18 joints that must move together, shown by measured runs: 0% survive the "
-            "evaluation pushes after 50k steps, 22% after 150k (matrix_train_humanoid_dqn_menu_150k.json), about "
-            "what the PD stand alone does (26% of the same held-out episodes, humanoid_agents.json). 3 seeds "
-            "(benchmarks/matrix_train.py, matrix_train_humanoid_dqn_stand.json, 2 min a seed): 22% / 27% / 0% "
-            "(seed 0 reproduces the first run); the checkpoint is the seed chosen on 100 validation episodes "
-            "(validation_humanoid_dqn_stand.json).",
+            notes="DQN on 37 actions that move one joint at a time: a poor fit for 18 joints (the allowed miss). "
+            "Record: benchmarks/results/matrix_train_humanoid_dqn_stand.json",
         ),
         Experiment(
             robot="humanoid",
@@ -314,12 +249,8 @@ def humanoid_rows() -> list[Experiment]:
             wrappers=(functools.partial(DiscretizeAction, bins=3, mode="branches"),),
             config=discretised_dqn_config(),
             total_steps=150_000,
-            notes="The standing DQN row with a branching Q-head (BranchingQNetwork) instead of the 37-action menu: "
-            "DiscretizeAction(bins=3, mode='branches') gives each of the 18 joints its own choice of -0.25, 0 or "
-            "+0.25 rad at every step (3^18, about 3.9 x 10^8, combinations, which no flat Q-head can list), one "
-            "dueling head per joint; every other setting is the standing DQN row's. Measured at 150k steps, seed 0 "
-            "(matrix_train_humanoid_dqn_branches.json): 0% survive the evaluation pushes, against the menu's 22%; "
-            "likely because exploring every joint at once at random topples the robot, where the menu nudges one.",
+            notes="The standing DQN row with a branching head: each of the 18 joints its own -0.25, 0 or +0.25 rad. "
+            "Record: benchmarks/results/matrix_train_humanoid_dqn_branches.json",
         ),
     ]
 

@@ -107,33 +107,24 @@ def mobile_rows() -> list[Experiment]:
             algo="ppo",
             config=ppo_config(),
             total_steps=800_000,
-            notes="Source PPO settings (lr 3e-4, gamma 0.99, lambda 0.95, clip 0.2, 10 epochs), 8 envs x 256 "
-            "steps; random training maps, reshaped training reward, previous action observed, "
-            "observation normalisation, a cost for reversing (see course_lib/experiments/mobilenav.py).",
+            notes="The source's PPO settings on 8 envs x 256 steps, on the course's training env (module docstring). "
+            "Record: benchmarks/results/mobile_sil_variants.json",
             **common,
         ),
         Experiment(
             algo="ppo_sil",
             config=ppo_config(sil=SILConfig.start_only(imitate_std=False)),
             total_steps=800_000,
-            notes="The PPO row plus the source's SIL (10 updates per rollout, batch 128, buffer 1e5) for the start "
-            "only: its weight 1 -> 0 over the first 200k steps, the mean imitated and the std left to PPO "
-            "(SILConfig.start_only(imitate_std=False)); with the source's SIL throughout, the final policy fell "
-            "back (chapter 06, section 8).",
+            notes="The PPO row plus the source's SIL for the start only, the mean imitated, the std left to PPO. "
+            "Record: benchmarks/results/mobile_sil_variants.json",
             **common,
         ),
         Experiment(
             algo="sac",
             config=lunar_sac_config(normalize_obs=True, buffer_size=300_000, n_step=3),
             total_steps=100_000,
-            notes="SAC in the underwater SAC row's shape (rl-baselines3-zoo's LunarLanderContinuous settings: lr "
-            "7.3e-4, tau 0.01, 10k random steps first; [128, 128] and a gradient step every 2 env steps, so that "
-            "the budget fits the CPU), with observation normalisation, on the PPO rows' env (with the reverse "
-            "cost), and 3-step returns (what lifted the mobile DQN row); 100k steps. 3 seeds: final policies 0.70 / "
-            "0.57 / 0.75 of the held-out maps (1-step returns, 300k steps: 0.54 / 0.62 / 0.45, "
-            "matrix_train_mobile_sac.json); the policy is kept along training on the validation maps, where every "
-            "seed swings from one checkpoint to the next. The first row (SAC defaults, [256, 256], 60k steps, no "
-            "reverse cost) reached 0.18-0.23 of the held-out maps.",
+            notes="SAC in the underwater SAC row's shape, with observation normalisation and 3-step returns. "
+            "Record: benchmarks/results/matrix_train_mobile_sac_3step.json",
             **common,
         ),
         Experiment(
@@ -141,13 +132,8 @@ def mobile_rows() -> list[Experiment]:
             # the SAC row's shape and env, the actor deterministic (TD3's exploration noise 0.1 in SAC's place)
             config=TD3Config(**{**LUNAR_SHAPE, "normalize_obs": True, "buffer_size": 300_000, "n_step": 3}),
             total_steps=100_000,
-            notes="TD3 in the SAC row's shape (lr 7.3e-4, tau 0.01, [128, 128], a gradient step every 2 env steps, "
-            "10k random steps, observation normalisation, 3-step returns) on the PPO rows' env (with the reverse "
-            "cost); 100k steps. 3 seeds (benchmarks/matrix_train.py): final policies 0.76 / 0.88 / 0.76 of the "
-            "held-out maps (matrix_train_mobile_td3.json); kept along training on the validation maps "
-            "(benchmarks/promote_on_validation.py --along), where its checkpoints swing less than SAC's: seed 1's "
-            "final policy (0.90 on validation). The first row (TD3 defaults, [256, 256], 60k steps, one-step "
-            "targets, no reverse cost) reached 0.13 of the held-out maps.",
+            notes="TD3 in the SAC row's shape and env, its exploration noise in SAC's entropy's place. "
+            "Record: benchmarks/results/matrix_train_mobile_td3.json",
             **common,
         ),
         Experiment(
@@ -169,11 +155,8 @@ def mobile_rows() -> list[Experiment]:
                 n_step=3,
             ),
             total_steps=500_000,
-            notes="DQN through DiscretizeAction(bins=3, mode='grid'): 9 wheel-speed pairs in {-1, 0, 1}^2; "
-            "the PPO rows' env (with the reverse cost); 3-step returns (a goal reached many steps after the "
-            "turn that made it possible); 500k steps. Final policies, 3 seeds, 100 held-out maps: 0.72 / 0.72 / "
-            "0.68 (1-step: 0.60 / 0.69 / 0.42); training success peaks near 200k and falls back, so the kept "
-            "policy is chosen along training on validation maps.",
+            notes="DQN on 9 wheel-speed pairs in {-1, 0, 1}^2, with 3-step returns. "
+            "Record: benchmarks/results/matrix_train_mobile_dqn_3step.json",
         ),
     ]
 

@@ -11,7 +11,8 @@ module says why the source's own dense term is too small to be felt). The tracki
 the results table reports (RMS position error in mm) does not depend on the reward.
 
 Budgets are sized for the course's shared 2-core machine (the source trains SAC for 5e5
-steps): each row's ``notes`` say what was tuned and why.
+steps): each row's ``notes`` say what its settings are for and name the result file of its record;
+``docs/history.md`` tells how they were found.
 """
 
 from __future__ import annotations
@@ -93,15 +94,9 @@ def stewart_rows() -> list[Experiment]:
                 learning_starts=1000,
                 torch_threads=1,
             ),
-            notes="Source table 5.2 network and learning rate; gamma 0.95 instead of the source's 0.99 and an initial "
-            "temperature of 0.1 instead of 1 (with 0.99 and 1, our SAC stayed at 40-60 mm for 6e4 steps and "
-            "stable-baselines3's at 45 mm after 3e4; benchmarks/results/stewart_sac_probe_gamma095.json is the probe that "
-            "found 13 mm by 3.5e4 steps with these two changes); batch 128 (half the update cost on one core), "
-            "buffer 2e5 (holds the whole run), 1e5 steps instead of 5e5. 3 seeds (benchmarks/matrix_train.py, "
-            "matrix_train_stewart_sac.json, 8 min a seed, two at a time): 1.02 / 1.09 / 0.84 mm RMS on the circle, "
-            "every one of 100 held-out episodes full length (seed 0 reproduces the first checkpoint, made by "
-            "benchmarks/stewart_train.py, to 1e-6 mm); the checkpoint is the seed chosen on 100 validation "
-            "episodes (validation_stewart_sac.json).",
+            notes="The source's network and lr; gamma 0.95 and a first temperature of 0.1, found by the probe "
+            "benchmarks/results/stewart_sac_probe_gamma095.json. "
+            "Record: benchmarks/results/matrix_train_stewart_sac.json",
         ),
         Experiment(
             robot="stewart",
@@ -121,11 +116,8 @@ def stewart_rows() -> list[Experiment]:
                 gamma=0.95,
                 torch_threads=1,
             ),
-            notes="TD3 paper defaults (lr 1e-3, noise 0.1 / 0.2 / 0.5, delay 2) with SAC's network and batch, and "
-            "SAC's discount of 0.95 (with 0.99 and 2e4 steps it dropped the platform in every episode); 1e5 steps. "
-            "3 seeds (benchmarks/matrix_train.py, matrix_train_stewart_td3.json): 1.05 / 1.43 / 1.19 mm RMS on the "
-            "circle, every one of 100 held-out episodes full length (seed 0 reproduces the first checkpoint); the "
-            "checkpoint is the seed chosen on 100 validation episodes (validation_stewart_td3.json).",
+            notes="TD3 paper defaults with SAC's network, batch and gamma 0.95. "
+            "Record: benchmarks/results/matrix_train_stewart_td3.json",
         ),
         Experiment(
             robot="stewart",
@@ -135,8 +127,8 @@ def stewart_rows() -> list[Experiment]:
             wrappers=(PrecisionReward,),
             total_steps=100_000,
             config=ppo_config(),
-            notes="stable-baselines3's PPO defaults with the source's [256, 256] network; log_std_init -1 "
-            "(std 0.37) so that early exploration does not drop the platform at once; 1e5 steps.",
+            notes="stable-baselines3's PPO defaults, the source's [256, 256] network, log_std_init -1 (std 0.37). "
+            "Record: benchmarks/results/matrix_train_stewart_ppo.json",
         ),
         Experiment(
             robot="stewart",
@@ -146,11 +138,8 @@ def stewart_rows() -> list[Experiment]:
             wrappers=(PrecisionReward,),
             total_steps=100_000,
             config=ppo_config(sil=SILConfig()),
-            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings; 1e5 steps. 3 seeds "
-            "(benchmarks/matrix_train.py, matrix_train_stewart_ppo_sil.json): 0.97 / 1.39 / 0.92 mm RMS on the circle, "
-            "every one of 100 held-out episodes full length; the checkpoint is seed 2's, chosen on 100 validation "
-            "episodes (0.96 / 1.38 / 0.92 mm). The first checkpoint (seed 0, trained 2026-12-13, 1.20 mm) is not "
-            "reproduced by retraining seed 0 now (0.97 mm).",
+            notes="The PPO row plus self-imitation with the mobile-robot source's SIL settings. "
+            "Record: benchmarks/results/matrix_train_stewart_ppo_sil.json",
         ),
         Experiment(
             robot="stewart",
@@ -163,17 +152,8 @@ def stewart_rows() -> list[Experiment]:
                 functools.partial(IncrementalAction, steps=DQN_INCREMENTS, mode="branches", initial=DQN_INITIAL),
             ),
             config=discretised_dqn_config(n_step=3),
-            notes="DQN with a branching Q-head (one per leg) on per-leg increments of a held command "
-            f"(IncrementalAction(steps={DQN_INCREMENTS}, mode='branches', initial={DQN_INITIAL}): every leg holds or "
-            "moves by +-0.1 or +-0.01 at each step) and 3-step returns; the levels row's other DQN settings. "
-            "Measured one change at a time at 150k steps, seed 0 (benchmarks/results/stewart_dqn_increments_*): "
-            "increments one leg at a time 4.6 mm, 0/20 episodes full length; every leg at once (branching head) "
-            "3.1 mm, 0/20; with 3-step returns too, 15/20 full length (8.1 mm, 4.6 mm on validation at 135k). 3 seeds "
-            "(benchmarks/matrix_train.py): at 200k steps the final policies 2.8-3.7 mm with 65-100% of 20 held-out "
-            "episodes full length (matrix_train_stewart_dqn_200k.json); at 300k, 2.8-5.7 mm with only 17-49% of 100 "
-            "full (matrix_train_stewart_dqn_300k.json): the final policies drop the platform. The checkpoint is "
-            "kept along training on 100 validation episodes (full length first, then the error): seed 1 at 270k, "
-            "1.95 mm, every episode full length.",
+            notes="DQN with a branching head on per-leg increments of a held command, 3-step returns. "
+            "Record: benchmarks/results/matrix_train_stewart_dqn_300k.json",
         ),
         Experiment(
             robot="stewart",
@@ -184,8 +164,8 @@ def stewart_rows() -> list[Experiment]:
             total_steps=20_000,
             wrappers=(PrecisionReward, functools.partial(DiscretizeAction, bins=DQN_BINS, mode=DQN_MODE)),
             config=discretised_dqn_config(),
-            notes=f"DQN through DiscretizeAction(bins={DQN_BINS}, mode={DQN_MODE!r}): 13 bang-bang actions, one leg "
-            "at a time; a poor fit for force control, shown by a measured run of 2e4 steps (the first DQN row).",
+            notes="DQN on 13 bang-bang actions, one leg at a time: a poor fit for force control (the first DQN row). "
+            "Record: benchmarks/results/stewart_agents.json",
         ),
         Experiment(
             robot="stewart",
@@ -199,8 +179,8 @@ def stewart_rows() -> list[Experiment]:
                 functools.partial(domain_randomized, config=STEWART_RANDOMIZATION, push_body="platform"),
             ),
             config=ppo_config(),
-            notes="The PPO row trained under domain randomisation ([sources: parallel robots], 7.5; STEWART_RANDOMIZATION): masses "
-            "and inertias +-40%, friction x0.7-1.3, sensor noise 0.03, delay 1-3 steps, 20 N pushes; 1e5 steps.",
+            notes="The PPO row under domain randomisation (STEWART_RANDOMIZATION; [sources: parallel robots], 7.5). "
+            "Record: benchmarks/results/sim_to_real.json",
         ),
         Experiment(
             robot="stewart",
@@ -211,9 +191,8 @@ def stewart_rows() -> list[Experiment]:
             total_steps=100_000,
             wrappers=(PrecisionReward, TrajectoryCurriculum),
             config=ppo_config(),
-            notes="The PPO row trained through the source's curriculum (001, 7.4; TrajectoryCurriculum): hold the "
-            "start point, then the trajectory at 0.01 m/s, then full speed with sensor noise 0.05, each "
-            "stage promoted once 10 episodes average under 5 mm RMS; 1e5 steps.",
+            notes="The PPO row trained through the source's curriculum (TrajectoryCurriculum; 001, 7.4). "
+            "Record: benchmarks/results/sim_to_real.json",
         ),
     ]
 

@@ -137,11 +137,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             config=ppo_config(),
             total_steps=1_500_000,
-            notes="Source PPO settings (actor lr 3e-4, critic lr 1e-3, gamma 0.99, clip 0.2) with the rollout of the "
-            "SB3 learnability check (8 envs x 512 steps, minibatch 256, 10 epochs, entropy 0.01), a linear "
-            "learning-rate decay and rewards scaled by 0.01 while training; 1.5M steps (over 3 seeds 0.93 soft "
-            "landings on held-out episodes, benchmarks/results/matrix_train.json; at 600k 0.71, "
-            "matrix_train_underwater_600k.json).",
+            notes="The source's PPO settings, the rollout of the SB3 check, entropy 0.01, a linear step-size decay. "
+            "Record: benchmarks/results/matrix_train.json",
         ),
         Experiment(
             robot="underwater",
@@ -150,14 +147,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             config=dqn_config(),
             total_steps=700_000,
-            notes="DQN tuned for the robot: gamma 0.99 (the landing is 200-300 steps away), Double DQN, lr 5e-4, "
-            "[128, 128], a hard target copy every 1000 steps, epsilon 1 -> 0.02 over 20% of training, "
-            "rewards scaled by 0.01 while training. 3 seeds (benchmarks/matrix_train.py, "
-            "matrix_train_underwater_dqn.json, 4-5 min a seed): final policies 0.93 / 0.81 / 0.97 soft landings "
-            "on 100 held-out episodes; the checkpoint is seed 2's final policy, kept among every policy along the "
-            "three runs on 100 validation episodes (1.00; validation_underwater_dqn.json). The first checkpoint "
-            "(400k steps, then resumed to 700k: at 400k it landed but 20% on the flag) landed in all 100 held-out "
-            "episodes.",
+            notes="DQN tuned for a landing 200-300 steps away: gamma 0.99, Double DQN, lr 5e-4. "
+            "Record: benchmarks/results/matrix_train_underwater_dqn.json",
         ),
         Experiment(
             robot="underwater",
@@ -167,8 +158,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             config=source_dqn_config(),
             total_steps=150_000,
-            notes="The source's DQN preset (lr 0.002, gamma 0.9, epsilon_start 0.9), all else as underwater_dqn; "
-            "150k steps (the shared machine's budget).",
+            notes="The source's DQN settings (lr 0.002, gamma 0.9, epsilon 0.9), all else as underwater_dqn. "
+            "Record: benchmarks/results/underwater_agents.json",
         ),
         Experiment(
             robot="underwater",
@@ -178,7 +169,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             config=source_dqn_config(gamma=0.99),
             total_steps=150_000,
-            notes="The source's DQN preset with only gamma raised from 0.9 to 0.99; 150k steps.",
+            notes="The source's DQN settings with only gamma raised to 0.99: which change is the fix. "
+            "Record: benchmarks/results/underwater_agents.json",
         ),
         Experiment(
             robot="underwater",
@@ -187,9 +179,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             config=ppo_config(sil=SILConfig.start_only()),
             total_steps=600_000,
-            notes="The tuned PPO row plus self-imitation with the mobile robot's recipe: the mobile-robot source's "
-            "SIL settings (002, 3.3) for the first quarter of training, its weight 1 -> 0 (SILConfig.start_only(); "
-            "the policy is categorical, so there is no std to leave to PPO).",
+            notes="The tuned PPO row plus the source's SIL for the first quarter of training (SILConfig.start_only()). "
+            "Record: benchmarks/results/matrix_train.json",
         ),
         Experiment(
             robot="underwater",
@@ -198,12 +189,8 @@ def underwater_rows() -> list[Experiment]:
             wrappers=SCALED,
             total_steps=300_000,
             config=lunar_sac_config(buffer_size=600_000),
-            notes="SAC tuned for the robot as rl-baselines3-zoo tunes it for LunarLanderContinuous (a like task: "
-            "land softly between flags): lr 7.3e-4, tau 0.01, 10k random steps first; [128, 128] networks and a "
-            "gradient step every 2 env steps, so that the budget fits the CPU; rewards scaled by 0.01 while "
-            "training; 300k steps, the shipped policy kept along training on validation episodes "
-            "(promote_on_validation.py --along). The first row (SAC defaults, [256, 256], 100k steps) landed in 0% "
-            "of the held-out episodes.",
+            notes="SAC as rl-baselines3-zoo tunes it for LunarLanderContinuous, in a shape that fits the CPU. "
+            "Record: benchmarks/results/matrix_train.json",
         ),
         Experiment(
             robot="underwater",
@@ -214,21 +201,8 @@ def underwater_rows() -> list[Experiment]:
             # the SAC row's shape, with 3-step returns (what made TD3 learn on the mobile robot), and a penalty on the
             # actor's output before its tanh, which had run to -39 (a side thruster's to -89), switching the bottom thruster off
             config=TD3Config(**{**LUNAR_SHAPE, "buffer_size": 300_000, "n_step": 3, "preactivation_penalty": 1e-3}),
-            notes="TD3 in the SAC row's shape ([128, 128], lr 7.3e-4, tau 0.01, a gradient step every 2 env steps, "
-            "10k random steps) with 3-step returns (what made TD3 learn on the mobile robot) and a penalty of 1e-3 on "
-            "the actor's mean squared output before its tanh, rewards scaled by 0.01 while training; 300k steps. "
-            "Without the penalty (3 seeds, 200k steps, matrix_train_underwater_td3_3step.json) the final policies "
-            "landed softly in 0.57 / 0 / 0 of 100 held-out episodes, and their bottom thruster sat at its bound in "
-            "99 / 59 / 100% of validation steps, its pre-tanh output down to -39 / -13 / -26, where tanh is flat "
-            "(underwater_td3_saturation.json). With it those outputs stay within -4.8..4.5; at 200k steps the final "
-            "policies land in 0 / 0.85 / 0 (matrix_train_underwater_td3_pre.json), and the three runs resumed to 300k "
-            "(matrix_train_underwater_td3_300k.json; train_wall_clock_s there counts the last 100k only) in "
-            "0 / 0.97 / 0: seeds 0 and 2 hover or drift off. The checkpoint is seed 1's final policy, kept on 100 "
-            "validation episodes along training (0.98 there; its checkpoints rose from 0.81 at 200k to 0.87, 0.96 and 0.98 at "
-            "260k, 280k and 300k). "
-            "Without 3-step returns no training episode landed softly in 300k steps with exploration noise 0.1, nor "
-            "in 240k with 0.3 (underwater_offpolicy_training.json), where SAC's, exploring by its entropy, landed in "
-            "90% of its training episodes at 160-200k. The first row (TD3 defaults, 100k steps) landed 0%.",
+            notes="TD3 in the SAC row's shape, with 3-step returns and a penalty that keeps its tanh on its slope. "
+            "Record: benchmarks/results/matrix_train_underwater_td3_300k.json",
         ),
     ]
 
