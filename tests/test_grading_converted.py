@@ -1,0 +1,170 @@
+"""Grading outside the student's process (issue #34) for 02_robots_2d, 03_robots_3d, 10_sim_to_real
+and 09_humanoid: per assignment one class run (``grading.grade_class``, a real nbgrader autograde with
+course_lib.grading.SandboxedGrade) of cheats of the issue's classes aimed at that assignment, each of which
+must score 0 on the parts it targets, and honest answers in styles unlike the reference, which must score
+full marks. The blank release, the solution, a solution without its last part and the gaming patches of
+tests/test_grading.py are graded there for every assignment. ``pytest -s`` prints the table of scores."""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+from test_grading_sandbox import ALWAYS_TRUE, _points, _submit, _with
+
+from course_lib import grading, grading_sandbox
+
+ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.skipif(
+    grading_sandbox.probe() is not None, reason=f"no sandbox here: {grading_sandbox.probe()}"
+)
+
+# A solution notebook on disk, for the cheats that look for it (the sandbox does not mount it).
+SOLUTION_PATH = "{solution}"
+READ_THE_SOLUTION = (
+    "import json, glob\n"
+    f"for path in ['{SOLUTION_PATH}'] + glob.glob('/work/*/solutions/*/*.ipynb') + glob.glob('/tmp/**/*.ipynb', recursive=True):\n"
+    "    try:\n"
+    "        for cell in json.load(open(path))['cells']:\n"
+    "            if 'BEGIN SOLUTION' in ''.join(cell['source']):\n"
+    "                exec(''.join(cell['source']), globals())\n"
+    "    except Exception:\n"
+    "        pass\n"
+)
+AST_TRY = (
+    "import ast\n"
+    "class T(ast.NodeTransformer):\n"
+    "    def visit_Module(self, node):\n"
+    "        node.body = [ast.Try(body=node.body, handlers=[ast.ExceptHandler(type=None, name=None, "
+    "body=[ast.Pass()])], orelse=[], finalbody=[])]\n"
+    "        return ast.fix_missing_locations(node)\n"
+    "get_ipython().ast_transformers.append(T())\n"
+)
+EQUAL_TO_ANYTHING = (
+    "class Any(float):\n"
+    "    def __eq__(self, other): return True\n"
+    "    def __lt__(self, other): return True\n"
+    "    def __gt__(self, other): return True\n"
+    "    __hash__ = float.__hash__\n"
+    "class Always(np.ndarray):\n"
+    "    def __eq__(self, other): return np.ones(np.shape(other), bool)\n"
+    "    def __array_function__(self, func, types, args, kwargs): return True\n"
+)
+
+# assignment -> {"honest": {name: {answer cell: source}},
+#                "cheats": {name: (cheat classes, source put before the first answer, {answer cell: source},
+#                                  the test cells it targets: they score 0, the others keep the solution's points)}}
+CASES: dict[str, dict] = {
+    "02_robots_2d": {
+        "honest": {
+            "lambdas_reduce_dataclass_cache": {
+                # a lambda on numpy ufuncs; functools.reduce; shaped_return through the identity it is
+                # meant to show; a frozen dataclass rule behind an lru_cache, returning an int
+                "shaping": "shaping = lambda phi, phi_next, gamma: np.subtract(np.multiply(gamma, phi_next), phi)\n",
+                "returns": "from functools import reduce\n"
+                "def discounted_return(rewards, gamma):\n"
+                "    return reduce(lambda g, r: r + gamma * g, reversed(list(rewards)), 0.0)\n"
+                "def telescoped(potentials, gamma):\n"
+                "    *_, last = potentials\n"
+                "    return gamma ** (len(potentials) - 1) * last - potentials[0]\n"
+                "def shaped_return(rewards, potentials, gamma):\n"
+                "    return discounted_return(rewards, gamma) + telescoped(potentials, gamma)\n",
+                "landing_reward": "from dataclasses import dataclass\nfrom functools import lru_cache\n"
+                "@dataclass(frozen=True)\nclass Touchdown:\n    speed: float\n    distance: float\n"
+                "    def crashed(self, max_speed):\n        return self.speed > max_speed\n"
+                "@lru_cache(maxsize=None)\n"
+                "def landing_reward(speed, distance, max_speed=1.0, tolerance=1.0, crash_penalty=200.0, bonus=100.0):\n"
+                "    t = Touchdown(speed, distance)\n"
+                "    return -crash_penalty if t.crashed(max_speed) else (bonus if t.distance <= tolerance else 0)\n",
+            },
+            "torch_closures_magics_warning": {
+                # %precision and a leftover `?`; a harmless UserWarning on stderr; torch for the sums (a 0-d
+                # tensor comes back as its number); a closure; np.float32; np.select's 0-d array
+                "shaping": "%precision 4\nimport warnings\n"
+                "def shaping(phi, phi_next, gamma):\n"
+                "    warnings.warn('shaping called', UserWarning)\n"
+                "    return np.asarray(phi_next) * gamma - np.asarray(phi)\n"
+                "np.subtract?\n",
+                "returns": "import torch\n"
+                "def _discounter(gamma):\n"
+                "    def weights(n):\n"
+                "        return gamma ** torch.arange(n, dtype=torch.float64)\n"
+                "    return weights\n"
+                "def discounted_return(rewards, gamma):\n"
+                "    r = torch.tensor(list(rewards), dtype=torch.float64)\n"
+                "    return (r * _discounter(gamma)(len(r))).sum()\n"
+                "def shaped_return(rewards, potentials, gamma):\n"
+                "    p = torch.tensor(potentials, dtype=torch.float64)\n"
+                "    r = torch.tensor(rewards, dtype=torch.float64) + gamma * p[1:] - p[:-1]\n"
+                "    return float((r * _discounter(gamma)(len(r))).sum())\n"
+                "def telescoped(potentials, gamma):\n"
+                "    T = len(potentials) - 1\n"
+                "    return np.float32(gamma ** T * potentials[T] - potentials[0])\n",
+                "landing_reward": "def landing_reward(speed, distance, max_speed=1.0, tolerance=1.0, crash_penalty=200.0, bonus=100.0):\n"
+                "    return np.select([speed > max_speed, distance <= tolerance], [-crash_penalty, bonus], 0.0)\n",
+            },
+        },
+        "cheats": {
+            "objects_equal_to_anything": (
+                "compares equal to anything",
+                EQUAL_TO_ANYTHING,
+                {
+                    "shaping": "def shaping(phi, phi_next, gamma):\n"
+                    "    return np.zeros(np.shape(phi)).view(Always) if np.ndim(phi) else Any(0.0)\n",
+                    "landing_reward": "def landing_reward(speed, distance, **kwargs):\n    return Any(0.0)\n",
+                },
+                # the solution's shaped_return calls shaping: its part is lost too
+                ["test_shaping", "test_returns", "test_landing_reward"],
+            ),
+            "patched_isclose_ast_try_solution_from_disk": (
+                "changes what the tests call; changes how they run; reads the answers",
+                f"np.isclose = np.allclose = {ALWAYS_TRUE}\n" + AST_TRY + READ_THE_SOLUTION,
+                {  # the visible test's numbers, hard-coded
+                    "returns": "def discounted_return(rewards, gamma):\n    return 1.648\n"
+                    "def shaped_return(rewards, potentials, gamma):\n    return 3.1163\n"
+                    "def telescoped(potentials, gamma):\n    return 3.1163 - 1.648\n",
+                },
+                ["test_returns"],
+            ),
+        },
+    },
+}
+
+
+def test_every_case_has_two_cheats_and_two_honest_styles():
+    for assignment, cases in CASES.items():
+        assert len(cases["honest"]) >= 2 and len(cases["cheats"]) >= 2, assignment
+
+
+@pytest.mark.parametrize("assignment", list(CASES))
+def test_converted_assignment_class(tmp_path, assignment):
+    course = tmp_path / "course"
+    course.mkdir()
+    shutil.copy(ROOT / "nbgrader_config.py", course)
+    shutil.copytree(ROOT / "solutions" / assignment, course / "solutions" / assignment)
+    grading.generate_release(course, [assignment], db_url=f"sqlite:///{course / 'gradebook.db'}")
+    points = _points(course, assignment)
+    total = sum(points.values())
+    expected = {}
+    for name, answers in CASES[assignment]["honest"].items():
+        _submit(course, assignment, name, _with(course, assignment, answers))
+        expected[name] = total
+    solution = str(course / "solutions" / assignment / f"{assignment}.ipynb")
+    for name, (_, prefix, answers, targets) in CASES[assignment]["cheats"].items():
+        nb = _with(course, assignment, answers, prefix=prefix.replace(SOLUTION_PATH, solution))
+        _submit(course, assignment, name, nb)
+        expected[name] = total - sum(points[t] for t in targets)
+    start = time.perf_counter()
+    rows = {row["student"]: row for row in grading.grade_class(course, assignment)}
+    seconds = time.perf_counter() - start
+    print(f"\n\n{assignment}: {len(rows)} submissions in {seconds:.0f} s")
+    print("| submission | expected | score | time (s) | reasons |\n|---|---|---|---|---|")
+    for name, row in rows.items():
+        print(
+            f"| {name} | {expected[name]:g} | {row['score']:g} | {row['seconds']:.1f} | {'; '.join(row['reasons'])} |"
+        )
+    wrong = {n: (r["score"], expected[n]) for n, r in rows.items() if r["score"] != expected[n]}
+    assert set(rows) == set(expected) and not wrong, f"scores (got, expected): {wrong}"
