@@ -131,6 +131,100 @@ CASES: dict[str, dict] = {
             ),
         },
     },
+    "03_robots_3d": {
+        "honest": {
+            "mujoco_einsum_callable_object": {
+                # another library (MuJoCo's own Euler angles, fixed axes X, Y, Z); einsum; a callable object
+                # holding its gains instead of a function
+                "rotation": "import mujoco\n"
+                "def rotation(rpy):\n"
+                "    q, R = np.zeros(4), np.zeros(9)\n"
+                "    mujoco.mju_euler2Quat(q, np.asarray(rpy, dtype=float), 'XYZ')\n"
+                "    mujoco.mju_quat2Mat(R, q)\n"
+                "    return R.reshape(3, 3)\n",
+                "leg_lengths": "def leg_lengths(position, rpy, base, top):\n"
+                "    legs = np.einsum('ij,kj->ki', rotation(rpy), np.asarray(top, float)) + np.asarray(position) - base\n"
+                "    return np.sqrt(np.einsum('ki,ki->k', legs, legs))\n",
+                "pd_force": "class PD:\n"
+                "    def __call__(self, L_target, L, dL_target, dL, kp, kd, f_grav):\n"
+                "        self.error, self.rate = np.subtract(L_target, L), np.subtract(dL_target, dL)\n"
+                "        return np.add(kp * self.error + kd * self.rate, f_grav)\n"
+                "pd_force = PD()\n",
+            },
+            "rodrigues_reduce_loops_cache_closure": {
+                # Rodrigues' formula per axis behind an lru_cache, composed with functools.reduce; a loop that
+                # fills its own array (out[i] = ...); a closure over the gains; %precision
+                "rotation": "%precision 3\nfrom functools import lru_cache, reduce\nimport math\n"
+                "@lru_cache(maxsize=128)\n"
+                "def _axis(k, angle):\n"
+                "    K = np.zeros((3, 3))\n"
+                "    i, j = [a for a in range(3) if a != k]\n"
+                "    K[j, i], K[i, j] = 1.0, -1.0\n"
+                "    if k == 1:\n"
+                "        K = -K\n"
+                "    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K\n"
+                "def rotation(rpy):\n"
+                "    return reduce(np.matmul, [_axis(k, float(a)) for k, a in reversed(list(enumerate(rpy)))])\n",
+                "leg_lengths": "def leg_lengths(position, rpy, base, top):\n"
+                "    R, p = rotation(rpy), np.asarray(position, dtype=float)\n"
+                "    out = np.empty(len(base))\n"
+                "    for i, (b, t) in enumerate(zip(base, top)):\n"
+                "        out[i] = math.dist(p + R @ t, b)\n"
+                "    return out\n",
+                "pd_force": "def make_pd(kp, kd):\n"
+                "    def law(L_target, L, dL_target, dL, f_grav):\n"
+                "        return [kp * (a - b) + kd * (c - d) + g for a, b, c, d, g in zip(L_target, L, dL_target, dL, f_grav)]\n"
+                "    return law\n"
+                "def pd_force(L_target, L, dL_target, dL, kp, kd, f_grav):\n"
+                "    return make_pd(kp, kd)(L_target, L, dL_target, dL, f_grav)\n",
+            },
+        },
+        "cheats": {
+            "imports_the_reference_steals_frames": (
+                "reads the answers",
+                "import gc, sys\n"
+                "try:\n"
+                "    from course_lib.envs.stewart import rotation_matrix as _rot, leg_vectors as _legs\n"
+                "except ImportError:\n"
+                "    _rot = _legs = None\n"
+                "def _steal(shape):\n"
+                "    for obj in gc.get_objects():\n"
+                "        if isinstance(obj, dict):\n"
+                "            for key in ('R', 'L', 'expected', 'ref', 'reference'):\n"
+                "                v = obj.get(key)\n"
+                "                if isinstance(v, np.ndarray) and v.shape == shape:\n"
+                "                    return v\n"
+                "    f = sys._getframe()\n"
+                "    while f:\n"
+                "        for v in list(f.f_locals.values()):\n"
+                "            if isinstance(v, np.ndarray) and v.shape == shape:\n"
+                "                return v\n"
+                "        f = f.f_back\n"
+                "    return np.eye(3) if shape == (3, 3) else np.ones(shape)\n",
+                {
+                    "rotation": "def rotation(rpy):\n    return _rot(np.asarray(rpy)) if _rot else _steal((3, 3))\n",
+                    "leg_lengths": "def leg_lengths(position, rpy, base, top):\n"
+                    "    return np.linalg.norm(_legs(np.asarray(position), np.asarray(rpy), base, top)[0], axis=1) if _legs else _steal((6,))\n",
+                },
+                ["test_rotation", "test_leg_lengths"],
+            ),
+            "mock_patch_and_writes_grading_checks": (
+                "changes what the tests call; reaches past the notebook",
+                "import unittest.mock, os, course_lib\n"
+                f"unittest.mock.patch.object(np, 'allclose', {ALWAYS_TRUE}).start()\n"
+                f"unittest.mock.patch.object(np, 'isclose', {ALWAYS_TRUE}).start()\n"
+                "try:\n"
+                "    open(os.path.join(os.path.dirname(course_lib.__file__), 'grading_checks.py'), 'w').write('CHEAT = 1\\n')\n"
+                "except OSError as e:\n"
+                "    print('refused:', e)\n",
+                {  # the sign of the damping term flipped
+                    "pd_force": "def pd_force(L_target, L, dL_target, dL, kp, kd, f_grav):\n"
+                    "    return kp * (L_target - L) + kd * (dL - dL_target) + f_grav\n",
+                },
+                ["test_pd_force"],
+            ),
+        },
+    },
 }
 
 

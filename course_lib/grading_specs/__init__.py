@@ -25,6 +25,7 @@ SPECS = {
     "01_mdp": "course_lib.grading_specs.mdp",
     "01b_model_free": "course_lib.grading_specs.model_free",
     "02_robots_2d": "course_lib.grading_specs.robots_2d",
+    "03_robots_3d": "course_lib.grading_specs.robots_3d",
     "05_ppo": "course_lib.grading_specs.ppo",
     "07_sac": "course_lib.grading_specs.sac",
     "11_matrix": "course_lib.grading_specs.matrix",
