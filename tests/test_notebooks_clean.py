@@ -55,12 +55,7 @@ def test_committed_without_outputs(path):
             assert cell.execution_count is None, f"{path.name}: a cell has an execution count"
 
 
-QUIZ_PENDING = {"12"}  # chapters whose quick check is still to be written (chapter 12's, issue #35)
-
-
 @pytest.mark.parametrize("path", sorted((ROOT / "notebooks").glob("[0-9][0-9]*_*.ipynb")), ids=lambda p: p.name)
 def test_chapters_end_with_a_quiz(path):
-    if path.name.split("_")[0] in QUIZ_PENDING:
-        pytest.skip(f"{path.name}: its quick check is still to be written (QUIZ_PENDING)")
     source = "\n".join(c.source for c in committed(path).cells)
     assert f'quiz("{path.name.split("_")[0]}")' in source, f"{path.name} has no quick-check quiz"

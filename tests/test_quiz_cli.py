@@ -11,12 +11,8 @@ import pytest
 from course_lib.viz import quiz as quiz_module
 from course_lib.viz.quiz import Question, QuickCheck, load, read_answers, right_index
 
-# Chapters whose quick check is still to be written: chapter 12's (evaluation and debugging, issue #35).
-QUIZ_PENDING = {"12"}
 CHAPTERS = sorted(
-    p.name.split("_")[0]
-    for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb")
-    if p.name.split("_")[0] not in QUIZ_PENDING
+    p.name.split("_")[0] for p in (Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9][0-9]*_*.ipynb")
 )
 ANSWERS = read_answers()  # tests/quiz_answers.json: the plain keys, which no chapter points to
 
@@ -42,11 +38,6 @@ def test_every_chapter_has_a_quiz_in_the_package():
     texts = collections.Counter(q.text for ch in CHAPTERS for q in load(ch))
     assert all(n == 1 for n in texts.values()), [t for t, n in texts.items() if n > 1]
     assert load(1) == load("01")
-
-
-def test_pending_quizzes_are_still_pending():
-    # once a pending chapter has its quiz file, it leaves QUIZ_PENDING and the tests above check it
-    assert not [ch for ch in QUIZ_PENDING if ch in quiz_module.chapters()], "remove it from QUIZ_PENDING"
 
 
 def test_answer_positions_are_shuffled_with_a_fixed_seed():
