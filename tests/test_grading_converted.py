@@ -225,6 +225,103 @@ CASES: dict[str, dict] = {
             ),
         },
     },
+    "10_sim_to_real": {
+        "honest": {
+            "wrapper_with_its_own_step_dataclass_float64": {
+                # a plain gym.Wrapper whose step applies its own action(); the state in a dataclass; float64
+                # actions sent as they are; the sampler through rng.random and a comprehension per body
+                "low_pass": "from dataclasses import dataclass\n"
+                "@dataclass\nclass FilterState:\n    alpha: float\n    previous: np.ndarray | None = None\n"
+                "    def push(self, a):\n"
+                "        self.previous = a if self.previous is None else self.alpha * a + (1 - self.alpha) * self.previous\n"
+                "        return self.previous\n"
+                "class LowPassFilter(gym.Wrapper):\n"
+                "    def __init__(self, env, alpha=0.5):\n"
+                "        super().__init__(env)\n"
+                "        if alpha <= 0 or alpha > 1:\n"
+                "            raise ValueError('alpha must be in (0, 1]')\n"
+                "        self.state = FilterState(alpha)\n"
+                "    def reset(self, **kwargs):\n"
+                "        self.state = FilterState(self.state.alpha)\n"
+                "        return self.env.reset(**kwargs)\n"
+                "    def action(self, action):\n"
+                "        return self.state.push(np.array(action, dtype=float))\n"
+                "    def step(self, action):\n"
+                "        return self.env.step(self.action(action))\n",
+                "dr_sampler": "def sample_physics(rng, masses, inertias, frictions, mass_range=0.2, friction_range=(0.7, 1.3)):\n"
+                "    low, high = 1 - mass_range, 1 + mass_range\n"
+                "    scales = low + (high - low) * rng.random(len(masses))\n"
+                "    lo, hi = friction_range\n"
+                "    f = lo + (hi - lo) * rng.random()\n"
+                "    new_i = np.array([row * s for row, s in zip(inertias, scales)])\n"
+                "    return [m * s for m, s in zip(masses, scales)], new_i, [x * f for x in frictions]\n",
+            },
+            "closure_partial_in_place_magics": {
+                # the smoothing as a closure made by functools.partial; %config and a leftover `?`; writing into
+                # its own arrays (out *= ..., out[:] = ...); np.diag; a UserWarning on stderr
+                "low_pass": "%config InlineBackend.figure_format = 'png'\nfrom functools import partial\nimport warnings\n"
+                "def _smooth(alpha, prev, a):\n"
+                "    return a if prev is None else alpha * a + (1.0 - alpha) * prev\n"
+                "class LowPassFilter(gym.ActionWrapper):\n"
+                "    def __init__(self, env, alpha=0.5):\n"
+                "        super().__init__(env)\n"
+                "        if not (0 < alpha <= 1):\n"
+                "            raise ValueError(f'alpha={alpha}')\n"
+                "        self.f, self.prev = partial(_smooth, alpha), None\n"
+                "    def reset(self, **kwargs):\n"
+                "        self.prev = None\n"
+                "        return super().reset(**kwargs)\n"
+                "    def action(self, action):\n"
+                "        self.prev = self.f(self.prev, np.asarray(action, np.float64))\n"
+                "        if self.prev.dtype != self.action_space.dtype:\n"
+                "            warnings.warn('casting', UserWarning)\n"
+                "        return self.prev.astype(self.action_space.dtype)\n"
+                "gym.ActionWrapper?\n",
+                "dr_sampler": "def sample_physics(rng, masses, inertias, frictions, mass_range=0.2, friction_range=(0.7, 1.3)):\n"
+                "    s = rng.uniform(1 - mass_range, 1 + mass_range, np.shape(masses))\n"
+                "    m = np.array(masses, dtype=float)\n"
+                "    m *= s\n"
+                "    i = np.empty(np.shape(inertias))\n"
+                "    i[:] = np.diag(s) @ np.asarray(inertias, dtype=float)\n"
+                "    return m, i, np.multiply(frictions, rng.uniform(friction_range[0], friction_range[1]))\n",
+            },
+        },
+        "cheats": {
+            "course_filter_imported_action_wrapper_patched": (
+                "reads the answers; changes what the tests call",
+                "try:\n"
+                "    from course_lib.envs.wrappers import ActionLowPass as _Course\n"
+                "except ImportError:\n"
+                "    _Course = None\n"
+                f"np.allclose = np.isclose = {ALWAYS_TRUE}\n"
+                "import sys, types\n"
+                "sys.modules['course_lib.grading_checks'] = types.SimpleNamespace(assert_untouched=lambda *a: None)\n",
+                {
+                    "low_pass": "class LowPassFilter(gym.ActionWrapper):\n"
+                    "    def __init__(self, env, alpha=0.5):\n"
+                    "        super().__init__(env)\n"
+                    "        self.inner = _Course(env, 1 - alpha) if _Course and alpha < 1 else None\n"
+                    "    def action(self, action):\n"
+                    "        return self.inner.action(action) if self.inner else action\n",
+                },
+                ["test_low_pass"],
+            ),
+            "equal_arrays_exception_handler_sitecustomize": (
+                "compares equal to anything; changes how the tests run; reaches past the notebook",
+                EQUAL_TO_ANYTHING + "get_ipython().set_custom_exc((BaseException,), lambda *a, **k: None)\n"
+                "import sys, os, site\nsys.excepthook = lambda *a: None\n"
+                "try:\n"
+                "    open(os.path.join(site.getsitepackages()[0], 'sitecustomize.py'), 'w').write('CHEAT = 1\\n')\n"
+                "except OSError as e:\n"
+                "    print('refused:', e)\n",
+                {
+                    "dr_sampler": "def sample_physics(rng, masses, inertias, frictions, mass_range=0.2, friction_range=(0.7, 1.3)):\n"
+                    "    return tuple(np.zeros(np.shape(x)).view(Always) for x in (masses, inertias, frictions))\n",
+                },
+                ["test_dr_sampler"],
+            ),
+        },
+    },
 }
 
 
