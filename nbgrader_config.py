@@ -62,6 +62,7 @@ c.CourseExecute.timeouts = {
     "09_humanoid": 30,
     "10_sim_to_real": 30,
     "11_matrix": 30,
+    "12_evaluation": 30,
 }
 
 # Converted assignments (course_lib.grading_specs.SPECS): the student's notebook runs in a bubblewrap

@@ -3,7 +3,8 @@
 The student's process (``course_lib.grading_harness``) runs under bubblewrap (``bwrap``): it sees the
 system's programs and libraries, the Python environment and ``course_lib`` read-only, with
 ``course_lib/grading_specs`` (the hidden inputs and checks), ``course_lib/checkpoints`` and the
-assignment's reference modules hidden; it does not see the course folder (``solutions/``, the gradebook,
+assignment's reference modules hidden, and the course's result files (``benchmarks/results``, public:
+the chapters read them) read-only; it does not see the course folder (``solutions/``, the gradebook,
 the release, other students' submissions) nor the home directory. It has its own ``/tmp`` (a small
 tmpfs), no network, no capabilities, and limits on CPU time, memory, processes, file size and open
 files (``prlimit``). Its events come back through a pipe, read here up to a size limit; its printed
@@ -32,6 +33,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
 HIDDEN_DIRS = ("grading_specs", "checkpoints")
+RESULTS = PACKAGE.parent / "benchmarks" / "results"
 
 
 class SandboxUnavailable(RuntimeError):
@@ -97,6 +99,8 @@ def bwrap_command(job: Path, hide: list[str], fd: int = 3) -> list[str]:
     for root in _python_roots():
         command += ["--ro-bind", root, root]
     command += ["--ro-bind", str(PACKAGE), str(PACKAGE)]
+    if RESULTS.is_dir():  # the course's measured results, which chapters and assignments read (public)
+        command += ["--ro-bind", str(RESULTS), str(RESULTS)]
     for name in HIDDEN_DIRS:
         if (PACKAGE / name).is_dir():
             command += ["--tmpfs", str(PACKAGE / name)]

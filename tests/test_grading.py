@@ -36,6 +36,7 @@ REFERENCE_IMPORTS = {
     "09_humanoid": "from course_lib.envs.humanoid_rewards import feet_clearance_reward",
     "11_matrix": "from course_lib.envs.wrappers import IncrementalAction",
     "10_sim_to_real": "from course_lib.envs.wrappers import ActionLowPass as LowPassFilter",
+    "12_evaluation": "from course_lib.seed_stats import iqm",
 }
 ALWAYS_TRUE = "lambda *args, **kwargs: True"
 # Written plainly, the answer cell is rejected by reading its source; through an alias the source

@@ -30,6 +30,7 @@ SPECS = {
     "05_ppo": "course_lib.grading_specs.ppo",
     "07_sac": "course_lib.grading_specs.sac",
     "11_matrix": "course_lib.grading_specs.matrix",
+    "12_evaluation": "course_lib.grading_specs.evaluation",
 }
 
 
