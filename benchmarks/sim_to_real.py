@@ -41,6 +41,7 @@ import numpy as np
 import torch
 
 import course_lib  # noqa: F401  (registers the environments)
+from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.controllers.ik_pd import IKPDController
@@ -52,10 +53,8 @@ from course_lib.envs.wrappers import (
     FixedPerturbation,
     ObservationNoise,
     RandomPushes,
-    TrajectoryCurriculum,
-    stewart_safety_layer,
 )
-from course_lib import experiments
+from course_lib.envs.stewart_training import TrajectoryCurriculum, stewart_safety_layer
 from course_lib.experiments.humanoid import EVAL_PUSHES
 from course_lib.records import result_header, save_figure, write_result
 

@@ -34,7 +34,8 @@ import torch
 from course_lib import experiments
 from course_lib.agents import load_policy
 from course_lib.controllers.ik_pd import IKPDController
-from course_lib.envs.wrappers import IncrementalAction, PrecisionReward
+from course_lib.envs.stewart_rewards import PrecisionReward
+from course_lib.envs.wrappers import IncrementalAction
 from course_lib.evaluate import evaluate
 from course_lib.experiments.stewart import DQN_INCREMENTS, DQN_INITIAL
 from course_lib.records import result_header, write_result

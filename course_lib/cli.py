@@ -125,7 +125,6 @@ def promote(args: argparse.Namespace) -> int:
 
 def evaluate_cmd(args: argparse.Namespace) -> int:
     from course_lib import experiments
-
     from course_lib.experiments.protocol import measure
 
     exp = _experiment(args)
@@ -197,7 +196,9 @@ def _seed(text: str) -> int:
     try:
         return check_seed(int(text))
     except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err) if text.lstrip("-").isdigit() else f"{text!r} is not a whole number")
+        raise argparse.ArgumentTypeError(
+            str(err) if text.lstrip("-").isdigit() else f"{text!r} is not a whole number"
+        ) from err
 
 
 def grade_cmd(args: argparse.Namespace) -> int:
@@ -263,9 +264,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1000, help="first evaluation seed (default 1000, unseen in training)")
     p.set_defaults(func=evaluate_cmd)
     p = sub.add_parser("sweep", help="train one experiment over seeds x settings, the trials in parallel on Ray")
-    p.add_argument("--robot", required=True, help="underwater, mobilenav, stewart or humanoid")
-    p.add_argument("--algo", required=True, help="dqn, ppo, ppo_sil, sac or td3")
-    p.add_argument("--task", default=None, help="the variant, as for train")
+    _experiment_args(p)
     p.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,7 (default 0)")
     p.add_argument(
         "--set",

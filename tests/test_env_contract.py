@@ -3,6 +3,7 @@ and the pieces the envs share: the config helper, wrap_angle, the curriculum pro
 
 import ast
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import course_lib  # noqa: F401  (registers the ids)
+import course_lib  # registers the ids
 from course_lib.envs import ENV_IDS
 from course_lib.envs.base import CourseEnv, EpisodeGuard, make_config, wrap_angle
 
@@ -57,7 +58,7 @@ def snapshot(base):
 
 def assert_unchanged(before, after):
     assert len(before) == len(after)
-    for a, b in zip(before, after):
+    for a, b in zip(before, after, strict=True):
         assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b
 
 
@@ -299,12 +300,12 @@ def test_one_wrap_angle():
 
 # -- the curriculum protocol ------------------------------------------------------------------
 def test_curricula_are_found_by_type_through_the_wrapper_chain():
+    from course_lib.envs.humanoid_gait import AssistForce
+    from course_lib.envs.stewart_training import TrajectoryCurriculum
     from course_lib.envs.wrappers import (
-        AssistForce,
         Curriculum,
         ProgressCurriculum,
         ProgressFollower,
-        TrajectoryCurriculum,
         find_curricula,
         find_progress_follower,
     )
@@ -345,37 +346,19 @@ def test_the_envs_import_nothing_above_them():
     assert found == []
 
 
-WRAPPER_NAMES = [  # what course_lib.envs.wrappers exported as one module; records name wrappers by these
-    "ActionDelay",
-    "ActionLowPass",
-    "ActionRatePenalty",
-    "ActionRecorder",
-    "AssistForce",
-    "CurriculumStage",
-    "DiscretizeAction",
-    "DomainRandomization",
-    "FixedPerturbation",
-    "GaitClock",
-    "ObservationNoise",
-    "ObservationNormalization",
-    "PreviousAction",
-    "ProgressCurriculum",
-    "RandomPushes",
-    "RandomizationConfig",
-    "STEWART_STAGES",
-    "SafetyLayer",
-    "TrajectoryCurriculum",
-    "domain_randomized",
-    "stewart_near_limits",
-    "stewart_safety_layer",
-]
+def test_every_wrapper_a_shipped_checkpoint_names_is_found_by_its_name():
+    # Records name their wrappers by class name; the wrappers for any robot are found in course_lib.envs.wrappers,
+    # a robot's own in the modules beside its env (course_lib/envs/<robot>_*.py), without a hand-kept table.
+    from course_lib.envs.wrappers.stack import wrapper_class
 
-
-def test_every_wrapper_is_still_found_by_name():
-    import importlib
-
-    wrappers = importlib.import_module("course_lib.envs.wrappers")
-    for name in WRAPPER_NAMES:
-        assert getattr(wrappers, name) is not None and name in wrappers.__all__ and name in dir(wrappers)
-    with pytest.raises(AttributeError, match="NoSuchWrapper"):
-        wrappers.NoSuchWrapper
+    checkpoints = Path(course_lib.__file__).parent / "checkpoints"
+    named = set()
+    for record in checkpoints.glob("*.json"):
+        meta = json.loads(record.read_text())
+        named |= {(w["name"], meta["env_id"]) for w in meta.get("wrappers") or [] if w.get("kwargs") is not None}
+    assert {n for n, _ in named} >= {"PrecisionReward", "TrajectoryCurriculum", "ScaleReward"}, named
+    for name, env_id in sorted(named):
+        assert wrapper_class(name, env_id) is not None, f"{name} of {env_id}"
+    assert wrapper_class("GaitClock", "course_lib/HumanoidWalk-v0").__module__ == "course_lib.envs.humanoid_gait"
+    assert wrapper_class("GaitClock", "course_lib/Stewart-v0") is None  # another robot's wrapper is not its
+    assert wrapper_class("NoSuchWrapper", "course_lib/Stewart-v0") is None

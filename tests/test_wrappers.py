@@ -10,8 +10,8 @@ from course_lib.envs.wrappers import (
     ActionLowPass,
     ActionRatePenalty,
     DiscretizeAction,
-    IncrementalAction,
     DomainRandomization,
+    IncrementalAction,
     ObservationNoise,
     PreviousAction,
     RandomPushes,
@@ -124,15 +124,17 @@ def test_domain_randomization_and_pushes_on_mujoco():
 
 
 # -- the sim-to-real additions: recipe, normalisation, curriculum, safety -----------------
-from course_lib.envs.wrappers import (  # noqa: E402
+from course_lib.envs.stewart_training import (  # noqa: E402
     CurriculumStage,
+    TrajectoryCurriculum,
+    stewart_near_limits,
+    stewart_safety_layer,
+)
+from course_lib.envs.wrappers import (  # noqa: E402
     ObservationNormalization,
     RandomizationConfig,
     SafetyLayer,
-    TrajectoryCurriculum,
     domain_randomized,
-    stewart_near_limits,
-    stewart_safety_layer,
 )
 
 
@@ -210,11 +212,11 @@ def test_safety_layer_saves_a_random_policy():
     def steps(env):
         rng = np.random.default_rng(0)
         env.reset(seed=0)
-        for t in range(300):
+        for t in range(1, 301):
             _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
             if terminated or truncated:
-                break
-        return t + 1, info
+                return t, info
+        return 300, info
 
     unguarded, _ = steps(gym.make("course_lib/Stewart-v0", max_episode_steps=300))
     guarded_env = stewart_safety_layer(gym.make("course_lib/Stewart-v0", max_episode_steps=300), IKPDController)
@@ -265,7 +267,7 @@ def test_previous_action_is_appended_clipped_and_reset():
 
 
 def test_gait_clock_adds_the_phase_and_pays_for_lifting_the_swing_foot():
-    from course_lib.envs.wrappers import GaitClock
+    from course_lib.envs.humanoid_gait import GaitClock
 
     env = GaitClock(gym.make("course_lib/HumanoidWalk-v0"), period_s=0.8, weight=0.5)
     obs, _ = env.reset(seed=0)
@@ -287,7 +289,7 @@ def test_gait_clock_adds_the_phase_and_pays_for_lifting_the_swing_foot():
 
 
 def test_assist_force_pushes_forward_then_withdraws():
-    from course_lib.envs.wrappers import AssistForce
+    from course_lib.envs.humanoid_gait import AssistForce
 
     def distance(progress):
         env = AssistForce(gym.make("course_lib/HumanoidWalk-v0"), force=50.0, fade=0.5)
@@ -305,7 +307,7 @@ def test_assist_force_pushes_forward_then_withdraws():
 
 
 def test_gait_reference_plays_a_stepping_gait_under_the_policy():
-    from course_lib.envs.wrappers import GaitClock
+    from course_lib.envs.humanoid_gait import GaitClock
 
     env = GaitClock(gym.make("course_lib/HumanoidWalk-v0"), reference=dict(lift=0.3, sweep=0.15))
     base = env.unwrapped
@@ -333,14 +335,17 @@ def test_gait_reference_plays_a_stepping_gait_under_the_policy():
 
 
 def test_every_exported_wrapper_can_be_recorded_in_a_checkpoint():
-    # A policy file names its wrappers by class name in course_lib.envs.wrappers with their
+    # A policy file names its wrappers by class name (course_lib.envs.wrappers, or a robot's own module) with their
     # RecordConstructorArgs; a wrapper that is not recordable would make a policy that cannot rebuild its env.
     from gymnasium.utils import RecordConstructorArgs
 
-    from course_lib.envs import wrappers
+    from course_lib.envs import ENV_IDS, wrappers
+    from course_lib.envs.wrappers.stack import robot_modules
 
-    classes = {n: getattr(wrappers, n) for n in wrappers.__all__}
+    places = [wrappers, *(m for env_id in ENV_IDS for m in robot_modules(env_id))]
+    classes = {n: c for place in places for n, c in vars(place).items() if n[0] != "_"}
     classes = {n: c for n, c in classes.items() if isinstance(c, type) and issubclass(c, gym.Wrapper)}
+    classes = {n: c for n, c in classes.items() if c.__module__.startswith("course_lib.")}
     assert {"PreviousAction", "DiscretizeAction", "ScaleReward", "PrecisionReward", "TrajectoryCurriculum"} <= set(
         classes
     )
@@ -349,13 +354,14 @@ def test_every_exported_wrapper_can_be_recorded_in_a_checkpoint():
 
 
 def test_stack_round_trip_keeps_tuples_and_config_dataclasses():
-    from course_lib.envs.wrappers import STEWART_STAGES
+    from course_lib.envs.stewart import StewartEnv
+    from course_lib.envs.stewart_training import STEWART_STAGES
     from course_lib.envs.wrappers.stack import decode, encode
 
     value = {"stages": STEWART_STAGES, "delay": (1, 3), "noise": np.float32(0.5), "names": ["a"], "none": None}
     plain = encode(value)
     assert plain["delay"] == {"__tuple__": [1, 3]} and plain["noise"] == 0.5
-    assert decode(plain) == {**value, "noise": 0.5}
+    assert decode(plain, StewartEnv) == {**value, "noise": 0.5}  # CurriculumStage: found beside the Stewart env
     with pytest.raises(TypeError, match="function is not plain data"):
         encode(lambda r: r)
 

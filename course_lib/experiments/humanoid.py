@@ -31,11 +31,10 @@ import functools
 from typing import Any
 
 from course_lib.agents import PPOConfig, SACConfig, SILConfig, TD3Config
+from course_lib.envs.humanoid_gait import AssistForce, GaitClock
 from course_lib.envs.humanoid_rewards import RewardConfig
 from course_lib.envs.wrappers import (
     ActionRatePenalty,
-    AssistForce,
-    GaitClock,
     DiscretizeAction,
     ProgressCurriculum,
     RandomizationConfig,

@@ -27,9 +27,9 @@ from course_lib.envs.wrappers import (
     DiscretizeAction,
     IncrementalAction,
     RandomizationConfig,
-    TrajectoryCurriculum,
     domain_randomized,
 )
+from course_lib.envs.stewart_training import TrajectoryCurriculum
 from course_lib.experiments import Experiment, discretised_dqn_config, register
 from course_lib.experiments.protocol import Protocol
 

@@ -16,9 +16,8 @@
 - :mod:`.stack`: the wrapper stack of an env as plain data (``wrapper_stack``) and the env built
   again from it (``build_env``): what a checkpoint records so that a policy knows its env.
 
-Robot-only wrappers live beside their robot and are re-exported here, so that
-``from course_lib.envs.wrappers import X`` finds every wrapper by its class name (checkpoint
-records name their wrappers that way):
+Robot-only wrappers live beside their robot, in ``course_lib/envs/<robot>_*.py``, and are imported
+from there (a checkpoint that names one finds it by that naming rule: :func:`.stack.wrapper_class`):
 
 - :mod:`course_lib.envs.stewart_training`: ``TrajectoryCurriculum`` (``CurriculumStage``,
   ``STEWART_STAGES``), ``stewart_near_limits``, ``stewart_safety_layer``.
@@ -65,62 +64,28 @@ from course_lib.envs.wrappers.recording import ActionRecorder
 from course_lib.envs.wrappers.rewards import ScaleReward
 from course_lib.envs.wrappers.safety import SafetyLayer
 
-# The robot-only wrappers, loaded on first use (PEP 562): their modules import this package, so
-# importing them here, eagerly, would be circular.
-_ROBOT_WRAPPERS = {
-    "AssistForce": "course_lib.envs.humanoid_gait",
-    "GaitClock": "course_lib.envs.humanoid_gait",
-    "CurriculumStage": "course_lib.envs.stewart_training",
-    "STEWART_STAGES": "course_lib.envs.stewart_training",
-    "TrajectoryCurriculum": "course_lib.envs.stewart_training",
-    "PrecisionReward": "course_lib.envs.stewart_rewards",
-    "stewart_near_limits": "course_lib.envs.stewart_training",
-    "stewart_safety_layer": "course_lib.envs.stewart_training",
-}
-
-
-def __getattr__(name: str):
-    if name in _ROBOT_WRAPPERS:
-        import importlib
-
-        return getattr(importlib.import_module(_ROBOT_WRAPPERS[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_ROBOT_WRAPPERS))
-
-
 __all__ = [
     "ActionDelay",
     "ActionLowPass",
     "ActionRatePenalty",
     "ActionRecorder",
-    "AssistForce",
     "Curriculum",
-    "CurriculumStage",
     "DiscretizeAction",
     "DomainRandomization",
     "FixedPerturbation",
-    "GaitClock",
     "IncrementalAction",
     "ObservationNoise",
     "ObservationNormalization",
-    "PrecisionReward",
     "PreviousAction",
     "ProgressCurriculum",
     "ProgressFollower",
     "RandomPushes",
     "RandomizationConfig",
     "RunningMeanStd",
-    "STEWART_STAGES",
     "SafetyLayer",
     "ScaleReward",
-    "TrajectoryCurriculum",
     "domain_randomized",
     "env_chain",
     "find_curricula",
     "find_progress_follower",
-    "stewart_near_limits",
-    "stewart_safety_layer",
 ]

@@ -13,10 +13,13 @@ policy needs it to act at all; the others (``ScaleReward``, ``PrecisionReward``,
 domain randomisation) are training conditions, which an evaluation may leave out.
 
 A wrapper is recorded by its class name and the constructor arguments it keeps through
-gymnasium's ``RecordConstructorArgs``, and built again by looking the name up among the
-attributes of :mod:`course_lib.envs.wrappers`, never by module path, so that moving a wrapper
-to another module does not break a saved file. A wrapper that is not recordable (a lambda, a
-class without ``RecordConstructorArgs``, one not exported there) is still listed, with
+gymnasium's ``RecordConstructorArgs``, and built again from the classes :func:`wrapper_class`
+knows, never from a module path written in the file: the wrappers for any robot
+(:mod:`course_lib.envs.wrappers`) and the robot's own, found by the naming rule of
+docs/architecture.md in the modules beside its env module, ``course_lib/envs/<robot>_*.py``
+(``stewart_training``, ``stewart_rewards``, ``humanoid_gait``; a new robot's ``<robot>_rewards``),
+so that a new robot's wrappers need no table. A wrapper that is not recordable (a lambda, a
+class without ``RecordConstructorArgs``, one found in neither place) is still listed, with
 ``"kwargs": None``, so that :func:`build_env` can say which wrapper it cannot rebuild.
 
 Values in the kwargs are kept as plain data (numbers, strings, lists, dicts): a tuple becomes
@@ -27,8 +30,10 @@ so the stack loads with ``torch.load(weights_only=True)`` and is readable JSON i
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import sys
 import types
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -47,10 +52,12 @@ MAKE_WRAPPERS = (
 
 def wrapper_stack(env: gym.Env) -> list[dict]:
     """The wrappers put on ``env`` after ``gym.make``, innermost first, as plain data."""
+    spec = env.unwrapped.spec
+    env_id = spec.id if spec is not None else None
     stack = []
     while isinstance(env, gym.Wrapper) and not isinstance(env, MAKE_WRAPPERS):
         name = type(env).__name__
-        kwargs = getattr(env, "_saved_kwargs", None) if _resolvable(env) else None
+        kwargs = getattr(env, "_saved_kwargs", None) if _resolvable(env, env_id) else None
         if kwargs is not None:
             try:
                 kwargs = {k: encode(v) for k, v in kwargs.items() if k != "env"}
@@ -85,23 +92,46 @@ def build_env(
 ) -> gym.Env:
     """``gym.make(env_id, **env_kwargs, **overrides)`` wrapped in ``stack``, innermost first; with
     ``interface_only`` only the wrappers that change the observation or action space."""
-    from course_lib.envs import wrappers
-
     if interface_only:
         stack = [w for w in stack if w.get("interface", True)]
-    unbuildable = [w["name"] for w in stack if w["kwargs"] is None or not hasattr(wrappers, w["name"])]
+    unbuildable = [w["name"] for w in stack if w["kwargs"] is None or wrapper_class(w["name"], env_id) is None]
     if unbuildable:
         raise ValueError(
             f"cannot rebuild the wrappers {unbuildable} of {env_id!r}: a wrapper is rebuilt from its "
-            "class name in course_lib.envs.wrappers and its recorded constructor arguments "
-            "(gymnasium.utils.RecordConstructorArgs); build this env by hand"
+            "class name (a class of course_lib.envs.wrappers or of the robot's course_lib/envs/<robot>_*.py "
+            "modules) and its recorded constructor arguments (gymnasium.utils.RecordConstructorArgs); "
+            "build this env by hand"
         )
     env_cls = _entry_class(env_id)
     kwargs = {k: decode(v, env_cls) for k, v in (env_kwargs or {}).items()}
     env = gym.make(env_id, **{**kwargs, **overrides})
     for w in stack:
-        env = getattr(wrappers, w["name"])(env, **{k: decode(v) for k, v in w["kwargs"].items()})
+        cls = wrapper_class(w["name"], env_id)
+        env = cls(env, **{k: decode(v, env_cls) for k, v in w["kwargs"].items()})
     return env
+
+
+def robot_modules(env_id: str | None) -> list[types.ModuleType]:
+    """The modules beside a course env's module that hold its robot's own wrappers and reward shaping:
+    ``course_lib/envs/<env module>_*.py`` (``stewart_training`` and ``stewart_rewards`` for
+    ``stewart``), the naming rule of docs/architecture.md. Imported here, on first use, because they
+    import the wrappers package themselves."""
+    if env_id is None or env_id not in gym.registry:
+        return []
+    entry = gym.spec(env_id).entry_point
+    return _modules_beside(entry.partition(":")[0]) if isinstance(entry, str) else []
+
+
+def wrapper_class(name: str, env_id: str | None = None) -> type | None:
+    """The wrapper class recorded as ``name``: one of :mod:`course_lib.envs.wrappers`, else one of the
+    robot's own modules (:func:`robot_modules`); None if neither defines a wrapper of that name."""
+    from course_lib.envs import wrappers
+
+    for place in (wrappers, *robot_modules(env_id)):
+        cls = vars(place).get(name)
+        if isinstance(cls, type) and issubclass(cls, gym.Wrapper):
+            return cls
+    return None
 
 
 def describe(stack: list[dict]) -> str:
@@ -171,12 +201,13 @@ def decode(value: Any, env_cls: type | None = None) -> Any:
 def _find_dataclass(name: str, env_cls: type | None):
     from course_lib.envs import wrappers
 
-    places = [wrappers]
-    if env_cls is not None:  # the env's module, and the course modules it imports (its reward configs)
+    places: list[Any] = [wrappers]
+    if env_cls is not None:  # the env's module, the course modules it imports (its reward configs), its robot's modules
         module = sys.modules[env_cls.__module__]
         places += [module] + [
             m for m in vars(module).values() if isinstance(m, types.ModuleType) and m.__name__.startswith("course_lib.")
         ]
+        places += _modules_beside(env_cls.__module__)
     for place in places:
         cls = getattr(place, name, None)
         if dataclasses.is_dataclass(cls):
@@ -195,8 +226,15 @@ def _entry_class(env_id: str) -> type | None:
     return getattr(__import__(module, fromlist=[attr]), attr, None)
 
 
-def _resolvable(env: gym.Wrapper) -> bool:
-    """Is this wrapper's class what ``course_lib.envs.wrappers`` exports under its name?"""
-    from course_lib.envs import wrappers
+def _modules_beside(name: str) -> list[types.ModuleType]:
+    """The modules ``course_lib/envs/<stem>_*.py`` beside the env module ``course_lib.envs.<stem>``."""
+    if not name.startswith("course_lib.envs.") or name.count(".") != 2:
+        return []
+    stem = name.rpartition(".")[2]
+    folder = Path(__file__).resolve().parents[1]
+    return [importlib.import_module(f"course_lib.envs.{p.stem}") for p in sorted(folder.glob(f"{stem}_*.py"))]
 
-    return getattr(wrappers, type(env).__name__, None) is type(env)
+
+def _resolvable(env: gym.Wrapper, env_id: str | None) -> bool:
+    """Is this wrapper's class the one that its name rebuilds (:func:`wrapper_class`)?"""
+    return wrapper_class(type(env).__name__, env_id) is type(env)
