@@ -14,10 +14,10 @@ from course_lib.agents.networks import (
     GaussianPolicy,
     SquashedGaussianPolicy,
     TanhGaussianPolicy,
-    squashed_log_prob,
-    polyak_update,
-    mlp,
     adam,
+    mlp,
+    polyak_update,
+    squashed_log_prob,
 )
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.policy import ActionMap
@@ -341,8 +341,10 @@ def test_sil_with_its_own_optimizer_leaves_ppo_adam_statistics_alone(tmp_path):
     weights = [p.detach().clone() for p in agent.critic.parameters()]  # Pendulum's R < V: only the value loss acts
     agent.sil.update()
     after = [main.state[p]["exp_avg_sq"] for g in main.param_groups for p in g["params"]]
-    assert all(torch.equal(a, b) for a, b in zip(before, after))  # PPO's Adam did not see SIL's gradients
-    assert any(not torch.equal(w, p) for w, p in zip(weights, agent.critic.parameters()))  # SIL's own Adam stepped
+    assert all(torch.equal(a, b) for a, b in zip(before, after, strict=True))  # PPO's Adam did not see SIL's gradients
+    assert any(
+        not torch.equal(w, p) for w, p in zip(weights, agent.critic.parameters(), strict=True)
+    )  # SIL's own Adam stepped
     assert "sil/grad_norm" in agent.log.losses and "grad_norm" in agent.log.losses
     agent.save(tmp_path / "run.pt")
     again = PPO(lambda: gym.make("Pendulum-v1"), config)
@@ -440,7 +442,7 @@ def test_polyak_update():
     a, b = mlp(2, (3,), 1), mlp(2, (3,), 1)
     before = [p.clone() for p in a.parameters()]
     polyak_update(a, b, 0.25)
-    for pa, p0, pb in zip(a.parameters(), before, b.parameters()):
+    for pa, p0, pb in zip(a.parameters(), before, b.parameters(), strict=True):
         torch.testing.assert_close(pa, 0.75 * p0 + 0.25 * pb)
 
 
@@ -467,12 +469,12 @@ def test_clip_grad_norm_matches_torch():
     for net in nets:
         (net(x).pow(2).sum() * 10).backward()
     ours, ref = list(nets[0].parameters()), list(nets[1].parameters())
-    for p, q in zip(ours, ref):
+    for p, q in zip(ours, ref, strict=True):
         q.grad = p.grad.clone()
     n1 = clip_grad_norm(ours, 0.5)
     n2 = torch.nn.utils.clip_grad_norm_(ref, 0.5)
     torch.testing.assert_close(n1, n2)
-    for p, q in zip(ours, ref):
+    for p, q in zip(ours, ref, strict=True):
         torch.testing.assert_close(p.grad, q.grad)
 
 
@@ -614,7 +616,7 @@ def _train_with(make_optimizer, steps, start=None):
     opt = make_optimizer(groups, 1e-2, eps=1e-5)
     if start is not None:
         with torch.no_grad():
-            for p, q in zip(params, start[0]):
+            for p, q in zip(params, start[0], strict=True):
                 p.copy_(q)
         opt.load_state_dict(start[1])
     for _ in range(steps):
@@ -630,13 +632,13 @@ def torch_adam(groups, lr, **kwargs):
 
 def test_fused_adam_is_torch_adam_bit_for_bit_and_its_state_dict_is_torchs():
     ours, theirs = _train_with(adam, 6), _train_with(torch_adam, 6)
-    assert all(torch.equal(a, b) for a, b in zip(ours[0], theirs[0]))
+    assert all(torch.equal(a, b) for a, b in zip(ours[0], theirs[0], strict=True))
     assert torch.equal(ours[0][-1], torch.ones(2))  # no gradient, no step
     assert not torch.equal(ours[0][0], _train_with(adam, 0)[0][0])  # the others moved
     # torch's optimizer state, loaded into the short step, continues exactly as torch's own
     halfway = _train_with(torch_adam, 3)
     resumed = _train_with(adam, 3, start=halfway)
-    assert all(torch.equal(a, b) for a, b in zip(resumed[0], theirs[0]))
+    assert all(torch.equal(a, b) for a, b in zip(resumed[0], theirs[0], strict=True))
     assert resumed[1]["state"][0]["step"].item() == 6
 
 
@@ -659,4 +661,4 @@ def test_fused_adam_steps_each_group_once_when_a_parameter_takes_its_first_step_
             loss.backward()
             opt.step()
         finals.append([p.detach().clone() for p in (*actor.parameters(), *critic.parameters())])
-    assert all(torch.equal(a, b) for a, b in zip(*finals))
+    assert all(torch.equal(a, b) for a, b in zip(*finals, strict=True))

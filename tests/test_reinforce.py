@@ -62,7 +62,7 @@ def test_one_update_moves_the_policy_and_fits_the_baseline():
     before = [p.detach().clone() for p in agent.actor.parameters()]
     agent.learn(1, progress=False)  # one iteration: two whole episodes, one step on each network
     assert agent.step == sum(agent.log.episodes["length"]) and len(agent.log) == 2
-    assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters(), strict=True))
     assert set(agent.log.losses) == {"policy_loss", "value_loss"}
 
 

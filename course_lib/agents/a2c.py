@@ -49,6 +49,7 @@ class A2CConfig(PPOConfig):
 
 class A2C(PPO):
     Config = A2CConfig
+    config: A2CConfig
     algo = "A2C"
 
     def iteration(self, max_steps: int) -> None:

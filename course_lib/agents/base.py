@@ -26,6 +26,7 @@ import os
 import types
 import typing
 from collections import defaultdict
+from collections.abc import Callable
 from typing import Any, Self
 
 import gymnasium as gym
@@ -38,6 +39,7 @@ from course_lib.agents.checkpoint import (
     FORMAT,
     check_compatible,
     check_finite,
+    flat_dim,
     now,
     read_checkpoint,
     space_to_dict,
@@ -87,7 +89,8 @@ def _conform(value, hint) -> tuple[bool, object]:
     if origin is tuple:
         if not isinstance(value, (tuple, list)) or (args[-1] is not Ellipsis and len(value) != len(args)):
             return False, value
-        items = [_conform(v, args[0] if args[-1] is Ellipsis else a) for v, a in zip(value, args * len(value))]
+        kinds = [args[0]] * len(value) if args[-1] is Ellipsis else list(args)
+        items = [_conform(v, a) for v, a in zip(value, kinds, strict=True)]
         return all(ok for ok, _ in items), tuple(clean for _, clean in items)
     if hint is bool:
         return isinstance(value, (bool, np.bool_)), bool(value) if isinstance(value, (bool, np.bool_)) else value
@@ -121,7 +124,7 @@ def _describe(hint) -> str:
 DEVICES = ("cpu", "cuda", "auto")
 
 
-def resolve_device(config: "AgentConfig", supported: bool = True) -> torch.device:
+def resolve_device(config: AgentConfig, supported: bool = True) -> torch.device:
     """The torch device of ``config.device``: "auto" is cuda when torch sees a GPU (and the agent
     can use one, ``supported``), else cpu. Raises a ValueError naming the field when "cuda" is
     asked for and no GPU is there, or the agent runs on the CPU only."""
@@ -210,19 +213,28 @@ class AgentConfig:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"{cls.__name__} has no fields {sorted(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**values)
 
 
 # ----------------------------------------------------------------------------- envs
-def make_vector_env(env: gym.Env, num_envs: int) -> tuple[gym.vector.VectorEnv, str]:
+def make_vector_env(env: str | gym.Env | Callable[[], gym.Env], num_envs: int) -> tuple[gym.vector.VectorEnv, str]:
     """An env id, instance or zero-argument factory -> (SyncVectorEnv, env id)."""
+    env_id: str | None
     if isinstance(env, str):
-        fns, env_id = [lambda: gym.make(env)] * num_envs, env
+        name = env
+        fns, env_id = [lambda: gym.make(name)] * num_envs, env
     elif isinstance(env, gym.Env):
-        env_id = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
-        if num_envs > 1 and env.spec is None:
-            raise ValueError("num_envs > 1 needs an env id or factory to make copies; this env instance has no spec")
-        fns = [lambda: env] + [lambda: gym.make(env.spec)] * (num_envs - 1)
+        instance, spec = env, env.spec
+        env_id = spec.id if spec is not None else type(env.unwrapped).__name__
+        fns = [lambda: instance]
+        if num_envs > 1:
+            if spec is None:
+                raise ValueError(
+                    "num_envs > 1 needs an env id or factory to make copies; this env instance has no spec"
+                )
+            copy_of = spec
+            fns += [lambda: gym.make(copy_of)] * (num_envs - 1)
     elif callable(env):
         fns, env_id = [env] * num_envs, None
     else:
@@ -234,7 +246,7 @@ def make_vector_env(env: gym.Env, num_envs: int) -> tuple[gym.vector.VectorEnv, 
     return envs, env_id
 
 
-def _success(infos: dict, i: int):
+def _success(infos: dict, i: int | np.integer) -> bool | None:
     for key in ("is_success", "success"):
         if key in infos and infos.get("_" + key, np.ones(i + 1, bool))[i]:
             return bool(infos[key][i])
@@ -260,21 +272,24 @@ class Agent:
         self.observation_space = self.envs.single_observation_space
         self.action_space = self.envs.single_action_space
         self._check_spaces()
-        self.obs_dim = self.observation_space.shape[0]
-        self.discrete = isinstance(self.action_space, gym.spaces.Discrete)
-        self.branched = isinstance(self.action_space, gym.spaces.MultiDiscrete)  # one choice per branch (DQN)
-        self.n_actions = int(self.action_space.n) if self.discrete else None
-        self.act_dim = None if self.discrete else self.action_space.shape[0]
-        if self.discrete:
-            self.action_shape, self.action_dtype = (), np.int64
-        else:
+        obs_space, act_space = self.observation_space, self.action_space
+        assert isinstance(obs_space, gym.spaces.Box)  # _check_spaces refused any other observation space
+        self.obs_dim: int = obs_space.shape[0]
+        self.discrete = isinstance(act_space, gym.spaces.Discrete)
+        self.branched = isinstance(act_space, gym.spaces.MultiDiscrete)  # one choice per branch (DQN)
+        self.n_actions = int(act_space.n) if isinstance(act_space, gym.spaces.Discrete) else None
+        self.act_dim: int | None = None
+        self.action_shape: tuple[int, ...] = ()
+        self.action_dtype: type[np.generic] = np.int64
+        if isinstance(act_space, (gym.spaces.Box, gym.spaces.MultiDiscrete)):
+            self.act_dim = act_space.shape[0]
             self.action_shape, self.action_dtype = (self.act_dim,), np.int64 if self.branched else np.float32
         self.action_map = ActionMap(self.action_space)
 
         self.device = resolve_device(config, self.supports_device)
         self.rng = np.random.default_rng(config.seed)
         self.generator = torch.Generator(self.device).manual_seed(config.seed)  # all torch sampling, on the device
-        self.obs_rms = RunningMeanStd(self.observation_space.shape, config.obs_clip) if config.normalize_obs else None
+        self.obs_rms = RunningMeanStd(obs_space.shape, config.obs_clip) if config.normalize_obs else None
         self.step, self.total_steps = 0, 0
         self.log = TrainingLog()
         self._losses: dict[str, list] = defaultdict(list)
@@ -418,7 +433,7 @@ class Agent:
                 before = self.step
                 self.iteration(self.total_steps - self.step)
                 self._end_iteration()
-                if checkpoint_every and self.step - last_save >= checkpoint_every:
+                if checkpoint is not None and checkpoint_every and self.step - last_save >= checkpoint_every:
                     self.save(checkpoint, include_buffer=True)
                     last_save = self.step
                 bar.update(min(self.step, self.total_steps) - min(before, self.total_steps))
@@ -609,6 +624,7 @@ class OffPolicyAgent(Agent):
     """Act, store the transition, and every ``train_freq`` steps take ``gradient_steps`` updates."""
 
     Config = OffPolicyConfig
+    config: OffPolicyConfig
     chunk_steps = 1000  # env steps per iteration (progress bar, callback, NaN guard, checkpoints)
     supports_device = True
 
@@ -625,7 +641,7 @@ class OffPolicyAgent(Agent):
         uniform random actions until ``learning_starts``, then the actor's exploring action
         (its sample, or its output plus noise). DQN overrides this with epsilon-greedy."""
         if self.step < self.config.learning_starts:
-            return self.rng.uniform(-1.0, 1.0, (self.num_envs, self.act_dim)).astype("float32")
+            return self.rng.uniform(-1.0, 1.0, (self.num_envs, flat_dim(self.action_space))).astype("float32")
         with torch.inference_mode():  # acting: no autograd bookkeeping at all (cheaper than no_grad per op)
             return self.actor.act(self.obs_tensor(raw_obs), generator=self.generator).cpu().numpy()
 

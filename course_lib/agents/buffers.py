@@ -75,7 +75,7 @@ class RolloutBuffer:
         self.obs[t], self.actions[t], self.rewards[t] = obs, actions, rewards
         self.terminated[t], self.ends[t] = terminated, terminated | truncated
         for i in np.flatnonzero(truncated & ~terminated):
-            self.truncated_obs.append((t, i, final_obs[i]))
+            self.truncated_obs.append((t, int(i), final_obs[i]))
 
     def next_values(self, values: np.ndarray, last_values: np.ndarray, value_fn: Any) -> np.ndarray:
         """V(s_{t+1}) for every step: the next row of ``values``, the value of the last
@@ -83,7 +83,7 @@ class RolloutBuffer:
         limit cut an episode (terminated episodes are masked out in ``compute_gae``)."""
         nxt = np.concatenate([values[1:], last_values[None]], 0)
         if self.truncated_obs:
-            t, i, final = zip(*self.truncated_obs)
+            t, i, final = zip(*self.truncated_obs, strict=True)
             nxt[list(t), list(i)] = value_fn(np.stack(final))
         self.truncated_obs = []
         return nxt
@@ -203,7 +203,7 @@ class NStepReturns:
                 out.append(self._leave(queue, next_obs[i], 0.0))
         if not out:
             return ()
-        return tuple(np.stack(column) for column in zip(*out))
+        return tuple(np.stack(column) for column in zip(*out, strict=True))
 
     def _leave(self, queue: list, next_obs: np.ndarray, terminated: float) -> tuple:
         ret = 0.0
@@ -245,11 +245,11 @@ class SILBuffer:
         for i in range(obs.shape[1]):
             start = 0
             for t in list(np.flatnonzero(ends[:, i])) + [None]:
-                stop = len(rewards) if t is None else t + 1
+                stop = len(rewards) if t is None else int(t) + 1
                 piece = (obs[start:stop, i], actions[start:stop, i], rewards[start:stop, i])
                 self.pending.setdefault(i, []).append(piece)
                 if t is not None:
-                    episode = [np.concatenate(parts) for parts in zip(*self.pending.pop(i))]
+                    episode = [np.concatenate(parts) for parts in zip(*self.pending.pop(i), strict=True)]
                     if keep is None or keep[t, i]:
                         self._store(*episode)
                 start = stop

@@ -82,7 +82,7 @@ def versions() -> dict:
 
 
 def now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def write_checkpoint(data: dict, path: str | os.PathLike) -> None:
@@ -168,12 +168,20 @@ def read_checkpoint(path: str | os.PathLike) -> dict:
     return data
 
 
+def flat_dim(space: gym.Space) -> int:
+    """The length of a flat (one-axis) space, as agents observe and act through. gymnasium types
+    ``Space.shape`` as optional (None for spaces without a fixed shape); such a space is refused here."""
+    if space.shape is None or len(space.shape) != 1:
+        raise ValueError(f"expected a flat space with one axis, got {space}")
+    return space.shape[0]
+
+
 def check_compatible(
     data: dict,
     observation_space: gym.Space,
     action_space: gym.Space,
     env_id: str,
-    path: str = "",
+    path: str | os.PathLike = "",
     env: gym.Env | None = None,
 ) -> None:
     """Refuse a checkpoint made for spaces other than the given environment's. With ``env`` and a

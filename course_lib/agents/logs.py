@@ -61,7 +61,7 @@ class TrainingLog:
         }
 
     @classmethod
-    def from_dict(cls, d: dict) -> "TrainingLog":
+    def from_dict(cls, d: dict) -> TrainingLog:
         return cls(
             episodes={k: list(v) for k, v in d["episodes"].items()},
             losses={k: {"step": list(v["step"]), "value": list(v["value"])} for k, v in d["losses"].items()},
@@ -72,7 +72,7 @@ class TrainingLog:
             json.dump(self.to_dict(), f)
 
     @classmethod
-    def load(cls, source: Any) -> "TrainingLog":
+    def load(cls, source: Any) -> TrainingLog:
         """A log from a ``TrainingLog``, a dict, a ``.json`` file or an agent checkpoint."""
         if isinstance(source, TrainingLog):
             return source

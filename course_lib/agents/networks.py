@@ -11,6 +11,7 @@ reproducible whatever else uses torch's global random state.
 
 from __future__ import annotations
 
+import itertools
 import math
 import weakref
 from typing import Any
@@ -59,7 +60,7 @@ def hidden_layers(in_dim: int, hidden: tuple[int, ...], activation: str) -> list
     """Linear -> activation for each hidden size: an MLP's body, without its output layer."""
     sizes = (in_dim, *hidden)
     layers: list[nn.Module] = []
-    for a, b in zip(sizes[:-1], sizes[1:]):
+    for a, b in itertools.pairwise(sizes):
         layers += [nn.Linear(a, b), ACTIVATIONS[activation]()]
     return layers
 
@@ -363,7 +364,7 @@ def clip_grad_norm(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:
     return norm
 
 
-_PARAMS: "weakref.WeakKeyDictionary[nn.Module, list]" = weakref.WeakKeyDictionary()
+_PARAMS: weakref.WeakKeyDictionary[nn.Module, list] = weakref.WeakKeyDictionary()
 
 
 def params_of(module: nn.Module) -> list[torch.Tensor]:

@@ -20,17 +20,18 @@ import numpy as np
 import torch
 
 from course_lib.agents.buffers import compute_gae
+from course_lib.agents.checkpoint import flat_dim
 from course_lib.agents.networks import CategoricalPolicy, GaussianPolicy, TanhGaussianPolicy
 
 
 def policy_network(c: Any, observation_space: gym.Space, action_space: gym.Space) -> Any:
     """The policy of an on-policy config ``c`` (``actor_hidden``, ``activation``, and for continuous
     actions ``action_dist`` and ``log_std_init``)."""
-    obs_dim = observation_space.shape[0]
+    obs_dim = flat_dim(observation_space)
     if hasattr(action_space, "n"):
         return CategoricalPolicy(obs_dim, int(action_space.n), c.actor_hidden, c.activation)
     policy = TanhGaussianPolicy if getattr(c, "action_dist", "gaussian") == "tanh" else GaussianPolicy
-    return policy(obs_dim, action_space.shape[0], c.actor_hidden, c.activation, c.log_std_init)
+    return policy(obs_dim, flat_dim(action_space), c.actor_hidden, c.activation, c.log_std_init)
 
 
 def collect_rollout(agent: Any, keep_raw: bool = False) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -17,7 +17,14 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from course_lib.agents.checkpoint import check_compatible, check_finite, read_checkpoint, space_from_dict, space_to_dict
+from course_lib.agents.checkpoint import (
+    check_compatible,
+    check_finite,
+    flat_dim,
+    read_checkpoint,
+    space_from_dict,
+    space_to_dict,
+)
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.agents.registry import agent_for_checkpoint
 
@@ -103,7 +110,7 @@ class Policy:
         observation or action space (no reward shaping, curricula or perturbations)."""
         from course_lib.envs.wrappers.stack import build_env
 
-        if self.wrappers is None or self.metadata.get("env_kwargs") is None:
+        if self.wrappers is None or self.metadata.get("env_kwargs") is None or self.env_id is None:
             raise ValueError(
                 f"{self!r} does not know its wrappers or env settings (its file was saved before "
                 "checkpoints recorded them); build its env by hand, e.g. with its experiment's make_env()"
@@ -165,7 +172,7 @@ def load_policy(path: str | os.PathLike, env: gym.Env | str | None = None) -> Po
     actor.eval()
     obs_rms = None
     if data.get("obs_rms") is not None:
-        obs_rms = RunningMeanStd(obs_space.shape)
+        obs_rms = RunningMeanStd((flat_dim(obs_space),))
         obs_rms.load_state_dict(data["obs_rms"])
     meta = {k: data[k] for k in ("algo", "env_id", "step", "versions", "saved_at")}
     meta.update(env_kwargs=data.get("env_kwargs"), wrappers=data.get("wrappers"), path=os.fspath(path))

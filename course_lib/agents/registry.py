@@ -12,7 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from course_lib.agents.base import Agent
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,7 +93,7 @@ def config_class(name: str) -> type:
     return _load(get(name).config)
 
 
-def agent_for_checkpoint(checkpoint_name: str) -> type:
+def agent_for_checkpoint(checkpoint_name: str) -> type[Agent]:
     """The agent class that rebuilds a checkpoint whose ``algo`` field is ``checkpoint_name``."""
     entries = [*ALGORITHMS.values(), *TEACHING_ALGORITHMS.values()]
     for entry in entries:

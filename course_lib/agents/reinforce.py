@@ -78,6 +78,7 @@ def reinforce_loss(
 
 class REINFORCE(Agent):
     Config = REINFORCEConfig
+    config: REINFORCEConfig
     algo = "REINFORCE"
 
     @classmethod

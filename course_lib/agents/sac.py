@@ -22,6 +22,7 @@ import gymnasium as gym
 import torch
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
+from course_lib.agents.checkpoint import flat_dim
 from course_lib.agents.networks import SquashedGaussianPolicy, TwinQ, adam, params_of, polyak_update
 
 
@@ -51,6 +52,7 @@ class SACConfig(OffPolicyConfig):
 
 class SAC(OffPolicyAgent):
     Config = SACConfig
+    config: SACConfig
     algo = "SAC"
     action_spaces = (gym.spaces.Box,)
     wrong_action_space = (
@@ -60,16 +62,17 @@ class SAC(OffPolicyAgent):
 
     @classmethod
     def make_actor(cls, c: SACConfig, observation_space: gym.Space, action_space: gym.Space) -> SquashedGaussianPolicy:
-        return SquashedGaussianPolicy(observation_space.shape[0], action_space.shape[0], c.hidden, c.activation)
+        return SquashedGaussianPolicy(flat_dim(observation_space), flat_dim(action_space), c.hidden, c.activation)
 
     def build(self) -> None:
         c = self.config
         self.networks["actor"] = self.make_actor(c, self.observation_space, self.action_space)
-        self.critic = self.networks["critic"] = TwinQ(self.obs_dim, self.act_dim, c.hidden, c.activation)
-        self.critic_target = self.networks["critic_target"] = TwinQ(self.obs_dim, self.act_dim, c.hidden, c.activation)
+        act_dim = flat_dim(self.action_space)
+        self.critic = self.networks["critic"] = TwinQ(self.obs_dim, act_dim, c.hidden, c.activation)
+        self.critic_target = self.networks["critic_target"] = TwinQ(self.obs_dim, act_dim, c.hidden, c.activation)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.log_alpha = torch.tensor(float(c.alpha)).log().requires_grad_(c.autotune_alpha)
-        self.target_entropy = -float(self.act_dim) if c.target_entropy is None else c.target_entropy
+        self.target_entropy = -float(act_dim) if c.target_entropy is None else c.target_entropy
         self.optimizers["actor"] = adam(self.actor.parameters(), c.learning_rate)
         self.optimizers["critic"] = adam(self.critic.parameters(), c.learning_rate)
         if c.autotune_alpha:

@@ -36,9 +36,8 @@ diagnoses (SIL imitates old, noisy actions, which widens the policy):
 
 from __future__ import annotations
 
-from typing import Any
-
 import dataclasses
+from typing import Any
 
 import numpy as np
 import torch
@@ -88,7 +87,7 @@ class SILConfig:
     imitate_executed: bool = False
 
     @classmethod
-    def oh2018(cls, **overrides: Any) -> "SILConfig":
+    def oh2018(cls, **overrides: Any) -> SILConfig:
         """Self-imitation as Oh, Guo, Singh and Lee (ICML 2018) give it for PPO (their ppo2_sil code for
         MuJoCo): prioritised replay (alpha 0.6, beta 0.1), a one-sided value loss of weight 0.01, batch 512, a
         5e4-step memory, 10 updates per rollout, the SIL loss x0.1. Their advantage clip (1) is in units of
@@ -106,7 +105,7 @@ class SILConfig:
         return cls(**{**base, **overrides})
 
     @classmethod
-    def start_only(cls, **overrides: Any) -> "SILConfig":
+    def start_only(cls, **overrides: Any) -> SILConfig:
         """Self-imitation for the start of training only: the source's settings, with the SIL loss weighted
         1 -> 0 over the first quarter of training and plain PPO after it. On the mobile robot the source's
         SIL reaches 80 % sooner than PPO and then falls back; this keeps the head start and lets PPO finish
@@ -193,7 +192,7 @@ class SelfImitation:
         actions: np.ndarray,
         rewards: np.ndarray,
         ends: np.ndarray,
-        successes: list | None = None,
+        successes: np.ndarray | None = None,
     ) -> None:
         """One rollout, with the *raw* observations (they are normalised when sampled);
         ``successes[t, i]``: the episode that ended at (t, i) reached its goal."""
@@ -212,7 +211,7 @@ class SelfImitation:
         if weight == 0.0:
             return
         optimizer = agent.optimizers["sil" if c.separate_optimizer else "main"]
-        for group, main_group in zip(optimizer.param_groups, agent.optimizers["main"].param_groups):
+        for group, main_group in zip(optimizer.param_groups, agent.optimizers["main"].param_groups, strict=True):
             group["lr"] = main_group["lr"]  # PPO's schedule sets the step size of both
         params = [p for g in optimizer.param_groups for p in g["params"]]
         for _ in range(c.updates_per_rollout):

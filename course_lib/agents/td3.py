@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
+from course_lib.agents.checkpoint import flat_dim
 from course_lib.agents.networks import DeterministicActor, TwinQ, adam, params_of, polyak_update
 
 
@@ -83,6 +84,7 @@ def smoothed_target_action(
 
 class TD3(OffPolicyAgent):
     Config = TD3Config
+    config: TD3Config
     algo = "TD3"
     action_spaces = (gym.spaces.Box,)
     wrong_action_space = (
@@ -93,14 +95,14 @@ class TD3(OffPolicyAgent):
     @classmethod
     def make_actor(cls, c: TD3Config, observation_space: gym.Space, action_space: gym.Space) -> DeterministicActor:
         return DeterministicActor(
-            observation_space.shape[0], action_space.shape[0], c.hidden, c.activation, noise_std=c.exploration_noise
+            flat_dim(observation_space), flat_dim(action_space), c.hidden, c.activation, noise_std=c.exploration_noise
         )
 
     def build(self) -> None:
         c = self.config
         self.networks["actor"] = self.make_actor(c, self.observation_space, self.action_space)
         self.actor_target = self.networks["actor_target"] = copy.deepcopy(self.actor)
-        self.critic = self.networks["critic"] = TwinQ(self.obs_dim, self.act_dim, c.hidden, c.activation)
+        self.critic = self.networks["critic"] = TwinQ(self.obs_dim, flat_dim(self.action_space), c.hidden, c.activation)
         self.critic_target = self.networks["critic_target"] = copy.deepcopy(self.critic)
         self.optimizers["actor"] = adam(self.actor.parameters(), c.learning_rate)
         self.optimizers["critic"] = adam(self.critic.parameters(), c.learning_rate)
