@@ -16,10 +16,18 @@ Inputs (``build``) are JSON values, with a few tagged objects: ``{"$array": [...
 ``let``, shared by its calls), ``{"$global": name}`` (a variable of the notebook, such as its settings),
 ``{"$call": name, "args": [...]}`` (a nested call), ``{"$gridworld": kwargs}``, ``{"$make": [id, kwargs]}``
 (a gymnasium env), ``{"$attr": [value, name]}``, ``{"$tuple": [...]}`` and ``{"$tensor": [...], "dtype":
-"float32", "requires_grad": false}``. A task may ``repeat`` its
-call; ``out`` says what to send back: ``"return"`` (the last return), ``"returns"`` (all of them), or
-``"arg<i>"`` (argument ``i`` after the calls, for answers that change an array in place), or ``"grad<i>"``
-(argument ``i``'s gradient after ``backward()`` on the returned loss, element ``backward`` of it when set).
+"float32", "requires_grad": false}``; for networks, ``{"$sequential": [["Linear", 4, 8], ["ReLU"], ...],
+"state": {name: tensor}}`` (a ``torch.nn.Sequential`` with the given weights), ``{"$optimizer": "Adam",
+"modules": [...], "lr": ...}``, ``{"$generator": seed}`` (a seeded ``torch.Generator``) and
+``{"$one_step_batches": {...}}`` (``one_step_batches``: the batches of a one-step problem, for learning
+checks). The objects of a task's ``let`` are built in order, each able to name the ones before it. A
+task may ``repeat`` its call; ``out`` says what to send back: ``"return"`` (the last return),
+``"returns"`` (all of them), or ``"arg<i>"`` (argument ``i`` after the calls, for answers that change an
+array in place), or ``"grad<i>"`` (argument ``i``'s gradient after ``backward()`` on the returned loss,
+element ``backward`` of it when set), ``"state<i>"`` (the weights of network argument ``i`` after the
+call, as arrays), ``"params<i>"`` (after the call, the values of the parameter tensors that argument ``i``
+held before it: a change made in place shows there, a rebinding does not) or ``"requires_grad"``
+(whether the returned tensor is part of a graph).
 """
 
 from __future__ import annotations
@@ -64,6 +72,16 @@ def build(value: Any, namespace: dict, refs: dict) -> Any:
         return tensor.requires_grad_(True) if value.get("requires_grad") else tensor
     if "$env" in value:
         return RecordingBox()
+    if "$sequential" in value:
+        return sequential(value["$sequential"], build(value.get("state", {}), namespace, refs))
+    if "$optimizer" in value:
+        return optimizer(value["$optimizer"], build(value["modules"], namespace, refs), float(value["lr"]))
+    if "$generator" in value:
+        import torch
+
+        return torch.Generator().manual_seed(int(value["$generator"]))
+    if "$one_step_batches" in value:
+        return one_step_batches(**value["$one_step_batches"])
     if "$rng" in value:
         return np.random.default_rng(value["$rng"])
     if "$ref" in value:
@@ -104,6 +122,49 @@ def call(namespace: dict, name: str, args: list, kwargs: dict, refs: dict) -> An
         raise NameError(f"the notebook defines no `{name}`")
     function = namespace[name]
     return function(*build(args, namespace, refs), **build(kwargs, namespace, refs))
+
+
+LAYERS = ("Linear", "ReLU", "Tanh")
+
+
+def sequential(layers: list, state: dict) -> Any:
+    """A ``torch.nn.Sequential`` of ``layers`` (``["Linear", n_in, n_out]``, ``["ReLU"]``, ``["Tanh"]``),
+    with the weights ``state`` (its ``state_dict``, every entry given) when it is not empty."""
+    import torch
+
+    modules = []
+    for name, *args in layers:
+        if name not in LAYERS:
+            raise ValueError(f"unknown layer {name!r}")
+        modules.append(getattr(torch.nn, name)(*[int(a) for a in args]))
+    net = torch.nn.Sequential(*modules)
+    if state:
+        net.load_state_dict({k: torch.as_tensor(v, dtype=torch.float32) for k, v in state.items()})
+    return net
+
+
+def optimizer(name: str, modules: list, lr: float) -> Any:
+    """``torch.optim.<name>`` over the parameters of ``modules``, in order."""
+    import torch
+
+    if name not in ("Adam", "SGD"):
+        raise ValueError(f"unknown optimizer {name!r}")
+    return getattr(torch.optim, name)([p for m in modules for p in m.parameters()], lr=lr)
+
+
+def one_step_batches(count: int, size: int, obs_dim: int, act_dim: int, best: float, seed: int) -> list[dict]:
+    """A one-step problem in ``count`` batches: one state (zero observations), actions drawn uniformly in
+    [-1, 1] from a generator seeded with ``seed``, reward ``-|a - best|^2``, no episode ends."""
+    import torch
+
+    generator = torch.Generator().manual_seed(seed)
+    obs = torch.zeros(size, obs_dim)
+    batches = []
+    for _ in range(count):
+        act = torch.rand(size, act_dim, generator=generator) * 2 - 1
+        rewards = -(act - best).pow(2).sum(-1)
+        batches.append(dict(obs=obs, actions=act, rewards=rewards, next_obs=obs, terminated=torch.zeros(size)))
+    return batches
 
 
 class RecordingBox:
@@ -160,7 +221,9 @@ def run_task(namespace: dict, task: dict) -> Any:
         except Exception as error:
             return {"raised": encode(type(error).__name__)}
         return {"raised": encode(None)}
-    refs = {name: build(v, namespace, {}) for name, v in task.get("let", {}).items()}
+    refs: dict[str, Any] = {}
+    for name, v in task.get("let", {}).items():  # in order: each may name those before it
+        refs[name] = build(v, namespace, refs)
     if "script" in task:
         return _script(namespace, task, refs)
     if "call" not in task:  # a value of the notebook itself (its settings)
@@ -168,12 +231,13 @@ def run_task(namespace: dict, task: dict) -> Any:
     for name in task.get("zero_grad", []):  # notebook modules whose gradients this task reads
         for parameter in namespace[name].parameters():
             parameter.grad = None
-    returns, args = [], []
+    returns, args, held = [], [], {}
     for _ in range(int(task.get("repeat", 1))):
         args = build(task.get("args", []), namespace, refs)
         kwargs = build(task.get("kwargs", {}), namespace, refs)
         if task["call"] not in namespace:
             raise NameError(f"the notebook defines no `{task['call']}`")
+        held = {w: list(args[int(w[6:])].parameters()) for w in task.get("out", []) if w.startswith("params")}
         returns.append(namespace[task["call"]](*args, **kwargs))
     if "backward" in task:  # the gradient of a returned loss (of element ``backward`` of a returned tuple)
         which = task["backward"]
@@ -187,6 +251,12 @@ def run_task(namespace: dict, task: dict) -> Any:
             out[what] = encode(returns)
         elif what.startswith("grad:"):  # the gradient of a notebook object's parameter, e.g. grad:q1.0.weight
             out[what] = encode(_resolve(namespace, what[5:]).grad)
+        elif what == "requires_grad":
+            out[what] = encode(bool(getattr(returns[-1], "requires_grad", False)))
+        elif what.startswith("state"):
+            out[what] = encode(dict(args[int(what[5:])].state_dict()))
+        elif what.startswith("params"):
+            out[what] = encode(held[what])
         elif what.startswith("grad"):
             out[what] = encode(args[int(what[4:])].grad)
         elif what.startswith("arg"):

@@ -27,6 +27,7 @@ SPECS = {
     "02_robots_2d": "course_lib.grading_specs.robots_2d",
     "03_robots_3d": "course_lib.grading_specs.robots_3d",
     "10_sim_to_real": "course_lib.grading_specs.sim_to_real",
+    "04_dqn": "course_lib.grading_specs.dqn",
     "05_ppo": "course_lib.grading_specs.ppo",
     "07_sac": "course_lib.grading_specs.sac",
     "11_matrix": "course_lib.grading_specs.matrix",
