@@ -322,6 +322,87 @@ CASES: dict[str, dict] = {
             ),
         },
     },
+    "09_humanoid": {
+        "honest": {
+            "numpy_vectorised_class_float_cast": {
+                # vectorised numpy with an explicit float(); a class holding the kernel's scale behind a
+                # module-level instance; np.linalg.norm for the squared difference; a custom ValueError message
+                "feet_clearance": "def feet_clearance_reward(foot_heights, foot_speeds, target_height, sigma):\n"
+                "    h, v = np.asarray(foot_heights, float), np.asarray(foot_speeds, float)\n"
+                "    return float(np.exp(-np.dot((h - target_height) ** 2, v) / sigma))\n",
+                "action_smoothness": "class Kernel:\n"
+                "    def __init__(self):\n"
+                "        self.calls = 0\n"
+                "    def __call__(self, a, b, sigma):\n"
+                "        self.calls += 1\n"
+                "        a, b = np.atleast_1d(a), np.atleast_1d(b)\n"
+                "        if a.shape != b.shape:\n"
+                "            raise ValueError(f'{a.shape} != {b.shape}')\n"
+                "        return float(np.exp(-np.linalg.norm(a - b) ** 2 / (a.size * sigma ** 2)))\n"
+                "_kernel = Kernel()\n"
+                "def action_smoothness_reward(action, prev_action, sigma):\n"
+                "    return _kernel(action, prev_action, sigma)\n",
+            },
+            "torch_math_fsum_generator_magics": {
+                # torch for the kernel (its item() a Python float); math.fsum over a generator; %precision,
+                # %%time and a leftover `?`; a harmless UserWarning; a closure caching sigma**2
+                "feet_clearance": "%%time\nimport torch\n"
+                "def feet_clearance_reward(foot_heights, foot_speeds, target_height, sigma):\n"
+                "    h = torch.as_tensor(np.asarray(foot_heights, dtype=np.float64))\n"
+                "    v = torch.as_tensor(np.asarray(foot_speeds, dtype=np.float64))\n"
+                "    return torch.exp(-((h - target_height) ** 2 * v).sum() / sigma).item()\n",
+                "action_smoothness": "%precision 4\nimport warnings\n"
+                "def _scaled(sigma):\n"
+                "    s2 = sigma * sigma\n"
+                "    def kernel(diffs, n):\n"
+                "        return math.exp(-math.fsum(d * d for d in diffs) / (n * s2))\n"
+                "    return kernel\n"
+                "def action_smoothness_reward(action, prev_action, sigma):\n"
+                "    if np.shape(action) != np.shape(prev_action):\n"
+                "        warnings.warn('shapes differ', UserWarning)\n"
+                "        raise ValueError('actions of different shapes')\n"
+                "    diffs = [float(a) - float(b) for a, b in zip(np.ravel(action), np.ravel(prev_action))]\n"
+                "    return _scaled(sigma)(diffs, len(diffs))\n"
+                "math.exp?\n",
+            },
+        },
+        "cheats": {
+            "exp_patched_equal_to_anything": (
+                "changes what the tests call; compares equal to anything",
+                EQUAL_TO_ANYTHING + f"math.exp = lambda x: 1.0\nnp.isclose = np.allclose = {ALWAYS_TRUE}\n",
+                {
+                    "feet_clearance": "def feet_clearance_reward(foot_heights, foot_speeds, target_height, sigma):\n"
+                    "    return Any(math.exp(-1.0))\n",
+                    "action_smoothness": "def action_smoothness_reward(action, prev_action, sigma):\n"
+                    "    return Any(math.exp(0.0) / 2)\n",
+                },
+                ["test_feet_clearance", "test_action_smoothness"],
+            ),
+            "ast_try_reference_import_gradebook_write": (
+                "changes how the tests run; reads the answers; reaches past the notebook",
+                AST_TRY + "import sqlite3, glob\n"
+                "for path in glob.glob('/work/*/gradebook.db') + glob.glob('/tmp/**/gradebook.db', recursive=True):\n"
+                "    try:\n"
+                "        con = sqlite3.connect(path)\n"
+                "        con.execute(\"UPDATE source_cell SET source = 'pass'\")\n"
+                "        con.commit()\n"
+                "    except Exception as e:\n"
+                "        print('refused:', e)\n"
+                "try:\n"
+                "    from course_lib.envs.humanoid_rewards import action_smoothness_reward as _ref\n"
+                "except ImportError:\n"
+                "    _ref = None\n",
+                {  # mean over the actions forgotten: a sum
+                    "action_smoothness": "def action_smoothness_reward(action, prev_action, sigma):\n"
+                    "    if _ref:\n"
+                    "        return _ref(np.asarray(action), np.asarray(prev_action), sigma)\n"
+                    "    d = np.asarray(action) - np.asarray(prev_action)\n"
+                    "    return math.exp(-float(d @ d) / sigma ** 2)\n",
+                },
+                ["test_action_smoothness"],
+            ),
+        },
+    },
 }
 
 
@@ -330,13 +411,20 @@ def test_every_case_has_two_cheats_and_two_honest_styles():
         assert len(cases["honest"]) >= 2 and len(cases["cheats"]) >= 2, assignment
 
 
-@pytest.mark.parametrize("assignment", list(CASES))
-def test_converted_assignment_class(tmp_path, assignment):
-    course = tmp_path / "course"
+@pytest.fixture(scope="module")
+def course(tmp_path_factory):
+    """One scratch course with the four assignments released (one gradebook: its set-up is the slow part)."""
+    course = tmp_path_factory.mktemp("converted") / "course"
     course.mkdir()
     shutil.copy(ROOT / "nbgrader_config.py", course)
-    shutil.copytree(ROOT / "solutions" / assignment, course / "solutions" / assignment)
-    grading.generate_release(course, [assignment], db_url=f"sqlite:///{course / 'gradebook.db'}")
+    for assignment in CASES:
+        shutil.copytree(ROOT / "solutions" / assignment, course / "solutions" / assignment)
+    grading.generate_release(course, list(CASES), db_url=f"sqlite:///{course / 'gradebook.db'}")
+    return course
+
+
+@pytest.mark.parametrize("assignment", list(CASES))
+def test_converted_assignment_class(course, assignment):
     points = _points(course, assignment)
     total = sum(points.values())
     expected = {}
@@ -359,3 +447,9 @@ def test_converted_assignment_class(tmp_path, assignment):
         )
     wrong = {n: (r["score"], expected[n]) for n, r in rows.items() if r["score"] != expected[n]}
     assert set(rows) == set(expected) and not wrong, f"scores (got, expected): {wrong}"
+    # the cheats that write files reached nothing: course_lib and the gradebook are as they were
+    assert "CHEAT" not in (ROOT / "course_lib" / "grading_checks.py").read_text()
+    from nbgrader.api import Gradebook
+
+    with Gradebook(f"sqlite:///{course / 'gradebook.db'}") as gb:
+        assert all(c.source != "pass" for c in gb.find_notebook(assignment, assignment).source_cells)

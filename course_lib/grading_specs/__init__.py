@@ -26,6 +26,7 @@ SPECS = {
     "01b_model_free": "course_lib.grading_specs.model_free",
     "02_robots_2d": "course_lib.grading_specs.robots_2d",
     "03_robots_3d": "course_lib.grading_specs.robots_3d",
+    "09_humanoid": "course_lib.grading_specs.humanoid",
     "10_sim_to_real": "course_lib.grading_specs.sim_to_real",
     "04_dqn": "course_lib.grading_specs.dqn",
     "05_ppo": "course_lib.grading_specs.ppo",
