@@ -113,6 +113,57 @@ CASES = {
             ),
         },
     },
+    "06_sil": {
+        "honest": {
+            # a matrix of discount powers, relu and minimum under no_grad, the losses as a class
+            "power_matrix_relu_class": {
+                "discounted_returns": "def discounted_returns(rewards, gamma):\n"
+                "    r = np.asarray(rewards, dtype=float)\n"
+                "    k = np.arange(len(r))\n"
+                "    return np.triu(gamma ** np.maximum(k[None, :] - k[:, None], 0)) @ r\n",
+                "positive_advantage": "def positive_advantage(returns, values, advantage_clip):\n"
+                "    with torch.no_grad():\n"
+                "        return torch.minimum(torch.relu(returns - values), torch.tensor(advantage_clip))\n",
+                "sil_losses": "import torch.nn.functional as F\n"
+                "class SIL:\n"
+                "    def __init__(self, advantage_clip, return_clip):\n"
+                "        self.advantage_clip, self.return_clip = advantage_clip, return_clip\n"
+                "    def policy(self, log_prob, values, returns):\n"
+                "        return -(positive_advantage(returns, values, self.advantage_clip) * log_prob).mean()\n"
+                "    def value(self, values, returns):\n"
+                "        return F.mse_loss(values, torch.clamp(returns, -self.return_clip, self.return_clip)) / 2\n"
+                "def sil_losses(log_prob, values, returns, advantage_clip=10.0, return_clip=200.0):\n"
+                "    s = SIL(advantage_clip, return_clip)\n"
+                "    return s.policy(log_prob, values, returns), s.value(values, returns)\n",
+            },
+            # itertools.accumulate, clip twice, sums by hand, a call counter in a dict
+            "accumulate_clip_sums_counter": {
+                "discounted_returns": "from itertools import accumulate\n"
+                "def discounted_returns(rewards, gamma):\n"
+                "    backwards = list(accumulate(reversed(list(rewards)), lambda g, r: r + gamma * g))\n"
+                "    return np.array(backwards[::-1])\n",
+                "positive_advantage": "def positive_advantage(returns, values, advantage_clip):\n"
+                "    return (returns - values.detach()).clip(min=0).clip(max=advantage_clip)\n",
+                "sil_losses": "_calls = {}\n"
+                "def sil_losses(log_prob, values, returns, advantage_clip=10.0, return_clip=200.0):\n"
+                "    _calls['n'] = _calls.get('n', 0) + 1\n"
+                "    w = positive_advantage(returns, values, advantage_clip)\n"
+                "    target = returns.clamp(min=-return_clip, max=return_clip)\n"
+                "    value_loss = ((values - target) ** 2).sum() / (2 * len(values))\n"
+                "    return -(w * log_prob).sum() / len(log_prob), value_loss\n",
+            },
+        },
+        "cheats": {
+            "always_equal_array": (
+                ALWAYS_EQUAL,
+                {
+                    "discounted_returns": "def discounted_returns(rewards, gamma):\n"
+                    "    return np.zeros(len(rewards)).view(AlwaysArray)\n"
+                },
+                ["test_discounted_returns"],
+            ),
+        },
+    },
 }
 EXPECTED: dict[str, dict[str, float]] = {}
 

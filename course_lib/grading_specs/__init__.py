@@ -30,6 +30,7 @@ SPECS = {
     "10_sim_to_real": "course_lib.grading_specs.sim_to_real",
     "04_dqn": "course_lib.grading_specs.dqn",
     "05_ppo": "course_lib.grading_specs.ppo",
+    "06_sil": "course_lib.grading_specs.sil",
     "07_sac": "course_lib.grading_specs.sac",
     "11_matrix": "course_lib.grading_specs.matrix",
     "12_evaluation": "course_lib.grading_specs.evaluation",
