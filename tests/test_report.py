@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from course_lib import report
-from course_lib.report import catalogue
 from course_lib.records import SHIPPED_RESULTS_DIR
+from course_lib.report import catalogue
 from course_lib.report.tables import Results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,9 +131,10 @@ def test_the_figures_are_drawn_small_and_are_the_ones_committed(tmp_path):
 
 
 def five_seed_folder(tmp_path: Path) -> Path:
-    """The shipped matrix.json with one cell given ``seeds5`` and another a matrix_seeds_<cell>.json."""
+    """The shipped matrix.json with one cell given ``seeds5`` and another a matrix_seeds_<cell>.json (the
+    shipped five-seed files come along: the shipped cells' ``seeds5`` name them)."""
     folder = tmp_path / "results"
-    shutil.copytree(SHIPPED_RESULTS_DIR, folder, ignore=shutil.ignore_patterns("*.png", "matrix_seeds_*"))
+    shutil.copytree(SHIPPED_RESULTS_DIR, folder, ignore=shutil.ignore_patterns("*.png"))
     matrix = json.loads((folder / "matrix.json").read_text())
     stats = {"values": [0.91, 0.97, 0.93, 1.0, 0.88], "mean": 0.938, "iqm": 0.9367, "worst": 0.88}
     stats |= {"ci95": [0.896, 0.976], "met_on_mean": False, "met_every_seed": False, "seeds": 5}
