@@ -5,7 +5,7 @@ Is standing learnable in modest CPU time? A short PPO probe, kept as a benchmark
 Not the course's PPO and not the source's settings: stable-baselines3's PPO (a test
 dependency) with small, common settings, as an independent check that the env's reward
 and termination give a learning signal. The humanoid chapter trains the course's own PPO
-(``PPOConfig.humanoid()``) later.
+(``course_lib.experiments.humanoid.SOURCE_PPO``) later.
 
 The initial action noise matters: a policy whose action has standard deviation 1 (SB3's
 default, log_std 0) topples the robot in about 1.4 s (see ``humanoid_baselines.json``,

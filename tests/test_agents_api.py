@@ -617,21 +617,8 @@ def test_nan_reward_from_env_is_a_clear_error():
         agent.learn(16, progress=False)
 
 
-def test_presets_carry_the_sources_values():
-    h = PPOConfig.humanoid()
-    assert (
-        h.learning_rate,
-        h.lr_schedule,
-        h.entropy_coef,
-        h.gamma,
-        h.gae_lambda,
-        h.num_epochs,
-        h.num_minibatches,
-        h.actor_hidden,
-        h.critic_hidden,
-    ) == (1e-5, "adaptive", 0.001, 0.994, 0.9, 2, 4, (512, 256, 128), (768, 256, 128))
-    u = DQNConfig.underwater()
-    assert (u.learning_rate, u.gamma, u.epsilon_start) == (0.002, 0.9, 0.9)
+def test_defaults_carry_the_sources_values():
+    # the robots' sources' settings live with their rows: tests/test_experiments.py checks those
     s = SACConfig()
     assert (s.hidden, s.learning_rate, s.gamma, s.batch_size, s.buffer_size) == ((256, 256), 3e-4, 0.99, 256, 10**6)
     sil = SILConfig()
@@ -648,7 +635,12 @@ def test_presets_carry_the_sources_values():
 
 
 def test_adaptive_learning_rate_reacts_to_kl():
-    agent = PPO("CartPole-v1", PPOConfig.humanoid(n_steps=64, actor_hidden=(16,), critic_hidden=(16,)))
+    # the humanoid source's settings (experiments/humanoid.py, SOURCE_PPO) on small networks
+    source = dict(learning_rate=1e-5, lr_schedule="adaptive", entropy_coef=0.001, gamma=0.994, gae_lambda=0.9)
+    config = PPOConfig(
+        **source, num_epochs=2, num_minibatches=4, activation="elu", n_steps=64, actor_hidden=(16,), critic_hidden=(16,)
+    )
+    agent = PPO("CartPole-v1", config)
     agent.adapt_learning_rate(1.0)  # far above 2 * desired_kl: shrink (but not below the lower bound)
     assert agent.optimizers["main"].param_groups[0]["lr"] == pytest.approx(1e-5)
     agent.adapt_learning_rate(0.0)  # far below: grow by the factor

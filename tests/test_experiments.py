@@ -1,5 +1,6 @@
 """The experiment matrix: train, checkpoint with its record, resume, evaluate."""
 
+import dataclasses
 import json
 
 import pytest
@@ -202,3 +203,28 @@ def test_resume_continues_a_step_counted_curriculum(tmp_path):
     agent, _ = experiments.train(exp, total_steps=768, run_dir=path, resume=True, progress=False)
     (curriculum,) = find_curricula(agent.envs.envs[0])
     assert curriculum.played == 768  # 512 before the interruption + 256 after, not 256 from a restart
+
+
+def test_the_rows_carry_their_sources_settings():
+    """The robots' sources' presets live with their rows (experiments/<robot>.py), not in the agent configs."""
+    for exp in (e for e in experiments.all_experiments() if e.robot == "humanoid" and e.algo.startswith("ppo")):
+        c = exp.config
+        assert (
+            c.learning_rate,
+            c.lr_schedule,
+            c.entropy_coef,
+            c.gamma,
+            c.gae_lambda,
+            c.num_epochs,
+            c.num_minibatches,
+            c.actor_hidden,
+            c.critic_hidden,
+            c.activation,
+        ) == (1e-5, "adaptive", 0.001, 0.994, 0.9, 2, 4, (512, 256, 128), (768, 256, 128), "elu"), exp.name
+    for algo in ("ppo", "ppo_sil"):
+        c = experiments.get("underwater", algo).config
+        assert (c.learning_rate, c.critic_learning_rate, c.gamma, c.clip_coef) == (3e-4, 1e-3, 0.99, 0.2)
+    source = experiments.get("underwater", "dqn", "source").config
+    assert (source.learning_rate, source.gamma, source.epsilon_start) == (0.002, 0.9, 0.9)
+    fixed = experiments.get("underwater", "dqn", "source_gamma").config
+    assert dataclasses.replace(fixed, gamma=0.9) == source  # only gamma differs

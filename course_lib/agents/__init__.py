@@ -8,8 +8,9 @@
     action = policy.act(obs, deterministic=True)
 
 - PPO with self-imitation: ``PPO(env, PPOConfig(sil=SILConfig()))`` (``sil.py``).
-- The sources' presets: ``PPOConfig.humanoid()``, ``PPOConfig.underwater()``,
-  ``DQNConfig.underwater()``; ``SACConfig()``'s defaults are the Stewart source's.
+- The robots' sources' settings live with their rows (``course_lib/experiments/<robot>.py``:
+  ``humanoid.SOURCE_PPO``, ``underwater.SOURCE_PPO``, ``underwater.SOURCE_DQN``); ``SACConfig()``'s
+  defaults are the Stewart source's.
 - Long runs: ``agent.learn(N, checkpoint="run.pt", checkpoint_every=10_000, resume=True)``
   saves atomically every 10k steps and, started again, continues from the file;
   ``PPO.load("run.pt")`` rebuilds an agent (config, step count, optimiser, normaliser, log).

@@ -46,7 +46,7 @@ from course_lib.agents.networks import (
 @dataclasses.dataclass
 class DQNConfig(OffPolicyConfig):
     """DQN settings. The defaults are rl-baselines3-zoo's tuned CartPole-v1 values, which also
-    suit small robot tasks; ``DQNConfig.underwater()`` is the underwater source's setting."""
+    suit small robot tasks; the underwater source's settings are its rows' (``experiments/underwater.py``)."""
 
     learning_rate: float = 2.3e-3  # Adam step size
     buffer_size: int = 100_000
@@ -72,14 +72,6 @@ class DQNConfig(OffPolicyConfig):
         self._probability("tau", "epsilon_start", "epsilon_end", "exploration_fraction")
         self._require("tau", self.tau > 0, "must be in (0, 1]")
         self._require("hidden", all(h > 0 for h in self.hidden), "sizes must be positive")
-
-    @classmethod
-    def underwater(cls, **overrides: Any) -> "DQNConfig":
-        """The underwater source's DQN settings ([sources: underwater robot], table 3): learning
-        rate 0.002, discount factor 0.9, epsilon 0.9. The source does not say how epsilon is
-        used; we read it as the starting exploration rate (as in PyTorch's DQN tutorial,
-        EPS_START = 0.9), decaying to epsilon_end."""
-        return cls(**{**dict(learning_rate=0.002, gamma=0.9, epsilon_start=0.9), **overrides})
 
 
 class DQN(OffPolicyAgent):

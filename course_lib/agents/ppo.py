@@ -111,32 +111,6 @@ class PPOConfig(AgentConfig):
         if self.sil is not None:
             self.sil.validate()
 
-    @classmethod
-    def humanoid(cls, **overrides: Any) -> "PPOConfig":
-        """The humanoid source's settings ([sources: humanoid]): "learning rate 1e-5
-        (adaptive)", entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
-        [512, 256, 128], critic [768, 256, 128]. The source gives no activation; ELU is our choice."""
-        base = dict(
-            learning_rate=1e-5,
-            lr_schedule="adaptive",
-            entropy_coef=0.001,
-            gamma=0.994,
-            gae_lambda=0.9,
-            num_epochs=2,
-            num_minibatches=4,
-            actor_hidden=(512, 256, 128),
-            critic_hidden=(768, 256, 128),
-            activation="elu",
-        )
-        return cls(**{**base, **overrides})
-
-    @classmethod
-    def underwater(cls, **overrides: Any) -> "PPOConfig":
-        """The underwater source's PPO settings ([sources: underwater robot], table 3): actor
-        learning rate 3e-4, critic learning rate 1e-3, gamma 0.99, clipping factor 0.2."""
-        base = dict(learning_rate=3e-4, critic_learning_rate=1e-3, gamma=0.99, clip_coef=0.2)
-        return cls(**{**base, **overrides})
-
 
 def clipped_surrogate_loss(ratio: torch.Tensor, advantages: torch.Tensor, clip_coef: float) -> torch.Tensor:
     """-E[min(ratio * A, clip(ratio, 1 - eps, 1 + eps) * A)]: no gain from moving the ratio

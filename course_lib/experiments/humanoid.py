@@ -2,7 +2,7 @@
 
 Source: [sources: humanoid] (PPO with an adaptive learning rate from
 1e-5, entropy 0.001, gamma 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor
-[512, 256, 128], critic [768, 256, 128]: :meth:`PPOConfig.humanoid`). Chapter 09 and
+[512, 256, 128], critic [768, 256, 128]: :func:`source_ppo_config`). Chapter 09 and
 ``benchmarks/humanoid_agents.py`` use these rows.
 
 **Standing** is trained *under pushes* (:data:`TRAIN_PUSHES`): the zero action already

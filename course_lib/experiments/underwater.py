@@ -11,11 +11,11 @@ reports are in the source's units.
 
 Rows:
 
-- ``underwater_ppo``: the source's PPO settings (:meth:`PPOConfig.underwater`) with the
+- ``underwater_ppo``: the source's PPO settings (:data:`SOURCE_PPO`) with the
   rollout shape and entropy bonus of the stable-baselines3 check that learned the task
   (``benchmarks/underwater_ppo_check.py``: 8 envs x 512 steps, minibatch 256, entropy 0.01).
 - ``underwater_dqn``: DQN tuned for this robot: gamma 0.99, Double DQN, a slower step size.
-- ``underwater_dqn_source``: the source's DQN preset (:meth:`DQNConfig.underwater`, lr 0.002,
+- ``underwater_dqn_source``: the source's DQN settings (:data:`SOURCE_DQN`, lr 0.002,
   gamma 0.9, epsilon 0.9) with everything else as in the tuned row, the measured run of
   chapter 04 that shows why the source's robot "keeps parking at the starting point".
 - ``underwater_dqn_source_gamma``: the source preset with only gamma raised to 0.99, to show
@@ -45,6 +45,14 @@ CONTINUOUS_ID = "course_lib/UnderwaterContinuous-v0"
 # A named, recordable wrapper (not a lambda), so that the checkpoints record it.
 SCALED = (functools.partial(ScaleReward, scale=REWARD_SCALE),)
 
+# The source's PPO settings ([sources: underwater robot], table 3): actor learning rate 3e-4, critic
+# learning rate 1e-3, gamma 0.99, clipping factor 0.2.
+SOURCE_PPO: dict[str, Any] = dict(learning_rate=3e-4, critic_learning_rate=1e-3, gamma=0.99, clip_coef=0.2)
+# The source's DQN settings (table 3): learning rate 0.002, discount factor 0.9, epsilon 0.9. The source
+# does not say how epsilon is used; we read it as the starting exploration rate (as in PyTorch's DQN
+# tutorial, EPS_START = 0.9), decaying to epsilon_end.
+SOURCE_DQN: dict[str, Any] = dict(learning_rate=0.002, gamma=0.9, epsilon_start=0.9)
+
 
 def ppo_config(**overrides: Any) -> PPOConfig:
     """The tuned PPO config of the underwater robot (also the SIL row's base)."""
@@ -59,7 +67,7 @@ def ppo_config(**overrides: Any) -> PPOConfig:
         lr_schedule="linear",
         torch_threads=1,
     )
-    return PPOConfig.underwater(**{**base, **overrides})
+    return PPOConfig(**{**SOURCE_PPO, **base, **overrides})
 
 
 def dqn_config(**overrides: Any) -> DQNConfig:
@@ -104,7 +112,7 @@ def source_dqn_config(**overrides: Any) -> DQNConfig:
             "torch_threads",
         )
     }
-    return DQNConfig.underwater(**{**keep, **overrides})
+    return DQNConfig(**{**SOURCE_DQN, **keep, **overrides})
 
 
 # rl-baselines3-zoo's LunarLanderContinuous settings in the CPU's shape (see lunar_sac_config); the mobile TD3 row too
