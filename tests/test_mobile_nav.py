@@ -24,7 +24,7 @@ def open_env(**kw):
 
 
 def table_raw(distance):
-    d, raw = zip(*EPUCK_IR_TABLE)
+    d, raw = zip(*EPUCK_IR_TABLE, strict=True)
     return float(np.interp(distance, d, raw))
 
 
@@ -48,7 +48,7 @@ def test_same_seed_same_episode():
             out.append(np.append(obs, r))
             if term or trunc:
                 break
-        return np.concatenate(out), info["map_index"] if "map_index" in info else None
+        return np.concatenate(out), info.get("map_index")
 
     a, _ = run(5)
     b, _ = run(5)
@@ -183,13 +183,14 @@ def test_collision_ends_episode_and_truncation():
     for t in range(20):
         _, r, term, trunc, info = env.step(np.array([1.0, 1.0], np.float32))
         if term:
+            steps_to_wall = t + 1
             break
     assert term and info["collision"] and not info["success"]
-    assert 2 <= t + 1 <= 5  # 2 cm at 8.2 mm per step
+    assert 2 <= steps_to_wall <= 5  # 2 cm at 8.2 mm per step
 
     env = open_env(max_steps=5)
     env.reset(seed=0)
-    for t in range(5):
+    for _ in range(5):
         *_, term, trunc, _ = env.step(np.zeros(2, np.float32))
     assert trunc and not term
 
@@ -204,7 +205,7 @@ def test_map_sets_are_disjoint_solvable_and_selectable():
     for seed in sorted(train | test):
         m = get_map(seed)
         assert math.isfinite(m.path_length) and m.path_length >= 1.5
-        assert 3 <= len(m.circles) + len(m.boxes)
+        assert len(m.circles) + len(m.boxes) >= 3
         # start and goal are clear of every obstacle by more than the robot's body
         occ = occupancy(m.circles, m.boxes, cfg, inflate=cfg.robot_radius)
         for px, py in (m.start, m.goal):

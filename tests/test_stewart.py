@@ -113,7 +113,7 @@ def test_same_seed_same_episode():
         return out
 
     a, b, c = roll(3), roll(3), roll(4)
-    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert not np.array_equal(a[0], c[0])
 
 
@@ -159,11 +159,11 @@ def test_rotation_helpers_agree():
 def test_gravity_pulls_an_unpowered_platform_down_and_ends_the_episode(env):
     obs, _ = env.reset(seed=0)
     z0 = env.data.qpos[2]
-    for step in range(300):
+    for _ in range(300):
         obs, reward, terminated, truncated, info = env.step(np.zeros(6))
         if terminated:
             break
-    assert terminated and step < 300, "without leg forces the platform must sink to a stroke end"
+    assert terminated, "without leg forces the platform must sink to a stroke end"
     assert env.data.qpos[2] < z0 - 0.05
     assert reward < env.config.termination_reward / 2  # the large negative terminal reward
     assert "rms_position_error" in info

@@ -45,7 +45,7 @@ def draw_scene(env: gym.Env) -> np.ndarray:
     draw.polygon([px(fx, 1.6), px(fx + 0.8, 1.35), px(fx, 1.1)], fill=(220, 30, 30))
 
     # Waypoints: yellow diamonds, grey once passed; a faint ring shows the pass radius.
-    for (wx, wy), passed in zip(env.waypoints, env.passed):
+    for (wx, wy), passed in zip(env.waypoints, env.passed, strict=True):
         r = c.waypoint_radius
         draw.ellipse([px(wx - r, wy + r), px(wx + r, wy - r)], outline=(230, 230, 160))
         d = 0.35
@@ -56,7 +56,7 @@ def draw_scene(env: gym.Env) -> np.ndarray:
     body = env.body
     hw, hh = c.robot_width / 2, c.robot_height / 2
     corners = [body.local_to_world(p) for p in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
-    for throttle, (point, force) in zip(env.throttles, env.thrusters):
+    for throttle, (point, force) in zip(env.throttles, env.thrusters, strict=True):
         if throttle <= 0.0:
             continue
         norm = math.hypot(*force) or 1.0

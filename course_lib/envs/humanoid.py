@@ -183,7 +183,7 @@ class HumanoidEnv(CourseEnv):
             if cfg.task == "stand"
             else cfg.reward.stand_weight_start
         )
-        self._renderer = None
+        self._renderer: mujoco.Renderer | None = None
         self._push_every = self._push_steps = self._push_left = 0
         self.command = 0.0
         self.prev_action = np.zeros(n)

@@ -94,7 +94,7 @@ class GaitClock(gym.Wrapper, RecordConstructorArgs):
         weight = self.env.unwrapped.weight
         scores = [
             np.exp(-force / (weight * self.force_sigma)) if swing else np.exp(-speed / self.speed_sigma)
-            for force, speed, swing in zip(foot_forces, foot_speeds, swinging)
+            for force, speed, swing in zip(foot_forces, foot_speeds, swinging, strict=True)
         ]
         return float(np.mean(scores))
 

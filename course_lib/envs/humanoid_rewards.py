@@ -30,6 +30,7 @@ on (:func:`curriculum_stand_weight`), and 1.0 for the standing task.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -102,7 +103,7 @@ def pose_reward(joint_pos: np.ndarray, standing_pose: np.ndarray, sigma: float) 
     return math.exp(-float(d @ d) / (len(d) * sigma * sigma))
 
 
-def upright_reward(gravity_body: np.ndarray, sigma: float) -> float:
+def upright_reward(gravity_body: Sequence[float] | np.ndarray, sigma: float) -> float:
     """exp(-(tilt / sigma)^2), tilt being the angle between the torso's up axis and vertical.
 
     ``gravity_body`` is the unit gravity direction seen from the torso; it is (0, 0, -1)
@@ -135,7 +136,10 @@ def forward_velocity_reward(velocity: float, command: float, sigma: float, kerne
 
 
 def feet_clearance_reward(
-    foot_heights: np.ndarray, foot_speeds: np.ndarray, target_height: float, sigma: float
+    foot_heights: Sequence[float] | np.ndarray,
+    foot_speeds: Sequence[float] | np.ndarray,
+    target_height: float,
+    sigma: float,
 ) -> float:
     """exp(-sum((h - h_target)^2 * |v_xy|) / sigma) over the feet.
 
@@ -143,11 +147,11 @@ def feet_clearance_reward(
     at rest (``|v_xy| = 0``) costs nothing, so standing still scores 1. Dragging a foot
     along the floor scores low: on a real floor it would trip.
     """
-    cost = sum((h - target_height) ** 2 * v for h, v in zip(foot_heights, foot_speeds))
+    cost = sum((h - target_height) ** 2 * v for h, v in zip(foot_heights, foot_speeds, strict=True))
     return math.exp(-float(cost) / sigma)
 
 
-def contact_forces_reward(foot_forces: np.ndarray, max_force: float, sigma: float) -> float:
+def contact_forces_reward(foot_forces: Sequence[float] | np.ndarray, max_force: float, sigma: float) -> float:
     """exp(-sum(max(F - F_max, 0)) / sigma): penalise foot forces above a limit (impacts).
 
     Hard impacts damage real gearboxes and depend on the floor's stiffness and friction,

@@ -65,6 +65,7 @@ map, drawable with ``nav_maps.plot_map``) and ``env.unwrapped.place_robot(x, y, 
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -147,7 +148,7 @@ class MobileNavConfig:
         if len(self.ir_angles_deg) < 1:
             raise ValueError("MobileNavConfig.ir_angles_deg needs at least one sensor")
         dists = [d for d, _ in self.ir_table]
-        if len(dists) < 2 or any(b <= a for a, b in zip(dists, dists[1:])) or dists[0] != 0:
+        if len(dists) < 2 or any(b <= a for a, b in itertools.pairwise(dists)) or dists[0] != 0:
             raise ValueError("MobileNavConfig.ir_table must start at distance 0 and increase strictly")
         if not 0 < self.tau <= 1:
             raise ValueError(f"MobileNavConfig.tau must be in (0, 1], got {self.tau}")
@@ -192,9 +193,9 @@ class MobileNavEnv(CourseEnv):
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._filter = pymunk.ShapeFilter(group=ROBOT_GROUP)  # rays ignore the robot's own shape
-        self.space = None
+        self.space: pymunk.Space | None = None
         self.nav_map: NavMap | None = None
-        self._background = None
+        self._background: np.ndarray | None = None
 
     # -- building the world ---------------------------------------------------------------
     def _build_space(self, nav_map: NavMap, start_xy, start_yaw) -> None:
@@ -202,7 +203,7 @@ class MobileNavEnv(CourseEnv):
         space = pymunk.Space()
         space.collision_slop = 1e-4  # pymunk's default (0.1) assumes pixels; we work in metres
         static = space.static_body
-        shapes = [pymunk.Circle(static, r, (x, y)) for x, y, r in nav_map.circles]
+        shapes: list[pymunk.Shape] = [pymunk.Circle(static, r, (x, y)) for x, y, r in nav_map.circles]
         shapes += [pymunk.Poly(static, [tuple(c) for c in nav_map.box_corners(b)]) for b in nav_map.boxes]
         x0, x1, y0, y1 = nav_map.arena
         corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
@@ -226,6 +227,8 @@ class MobileNavEnv(CourseEnv):
     def _read_ir(self) -> np.ndarray:
         """Raw readings 0..4095 of the IR rays (larger = nearer), from ray casts."""
         cfg = self.config
+        space = self.space
+        assert space is not None  # built by reset(), which every observation follows
         x, y = self.body.position
         th = self.body.angle
         c, s = math.cos(th), math.sin(th)
@@ -233,9 +236,7 @@ class MobileNavEnv(CourseEnv):
         dist = np.full(len(self._ir_cos_sin), np.inf)
         for i, (ca, sa) in enumerate(self._ir_cos_sin):
             dx, dy = c * ca - s * sa, s * ca + c * sa  # ray direction in the world frame
-            hit = self.space.segment_query_first(
-                (x + r0 * dx, y + r0 * dy), (x + r1 * dx, y + r1 * dy), 0.0, self._filter
-            )
+            hit = space.segment_query_first((x + r0 * dx, y + r0 * dy), (x + r1 * dx, y + r1 * dy), 0.0, self._filter)
             if hit is not None:
                 dist[i] = hit.alpha * self._ir_range
         raw = np.where(np.isfinite(dist), np.interp(dist, self._table_d, self._table_raw), 0.0)
@@ -244,9 +245,15 @@ class MobileNavEnv(CourseEnv):
         self._ir_dist = dist
         return np.clip(raw, 0.0, cfg.ir_max_raw)
 
+    @property
+    def _map(self) -> NavMap:
+        if self.nav_map is None:
+            raise RuntimeError("call reset() first: the env has no map yet")
+        return self.nav_map
+
     def _observe(self):
         x, y = self.body.position
-        gx, gy = self.nav_map.goal
+        gx, gy = self._map.goal
         self._raw = self._read_ir()
         self._p = self._raw / self.config.ir_max_raw
         self._d = math.hypot(gx - x, gy - y)
@@ -324,11 +331,13 @@ class MobileNavEnv(CourseEnv):
 
         self._contact = False
         h = cfg.dt / cfg.substeps
+        space = self.space
+        assert space is not None  # step() refuses to run before reset()
         for _ in range(cfg.substeps):  # velocity-controlled wheels: set the body's velocity, let pymunk move it
             th = self.body.angle
             self.body.velocity = (v * math.cos(th), v * math.sin(th))
             self.body.angular_velocity = w
-            self.space.step(h)
+            space.step(h)
         self._encoders += (w_left * cfg.dt, w_right * cfg.dt)  # encoders count wheel turns, slip or not
         self._collided = self._contact
         x, y = self.body.position
@@ -347,27 +356,27 @@ class MobileNavEnv(CourseEnv):
 
     # -- pictures -------------------------------------------------------------------------
     def _to_px(self, x, y):
-        x0, _, _, y1 = self.nav_map.arena
+        x0, _, _, y1 = self._map.arena
         k = self.config.render_px_per_m
         return (np.asarray(x) - x0) * k, (y1 - np.asarray(y)) * k  # column, row (image y points down)
 
     def _render_background(self) -> np.ndarray:
-        x0, x1, y0, y1 = self.nav_map.arena
+        x0, x1, y0, y1 = self._map.arena
         k = self.config.render_px_per_m
         h, w = int(round((y1 - y0) * k)), int(round((x1 - x0) * k))
         cols, rows = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
         X, Y = x0 + cols / k, y1 - rows / k
         img = np.full((h, w, 3), 245, dtype=np.uint8)
         occ = np.zeros((h, w), dtype=bool)
-        for cx, cy, r in self.nav_map.circles:
+        for cx, cy, r in self._map.circles:
             occ |= (X - cx) ** 2 + (Y - cy) ** 2 <= r * r
-        for box in self.nav_map.boxes:
+        for box in self._map.boxes:
             occ |= box_distance(X, Y, box) <= 0.0
         border = max(int(self.config.maps.wall_thickness / 2 * k), 2)
         occ[:border] = occ[-border:] = True
         occ[:, :border] = occ[:, -border:] = True
         img[occ] = (140, 140, 140)
-        gx, gy = self.nav_map.goal
+        gx, gy = self._map.goal
         tol = (X - gx) ** 2 + (Y - gy) ** 2 <= self.config.success_distance**2
         img[tol] = (190, 235, 190)  # the success zone
         img[(X - gx) ** 2 + (Y - gy) ** 2 <= 0.015**2] = (20, 140, 20)

@@ -125,19 +125,19 @@ def _grid(config: MapConfig):
     res = config.grid_resolution
     xs = np.arange(x0 + res / 2, x1, res)
     ys = np.arange(y0 + res / 2, y1, res)
-    return np.meshgrid(xs, ys)  # X[row, col], Y[row, col]
+    return np.meshgrid(xs, ys)  # gx[row, col], gy[row, col]
 
 
 def occupancy(circles: Any, boxes: Any, config: MapConfig, inflate: float = 0.0) -> np.ndarray:
     """Boolean grid (rows = y, cols = x): True where a point is within ``inflate`` of an obstacle or wall."""
-    X, Y = _grid(config)
+    gx, gy = _grid(config)
     x0, x1, y0, y1 = config.arena
     edge = config.wall_thickness / 2 + inflate
-    occ = (X < x0 + edge) | (X > x1 - edge) | (Y < y0 + edge) | (Y > y1 - edge)
+    occ = (gx < x0 + edge) | (gx > x1 - edge) | (gy < y0 + edge) | (gy > y1 - edge)
     for x, y, r in circles:
-        occ |= (X - x) ** 2 + (Y - y) ** 2 <= (r + inflate) ** 2
+        occ |= (gx - x) ** 2 + (gy - y) ** 2 <= (r + inflate) ** 2
     for box in boxes:
-        occ |= box_distance(X, Y, box) <= inflate + 1e-9
+        occ |= box_distance(gx, gy, box) <= inflate + 1e-9
     return occ
 
 
@@ -188,7 +188,7 @@ def _blocks_straight_line(circles, boxes, config: MapConfig) -> bool:
     for x, y, rad in circles:
         if np.min(np.hypot(pts[:, 0] - x, pts[:, 1] - y)) <= rad + r:
             return True
-    return any(box_distance(pts[:, 0], pts[:, 1], box).min() <= r for box in boxes)
+    return any(np.min(box_distance(pts[:, 0], pts[:, 1], box)) <= r for box in boxes)
 
 
 def _clear_of(point, circles, boxes, radius: float) -> bool:
@@ -236,14 +236,15 @@ def generate_map(seed: int, config: MapConfig = MapConfig()) -> NavMap:
             free, _cell(config.start, config), _cell(config.goal, config), config.grid_resolution
         )
         if math.isfinite(length):
+            (sx, sy), (gx, gy), (x0, x1, y0, y1) = config.start, config.goal, config.arena  # lists from JSON too
             return NavMap(
                 seed=int(seed),
                 circles=tuple(circles),
                 boxes=tuple(boxes),
-                start=tuple(config.start),
+                start=(sx, sy),
                 start_yaw=config.start_yaw,
-                goal=tuple(config.goal),
-                arena=tuple(config.arena),
+                goal=(gx, gy),
+                arena=(x0, x1, y0, y1),
                 path_length=length,
             )
     raise ValueError(f"no solvable map for seed {seed} in {config.max_tries} tries; loosen the MapConfig")

@@ -320,7 +320,7 @@ def build_mjcf(cfg: StewartConfig, spring_forces: np.ndarray | None = None) -> s
     """
     base, top = attachment_points(cfg)
     home = np.array([0.0, 0.0, cfg.base_height + cfg.home_height])
-    _, lengths, dirs, _ = leg_vectors(home, (0, 0, 0), base, top)
+    _, lengths, dirs, _ = leg_vectors(home, np.zeros(3), base, top)
     half = cfg.leg_stroke / 2
     housing_len = 0.55 * (lengths.min() - half)  # the rod slides out of a fixed housing
     legs, eqs, motors = [], [], []
@@ -411,19 +411,20 @@ class StewartEnv(CourseEnv):
         self.config = cfg = make_config(StewartConfig, config, overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.render_mode, self._size, self._renderer = render_mode, (height, width), None
+        self.render_mode, self._size = render_mode, (height, width)
+        self._renderer: mujoco.Renderer | None = None
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / cfg.dt)))
 
         self.base_points, self.platform_points = attachment_points(cfg)
         self.home = np.array([0.0, 0.0, cfg.base_height + cfg.home_height])
         _, self.home_lengths, home_dirs, home_arms = leg_vectors(
-            self.home, (0, 0, 0), self.base_points, self.platform_points
+            self.home, np.zeros(3), self.base_points, self.platform_points
         )
         self.mjcf = build_mjcf(cfg)
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         if cfg.counterbalance:  # size each leg's spring to the static load at home, then rebuild
             statics = LegStatics(self.model, self.home_lengths)
-            self.mjcf = build_mjcf(cfg, statics.forces((0, 0, 0), self.home_lengths, home_dirs, home_arms))
+            self.mjcf = build_mjcf(cfg, statics.forces(np.zeros(3), self.home_lengths, home_dirs, home_arms))
             self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.data = mujoco.MjData(self.model)
         self._leg_quat0 = self.model.body_quat[[self.model.body(f"leg{i}").id for i in range(6)]].copy()

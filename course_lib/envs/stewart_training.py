@@ -78,7 +78,7 @@ class TrajectoryCurriculum(gym.Wrapper, RecordConstructorArgs):
         if not 0 <= stage < len(self.stages):
             raise ValueError(f"stage must be in 0..{len(self.stages) - 1}, got {stage}")
         self.stage = int(stage)
-        self._errors = deque(maxlen=self.window)
+        self._errors: deque[float] = deque(maxlen=self.window)
 
     def set_curriculum_progress(self, progress: float) -> None:
         """Progress in [0, 1] -> stage: the stages share the range equally."""

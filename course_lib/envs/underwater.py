@@ -222,7 +222,7 @@ class UnderwaterEnv(CourseEnv):
             ((-hw, -hh), (ca * c.side_thrust, sa * c.side_thrust)),  # left: nozzle down-left, pushes up-right
         )
         self.energy_costs = (c.energy_side, c.energy_bottom, c.energy_side)
-        self.space = None
+        self.space: pymunk.Space | None = None
         self.throttles = (0.0, 0.0, 0.0)
         self._reset_state()
 
@@ -328,7 +328,7 @@ class UnderwaterEnv(CourseEnv):
             (0.0, c.buoyancy_ratio * c.mass * c.gravity), body.local_to_world((0.0, c.buoyancy_offset))
         )
         # Thrusters push along the body's axes (local frame) at their mount points.
-        for throttle, (point, force) in zip(throttles, self.thrusters):
+        for throttle, (point, force) in zip(throttles, self.thrusters, strict=True):
             if throttle > 0.0:
                 body.apply_force_at_local_point((throttle * force[0], throttle * force[1]), point)
         return math.hypot(vx, vy)
@@ -353,6 +353,7 @@ class UnderwaterEnv(CourseEnv):
         c = self.config
         self.throttles = throttles
         speed_before = self._apply_forces(throttles)
+        assert self.space is not None  # built by reset(); step() refuses to run before it
         self.space.step(c.dt)
         self.steps += 1
         self._read()
@@ -391,7 +392,11 @@ class UnderwaterEnv(CourseEnv):
 
     # -- what the agent sees ----------------------------------------------------------
     def _nearest_waypoint_distance(self, x, y):
-        remaining = [math.hypot(wx - x, wy - y) for (wx, wy), done in zip(self._waypoint_list, self.passed) if not done]
+        remaining = [
+            math.hypot(wx - x, wy - y)
+            for (wx, wy), done in zip(self._waypoint_list, self.passed, strict=True)
+            if not done
+        ]
         if not remaining:  # all passed: the flag is the next thing to reach
             return math.hypot(self.target[0] - x, self.target[1] - y)
         return min(remaining)
@@ -457,5 +462,5 @@ class UnderwaterContinuousEnv(UnderwaterEnv):
         return spaces.Box(0.0, 1.0, shape=(3,), dtype=np.float32)
 
     def _throttles(self, action: int | np.ndarray) -> tuple[float, float, float]:
-        right, bottom, left = action.tolist()  # checked: finite, in [0, 1]
+        right, bottom, left = np.asarray(action).tolist()  # checked: finite, in [0, 1]
         return right, bottom, left

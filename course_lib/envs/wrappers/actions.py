@@ -87,14 +87,14 @@ class DiscretizeAction(gym.ActionWrapper, RecordConstructorArgs):
             return
         elif mode == "axes":
             centre = (low + high) / 2
-            menu = [centre]
+            rows = [centre]
             for d in range(dims):
                 for level in levels[:, d]:
                     if not np.isclose(level, centre[d]):
                         a = centre.copy()
                         a[d] = level
-                        menu.append(a)
-            menu = np.array(menu)
+                        rows.append(a)
+            menu = np.array(rows)
         else:
             raise ValueError(f"mode must be 'grid', 'axes' or 'branches', got {mode!r}")
         self.menu = menu.astype(env.action_space.dtype)
@@ -121,7 +121,7 @@ class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
         if not 0.0 <= alpha < 1.0:
             raise ValueError(f"alpha must be in [0, 1), got {alpha}")
         self.alpha = alpha
-        self._previous = None
+        self._previous: np.ndarray | None = None
 
     def reset(self, **kwargs: Any) -> tuple:
         self._previous = None
@@ -129,9 +129,8 @@ class ActionLowPass(gym.ActionWrapper, RecordConstructorArgs):
 
     def action(self, action: Any) -> Any:
         action = np.asarray(action, dtype=np.float64)
-        if self._previous is None:
-            self._previous = action
-        self._previous = self.alpha * self._previous + (1.0 - self.alpha) * action
+        previous = action if self._previous is None else self._previous
+        self._previous = self.alpha * previous + (1.0 - self.alpha) * action
         return self._previous.astype(self.env.action_space.dtype)
 
 
@@ -169,7 +168,8 @@ class ActionDelay(gym.Wrapper, RecordConstructorArgs):
     def __init__(self, env, delay=1, hold_action=None):
         RecordConstructorArgs.__init__(self, delay=delay, hold_action=hold_action)
         super().__init__(env)
-        lo, hi = (delay, delay) if np.isscalar(delay) else delay
+        scalar = np.isscalar(delay)  # a plain bool: np.isscalar as the test would narrow delay to numpy's scalars
+        lo, hi = (delay, delay) if scalar else delay
         if not 0 <= lo <= hi:
             raise ValueError(f"delay must be a non-negative step count or a (min, max) pair, got {delay}")
         self.delay_range = (int(lo), int(hi))
@@ -178,7 +178,7 @@ class ActionDelay(gym.Wrapper, RecordConstructorArgs):
             hold_action = (space.low + space.high) / 2 if isinstance(space, spaces.Box) else 0
         self.hold_action = hold_action
         self.delay = int(lo)
-        self._queue = deque()
+        self._queue: deque[Any] = deque()
 
     def reset(self, **kwargs: Any) -> tuple:
         obs, info = self.env.reset(**kwargs)

@@ -12,8 +12,7 @@
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 from gymnasium.utils import RecordConstructorArgs
@@ -69,12 +68,13 @@ class ProgressCurriculum(gym.Wrapper, RecordConstructorArgs):
         super().__init__(env)
         if not steps >= 1:
             raise ValueError(f"steps must be at least 1, got {steps}")
-        self._follower = find_progress_follower(env)
-        if self._follower is None:
+        follower = find_progress_follower(env)
+        if follower is None:
             raise ValueError(
                 "ProgressCurriculum needs a ProgressFollower inside it (an env or wrapper with "
                 f"set_curriculum_progress), got {env}"
             )
+        self._follower = follower
         self.steps, self.played = int(steps), 0
 
     @property

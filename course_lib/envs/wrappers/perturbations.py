@@ -72,12 +72,13 @@ class RandomPushes(gym.Wrapper, RecordConstructorArgs):
             body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
             if body_id < 0:
                 raise ValueError(f"RandomPushes: the model has no body named {body!r}")
-            body = body_id
-        if not 0 < body < model.nbody:
-            raise ValueError(f"RandomPushes: body index must be in 1..{model.nbody - 1}, got {body}")
+        else:
+            body_id = body
+        if not 0 < body_id < model.nbody:
+            raise ValueError(f"RandomPushes: body index must be in 1..{model.nbody - 1}, got {body_id}")
         if interval < 1 or duration < 1 or force < 0:
             raise ValueError("RandomPushes needs interval >= 1, duration >= 1 and force >= 0")
-        self.body, self.force, self.interval, self.duration = body, force, interval, duration
+        self.body, self.force, self.interval, self.duration = body_id, force, interval, duration
         self._left = 0
         self.pushes = 0
 
