@@ -44,3 +44,24 @@ def test_every_citation_key_has_its_entry_in_the_bibliography(key):
     }
     unknown = used - {"underwater robot", "parallel robots", "mobile robot", "humanoid"}
     assert not unknown, f"citations with no entry in docs/sources.md: {sorted(unknown)}"
+
+
+# "Silver et al., 2014", "Kingma and Welling, 2014", "Ng, Harada and Russell (1999)": a first author and a year
+PAPER = re.compile(
+    r"\b([A-Z][a-zA-Z-]+)(?: et al\.,?| and [A-Z][a-zA-Z-]+,?|, [A-Z][a-zA-Z-]+ and [A-Z][a-zA-Z-]+,?)\s*\(?((?:19|20)\d\d)\)?"
+)
+
+
+def papers_missing_from(bibliography: str, text: str) -> set[tuple[str, str]]:
+    """The (author, year) citations of ``text`` that no entry of ``bibliography`` (one paragraph each) holds."""
+    entries = bibliography.split("\n- ")
+    return {(a, y) for a, y in PAPER.findall(text) if not any(a in e and y in e for e in entries)}
+
+
+def test_every_paper_a_chapter_cites_is_in_the_bibliography():
+    bibliography = (ROOT / "docs" / "sources.md").read_text()
+    chapters = "\n".join(p.read_text(encoding="utf-8") for p in sorted((ROOT / "notebooks").glob("*.ipynb")))
+    assert PAPER.findall(chapters), "the pattern finds no citation at all"
+    assert not papers_missing_from(bibliography, chapters), "cite these in docs/sources.md's list of papers"
+    assert papers_missing_from(bibliography, "as Nobody et al. (2031) showed") == {("Nobody", "2031")}
+    assert papers_missing_from(bibliography, "Silver et al., 2015") == {("Silver", "2015")}  # the year counts
