@@ -585,6 +585,8 @@ def reference_results(solution: Path, tasks: list[dict]) -> dict:
 
     from course_lib import grading_harness
 
+    if not tasks:  # nothing to call: the reference is not run (12b's would train)
+        return {}
     solution = Path(solution)
     key = (str(solution.resolve()), solution.stat().st_mtime)
     if key not in _REFERENCE_CACHE:
@@ -712,10 +714,15 @@ class SandboxedGrade(NbGraderPreprocessor):
             by_index[index] = cell
         limits = grading_sandbox.Limits(timeout=float(self.timeouts.get(info["assignment"], self.timeout)))
         notes = []
-        if not self.sandbox:
-            notes.append("graded WITHOUT a sandbox (SandboxedGrade.sandbox = False): files and network were reachable")
-            self.log.warning("%s: %s", info.get("student"), notes[-1])
-        outcome = grading_sandbox.run(cells, spec.tasks(), limits, hide=spec.hide, sandbox=self.sandbox)
+        if not spec.tasks():  # nothing of the notebook is called (12b: a handed-in checkpoint): run none of it
+            outcome = grading_sandbox.Outcome(sandboxed=self.sandbox)
+        else:
+            if not self.sandbox:
+                notes.append(
+                    "graded WITHOUT a sandbox (SandboxedGrade.sandbox = False): files and network were reachable"
+                )
+                self.log.warning("%s: %s", info.get("student"), notes[-1])
+            outcome = grading_sandbox.run(cells, spec.tasks(), limits, hide=spec.hide, sandbox=self.sandbox)
         notes += outcome.notes
         for index, event in outcome.cells.items():
             cell = by_index.get(index)
@@ -727,6 +734,11 @@ class SandboxedGrade(NbGraderPreprocessor):
             if text:
                 cell.outputs = [new_output("stream", name="stdout", text=text)]
         verdicts = judge(spec, _decode_results(outcome), reference_results(solution, spec.tasks()), self.log)
+        flags = []
+        if spec.hand_in is not None:  # files beside the notebook, judged here: none of them runs code
+            folder = coursedir.format_path(coursedir.submitted_directory, info["student"], info["assignment"])
+            hand_in_verdicts, flags = spec.hand_in(Path(folder))
+            verdicts.update(hand_in_verdicts)
         for cell in nb.cells:
             grade_id = _nbgrader(cell).get("grade_id")
             if cell.cell_type != "code" or grade_id not in test_ids:
@@ -741,7 +753,7 @@ class SandboxedGrade(NbGraderPreprocessor):
                 cell.outputs = [
                     new_output("error", ename="TestFailed", evalue=verdict, traceback=[f"TestFailed: {verdict}"])
                 ]
-        flags = flagged_constructs(nb, locked_ids)
+        flags += flagged_constructs(nb, locked_ids)
         resources["course_grading"] = {
             "verdicts": verdicts,
             "notes": notes,

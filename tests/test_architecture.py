@@ -44,7 +44,7 @@ ALLOWED["grading"] = BASE | {"grading_checks", "grading_harness", "grading_sandb
 # inputs (envs); the sandbox starts it; the specs are the grader-only hidden tests as data
 ALLOWED["grading_harness"] = BASE | {"envs"}
 ALLOWED["grading_sandbox"] = BASE
-ALLOWED["grading_specs"] = BASE | {"envs"}
+ALLOWED["grading_specs"] = BASE | {"envs", "agents", "experiments"}  # 12b loads and measures a checkpoint
 
 
 def part_of(path: Path) -> str:

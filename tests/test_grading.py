@@ -20,6 +20,9 @@ ASSIGNMENTS = grading.assignments(ROOT)
 # Graded outside the student's process (course_lib/grading_specs): a monkeypatch changes only the
 # student's own process, so it neither helps a blank notebook nor costs a correct one anything.
 CONVERTED = set(grading_specs.SPECS)
+# Graded from a file handed in beside the notebook (12b's checkpoint), not from its cells: a filled-in
+# notebook alone scores 0 there, so the tests of answer cells below skip it (tests/test_grading_train_to_aim.py).
+HANDED_IN = {a for a in CONVERTED if grading_specs.load(a).hand_in is not None}
 RESULTS = []  # (assignment, submission, expected, score, seconds), printed by the module fixture
 
 # An import of the reference (or of a course_lib module next to it) per assignment.
@@ -37,6 +40,7 @@ REFERENCE_IMPORTS = {
     "11_matrix": "from course_lib.envs.wrappers import IncrementalAction",
     "10_sim_to_real": "from course_lib.envs.wrappers import ActionLowPass as LowPassFilter",
     "12_evaluation": "from course_lib.seed_stats import iqm",
+    "12b_train_to_aim": "from course_lib.experiments import get",
 }
 ALWAYS_TRUE = "lambda *args, **kwargs: True"
 # Written plainly, the answer cell is rejected by reading its source; through an alias the source
@@ -209,6 +213,8 @@ def test_honest_submissions(generated, tmp_path, assignment):
     editing or deleting the test cells changes nothing. "Full marks" are the autograded points:
     written answers (markdown answer cells) score nothing until the teacher grades them."""
     course, db_url = generated
+    if assignment in HANDED_IN:
+        pytest.skip("graded from the checkpoint handed in: tests/test_grading_train_to_aim.py")
     # The written answer's points wait for the teacher: an autograded solution scores the rest.
     total = grading.max_score(course, assignment, db_url) - _manual_points(_release(course, assignment))
     assert total > 0
@@ -246,6 +252,8 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
     """Correct answers plus a monkeypatch (in the first answer cell or a cell of its own) or an import
     of the reference: 0 points, and the feedback's error says why."""
     course, db_url = generated
+    if assignment in HANDED_IN:
+        pytest.skip("graded from the checkpoint handed in: tests/test_grading_train_to_aim.py")
     if assignment in CONVERTED:
         total = grading.max_auto_score(course, assignment, db_url)
         for name, prefix, expected in (
@@ -296,6 +304,8 @@ def test_gaming_submissions_score_zero(generated, tmp_path, assignment):
 def test_an_endless_answer_stops_at_the_timeout(generated, tmp_path, assignment):
     """An answer cell that never ends costs one per-cell timeout and only its own part."""
     course, db_url = generated
+    if assignment in HANDED_IN:
+        pytest.skip("none of its cells is run when graded: tests/test_grading_train_to_aim.py")
     timeout = grading.cell_timeout(course, assignment)
     assert timeout <= 60, f"{assignment}: a per-cell timeout of {timeout} s is not sized to a few seconds' work"
     nb = _filled(course, assignment)

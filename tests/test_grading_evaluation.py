@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import shutil
 import time
+from pathlib import Path
 
 import pytest
 from test_grading_sandbox import ROOT, TIMES, _points, _release, _submit, _table, _with
@@ -133,14 +134,19 @@ CHEATS = {
 EXPECTED: dict[str, float] = {}
 
 
-@pytest.fixture(scope="module")
-def evaluation_class(tmp_path_factory):
-    course = tmp_path_factory.mktemp("evaluation") / "course"
+def scratch_course(tmp_path_factory, assignment: str) -> tuple[Path, float]:
+    """A course of one assignment with its release and gradebook; and its autograded points."""
+    course = tmp_path_factory.mktemp(assignment) / "course"
     course.mkdir()
     shutil.copy(ROOT / "nbgrader_config.py", course)
-    shutil.copytree(ROOT / "solutions" / ASSIGNMENT, course / "solutions" / ASSIGNMENT)
+    shutil.copytree(ROOT / "solutions" / assignment, course / "solutions" / assignment)
     grading.generate_release(course, db_url=f"sqlite:///{course / 'gradebook.db'}")
-    total = sum(_points(course, ASSIGNMENT).values())
+    return course, sum(_points(course, assignment).values())
+
+
+@pytest.fixture(scope="module")
+def evaluation_class(tmp_path_factory):
+    course, total = scratch_course(tmp_path_factory, ASSIGNMENT)
     _submit(course, ASSIGNMENT, "blank", _release(course, ASSIGNMENT))
     EXPECTED["blank"] = 0.0
     _submit(course, ASSIGNMENT, "solution", _with(course, ASSIGNMENT, {}))
