@@ -76,10 +76,32 @@ TRAIN_PUSHES = dict(push_interval_s=2.0, push_force=120.0, push_duration_s=0.1)
 EVAL_PUSHES = dict(push_interval_s=2.0, push_force=100.0, push_duration_s=0.1)
 
 
-def _ppo(**overrides) -> PPOConfig:
-    return PPOConfig.humanoid(
-        seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True, torch_threads=1, **overrides
-    )
+# The source's PPO settings ([sources: humanoid]): "learning rate 1e-5 (adaptive)", entropy 0.001, gamma
+# 0.994, lambda 0.9, 2 epochs, 4 minibatches, actor [512, 256, 128], critic [768, 256, 128]. The source
+# gives no activation; ELU is our choice.
+SOURCE_PPO: dict[str, Any] = dict(
+    learning_rate=1e-5,
+    lr_schedule="adaptive",
+    entropy_coef=0.001,
+    gamma=0.994,
+    gae_lambda=0.9,
+    num_epochs=2,
+    num_minibatches=4,
+    actor_hidden=(512, 256, 128),
+    critic_hidden=(768, 256, 128),
+    activation="elu",
+)
+
+
+def source_ppo_config(**overrides: Any) -> PPOConfig:
+    """The source's PPO settings (:data:`SOURCE_PPO`), everything else PPO's defaults."""
+    return PPOConfig(**{**SOURCE_PPO, **overrides})
+
+
+def _ppo(**overrides: Any) -> PPOConfig:
+    """The humanoid PPO rows' config: the source's settings, log_std_init -1, 4 envs x 512 steps."""
+    base = dict(seed=0, num_envs=NUM_ENVS, n_steps=512, log_std_init=-1.0, normalize_obs=True, torch_threads=1)
+    return source_ppo_config(**{**base, **overrides})
 
 
 def walk_row(
