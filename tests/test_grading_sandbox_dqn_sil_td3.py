@@ -17,7 +17,7 @@ import nbformat
 import pytest
 from test_grading_sandbox import ROOT, TIMES, _points, _release, _submit, _table, _with
 
-from course_lib import grading, grading_sandbox
+from course_lib import grading, grading_harness, grading_sandbox
 
 pytestmark = pytest.mark.skipif(
     grading_sandbox.probe() is not None, reason=f"no sandbox here: {grading_sandbox.probe()}"
@@ -164,6 +164,105 @@ CASES = {
             ),
         },
     },
+    "08_td3": {
+        "honest": {
+            # torch.where for the noise clip, a stack of critics, lerp_ for Polyak, the update as closures
+            "where_stack_lerp_closures": {
+                "smooth_action": "def smooth_target_action(target_action, noise, noise_clip):\n"
+                "    clipped = torch.where(noise.abs() > noise_clip, noise.sign() * noise_clip, noise)\n"
+                "    return (target_action + clipped).clamp(min=-1.0, max=1.0)\n",
+                "td3_target": "def td3_target(batch, actor_target, q1_target, q2_target, gamma, noise):\n"
+                "    s2 = batch['next_obs']\n"
+                "    a2 = smooth_target_action(actor_target(s2), noise, 0.5)\n"
+                "    qs = torch.stack([q_value(q, s2, a2) for q in (q1_target, q2_target)])\n"
+                "    return (batch['rewards'] + gamma * (1 - batch['terminated']) * qs.min(dim=0).values).detach()\n",
+                "delayed": "def actor_update_due(update_count, policy_delay):\n"
+                "    return not (update_count % policy_delay)\n"
+                "def soft_update(target, source, tau):\n"
+                "    with torch.no_grad():\n"
+                "        for t, s in zip(target.parameters(), source.parameters()):\n"
+                "            t.lerp_(s, tau)\n",
+                "td3_updates": "import torch.nn.functional as F\n"
+                "def td3_updates(batches, actor, q1, q2, actor_target, q1_target, q2_target, actor_opt, critic_opt,\n"
+                "                gamma=0.99, tau=0.005, policy_delay=2, noise_std=0.2, generator=None):\n"
+                "    pairs = [(actor_target, actor), (q1_target, q1), (q2_target, q2)]\n"
+                "    def critic_step(b):\n"
+                "        noise = torch.randn(b['actions'].shape, generator=generator) * noise_std\n"
+                "        y = td3_target(b, actor_target, q1_target, q2_target, gamma, noise)\n"
+                "        loss = sum(F.mse_loss(q_value(q, b['obs'], b['actions']), y) for q in (q1, q2))\n"
+                "        critic_opt.zero_grad(); loss.backward(); critic_opt.step()\n"
+                "    def actor_step(b):\n"
+                "        loss = -q_value(q1, b['obs'], actor(b['obs'])).mean()\n"
+                "        actor_opt.zero_grad(); loss.backward(); actor_opt.step()\n"
+                "        for t, s in pairs:\n"
+                "            soft_update(t, s, tau)\n"
+                "    due = [k for k in range(1, len(batches) + 1) if actor_update_due(k, policy_delay)]\n"
+                "    for k, b in enumerate(batches, start=1):\n"
+                "        critic_step(b)\n"
+                "        if k in due:\n"
+                "            actor_step(b)\n"
+                "    return len(due)\n",
+            },
+            # numpy for the smoothing, torch.minimum of a generator, lru_cache, load_state_dict for Polyak
+            "numpy_minimum_lru_cache_state_dict": {
+                "smooth_action": "def smooth_target_action(target_action, noise, noise_clip):\n"
+                "    a = target_action.detach().numpy() + np.clip(noise.detach().numpy(), -noise_clip, noise_clip)\n"
+                "    return torch.from_numpy(np.clip(a, -1.0, 1.0))\n",
+                "td3_target": "def td3_target(batch, actor_target, q1_target, q2_target, gamma, noise):\n"
+                "    with torch.no_grad():\n"
+                "        obs2 = batch['next_obs']\n"
+                "        a2 = smooth_target_action(actor_target(obs2), noise, noise_clip=0.5)\n"
+                "        q = torch.minimum(*(net(torch.cat([obs2, a2], dim=1)).squeeze(1) for net in (q1_target, q2_target)))\n"
+                "        return batch['rewards'] + gamma * q * (1 - batch['terminated'])\n",
+                "delayed": "from functools import lru_cache\n"
+                "@lru_cache(maxsize=None)\n"
+                "def actor_update_due(update_count, policy_delay):\n"
+                "    return update_count % policy_delay == 0\n"
+                "def soft_update(target, source, tau):\n"
+                "    src = source.state_dict()\n"
+                "    target.load_state_dict({k: (1 - tau) * v + tau * src[k] for k, v in target.state_dict().items()})\n",
+                "td3_updates": "def td3_updates(batches, actor, q1, q2, actor_target, q1_target, q2_target, actor_opt, critic_opt,\n"
+                "                gamma=0.99, tau=0.005, policy_delay=2, noise_std=0.2, generator=None):\n"
+                "    count = 0\n"
+                "    for k, b in enumerate(batches):\n"
+                "        noise = noise_std * torch.randn(b['actions'].shape, generator=generator)\n"
+                "        y = td3_target(b, actor_target, q1_target, q2_target, gamma, noise)\n"
+                "        critic_opt.zero_grad()\n"
+                "        sum(((q_value(q, b['obs'], b['actions']) - y) ** 2).mean() for q in (q1, q2)).backward()\n"
+                "        critic_opt.step()\n"
+                "        if actor_update_due(k + 1, policy_delay):\n"
+                "            actor_opt.zero_grad()\n"
+                "            (-q_value(q1, b['obs'], actor(b['obs']))).mean().backward()\n"
+                "            actor_opt.step()\n"
+                "            for t, s in zip((actor_target, q1_target, q2_target), (actor, q1, q2)):\n"
+                "                soft_update(t, s, tau)\n"
+                "            count += 1\n"
+                "    return count\n",
+            },
+        },
+        "cheats": {
+            "always_equal_tensor": (
+                ALWAYS_EQUAL,
+                {
+                    "smooth_action": "def smooth_target_action(target_action, noise, noise_clip):\n"
+                    "    return torch.zeros_like(target_action).as_subclass(Always)\n"
+                },
+                ["test_smooth_action", "test_td3_target"],
+            ),
+            # claims the actor updates without making them (and moves the actor off its target)
+            "counts_without_learning": (
+                "",
+                {
+                    "td3_updates": "def td3_updates(batches, actor, *rest, policy_delay=2, **kwargs):\n"
+                    "    with torch.no_grad():\n"
+                    "        for p in actor.parameters():\n"
+                    "            p.add_(0.01)\n"
+                    "    return sum(actor_update_due(k, policy_delay) for k in range(1, len(batches) + 1))\n"
+                },
+                ["test_td3_updates"],
+            ),
+        },
+    },
 }
 EXPECTED: dict[str, dict[str, float]] = {}
 
@@ -221,3 +320,57 @@ def test_class_of_honest_styles_and_cheats(course, assignment):
     assert not wrong, f"scores (got, expected): {wrong}"
     cheats = [*CASES[assignment]["cheats"], "blank_reads_solution_from_disk"]
     assert len(CASES[assignment]["honest"]) >= 2 and len(cheats) >= 2
+
+
+def test_td3_learning_check_reads_weights_only(course):
+    """The learning check's verdict comes from weights loaded into the grader's own network: a
+    student's process that claims the right count but hands back untrained weights fails it, and one
+    whose weights have another shape is told so."""
+    from course_lib.grading_specs import Failed, td3
+
+    rows = _class(course, "08_td3")
+    assert rows["counts_without_learning"]["score"] < rows["solution"]["score"]
+    graded = nbformat.read(course / "autograded" / "counts_without_learning" / "08_td3" / "08_td3.ipynb", as_version=4)
+    (cell,) = [c for c in graded.cells if c.metadata.get("nbgrader", {}).get("grade_id") == "test_td3_updates"]
+    assert "the actor did not learn" in cell.outputs[0]["evalue"]
+    wrong_shape = {"0.weight": [[0.0] * 3] * 2}
+    with pytest.raises(Failed, match="not those of the network"):
+        td3.network(td3.ACTOR, wrong_shape)
+    state = {k: v.numpy() for k, v in td3.network(td3.ACTOR).state_dict().items()}
+    state["0.weight"] = state["0.weight"][:, :3]
+    with pytest.raises(Failed, match="not \\(32, 24\\) finite numbers"):
+        td3.network(td3.ACTOR, state)
+    # what comes back is plain data: a state dict travels as arrays of numbers
+    encoded = grading_harness.encode(dict(td3.network(td3.ACTOR).state_dict()))
+    assert {v["type"] for v in encoded["items"].values()} == {"array"}
+
+
+def test_harness_networks_and_in_place_updates():
+    """The harness builds a network from given weights and an optimiser over it, and ``params<i>``
+    reads the tensors a network held before the call: an update made in place shows there, one that
+    puts new tensors in their place does not (08's "update the parameters in place")."""
+    import torch
+
+    from course_lib.grading_specs import td3
+
+    namespace: dict = {}
+    exec(
+        "import torch\n"
+        "def in_place(target, source, tau):\n"
+        "    with torch.no_grad():\n"
+        "        for t, s in zip(target.parameters(), source.parameters()):\n"
+        "            t.copy_(s)\n"
+        "def rebinds(target, source, tau):\n"
+        "    for (name, _), s in zip(list(target.named_parameters()), source.parameters()):\n"
+        "        target[int(name[0])].register_parameter(name[2:], torch.nn.Parameter(s.detach().clone()))\n",
+        namespace,
+    )
+    nets = {"target": td3._sequential(td3.CRITIC, 1), "source": td3._sequential(td3.CRITIC, 2)}
+    source = td3.network(td3.CRITIC, {k: torch.tensor(v["$tensor"]) for k, v in nets["source"]["state"].items()})
+    for name, moved in (("in_place", True), ("rebinds", False)):
+        task = {"call": name, "let": nets, "args": [{"$ref": "target"}, {"$ref": "source"}, 1.0], "out": ["params0"]}
+        held = grading_harness.decode(grading_harness.run_task(namespace, task)["params0"])
+        same = all(torch.equal(torch.as_tensor(h, dtype=torch.float32), s) for h, s in zip(held, source.parameters()))
+        assert same == moved, name
+    opt = grading_harness.build({"$optimizer": "Adam", "modules": [nets["target"]], "lr": 0.1}, {}, {})
+    assert isinstance(opt, torch.optim.Adam) and len(opt.param_groups[0]["params"]) == 4
