@@ -17,6 +17,7 @@ import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ SPECS = {
     "08_td3": "course_lib.grading_specs.td3",
     "11_matrix": "course_lib.grading_specs.matrix",
     "12_evaluation": "course_lib.grading_specs.evaluation",
+    "12b_train_to_aim": "course_lib.grading_specs.train_to_aim",
 }
 
 
@@ -56,6 +58,10 @@ class Spec:
     assignment: str
     tests: list[Test]
     hide: list[str] = field(default_factory=list)  # course_lib modules holding the reference answers
+    # Tests judged from files handed in beside the notebook (12b's checkpoint), in the grader's process:
+    # the submission's folder -> (verdict by test id, None when passed; flags for the teacher). An
+    # assignment with no tasks has none of its cells run.
+    hand_in: Callable[[Path], tuple[dict[str, str | None], list[str]]] | None = None
 
     def tasks(self) -> list[dict]:
         return [task for test in self.tests for task in test.tasks]
