@@ -311,7 +311,13 @@ def _class(course: Path, assignment: str) -> dict:
     return _CLASSES[assignment]
 
 
-@pytest.mark.parametrize("assignment", list(CASES))
+def _one_worker(assignment: str):
+    """Under pytest-xdist (``--dist loadgroup``) the tests reading one class run share a worker, so the
+    class is graded once."""
+    return pytest.mark.xdist_group(f"sandbox_dqn_sil_td3_{assignment}")
+
+
+@pytest.mark.parametrize("assignment", [pytest.param(a, marks=_one_worker(a)) for a in CASES])
 def test_class_of_honest_styles_and_cheats(course, assignment):
     rows = _class(course, assignment)
     _table(rows, EXPECTED[assignment], assignment)
@@ -322,6 +328,7 @@ def test_class_of_honest_styles_and_cheats(course, assignment):
     assert len(CASES[assignment]["honest"]) >= 2 and len(cheats) >= 2
 
 
+@_one_worker("08_td3")
 def test_td3_learning_check_reads_weights_only(course):
     """The learning check's verdict comes from weights loaded into the grader's own network: a
     student's process that claims the right count but hands back untrained weights fails it, and one
