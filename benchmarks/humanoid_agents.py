@@ -274,8 +274,7 @@ def matrix(episodes):
         algo = exp.algo
         if not exp.checkpoint.exists():
             walking[algo] = {
-                "missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} "
-                "--task walk (PPO: benchmarks/humanoid_walk.py)"
+                "missing": f"no checkpoint; python -m course_lib train --robot humanoid --algo {algo} --task walk"
             }
             continue
         record = json.loads(exp.checkpoint.with_suffix(".json").read_text())

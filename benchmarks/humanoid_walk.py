@@ -12,10 +12,15 @@ from 1000, :func:`measure_walking`): the learning curve across the curriculum. T
 file is rewritten after every evaluation, so an interrupted run keeps its curve.
 
     python benchmarks/humanoid_walk.py linear --steps 600000     # a probe -> results/humanoid_walk_linear_600k.json
-    python benchmarks/humanoid_walk.py row                       # the registered row, its full budget; its kept
-                                                                 # policy is promoted to course_lib/checkpoints/humanoid_ppo_walk.pt
-    python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --promote   # how the course's file was made
+    python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000             # the registered row's recipe
     python benchmarks/humanoid_walk.py assist50_fade05 --steps 3000000 --commands  # its kept policy at 0.3/0.5/0.8 m/s
+
+The registered walking row (``WALK_*`` in ``course_lib/experiments/humanoid.py``, which ``assist50_fade05``
+is) trains like every row, ``python -m course_lib train --robot humanoid --algo ppo --task walk``, which keeps
+its best policy on validation episodes at every 100k steps (``best.pt``), and ships through ``python -m
+course_lib promote``. The shipped ``humanoid_ppo_walk.pt`` was made by this script's ``--promote`` (since
+removed) from ``humanoid_walk_assist50_fade05_3M.json``'s run: kept on 3 episodes from seed 2000 (see
+``docs/history.md``).
 """
 
 from __future__ import annotations
@@ -30,10 +35,10 @@ import torch
 
 from course_lib import experiments
 from course_lib.agents import load_policy
-from course_lib.envs import humanoid_rewards as rw
 from course_lib.analysis import measure_walking
-from course_lib.experiments.humanoid import WALK_ASSIST, WALK_CLOCK, WALK_REWARD, walk_row
-from course_lib.records import load_average, result_header, result_path, save_figure, write_record, write_result
+from course_lib.envs import humanoid_rewards as rw
+from course_lib.experiments.humanoid import walk_row
+from course_lib.records import load_average, result_header, result_path, save_figure, write_result
 
 torch.set_num_threads(1)
 VALIDATION_SEED, TEST_SEED = 2000, 1000  # the curve picks the kept policy on one set, the final test uses another
@@ -43,7 +48,6 @@ LINEAR = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocity=2.0
 # Each variant: the reward settings (RewardConfig fields), the AssistForce and GaitClock settings (or
 # None), and why.
 VARIANTS = {
-    "row": (WALK_REWARD, WALK_ASSIST, WALK_CLOCK, "the registered walking row (WALK_REWARD, WALK_ASSIST, WALK_CLOCK)"),
     "gaussian": (
         dict(velocity_sigma=0.25, stand_weight_end=0.2),
         None,
@@ -115,12 +119,6 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run's full checkpoint under runs/<label>/")
     parser.add_argument(
-        "--promote",
-        action="store_true",
-        help="do not train: copy this finished run's best policy to the course's walking checkpoint "
-        "(the row's WALK_* settings must be this variant's)",
-    )
-    parser.add_argument(
         "--commands",
         action="store_true",
         help="do not train: test this finished run's kept policy at several commanded speeds",
@@ -128,21 +126,15 @@ def main() -> None:
     args = parser.parse_args()
 
     reward, assist, clock, why = VARIANTS[args.variant]
-    row = experiments.get("humanoid", "ppo", "walk")
-    steps = args.steps or row.total_steps
-    full = args.variant == "row" and steps == row.total_steps and args.seed == 0
-    exp = row if full else walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
-    # Every run keeps its files in runs/<label>/ (the last policy) and runs/<label>/kept/ (the kept one, in a
-    # run folder of its own so that experiments.promote can take it); the registered row at its full budget
-    # then promotes its kept policy.
+    steps = args.steps or experiments.get("humanoid", "ppo", "walk").total_steps
+    exp = walk_row(reward, steps, task=f"walk_{args.variant}", assist=assist, clock=clock)
+    # Every run keeps its files in runs/<label>/ (the last policy) and runs/<label>/kept/ (the kept one).
     budget = f"{steps // 1_000_000}M" if steps % 1_000_000 == 0 else f"{steps // 1000}k"
     label = f"humanoid_walk_{args.variant}_{budget}{'' if args.seed == 0 else f'_s{args.seed}'}"
     run_dir = experiments.runs_dir() / label
     checkpoint = run_dir / experiments.POLICY_FILE  # the last policy
     out = result_path(label)
     best_path = run_dir / "kept" / experiments.POLICY_FILE
-    if args.promote:
-        return promote(exp, row, out, best_path)
     if args.commands:
         return test_commands(walk_row(reward, steps, assist={}, clock=clock).make_env(), out, best_path)
 
@@ -226,8 +218,6 @@ def main() -> None:
     write_result(label, result, indent=2)
     save_figure(plot(result), label, dpi=100)
     print(json.dumps({k: result["final_test"][k] for k in ("mean_seconds", "mean_speed", "walked")}))
-    if full:  # the registered row at its budget: its kept policy becomes the course's checkpoint
-        promote(exp, row, out, best_path)
 
 
 def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> None:
@@ -243,36 +233,6 @@ def test_commands(env, out: Path, best_path: Path, commands=(0.3, 0.5, 0.8)) -> 
             f"walked {walk['walked']:.1f}"
         )
     write_result(out.stem, result, indent=2)
-
-
-def promote(exp, row, out: Path, best_path: Path) -> None:
-    """The course's walking checkpoint is the kept policy of a finished run of the row's recipe."""
-    result = json.loads(out.read_text())
-    if (
-        exp.env_kwargs["reward"] != row.env_kwargs["reward"]
-        or result["steps"] != row.total_steps
-        or [repr(w) for w in exp.wrappers] != [repr(w) for w in row.wrappers]
-    ):
-        raise SystemExit(f"{out.name} is not the registered walking row's recipe; set WALK_* to it first")
-    record = {
-        "experiment": row.name,
-        "env_id": row.env_id,
-        "env_kwargs": row.env_kwargs,
-        "algo": row.algo,
-        "task": row.task,
-        "total_steps": result["steps"],
-        "seed": result["seed"],
-        "wall_clock_s": result["wall_clock_s"],
-        "kept_at_step": result["best"]["step"],
-        "selection": result["curve_test"],
-        "final_test": result["final_test"],
-        "machine": result["machine"],
-        "date": result["date"],
-        "made_by": f"benchmarks/humanoid_walk.py ({out.name})",
-        "notes": row.notes,
-    }
-    write_record(best_path, record)  # the kept policy's own record, which promote copies with it
-    experiments.promote(row, best_path.parent)
 
 
 def plot(result: dict):

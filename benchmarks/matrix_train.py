@@ -153,7 +153,7 @@ def train_cell(
         "steps": steps,
         "trained_steps": [t["record"]["total_steps"] for t in finished],
         # the snapshots a kept policy is chosen from
-        "checkpoint_every": checkpoint_every or experiments.default_checkpoint_every(steps),
+        "checkpoint_every": checkpoint_every or exp.checkpoint_every or experiments.default_checkpoint_every(steps),
         "episodes": episodes,
         "eval": "experiments.evaluate_checkpoint: deterministic policy, held-out seeds "
         "from 1000, the cell's eval options; returns in the units of the cell's env "

@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+from pathlib import Path
 
 import pytest
 
@@ -228,3 +229,34 @@ def test_the_rows_carry_their_sources_settings():
     assert (source.learning_rate, source.gamma, source.epsilon_start) == (0.002, 0.9, 0.9)
     fixed = experiments.get("underwater", "dqn", "source_gamma").config
     assert dataclasses.replace(fixed, gamma=0.9) == source  # only gamma differs
+
+
+def test_a_rows_checkpoint_interval_sets_trains_checkpoints_and_validation_rounds(tiny):
+    exp, run_dir = tiny
+    exp = dataclasses.replace(
+        exp, checkpoint_every=256, protocol=experiments.Protocol(validations=4, validation_episodes=1)
+    )
+    _, record = experiments.train(exp, run_dir=run_dir, progress=False)
+    rounds = json.loads((run_dir / "best.json").read_text())["validation_rounds"]
+    assert [r["step"] for r in rounds] == [256, 512, 768, 1024]
+    assert record["best"]["kept_at_step"] in (256, 512, 768, 1024)
+
+
+def test_the_walking_row_holds_what_its_script_passed_to_train():
+    """`python -m course_lib train --robot humanoid --algo ppo --task walk` trains the shipped walking row: its
+    recipe is benchmarks/humanoid_walk.py's assist50_fade05 at 3M steps, its policy judged every 100k steps."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "humanoid_walk.py"
+    spec = importlib.util.spec_from_file_location("humanoid_walk_benchmark", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    row = experiments.get("humanoid", "ppo", "walk")
+    reward, assist, clock, _ = bench.VARIANTS["assist50_fade05"]
+    recipe = bench.walk_row(reward, row.total_steps, assist=assist, clock=clock)
+    assert row.env_kwargs == recipe.env_kwargs and row.config == recipe.config
+    assert [repr(w) for w in row.wrappers] == [repr(w) for w in recipe.wrappers]
+    assert row.total_steps == 3_000_000 and row.checkpoint_every == 100_000
+    assert row.evaluation.validations * row.checkpoint_every == row.total_steps  # a round at every checkpoint
+    shipped = json.loads(row.checkpoint.with_suffix(".json").read_text())
+    assert shipped["total_steps"] == row.total_steps and shipped["seed"] == row.config.seed == 0

@@ -71,6 +71,9 @@ class Experiment:
     # How its policies are judged (figure, evaluation env, test and validation episodes, aims): one
     # protocol for train's kept policy, `evaluate`, the matrix and the chapters. None: mean return.
     protocol: Protocol | None = None
+    # Steps between train's periodic checkpoints (and its validation rounds, at most protocol.validations of
+    # them); None: a tenth of the budget. A row that needs its kept policy chosen more often says so here.
+    checkpoint_every: int | None = None
     notes: str = ""  # at most two lines: what the settings are for, and the result file of the record
 
     @property
@@ -280,8 +283,8 @@ def train(
     along training on validation episodes afterwards (``benchmarks/promote_on_validation.py
     --along``): an off-policy agent's last policy is often not its best.
 
-    The full checkpoint ``run_dir/run.pt`` is saved every ``checkpoint_every`` steps (default: a
-    tenth of the budget) and at the end, so an interrupted run continues with ``resume=True``;
+    The full checkpoint ``run_dir/run.pt`` is saved every ``checkpoint_every`` steps (default: the
+    row's ``checkpoint_every``, else a tenth of the budget) and at the end, so an interrupted run continues with ``resume=True``;
     the policy-only ``run_dir/policy.pt`` and its record ``run_dir/policy.json`` are written at
     the end. The record's ``total_steps`` is the steps actually trained (an agent finishes its
     last rollout, so it may exceed ``requested_steps``). The course's shipped checkpoint is
@@ -312,7 +315,7 @@ def train(
         _resume_curricula(agent)
         earlier = _earlier_training(policy_path, agent.step)
     start = time.perf_counter()
-    every = checkpoint_every or default_checkpoint_every(steps)
+    every = checkpoint_every or exp.checkpoint_every or default_checkpoint_every(steps)
     # validation rounds at checkpoints (so that a resumed run's rounds match its run.pt), at most the protocol's count
     rounds_every = max(every, steps // exp.evaluation.validations)
     best = KeepBest(exp, folder, rounds_every, start_step=agent.step if resumed else 0) if keep_best else None

@@ -65,6 +65,10 @@ WALK_REWARD = dict(velocity_kernel="linear", velocity_sigma=1.0, forward_velocit
 WALK_CLOCK = None  # GaitClock settings of the walking row (None: no clock; the clock probes did not help)
 WALK_ASSIST = dict(force=50.0, fade=0.5)  # AssistForce settings of the walking row
 WALK_STEPS = 3_000_000
+# The walking PPO row's checkpoints, each judged on validation episodes (30 rounds over its 3M steps): its
+# policy swings along training (the last policy walked 0.19 m/s, the kept one 0.65, in
+# benchmarks/results/humanoid_walk_assist50_fade05_3M.json).
+WALK_CHECKPOINT_EVERY = 100_000
 # SAC and TD3 walk in their standing rows' shapes (a gradient step every 2 env steps); the budgets are what
 # one 2-core session trains, one run per core
 SAC_WALK_STEPS = 500_000
@@ -198,7 +202,11 @@ def humanoid_rows() -> list[Experiment]:
             notes="The standing PPO row plus the source's SIL for the first quarter of training, the mean imitated. "
             "Record: benchmarks/results/matrix_train.json",
         ),
-        walk_row(),
+        dataclasses.replace(
+            walk_row(),
+            checkpoint_every=WALK_CHECKPOINT_EVERY,
+            protocol=dataclasses.replace(WALK_PROTOCOL, validations=WALK_STEPS // WALK_CHECKPOINT_EVERY),
+        ),
         walk_row(
             algo="ppo_sil",
             config=_ppo(sil=SILConfig.start_only(imitate_std=False)),
