@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -69,7 +70,7 @@ def underwater_landing(out: Path) -> Path:
 
     plt = _agg()
     env_id = "course_lib/Underwater-v0"
-    pilots = {"scripted controller": UnderwaterScriptedController()}
+    pilots: dict[str, Any] = {"scripted controller": UnderwaterScriptedController()}
     checkpoint = CHECKPOINT_DIR / "underwater_ppo.pt"
     if checkpoint.exists():
         from course_lib.agents import load_policy
@@ -88,7 +89,7 @@ def underwater_landing(out: Path) -> Path:
             frames.append(env.render())
         env.close()
         picks = [round(i * (len(frames) - 1) / 5) for i in range(6)]
-        for ax, k in zip(axes[row], picks):
+        for ax, k in zip(axes[row], picks, strict=True):
             ax.imshow(frames[k])
             ax.set_title(f"{name}\nstep {k}" if k == 0 else f"step {k}", fontsize=9)
             ax.axis("off")
@@ -153,7 +154,7 @@ def mobilenav_paths(out: Path, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps
     from course_lib.experiments.mobilenav import ENV_ID, SOURCE_REWARD, test_map_options
 
     plt = _agg()
-    drivers = {"APF": (APFController(), gym.make(ENV_ID))}
+    drivers: dict[str, tuple[Any, gym.Env]] = {"APF": (APFController(), gym.make(ENV_ID))}
     for algo in algos:
         exp = experiments.get("mobilenav", algo)
         if not exp.checkpoint.exists():
@@ -166,7 +167,7 @@ def mobilenav_paths(out: Path, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps
             env.close()
     fig, axes = plt.subplots(1, len(maps), figsize=(5 * len(maps), 3.4), squeeze=False)
     outcomes = {}
-    for ax, index in zip(axes[0], maps):
+    for ax, index in zip(axes[0], maps, strict=True):
         for name, (driver, env) in drivers.items():
             color = {"APF": "C0", "PPO": "C1", "PPO+SIL": "C2"}.get(name, "C3")
             act = make_actor(driver)
@@ -178,7 +179,7 @@ def mobilenav_paths(out: Path, algos: tuple[str, ...] = ("ppo", "ppo_sil"), maps
                 obs, _, terminated, truncated, info = env.step(act(obs, info))
                 path.append(info["pose"][:2])
                 done = terminated or truncated
-            xs, ys = zip(*path)
+            xs, ys = zip(*path, strict=True)
             ax.plot(xs, ys, color=color, label=name)
             if info["collision"]:
                 ax.plot(xs[-1], ys[-1], "rx", ms=10)

@@ -242,40 +242,43 @@ def evaluate(
     seed = check_seed(seed)
     check_seed(seed + episodes - 1, name=f"the last episode's seed (seed + episodes - 1 = {seed} + {episodes} - 1)")
     owns_env = isinstance(env, str)
-    if owns_env:
+    live: gym.Env  # the env the episodes run in
+    if isinstance(env, str):
         env_id = env
         if _knows_env(policy, env_id):  # its own env id: with the wrappers it needs to act
-            env = policy.make_env(interface_only=True, **(env_kwargs or {}))
+            live = policy.make_env(interface_only=True, **(env_kwargs or {}))
         else:
-            env = gym.make(env, **(env_kwargs or {}))
+            live = gym.make(env, **(env_kwargs or {}))
     else:
         if env_kwargs:
             raise ValueError("env_kwargs only applies when env is an id string; configure the instance instead")
+        live = env
         spec = getattr(env, "spec", None)
         env_id = spec.id if spec is not None else type(env.unwrapped).__name__
     if callable(getattr(policy, "check_env", None)):
         try:
-            policy.check_env(env)  # a trained policy: the env must have its spaces (it says which wrappers lack)
+            policy.check_env(live)  # a trained policy: the env must have its spaces (it says which wrappers lack)
         except ValueError:
             if owns_env:
-                env.close()
+                live.close()
             raise
     actor = make_actor(policy, deterministic)
     name = name or type(policy).__name__
 
     from tqdm.auto import tqdm  # imported here so that `import course_lib` stays light
 
-    returns, lengths, successes, counts, extras, reported = [], [], [], [], {}, False
+    returns, lengths, successes, counts, reported = [], [], [], [], False
+    extras: dict[str, list] = {}
     bar = tqdm(range(episodes), desc=f"evaluate {name}", disable=not progress, leave=False)
     try:
         for i in bar:
             if callable(getattr(policy, "reset", None)):
                 policy.reset()
-            obs, info = env.reset(seed=int(seed) + i, options=_options_for(reset_options, i, episodes))
+            obs, info = live.reset(seed=int(seed) + i, options=_options_for(reset_options, i, episodes))
             total, steps, n_coll, was_colliding = 0.0, 0, 0, _collided(info)
             done = False
             while not done:
-                obs, reward, terminated, truncated, info = env.step(actor(obs, info))
+                obs, reward, terminated, truncated, info = live.step(actor(obs, info))
                 total += float(reward)
                 steps += 1
                 colliding = _collided(info)
@@ -295,9 +298,9 @@ def evaluate(
     finally:
         bar.close()
         if owns_env:
-            env.close()
+            live.close()
 
-    ok_lengths = [n for n, s in zip(lengths, successes) if s]
+    ok_lengths = [n for n, s in zip(lengths, successes, strict=True) if s]
     return EvalResult(
         name=name,
         env_id=env_id,
@@ -351,7 +354,9 @@ def _text_table(names: list[str], rows: list[dict], title: str | None = None) ->
     cells = [["metric", *names]] + [[k, *(_fmt(r[k]) if k in r else "" for r in rows)] for k in keys]
     widths = [max(len(row[c]) for row in cells) for c in range(len(cells[0]))]
     lines = [
-        "  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths)))
+        "  ".join(
+            cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths, strict=True))
+        )
         for row in cells
     ]
     lines.insert(1, "-" * len(lines[0]))

@@ -15,8 +15,8 @@ function takes a ``seed``: the same seed gives the same result.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -249,7 +249,7 @@ def mc_prediction(
     history, lengths = np.zeros((episodes, n_states)), np.zeros(episodes, dtype=int)
     for k in _episodes(env, episodes, seed, "Monte Carlo", progress):
         states, _, rewards = _generate_episode(env, pi, rng)
-        first_visit = {}
+        first_visit: dict[int, int] = {}
         for t, s in enumerate(states):
             first_visit.setdefault(s, t)
         G = 0.0
@@ -380,7 +380,8 @@ def td_control(
         a = epsilon_greedy(Q[s], eps, rng)
         done, t = False, 0
         while not done:
-            s2, r, terminated, truncated, _ = env.step(a)
+            s2, reward, terminated, truncated, _ = env.step(a)
+            r = float(reward)
             a2 = epsilon_greedy(Q[s2], eps, rng)
             y = r if terminated else target(Q, r, s2, a2, gamma, eps)
             Q[s, a] += alpha * (y - Q[s, a])
@@ -440,12 +441,12 @@ def greedy_path(env: gym.Env, policy: Any, max_steps: int = 100) -> list[int]:
     Uses the GridWorld's model only to draw the path (on a slip-free world it is exactly the
     path the policy walks); stops at a terminal state, after ``max_steps``, or on a loop.
     """
-    env = getattr(env, "unwrapped", env)
-    s, path = env.start_state, [env.start_state]
+    world: Any = getattr(env, "unwrapped", env)  # Any: the GridWorld's model is not part of gymnasium's Env
+    s, path = world.start_state, [world.start_state]
     for _ in range(max_steps):
-        if env.terminal[s]:
+        if world.terminal[s]:
             break
-        s = int(np.argmax(env.P[s, int(policy[s])]))
+        s = int(np.argmax(world.P[s, int(policy[s])]))
         if s in path:
             path.append(s)
             break

@@ -72,7 +72,7 @@ def code_version(repo: os.PathLike | None = None) -> dict | None:
 
 def utc_now() -> str:
     """The date and time in UTC, to the second (ISO 8601)."""
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
 def result_header(

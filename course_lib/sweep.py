@@ -72,7 +72,7 @@ class SweepError(ValueError):
 # ----------------------------------------------------------------------------- the grid
 def parse_seeds(text: str) -> list[int]:
     """``"0-4"`` -> [0, 1, 2, 3, 4]; ``"0,2,7"`` and ``"0-2,7"`` too."""
-    seeds = []
+    seeds: list[int] = []
     for part in str(text).split(","):
         match = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
         if not match:
@@ -162,12 +162,14 @@ def env_config(exp: Experiment) -> Any:
     import gymnasium as gym
 
     spec = gym.spec(exp.env_id)
-    cls = spec.entry_point
+    cls: Any = spec.entry_point  # an env class, or its "module:Class" name
     if isinstance(cls, str):
         module, _, attr = cls.partition(":")
         cls = getattr(importlib.import_module(module), attr)
     hint = typing.get_type_hints(cls.__init__).get("config")
-    kind = next((k for k in (typing.get_args(hint) or (hint,)) if dataclasses.is_dataclass(k)), None)
+    kind = next(
+        (k for k in (typing.get_args(hint) or (hint,)) if isinstance(k, type) and dataclasses.is_dataclass(k)), None
+    )
     if kind is None:
         raise SweepError(
             f"--set {ENV_PREFIX}...: {exp.env_id} is not built from a config dataclass, so it has no "
@@ -211,7 +213,8 @@ def parse_settings(target: Any, items: Iterable[str] | None) -> dict[str, list]:
 
 def with_settings(config: Any, settings: dict) -> Any:
     """A copy of ``config`` with ``settings`` applied (dataclasses.replace; dotted keys nest)."""
-    updates, nested = {}, {}
+    updates: dict[str, Any] = {}
+    nested: dict[str, dict] = {}
     for key, value in settings.items():
         head, _, rest = key.partition(".")
         if rest:
@@ -251,7 +254,7 @@ def trials(seeds: Sequence[int], settings: dict | None = None) -> list[dict]:
     keys = list(settings)
     out = []
     for combo in itertools.product(*(settings[k] for k in keys)):
-        chosen = dict(zip(keys, combo))
+        chosen = dict(zip(keys, combo, strict=True))
         group = "-".join(f"{k}={_format(v)}" for k, v in chosen.items()) or "default"
         for seed in seeds:
             name = f"{group}-seed{seed}" if chosen else f"seed{seed}"
@@ -284,7 +287,7 @@ def check(exp: Experiment, grid: list[dict], cpus_per_trial: int | None = None) 
 def run_trial(
     exp: Experiment,
     trial: dict,
-    run_dir: str,
+    run_dir: str | Path,
     steps: int,
     checkpoint_every: int | None = None,
     cpus: int = 1,
@@ -492,7 +495,7 @@ def run(
     start = time.perf_counter()
 
     def save():
-        result = {
+        result: dict[str, Any] = {
             **summary,
             "wall_clock_s": round(time.perf_counter() - start, 2),
             # first start to last end of the finished trials, over every run of this sweep: the sweep's
@@ -602,7 +605,7 @@ def summarise(trial_results: list[dict]) -> dict:
     seeds, their mean, standard deviation (n - 1) and 95 % t-interval of the mean."""
     from course_lib.viz.curves import mean_band
 
-    groups = {}
+    groups: dict[str, Any] = {}
     for t in trial_results:
         if t.get("status") != "finished":
             continue
@@ -656,7 +659,8 @@ class Progress:
     def __init__(self, name: str, total: int, metric: str, enabled: bool = True):
         from tqdm.auto import tqdm
 
-        self.metric, self.done, self.failed, self.running, self.best = metric, 0, 0, 0, None
+        self.metric, self.done, self.failed, self.running = metric, 0, 0, 0
+        self.best: tuple[float, str] | None = None  # (value, trial name) of the best finished trial
         self.enabled = enabled
         self.bar = tqdm(total=total, desc=f"sweep {name}", unit="trial", disable=not enabled, dynamic_ncols=True)
         self._write = tqdm.write

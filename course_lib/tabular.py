@@ -106,7 +106,7 @@ def value_iteration(
     V = np.zeros(P.shape[0])
     history, deltas = [V.copy()], []
     bar = tqdm(desc="value iteration", unit="sweep", disable=not progress)
-    for it in range(1, max_iterations + 1):
+    for _ in range(max_iterations):
         V_new = q_from_v(P, R, V, gamma).max(axis=1)
         delta = float(np.max(np.abs(V_new - V)))
         V = V_new
@@ -121,7 +121,7 @@ def value_iteration(
         raise RuntimeError(f"value iteration did not converge in {max_iterations} sweeps (last change {delta:.3g})")
     bar.close()
     Q = q_from_v(P, R, V, gamma)
-    return DPResult(V=V, Q=Q, policy=greedy_policy(Q), iterations=it, history=history, deltas=deltas)
+    return DPResult(V=V, Q=Q, policy=greedy_policy(Q), iterations=len(deltas), history=history, deltas=deltas)
 
 
 def policy_iteration(P: np.ndarray, R: np.ndarray, gamma: float = 0.9, max_iterations: int = 1_000) -> DPResult:

@@ -106,7 +106,7 @@ def test_through_evaluate_on_training_maps_is_reproducible():
         reset_options=lambda i: {"map_set": "train", "map_index": i},
     )
     assert a.returns == b.returns
-    assert 0 < a.success_rate  # the field reaches the goal on some training maps
+    assert a.success_rate > 0  # the field reaches the goal on some training maps
     obs_mode = course_lib.evaluate(
         APFController(state_source="observation"),
         "course_lib/MobileNav-v0",
@@ -115,7 +115,7 @@ def test_through_evaluate_on_training_maps_is_reproducible():
         progress=False,
         reset_options=lambda i: {"map_set": "train", "map_index": i},
     )
-    assert 0 < obs_mode.success_rate
+    assert obs_mode.success_rate > 0
 
 
 def test_bad_input_raises():

@@ -49,7 +49,7 @@ def test_slip_model_by_hand(slippery):
 def test_step_matches_model_statistically(slippery):
     slippery.reset(seed=0)
     hits = 0
-    for i in range(2000):
+    for _ in range(2000):
         slippery.reset()  # a new episode each time: reaching G ends one (same random stream, no seed)
         slippery.state = 1
         s2, *_ = slippery.step(1)

@@ -41,10 +41,9 @@ def test_a_standing_seed_is_also_judged_under_the_evaluation_pushes(tmp_path):
     import shutil
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from matrix_train import HELD_OUT, HeldOut
-
     from course_lib import experiments
     from course_lib.analysis.every_robot import measure_cell
+    from matrix_train import HELD_OUT, HeldOut
 
     exp = experiments.get("humanoid", "ppo", "stand")
     shutil.copy(exp.checkpoint, tmp_path / experiments.POLICY_FILE)  # a finished trial's folder
@@ -63,10 +62,9 @@ def test_the_kept_seed_is_chosen_on_validation_episodes_not_the_held_out_ones(tm
     import pytest
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from promote_on_validation import VALIDATION_SEED, choose
-
     from course_lib import experiments
     from course_lib.analysis.every_robot import EVAL_SEED
+    from promote_on_validation import VALIDATION_SEED, choose
 
     exp = experiments.get("underwater", "ppo")
     for k in (3, 1):  # two finished trials holding the same policy: a tie, which the lower seed wins
@@ -87,10 +85,9 @@ def test_the_mobile_robot_is_validated_on_validation_maps_not_the_held_out_ones(
     import shutil
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from promote_on_validation import choose, validation_row
-
     from course_lib import experiments
     from course_lib.experiments.mobilenav import test_map_options
+    from promote_on_validation import choose, validation_row
 
     exp = experiments.get("mobilenav", "ppo")
     row = validation_row(exp)
@@ -122,18 +119,18 @@ def test_training_keeps_the_policy_of_every_periodic_checkpoint(tmp_path):
     first, last = (load_policy(tmp_path / experiments.SNAPSHOT_DIR / f"step{n}.pt") for n in (3000, 9000))
     assert first.metadata["step"] == 3000 and last.metadata["step"] == 9000
     final = load_policy(tmp_path / experiments.POLICY_FILE)
-    for p, q in zip(last.actor.parameters(), final.actor.parameters()):  # the last snapshot is the final policy
+    # the last snapshot is the final policy
+    for p, q in zip(last.actor.parameters(), final.actor.parameters(), strict=True):
         torch.testing.assert_close(p, q)
-    assert any(not torch.equal(p, q) for p, q in zip(first.actor.parameters(), final.actor.parameters()))
+    assert any(not torch.equal(p, q) for p, q in zip(first.actor.parameters(), final.actor.parameters(), strict=True))
 
 
 def test_along_training_the_best_validation_policy_is_kept_not_the_last(tmp_path):
     import shutil
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from promote_on_validation import choose, keep
-
     from course_lib import experiments
+    from promote_on_validation import choose, keep
 
     exp = experiments.get("underwater", "ppo")
     parks = experiments.get("underwater", "dqn", "source").checkpoint  # the source's DQN: parks, 0% landings
@@ -158,10 +155,9 @@ def test_a_saved_choice_is_promoted_without_measuring_again_only_if_it_matches(t
     import pytest
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from promote_on_validation import choose, saved_choice
-
     from course_lib import experiments
     from course_lib.records import result_header, write_result
+    from promote_on_validation import choose, saved_choice
 
     monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path / "results"))
     exp = experiments.get("underwater", "ppo")
@@ -188,12 +184,11 @@ def test_each_seed_s_kept_policy_is_chosen_on_validation_and_measured_held_out(t
     import pytest
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
-    from kept_per_seed import best_per_seed, main
-    from promote_on_validation import choose
-
     from course_lib import experiments
     from course_lib.analysis.every_robot import EVAL_SEED, measure_cell
     from course_lib.records import result_header, write_result
+    from kept_per_seed import best_per_seed, main
+    from promote_on_validation import choose
 
     monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path / "results"))
     exp = experiments.get("underwater", "ppo")

@@ -241,6 +241,7 @@ def test_the_course_humanoid_plays_in_meshcat():
     """The course's own humanoid (another module's model) builds and animates too."""
     try:
         import gymnasium as gym
+
         import course_lib  # noqa: F401
 
         env = gym.make("course_lib/HumanoidStand-v0")

@@ -8,9 +8,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from mobile_driving_direction import drive  # noqa: E402
-
 from course_lib import experiments  # noqa: E402
+from mobile_driving_direction import drive  # noqa: E402
 
 
 class Constant:

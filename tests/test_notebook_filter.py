@@ -45,7 +45,9 @@ def test_committed_notebooks_are_the_filters_output(tmp_path):
         copies.append(tmp_path / f"{i:02d}_{path.name}")
         shutil.copyfile(path, copies[-1])
     subprocess.run([sys.executable, "-m", "nbstripout", *filter_args(), *map(str, copies)], check=True, timeout=600)
-    changed = [str(p.relative_to(ROOT)) for p, c in zip(NOTEBOOKS, copies) if c.read_bytes() != p.read_bytes()]
+    changed = [
+        str(p.relative_to(ROOT)) for p, c in zip(NOTEBOOKS, copies, strict=True) if c.read_bytes() != p.read_bytes()
+    ]
     assert not changed, f"git status would show these as modified after make setup: {changed}"
 
 

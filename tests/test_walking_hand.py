@@ -8,9 +8,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from walking_hand import alone_and_with_hand, policies_of  # noqa: E402
-
 from course_lib import experiments  # noqa: E402
+from walking_hand import alone_and_with_hand, policies_of  # noqa: E402
 
 
 def test_the_hand_pushes_a_robot_that_does_not_step_over_and_alone_it_stands():

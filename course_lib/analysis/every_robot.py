@@ -150,7 +150,7 @@ def show_every_robot(
         cell = result["cells"].get(f"{column}/{algo}", {})
         if "missing" in cell:
             print(f"{aim['label'].replace(chr(10), ' ')}: no checkpoint ({cell['missing']})")
-    for (column, exp, _), row in zip(cells_of(algo, result), rows):
+    for (column, exp, _), row in zip(cells_of(algo, result), rows, strict=True):
         display(Markdown(f"**{row['robot']}**: `{exp.checkpoint.name}`, held-out seed {EVAL_SEED}"))
         display(show_acting(column, exp, frames=frames, max_steps=max_steps))
     return rows

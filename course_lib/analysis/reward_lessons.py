@@ -22,8 +22,8 @@ import gymnasium as gym
 import numpy as np
 
 from course_lib.controllers.ik_pd import IKPDController
-from course_lib.envs.wrappers import ActionRatePenalty
 from course_lib.envs.stewart_rewards import PrecisionReward
+from course_lib.envs.wrappers import ActionRatePenalty
 from course_lib.experiments.stewart import ENV_KWARGS
 
 ENV_ID = "course_lib/Stewart-v0"

@@ -118,9 +118,9 @@ class APFController:
 
     def reset(self) -> None:
         """Forget the pose estimate; the next ``act`` starts odometry afresh."""
-        self.pose = None  # estimated [x, y, theta] in the world frame (odometry mode)
+        self.pose: np.ndarray | None = None  # estimated [x, y, theta] in the world frame (odometry mode)
         self.goal = np.asarray(self.config.goal, dtype=float)
-        self._prev_enc = None
+        self._prev_enc: np.ndarray | None = None
         self.force = np.zeros(2)  # the last resultant force F, for plots
 
     # -- 1. odometry ------------------------------------------------------------------------
@@ -143,6 +143,7 @@ class APFController:
             return
         ds_left, ds_right = cfg.wheel_radius * (enc - self._prev_enc)
         self._prev_enc = enc
+        assert self.pose is not None  # set with the first readings, like _prev_enc
         ds = 0.5 * (ds_left + ds_right)
         theta = wrap_angle(self.pose[2] + (ds_right - ds_left) / cfg.axle_length)
         self.pose = np.array([self.pose[0] + ds * math.cos(theta), self.pose[1] + ds * math.sin(theta), theta])
@@ -172,6 +173,7 @@ class APFController:
         raw = obs[:n] * cfg.obs_raw_scale
         if cfg.state_source == "odometry":
             self._update_odometry(info)
+            assert self.pose is not None  # odometry starts from the first info's pose
             to_goal = self.goal - self.pose[:2]
             theta = self.pose[2]
         else:  # robot frame: the robot at the origin facing +x, the goal at distance d, bearing phi

@@ -135,7 +135,7 @@ class ManualPanel:
             b = widgets.Button(description=label, layout=widgets.Layout(width="90px"))
             b.on_click(lambda _b, d=direction: self.controller.pulse(d))
             buttons.append(b)
-        self.buttons = dict(zip(("left", "up", "right"), buttons))
+        self.buttons = dict(zip(("left", "up", "right"), buttons, strict=True))
         self.keybox = widgets.Text(placeholder="click here, type a / w / d", layout=widgets.Layout(width="220px"))
         self.keybox.observe(self._typed, names="value")
         step = widgets.Button(description="Step")

@@ -101,7 +101,9 @@ def ppo_config(**overrides: Any) -> PPOConfig:
 
 
 def mobile_rows() -> list[Experiment]:
-    common = dict(robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), protocol=PROTOCOL, wrappers=WRAPPERS)
+    common: dict[str, Any] = dict(
+        robot="mobilenav", env_id=ENV_ID, env_kwargs=dict(TRAIN_ENV), protocol=PROTOCOL, wrappers=WRAPPERS
+    )
     return [
         Experiment(
             algo="ppo",

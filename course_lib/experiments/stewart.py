@@ -23,13 +23,13 @@ from typing import Any
 
 from course_lib.agents import PPOConfig, SACConfig, SILConfig, TD3Config
 from course_lib.envs.stewart_rewards import PrecisionReward
+from course_lib.envs.stewart_training import TrajectoryCurriculum
 from course_lib.envs.wrappers import (
     DiscretizeAction,
     IncrementalAction,
     RandomizationConfig,
     domain_randomized,
 )
-from course_lib.envs.stewart_training import TrajectoryCurriculum
 from course_lib.experiments import Experiment, discretised_dqn_config, register
 from course_lib.experiments.protocol import Protocol
 

@@ -88,9 +88,9 @@ def page(results: Results, figures: Path | None = None) -> str:
     """The whole page; with ``figures``, its PNGs drawn into that folder too."""
     matrix = results.get("matrix")
     if figures is not None:
-        from course_lib.viz.matrix import plot_matrix
-
         import matplotlib
+
+        from course_lib.viz.matrix import plot_matrix
 
         matplotlib.use("Agg")
         curves.save(plot_matrix(matrix), figures / "matrix.png")

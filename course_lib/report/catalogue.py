@@ -34,7 +34,7 @@ def wall_clocks(data: dict) -> list[float]:
     for key in WALL_KEYS:
         if isinstance(data.get(key), (int, float)):
             return [float(data[key])]
-    cells = data.get("cells") if isinstance(data.get("cells"), dict) else {}
+    cells = data["cells"] if isinstance(data.get("cells"), dict) else {}
     # each seed's training where the cell records it (a re-gathered sweep's own wall-clock is only seconds)
     return [float(s) for c in cells.values() if isinstance(c, dict) for s in c.get("train_wall_clock_s") or []]
 

@@ -107,7 +107,7 @@ def plot(curves: list[Curve], matrix: dict, path: Path) -> Path:
 
     columns = [c for c in matrix["aims"] if any(cv.column == c for cv in curves)]
     fig, axes = plt.subplots(1, len(columns), figsize=(3.4 * len(columns), 3.0), squeeze=False)
-    for ax, column in zip(axes[0], columns):
+    for ax, column in zip(axes[0], columns, strict=True):
         aim = matrix["aims"][column]
         for curve in (cv for cv in curves if cv.column == column):
             grid, ys = common_grid(curve)

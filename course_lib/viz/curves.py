@@ -16,6 +16,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+import numpy.typing as npt
 
 from course_lib.agents.logs import TrainingLog
 
@@ -65,18 +66,18 @@ def smooth(values: np.ndarray, window: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)
 
 
-def mean_band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mean_band(curves: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows = runs, columns = common x points -> (mean, lower, upper): the 95 % confidence
     interval of the mean over runs (Student t). One run gives a band of zero width."""
-    curves = np.asarray(curves, float)
-    if curves.ndim != 2 or curves.shape[0] < 1:
-        raise ValueError(f"curves must be a 2-D array (runs x points), got shape {curves.shape}")
-    mean = curves.mean(0)
-    n = len(curves)
+    runs = np.asarray(curves, float)
+    if runs.ndim != 2 or runs.shape[0] < 1:
+        raise ValueError(f"curves must be a 2-D array (runs x points), got shape {runs.shape}")
+    mean = runs.mean(0)
+    n = len(runs)
     if n < 2:
         return mean, mean, mean
     t = _T95[n - 2] if n - 1 <= len(_T95) else 1.96
-    half = t * curves.std(0, ddof=1) / math.sqrt(n)
+    half = t * runs.std(0, ddof=1) / math.sqrt(n)
     return mean, mean - half, mean + half
 
 
@@ -134,7 +135,7 @@ def plot_losses(log: Any, names: Any = None, axes: Any = None, window: int = 1) 
         for ax in axes.flat[len(names) :]:
             ax.set_visible(False)
         axes = list(axes.flat)
-    for ax, name in zip(axes, names):
+    for ax, name in zip(axes, names, strict=False):  # a grid may hold more axes than names (hidden above)
         entry = log.losses[name]
         ax.plot(entry["step"], smooth(entry["value"], window))
         ax.set(title=name, xlabel="environment steps")

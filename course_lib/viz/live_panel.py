@@ -78,8 +78,8 @@ class LivePanel:
         self.episode_steps, self.train_episodes = int(episode_steps), int(train_episodes)
         self.display_seed, self.view_height, self.background = display_seed, int(view_height), background
         self.env = make_env()
-        self.agent = None
-        self.history = {"step": [], "return": [], "rms_mm": []}  # one entry per displayed episode
+        self.agent: Any = None  # the agent make_agent builds (any course agent), None until the first step
+        self.history: dict[str, list] = {"step": [], "return": [], "rms_mm": []}  # one entry per displayed episode
         self.best: tuple[float, float] | None = None  # (return, rms mm) of the best episode of this run shown
         self.reference: tuple[float, float] | None = None  # (return, rms mm) of a loaded policy shown (show_policy)
         self._last_qpos = None
@@ -122,6 +122,7 @@ class LivePanel:
         """Learn for one episode's worth of steps, then play and show one episode."""
         if self.agent is None:
             self.reset_agent()
+        assert self.agent is not None  # reset_agent made one
         self.agent.learn(self.agent.step + self.episode_steps, progress=False)
         return self.show_policy(self.agent.policy(), step=self.agent.step)
 

@@ -151,7 +151,7 @@ def plot_seed_matrix(result: dict) -> Any:
 
     columns = list(result["aims"])
     fig, axes = plt.subplots(1, len(columns), figsize=(3.1 * len(columns), 3.4), squeeze=False)
-    for ax, column in zip(axes[0], columns):
+    for ax, column in zip(axes[0], columns, strict=True):
         aim = result["aims"][column]
         scale = 100.0 if not aim["unit"] else 1.0  # shares in percent
         for x, algo in enumerate(ALGOS):

@@ -56,7 +56,7 @@ def plot_held_out_paths(
     env draws the map. Episode ``k`` uses seed ``k`` and ``eval_options(k)`` (test map ``k``)."""
     fig, axes = plt.subplots(1, len(test_maps), figsize=(5.5 * len(test_maps), 3.8))
     rows = []
-    for ax, k in zip(np.atleast_1d(axes), test_maps):
+    for ax, k in zip(np.atleast_1d(axes), test_maps, strict=True):
         for label, (policy, env) in drivers.items():
             path, contacts, info = drive_path(policy, env, seed=k, options=eval_options(k))
             ax.plot(path[:, 0], path[:, 1], color=DRIVER_COLORS.get(label), lw=2, label=label)
@@ -249,8 +249,8 @@ def bounded_as_seeds(data: dict, labels: dict[str, str], source_table_3: dict | 
         curves[label] = [{"seed": r["seed"], "steps": r["steps"], "test_success": r["test_success"]} for r in runs]
         first = [next((i for i, v in enumerate(r["test_success"]) if v >= 0.8), None) for r in runs]
         table_3[label] = {
-            "steps_to_80": [None if i is None else r["steps"][i] for r, i in zip(runs, first)],
-            "wall_s_to_80": [None if i is None else r["train_s"][i] for r, i in zip(runs, first)],
+            "steps_to_80": [None if i is None else r["steps"][i] for r, i in zip(runs, first, strict=True)],
+            "wall_s_to_80": [None if i is None else r["train_s"][i] for r, i in zip(runs, first, strict=True)],
             "reached": sum(i is not None for i in first),
             "runs": len(runs),
             "final_test_success": [r["test_success"][-1] for r in runs],

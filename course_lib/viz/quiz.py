@@ -74,13 +74,15 @@ def seal(text: str, qid: str, option: str, salt: str) -> str:
     """``text`` XOR-ed with a key stream drawn from the right option, in base64: it reads back only with
     that option (:func:`unseal`)."""
     data = text.encode("utf-8")
-    return base64.b64encode(bytes(a ^ b for a, b in zip(data, _keystream(qid, option, salt, len(data))))).decode()
+    return base64.b64encode(
+        bytes(a ^ b for a, b in zip(data, _keystream(qid, option, salt, len(data)), strict=True))
+    ).decode()
 
 
 def unseal(sealed: str, qid: str, option: str, salt: str) -> str:
     """The text that :func:`seal` sealed with ``option``; only call it once the option is known to be right."""
     data = base64.b64decode(sealed.encode())
-    return bytes(a ^ b for a, b in zip(data, _keystream(qid, option, salt, len(data)))).decode("utf-8")
+    return bytes(a ^ b for a, b in zip(data, _keystream(qid, option, salt, len(data)), strict=True)).decode("utf-8")
 
 
 @dataclass

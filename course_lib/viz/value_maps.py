@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -24,16 +25,16 @@ def plot_value_map(
     ``env`` is a ``GridWorldEnv`` (or ``gym.make(...)`` of one); walls are grey, goal
     and trap cells are labelled.
     """
-    env = getattr(env, "unwrapped", env)
-    grid = env.to_grid(V)
+    world: Any = getattr(env, "unwrapped", env)  # Any: the GridWorld's cells and grid are not part of gymnasium's Env
+    grid = world.to_grid(V)
     if ax is None:
-        _, ax = plt.subplots(figsize=(1.1 * env.n_cols + 1.5, 1.1 * env.n_rows))
+        _, ax = plt.subplots(figsize=(1.1 * world.n_cols + 1.5, 1.1 * world.n_rows))
     masked = np.ma.masked_invalid(grid)
     image = ax.imshow(masked, cmap=cmap)
     image.cmap.set_bad("0.35")
     plt.colorbar(image, ax=ax, fraction=0.046, pad=0.04)
-    for s, (r, c) in enumerate(env.cells):
-        kind = env.grid[r, c]
+    for s, (r, c) in enumerate(world.cells):
+        kind = world.grid[r, c]
         label = {"G": "GOAL", "T": "TRAP"}.get(kind, f"{V[s]:.2f}")
         ax.text(
             c,
@@ -53,8 +54,8 @@ def plot_value_map(
                 xytext=(c - 0.3 * dc, r - 0.3 * dr - 0.1),
                 arrowprops=dict(arrowstyle="->", color="white", lw=2),
             )
-    ax.set_xticks(range(env.n_cols))
-    ax.set_yticks(range(env.n_rows))
+    ax.set_xticks(range(world.n_cols))
+    ax.set_yticks(range(world.n_rows))
     ax.set_title(title)
     return ax
 
@@ -89,7 +90,9 @@ def plot_paths(env: Any, paths: dict, ax: Any = None, title: str = "Paths on the
     return ax
 
 
-def plot_convergence(deltas: np.ndarray, ax: Any = None, title: str = "Value iteration converges") -> Any:
+def plot_convergence(
+    deltas: Sequence[float] | np.ndarray, ax: Any = None, title: str = "Value iteration converges"
+) -> Any:
     """The largest change of V per sweep, on a log scale: a straight line means geometric convergence."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 3))

@@ -107,6 +107,7 @@ def build_env(
     env = gym.make(env_id, **{**kwargs, **overrides})
     for w in stack:
         cls = wrapper_class(w["name"], env_id)
+        assert cls is not None  # else its name is among the unbuildable ones refused above
         env = cls(env, **{k: decode(v, env_cls) for k, v in w["kwargs"].items()})
     return env
 
@@ -222,6 +223,8 @@ def _entry_class(env_id: str) -> type | None:
     entry = gym.spec(env_id).entry_point
     if callable(entry):
         return entry if isinstance(entry, type) else None
+    if entry is None:
+        return None
     module, _, attr = entry.partition(":")
     return getattr(__import__(module, fromlist=[attr]), attr, None)
 
