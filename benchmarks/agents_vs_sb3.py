@@ -31,6 +31,7 @@ not counted: 100% is a bound, not a target.
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 
 import gymnasium as gym
@@ -186,7 +187,7 @@ PAIRS = {
 
 def mlp_macs(sizes):
     """Multiply-adds of one sample through an MLP with these layer widths (input ... output)."""
-    return sum(a * b for a, b in zip(sizes[:-1], sizes[1:]))
+    return sum(a * b for a, b in itertools.pairwise(sizes))
 
 
 def update_flops(name, config, obs_dim, act_dim):
@@ -237,7 +238,7 @@ def time_updates(name, agent, model):
         theirs = (time.perf_counter() - t0) / UPDATES_PER_ROUND
         rows.append((gflops, ours, theirs))
     agent._losses.clear()  # the timing updates are not part of the training log
-    gflops, ours, theirs = (float(np.median(col)) for col in zip(*rows))
+    gflops, ours, theirs = (float(np.median(col)) for col in zip(*rows, strict=True))
     return {
         "flops_per_update": flops,
         "matmul_gflops": gflops,
@@ -439,7 +440,9 @@ def plot(results):
     axes[2].set(
         title="final mean return (10 det. episodes)",
         xticks=x,
-        xticklabels=[f"{lab}\n{results[n]['env']}\n{results[n]['steps']} steps" for n, lab in zip(names, labels)],
+        xticklabels=[
+            f"{lab}\n{results[n]['env']}\n{results[n]['steps']} steps" for n, lab in zip(names, labels, strict=True)
+        ],
     )
     for ax in axes:
         ax.legend(fontsize=8)

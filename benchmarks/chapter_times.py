@@ -65,7 +65,7 @@ def main(names: list[str]) -> None:
     for name in names:
         results["chapters"][name] = {
             **time_notebook(name),
-            "measured_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "measured_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         }
         print(name, results["chapters"][name]["total_s"], "s", results["chapters"][name]["error"] or "", flush=True)
     header = result_header(

@@ -46,8 +46,8 @@ from course_lib import experiments
 from course_lib.agents import PPO, load_policy
 from course_lib.agents.checkpoint import read_checkpoint
 from course_lib.agents.logs import TrainingLog
-from course_lib.controllers.pd_stand import PDStandController
 from course_lib.analysis import measure_walking
+from course_lib.controllers.pd_stand import PDStandController
 from course_lib.envs.humanoid_rewards import RewardConfig
 from course_lib.experiments.humanoid import EVAL_PUSHES, TRAIN_PUSHES, walk_row
 from course_lib.records import result_header, save_figure, write_result
@@ -202,7 +202,7 @@ def ablations(episodes, steps, from_scratch=False):
         train_s = time.time() - t0
         lengths = agent.log.episodes["length"][-20:]
         policy = agent.policy()
-        rows = standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes)
+        rows = standing_episodes(lambda obs, policy=policy: policy.act(obs, deterministic=True), episodes)
         results["runs"][label] = {
             "scales_changed": scales,
             "train_wall_s": round(train_s, 1),
@@ -225,6 +225,7 @@ def ablations(episodes, steps, from_scratch=False):
         axes,
         ("survived", "joint_rms_dev_rad", "mean_tilt_rad"),
         ("survived 10 s (100 N pushes)", "RMS joint drift from pose (rad)", "mean torso tilt (rad)"),
+        strict=True,
     ):
         ax.bar(labels, [results["runs"][k][key] for k in labels], color=["tab:green"] + ["tab:orange"] * 3)
         ax.set_title(title, fontsize=9)
@@ -256,7 +257,8 @@ def matrix(episodes):
         record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
         policy = load_policy(exp.checkpoint)
         make = lambda exp=exp: exp.make_env(**EVAL_PUSHES)  # noqa: E731  (DQN keeps its discretising wrapper)
-        result = summarize(standing_episodes(lambda obs: policy.act(obs, deterministic=True), episodes, make_env=make))
+        act = lambda obs, policy=policy: policy.act(obs, deterministic=True)  # noqa: E731
+        result = summarize(standing_episodes(act, episodes, make_env=make))
         rows[algo] = {
             **result,
             "train_steps": record.get("total_steps"),

@@ -27,8 +27,8 @@ import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
 from course_lib.controllers.pd_stand import PDStandController
-from course_lib.envs.humanoid import HumanoidEnv
 from course_lib.controllers.random_policy import RandomPolicy
+from course_lib.envs.humanoid import HumanoidEnv
 from course_lib.records import result_header, save_figure, write_result
 
 try:  # the project's rule for benchmarks; torch itself is not used here

@@ -45,7 +45,7 @@ def best_per_seed(validation: dict) -> dict[int, dict]:
     out = {}
     for seed, steps in validation["along"].items():
 
-        def key(step: str) -> tuple:
+        def key(step: str, seed: str = seed, steps: dict = steps) -> tuple:
             full = fulls.get(seed, {}).get(step)
             return rank_key(steps[step], full, sign, int(seed), None if step == "final" else int(step))
 

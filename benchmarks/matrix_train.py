@@ -236,7 +236,7 @@ def plot(out: dict, path: Path) -> None:
     if not cells:
         return
     fig, axes = plt.subplots(1, len(cells), figsize=(2.6 * len(cells) + 1, 3.4), squeeze=False)
-    for ax, cell in zip(axes[0], cells):
+    for ax, cell in zip(axes[0], cells, strict=True):
         m = cell["held_out"]["mean_return"]
         ax.scatter(np.zeros(len(m["values"])), m["values"], color="C0", alpha=0.6, label="seeds")
         ax.errorbar(

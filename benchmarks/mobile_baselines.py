@@ -170,7 +170,7 @@ def main() -> None:
     ax.set_ylabel("APF success (20 episodes each)")
     ax.set_ylim(0, 1)
     ax.set_title(f"step rate: {rate:.0f} env steps/s on one core (8 IR rays)")
-    for key, index in zip("cde", (0, 1, 2)):
+    for key, index in zip("cde", (0, 1, 2), strict=True):
         ax = axes[key]
         nav_map, path, info = trajectory(index)
         plot_map(nav_map, ax)

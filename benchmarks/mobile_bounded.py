@@ -237,7 +237,7 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
         at = read_checkpoint(run_file)["step"]
         run = partial
         for k in ("steps", "train_s", "test_success", "test_success_sampled", "validation_success", "policy_std"):
-            run[k] = [v for v, s in zip(run.get(k, []), run["steps"]) if s <= at]
+            run[k] = [v for v, s in zip(run.get(k, []), run["steps"], strict=False) if s <= at]  # absent: []
         run["resumed_at"] = run.get("resumed_at", []) + [at]
         print(f"{key}: resuming at step {at}", flush=True)
     else:
@@ -318,7 +318,7 @@ def run_one(name: str, seed: int, steps: int, eval_every: int, episodes: int, ou
 
 
 def first_reaching(run: dict, target: float = SUCCESS_TARGET):
-    return next((s for s, v in zip(run["steps"], run["test_success"]) if v >= target), None)
+    return next((s for s, v in zip(run["steps"], run["test_success"], strict=True) if v >= target), None)
 
 
 def summarise(out: dict) -> None:

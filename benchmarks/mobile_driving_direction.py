@@ -93,7 +93,7 @@ def main():
     labels = args.labels or args.checkpoints
     if len(labels) != len(args.checkpoints):
         parser.error(f"--labels gives {len(labels)} names for {len(args.checkpoints)} checkpoints")
-    for path, name in tqdm(list(zip(args.checkpoints, labels)), desc="checkpoints"):
+    for path, name in tqdm(list(zip(args.checkpoints, labels, strict=True)), desc="checkpoints"):
         policy = load_policy(path)
         env = policy.make_env(interface_only=True)  # the wrappers the policy acts through, the source's reward
         out["checkpoints"][name] = {

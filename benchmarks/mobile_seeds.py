@@ -30,8 +30,8 @@ import argparse
 import dataclasses
 import json
 import os
-from pathlib import Path
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -173,7 +173,7 @@ def run_sweep(args, steps: int, path: Path, out: dict) -> None:
 
 
 def first_reaching(curve: dict, target: float):
-    for step, wall, success in zip(curve["steps"], curve["wall_s"], curve["test_success"]):
+    for step, wall, success in zip(curve["steps"], curve["wall_s"], curve["test_success"], strict=True):
         if success >= target:
             return step, wall
     return None, None

@@ -137,7 +137,7 @@ def tau_sweep(args, seeds: list[int]) -> dict:
         t["test_success"].append(m["mean"])
         t["std"].append(m["std"])
         t["ci95"].append(m["ci95"])
-        t["per_seed"].append(dict(zip(g["seeds"], m["values"])))
+        t["per_seed"].append(dict(zip(g["seeds"], m["values"], strict=True)))
         t["train_wall_s"].append(round(wall["mean"], 1))
         print(
             f"tau = {tau}: PPO held-out success {m['mean']:.2f} +- {m['std']:.2f} over seeds {g['seeds']} "
@@ -174,9 +174,10 @@ def plot(out: dict, path: Path) -> None:
     t = out.get("tau", {})
     if t.get("values"):
         axes[1].plot(t["values"], t["test_success"], "o-", color="C2")
-        for value, runs in zip(t["values"], t.get("per_seed", [])):  # through the sweep: every seed's point
+        # every seed's point through the sweep, and the 95% intervals (files before them hold neither: [])
+        for value, runs in zip(t["values"], t.get("per_seed", []), strict=False):
             axes[1].scatter([value] * len(runs), list(runs.values()), color="C2", alpha=0.4, s=14)
-        for value, (lo, hi) in zip(t["values"], t.get("ci95", [])):
+        for value, (lo, hi) in zip(t["values"], t.get("ci95", []), strict=False):
             axes[1].plot([value, value], [max(lo, 0), min(hi, 1)], color="C2", lw=1)
     seeds = f"seeds {t['seeds']}" if "seeds" in t else f"seed {t.get('seed', '?')}"
     axes[1].axvline(0.1, color="gray", ls=":", lw=1)

@@ -129,7 +129,7 @@ def plot(out: dict) -> None:
         sampled = [c.get("test_success_sampled") for c in run["curve"]]
         if any(s is not None for s in sampled):
             axes[1].plot(
-                [s for s, v in zip(steps, sampled) if v is not None],
+                [s for s, v in zip(steps, sampled, strict=True) if v is not None],
                 [v for v in sampled if v is not None],
                 "o-",
                 label=name,

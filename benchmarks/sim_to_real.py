@@ -46,6 +46,7 @@ from course_lib.agents import load_policy
 from course_lib.agents.normalizers import RunningMeanStd
 from course_lib.controllers.ik_pd import IKPDController
 from course_lib.controllers.pd_stand import PDStandController
+from course_lib.envs.stewart_training import TrajectoryCurriculum, stewart_safety_layer
 from course_lib.envs.wrappers import (
     ActionDelay,
     ActionLowPass,
@@ -54,7 +55,6 @@ from course_lib.envs.wrappers import (
     ObservationNoise,
     RandomPushes,
 )
-from course_lib.envs.stewart_training import TrajectoryCurriculum, stewart_safety_layer
 from course_lib.experiments.humanoid import EVAL_PUSHES
 from course_lib.records import result_header, save_figure, write_result
 

@@ -13,11 +13,11 @@ training budget and wall-clock, copied from the checkpoint's run record.
 
 The learning curves come from the training runs themselves: the return of every training
 episode (the checkpoint's log) and the RMS error of the deterministic policy measured every
-few thousand steps during training (``results/stewart_<algo>_progress.json``, written by
-``benchmarks/stewart_train.py``). The source's three phases of training (exploration, rapid
-learning, fine-tuning) are found on every row's curve where the smoothed return crosses
-10 % and 90 % of its total rise (``rows.<algo>.phases``), and shaded on the plot for the
-run that learned most.
+few thousand steps during training (``results/stewart_<algo>_progress.json``, written by the
+first checkpoints' runs, ``benchmarks/stewart_train.py``, since retired: ``benchmarks/README.md``).
+The source's three phases of training (exploration, rapid learning, fine-tuning) are found on
+every row's curve where the smoothed return crosses 10 % and 90 % of its total rise
+(``rows.<algo>.phases``), and shaded on the plot for the run that learned most.
 
 Writes ``results/stewart_agents.json`` and ``results/stewart_agents.png``.
 """
@@ -26,10 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -39,14 +36,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from course_lib import experiments  # noqa: E402
-from course_lib.analysis import training_phases  # noqa: E402
 from course_lib.agents import TrainingLog, load_policy, registry  # noqa: E402
+from course_lib.analysis import training_phases  # noqa: E402
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
 from course_lib.evaluate import evaluate  # noqa: E402
 from course_lib.records import result_header, result_path, save_figure, write_result  # noqa: E402
 from course_lib.viz.curves import smooth  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
 ALGOS = tuple(e.algo for e in experiments.rows("stewart"))  # sac, td3, ppo, ppo_sil, dqn
 LABELS = {
     **{a: registry.get(a).label for a in ALGOS},
@@ -92,7 +88,6 @@ def evaluate_row(name, policy, env, episodes: int) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--episodes", type=int, default=5)
-    p.add_argument("--train", action="store_true", help="retrain every row first (benchmarks/stewart_train.py)")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     header = result_header(
@@ -103,9 +98,6 @@ def main(argv=None) -> int:
         note="2-core machine shared with five other engineers' jobs while training and measuring: "
         "wall-clock figures are upper bounds for an idle machine",
     )
-    if args.train:
-        for algo in ALGOS:
-            subprocess.run([sys.executable, str(HERE / "stewart_train.py"), algo], check=True)
 
     rows, curves = {}, {}
     sac = experiments.get("stewart", "sac")
@@ -146,7 +138,7 @@ def main(argv=None) -> int:
         if progress and progress["rms_mm"]:
             ok = [
                 s
-                for s, e, n in zip(progress["step"], progress["rms_mm"], progress["steps"])
+                for s, e, n in zip(progress["step"], progress["rms_mm"], progress["steps"], strict=True)
                 if e <= TARGET_MM and n >= 1000
             ]
             rows[algo]["first_step_at_or_below_5mm"] = ok[0] if ok else None
@@ -176,7 +168,7 @@ def main(argv=None) -> int:
 
 def table(result) -> str:
     lines = [f"{'row':18s} {'steps':>8s} {'train s':>8s} " + " ".join(f"{t:>22s}" for t in TRAJECTORIES)]
-    for key, row in result["rows"].items():
+    for row in result["rows"].values():
         cells = [
             f"{row['eval'][t]['rms_position_mm']:8.2f} mm {row['eval'][t]['full_episodes']}/"
             f"{row['eval'][t]['episodes']} full"

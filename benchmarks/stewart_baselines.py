@@ -34,8 +34,8 @@ import numpy as np  # noqa: E402
 
 import course_lib  # noqa: E402,F401  (registers the environments)
 from course_lib.controllers.ik_pd import IKPDController  # noqa: E402
-from course_lib.envs.stewart import StewartEnv  # noqa: E402
 from course_lib.controllers.random_policy import RandomPolicy  # noqa: E402
+from course_lib.envs.stewart import StewartEnv  # noqa: E402
 from course_lib.records import result_header, save_figure, write_result  # noqa: E402
 
 try:  # the project's rule for benchmarks; torch itself is not used here
@@ -159,7 +159,7 @@ def step_rate():
 
 def plot(paths, results):
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    for ax, name in zip(axes[:2], ["circle", "figure_eight"]):
+    for ax, name in zip(axes[:2], ["circle", "figure_eight"], strict=True):
         p = paths[name]
         ax.plot(1000 * p["target"][:, 0], 1000 * p["target"][:, 1], color="goldenrod", lw=3, label="target")
         ax.plot(1000 * p["actual"][:, 0], 1000 * p["actual"][:, 1], color="crimson", lw=1, label="IK+PD")
