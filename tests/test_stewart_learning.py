@@ -1,7 +1,7 @@
 """The Stewart rows of the experiment matrix, their reward, and what their training produced.
 
 Training SAC from scratch to a useful policy takes tens of thousands of steps (minutes on
-this machine; ``benchmarks/stewart_train.py``), far over a unit test's budget, and a few
+this machine; ``benchmarks/matrix_train.py``), far over a unit test's budget, and a few
 thousand steps are not enough for a reliable improvement (SAC's first critic estimates are
 noise: short probes got worse before they got better). So the learning is checked on its
 product: the committed checkpoint, trained by the row itself, must do measurably better than
@@ -93,7 +93,7 @@ def test_the_trained_sac_checkpoint_tracks_the_circle():
     and to track the circle within millimetres, on seeds it never saw."""
     exp = experiments.get("stewart", "sac")
     if not exp.checkpoint.exists():
-        pytest.skip("no SAC checkpoint yet: python benchmarks/stewart_train.py sac")
+        pytest.skip("no SAC checkpoint yet: python -m course_lib train --robot stewart --algo sac, then promote")
     record = json.loads(exp.checkpoint.with_suffix(".json").read_text())
     assert record["experiment"] == "stewart_sac" and record["total_steps"] <= 100_000
     env = exp.make_env()
@@ -105,25 +105,3 @@ def test_the_trained_sac_checkpoint_tracks_the_circle():
     assert all(z["terminated"] for z in still)  # with no force the platform sags onto a stroke end
     assert all(e["steps"] == 1000 for e in learned)  # full 10 s episodes
     assert max(e["rms_mm"] for e in learned) < 10.0  # the chapter's aim is 5 mm on the benchmark's seeds
-
-
-def test_stewart_train_with_another_seed_keeps_its_own_folder_and_curve(tmp_path, monkeypatch):
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    import stewart_train
-
-    monkeypatch.setenv("COURSE_RUNS_DIR", str(tmp_path / "runs"))
-    monkeypatch.setenv("COURSE_RESULTS_DIR", str(tmp_path / "results"))
-    args = ["ppo", "--seed", "3", "--steps", "1024", "--eval-every", "1024", "--eval-episodes", "1"]
-    assert stewart_train.main(args) == 0
-    assert [p.name for p in (tmp_path / "runs").iterdir()] == ["stewart_ppo_seed3"]  # the row's run is not touched
-    curve = json.loads((tmp_path / "results" / "stewart_ppo_progress_seed3.json").read_text())
-    assert curve["seeds"]["train"] == 3 and curve["step"] and math.isfinite(curve["rms_mm"][0])
-    record = json.loads(
-        (tmp_path / "runs" / "stewart_ppo_seed3" / experiments.POLICY_FILE).with_suffix(".json").read_text()
-    )
-    assert record["seed"] == 3
-    with pytest.raises(SystemExit):
-        stewart_train.main(["ppo", "--seed", "-1"])

@@ -20,7 +20,7 @@ policy is the run's best on validation seeds, tested on others; SAC and TD3 get 
 
 Two choices beyond the source, both for the shared 2-core machine: ``log_std_init = -1``
 (action std 0.37: at std 1 the robot falls within 1.4 s and the first rollouts are all
-falls, see ``benchmarks/humanoid_stand_ppo_probe.py``) and the rollout size (4 envs x 512
+falls, see ``benchmarks/results/humanoid_stand_ppo_probe.json``) and the rollout size (4 envs x 512
 steps; the source gives none).
 """
 

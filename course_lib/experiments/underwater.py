@@ -13,7 +13,7 @@ Rows:
 
 - ``underwater_ppo``: the source's PPO settings (:data:`SOURCE_PPO`) with the
   rollout shape and entropy bonus of the stable-baselines3 check that learned the task
-  (``benchmarks/underwater_ppo_check.py``: 8 envs x 512 steps, minibatch 256, entropy 0.01).
+  (``benchmarks/results/underwater_ppo_check.json``: 8 envs x 512 steps, minibatch 256, entropy 0.01).
 - ``underwater_dqn``: DQN tuned for this robot: gamma 0.99, Double DQN, a slower step size.
 - ``underwater_dqn_source``: the source's DQN settings (:data:`SOURCE_DQN`, lr 0.002,
   gamma 0.9, epsilon 0.9) with everything else as in the tuned row, the measured run of
