@@ -1,7 +1,7 @@
 """Every algorithm on the Stewart platform: the results table of chapters 07 and 08.
 
     python benchmarks/stewart_agents.py            # evaluate the committed checkpoints (a few minutes)
-    python benchmarks/stewart_agents.py --train    # first retrain every row (long: see the budgets)
+    python -m course_lib train --robot stewart --algo sac   # retrain a row first (long: see the budgets)
 
 For each trained row of ``course_lib/experiments/stewart.py`` (SAC, TD3, PPO, PPO+SIL, DQN)
 and for the IK+PD baseline, the deterministic policy runs ``--episodes`` episodes, with
