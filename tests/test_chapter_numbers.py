@@ -10,6 +10,9 @@ The rule, for the markdown cells of every chapter in notebooks/ (no notebook is 
   (files store shares, 0.97) or x 1000 for millimetres (some files store metres), rounded to the decimals the
   text writes. Signs are ignored (the text writes a minus as "−"); numbers inside a file's strings (its notes)
   do not count, only its numeric values;
+- a figure in mm or m/s must be a value whose place in the file says so: its file name or one of its keys holds
+  a word of ``UNIT_WORDS`` (``rms_position_mm``, ``mean_speed``, ``stewart_...``), so that a Stewart platform's
+  0.77 mm cannot stand in for a walker's 0.77 m/s. A percentage may be any value (shares have many names);
 - a figure that is not a result (an aim, a setting such as a threshold of ``training_phases``) is listed in
   ``NOT_RESULTS`` with its reason.
 
@@ -46,28 +49,47 @@ NOT_RESULTS = {
     ("09_humanoid", "80 %"): "a setting: the walking reward's share of the standing terms at first",
     ("11_matrix", "95 %"): "an aim of the matrix (course_lib/experiments/*.py, each row's protocol)",
     ("11_matrix", "0.3 m/s"): "an aim of the matrix (the walking row's protocol)",
+    ("11_matrix", "5 mm"): "an aim of the matrix (the Stewart rows' protocol)",
+    ("11_matrix", "0.5 m/s"): "a setting: the walking rows' commanded speed",
 }
 
 
-def numbers(obj, out: list[float] | None = None) -> list[float]:
-    """Every numeric value in a parsed JSON document (not the numbers inside its strings)."""
+UNIT_WORDS = {"%": ("",), "mm": ("mm", "rms", "error", "stewart"), "m/s": ("speed", "walk", "m_s")}
+
+
+def numbers(obj, where: str = "", out: list | None = None) -> list[tuple[str, float]]:
+    """Every numeric value of a parsed JSON document with its place (the keys above it, lower case), not the
+    numbers inside its strings."""
     out = [] if out is None else out
     if isinstance(obj, bool):
         return out
     if isinstance(obj, (int, float)):
-        out.append(abs(float(obj)))
+        out.append((where.lower(), abs(float(obj))))
     elif isinstance(obj, dict):
-        for v in obj.values():
-            numbers(v, out)
+        for k, v in obj.items():
+            numbers(v, f"{where}.{k}", out)
     elif isinstance(obj, list):
         for v in obj:
-            numbers(v, out)
+            numbers(v, where, out)
     return out
 
 
+def by_unit(placed: list[tuple[str, float]]) -> dict[str, np.ndarray]:
+    """For each unit, the values whose place holds one of its words."""
+    return {
+        unit: np.array([v for where, v in placed if any(w in where for w in words)])
+        for unit, words in UNIT_WORDS.items()
+    }
+
+
 @cache
-def file_numbers(name: str) -> tuple[float, ...]:
-    return tuple(numbers(json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8"))))
+def file_numbers(name: str) -> tuple[tuple[str, float], ...]:
+    return tuple(numbers(json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8")), name))
+
+
+def cell_values(names: list[str]) -> dict[str, np.ndarray]:
+    """The values of the files ``names``, by the unit they may stand for."""
+    return by_unit([placed for name in names for placed in file_numbers(name)])
 
 
 def cited_files(text: str) -> list[str]:
@@ -84,19 +106,20 @@ def figures(text: str) -> list[tuple[str, str]]:
 
 
 def supported(written: str, unit: str, values) -> bool:
-    """Is the figure ``written`` (in ``unit``) one of ``values``, scaled for the unit and rounded as written?"""
+    """Is the figure ``written`` (in ``unit``) one of ``values`` (those of that unit), scaled for the unit and
+    rounded as written?"""
     decimals = len(written.split(".")[1]) if "." in written else 0
     target, half = float(written), 0.5 * 10.0**-decimals + 1e-9
     scaled = np.outer(np.asarray(values, dtype=float), SCALES[unit])
     return bool(np.any(np.abs(scaled - target) <= half))
 
 
-def unsupported(text: str, values, chapter: str = "") -> list[str]:
-    """The figures of ``text`` that are not in ``values`` (nor listed in NOT_RESULTS for ``chapter``)."""
+def unsupported(text: str, values: dict[str, np.ndarray], chapter: str = "") -> list[str]:
+    """The figures of ``text`` that are not among ``values`` (by unit; nor listed in NOT_RESULTS for ``chapter``)."""
     return [
         f"{written} {unit}"
         for written, unit in figures(text)
-        if (chapter, f"{written} {unit}") not in NOT_RESULTS and not supported(written, unit, values)
+        if (chapter, f"{written} {unit}") not in NOT_RESULTS and not supported(written, unit, values[unit])
     ]
 
 
@@ -112,7 +135,7 @@ def test_every_figure_is_in_a_result_file_its_cell_names(path):
         names = cited_files(text)
         if not names:
             continue
-        values = np.array([v for name in names for v in file_numbers(name)])
+        values = cell_values(names)
         for figure in unsupported(text, values, path.stem):
             problems.append(f"markdown cell {i}: {figure} is in none of {', '.join(n + '.json' for n in names)}")
     assert not problems, f"{path.name}: figures not found in the files their cell names:\n" + "\n".join(problems)
@@ -122,20 +145,24 @@ def test_the_rule_reads_units_ranges_and_rounding():
     assert figures("lands in 97 % of them, 45-62 % before; 7.9 mm and −0.16 to 0.30 m/s; 2 × 10⁵ steps") == [
         ("97", "%"), ("45", "%"), ("62", "%"), ("7.9", "mm"), ("0.16", "m/s"), ("0.30", "m/s")
     ]  # fmt: skip
-    values = numbers({"success_rate": 0.97, "range": [0.45, 0.621], "rms_m": 0.00791, "speed": -0.1648, "note": "62 %"})
+    values = by_unit(
+        numbers({"success_rate": 0.97, "range": [0.45, 0.621], "rms_m": 0.00791, "speed": -0.1648, "note": "62 %"})
+    )
     assert unsupported("97 %, 45-62 %, 7.9 mm, −0.16 m/s", values) == []
     assert unsupported("98 %", values) == ["98 %"]  # a wrong share
     assert unsupported("7.91 mm", values) == []  # rounded as written
     assert unsupported("7.93 mm", values) == ["7.93 mm"]
     assert unsupported("0.166 m/s", values) == ["0.166 m/s"]  # more decimals than the file rounds to
     assert unsupported("the aim, 95 %", values) == ["95 %"]
+    assert unsupported("0.97 m/s", values) == ["0.97 m/s"]  # a share's 0.97 is no speed
+    assert unsupported("0.45 mm", values) == ["0.45 mm"]  # nor a length
     assert unsupported("the aim, 95 %", values, "11_matrix") == []  # listed in NOT_RESULTS, with its reason
 
 
 def _absent_number(written: str, unit: str, values) -> str:
     """A number near ``written``, with as many decimals, that none of ``values`` gives (for planting)."""
     decimals = len(written.split(".")[1]) if "." in written else 0
-    scaled = np.sort(np.concatenate([np.asarray(values, dtype=float) * s for s in SCALES[unit]]))
+    scaled = np.sort(np.concatenate([np.asarray(values, dtype=float) * s for s in SCALES[unit]] + [[-1.0, -1.0]]))
     candidates = np.round(float(written) + 0.37 * np.arange(1, 10_000), decimals)
     i = np.clip(np.searchsorted(scaled, candidates), 1, len(scaled) - 1)
     nearest = np.minimum(np.abs(scaled[i] - candidates), np.abs(scaled[i - 1] - candidates))
@@ -148,7 +175,7 @@ def test_a_wrong_number_planted_in_a_real_chapter_fails():
     for path in CHAPTERS:
         for text in markdown_cells(path):
             names = cited_files(text)
-            values = np.array([v for name in names for v in file_numbers(name)])
+            values = cell_values(names)
             if not names:
                 continue
             assert unsupported(text, values, path.stem) == []  # the real cell passes (the test above)
@@ -156,7 +183,7 @@ def test_a_wrong_number_planted_in_a_real_chapter_fails():
                 written, unit = m.group(1), m.group(3)
                 if (path.stem, f"{written} {unit}") in NOT_RESULTS:
                     continue
-                wrong = _absent_number(written, unit, values)
+                wrong = _absent_number(written, unit, values[unit])
                 planted = text[: m.start(1)] + wrong + text[m.end(1) :]
                 assert f"{wrong} {unit}" in unsupported(planted, values, path.stem), (path.name, written, wrong)
                 planted_figures += 1
