@@ -37,8 +37,8 @@ end on success or on contact with an obstacle or wall, and are truncated at 500 
 at the goal from standing still, and the +100 must be found by exploration; an agent
 first learns to stand still. Normalise the observations (the IR values are small:
 0.016 at 7 cm, 0.1 at 2 cm). ``progress_weight`` (default 1, the source's) scales the
-progress term for reward-shaping experiments. ``benchmarks/mobile_learnability_probe.py``
-trains stable-baselines3 PPO with both, in the empty arena and (``--arena maps``) on
+progress term for reward-shaping experiments. A retired probe (``benchmarks/README.md``) trained
+stable-baselines3 PPO with both, in the empty arena and (``--arena maps``) on
 obstacle maps; its result files say how far each got. To generalise to the held-out
 maps, training on ``map_set="random"`` (a fresh map per episode) is an option beside
 the source's 5 training maps.

@@ -5,7 +5,7 @@ lambda 0.95, clip 0.2, 10 epochs; SIL as in :class:`SILConfig`; trained on 5 map
 100 held-out maps). Chapters 05 and 06 and the mobile benchmarks use these rows.
 
 Choices beyond the source (``TRAIN_ENV``, ``WRAPPERS``), each measured
-by ``benchmarks/mobile_tuning.py`` (``benchmarks/results/mobile_tuning.json``):
+by a tuning script since retired (``benchmarks/results/mobile_tuning.json``):
 
 - a fresh random map every training episode (``map_set="random"``) instead of the source's 5
   training maps: with 5 maps our first PPO row learned them (0.60 success) and not the task
