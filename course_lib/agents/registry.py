@@ -83,7 +83,7 @@ def get(name: str) -> Algorithm:
     return ALGORITHMS[name]
 
 
-def agent_class(name: str) -> type:
+def agent_class(name: str) -> type[Agent]:
     """The agent class of algorithm ``name`` (``"ppo_sil"`` -> ``PPO``)."""
     return _load(get(name).agent)
 

@@ -40,7 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import course_lib  # noqa: F401  (registers the environments)
-from course_lib.agents import DQNConfig
+from course_lib.agents import Agent, AgentConfig, DQNConfig
 from course_lib.agents import registry as algorithms
 from course_lib.envs import ROBOTS
 from course_lib.experiments.best import BEST_FILE, KeepBest
@@ -61,7 +61,7 @@ class Experiment:
     robot: str  # a robot of course_lib.envs.ROBOTS: "underwater", "mobilenav", "stewart", "humanoid"
     algo: str  # an algorithm of course_lib.agents.registry: "dqn", "ppo", "ppo_sil", "sac", "td3"
     env_id: str
-    config: object  # an agent config instance (PPOConfig, SACConfig, ...)
+    config: AgentConfig  # an agent config instance (PPOConfig, SACConfig, ...)
     total_steps: int  # the full training budget of the benchmark
     task: str | None = None  # e.g. "stand" / "walk" for the humanoid
     env_kwargs: dict = dataclasses.field(default_factory=dict)
@@ -96,7 +96,7 @@ class Experiment:
             env = wrap(env)
         return env
 
-    def agent_class(self) -> type:
+    def agent_class(self) -> type[Agent]:
         return algorithms.agent_class(self.algo)
 
     @property
