@@ -126,7 +126,7 @@ def walk_row(
     num_envs = getattr(config, "num_envs", 1)
     assist = WALK_ASSIST if assist is None else assist
     clock = WALK_CLOCK if clock is None else clock
-    wrappers = (functools.partial(AssistForce, **assist),) if assist else ()
+    wrappers: tuple[functools.partial, ...] = (functools.partial(AssistForce, **assist),) if assist else ()
     wrappers += (functools.partial(GaitClock, **clock),) if clock else ()
     return Experiment(
         robot="humanoid",
@@ -154,7 +154,13 @@ def humanoid_rows() -> list[Experiment]:
         normalize_obs=True,
     )
     # the standing SAC row's shape, TD3's after it: batch 256, a gradient step every 2 env steps, 5000 random steps
-    stand_shape = {**off_policy, "batch_size": 256, "learning_starts": 5000, "learning_rate": 3e-4, "train_freq": 2}
+    stand_shape: dict[str, Any] = {
+        **off_policy,
+        "batch_size": 256,
+        "learning_starts": 5000,
+        "learning_rate": 3e-4,
+        "train_freq": 2,
+    }
     return [
         Experiment(
             robot="humanoid",
