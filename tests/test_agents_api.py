@@ -321,7 +321,7 @@ def test_checkpoint_round_trip(name, tmp_path):
     again = type(agent).load(path)
     assert again.step == agent.step and again.config == agent.config
     for k, net in agent.networks.items():
-        for p, q in zip(net.parameters(), again.networks[k].parameters()):
+        for p, q in zip(net.parameters(), again.networks[k].parameters(), strict=True):
             torch.testing.assert_close(p, q)
 
 
@@ -569,7 +569,9 @@ def test_resume_after_interruption(name, tmp_path):
     assert resumed.log.to_dict() == agent.log.to_dict()
     np.testing.assert_allclose(resumed.obs_rms.mean, agent.obs_rms.mean)
     for k, opt in agent.optimizers.items():
-        for s1, s2 in zip(opt.state_dict()["state"].values(), resumed.optimizers[k].state_dict()["state"].values()):
+        for s1, s2 in zip(
+            opt.state_dict()["state"].values(), resumed.optimizers[k].state_dict()["state"].values(), strict=True
+        ):
             torch.testing.assert_close(s1["exp_avg"], s2["exp_avg"])
     if name == "SAC":
         assert resumed.replay.size == agent.replay.size
@@ -719,5 +721,5 @@ def test_a_run_saved_with_device_cuda_loads_on_the_cpu(tmp_path):
     again = SAC.load(path, device="cpu")
     assert again.device == torch.device("cpu") and again.step == agent.step
     for k, net in agent.networks.items():
-        for p, q in zip(net.parameters(), again.networks[k].parameters()):
+        for p, q in zip(net.parameters(), again.networks[k].parameters(), strict=True):
             torch.testing.assert_close(p, q)

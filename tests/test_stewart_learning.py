@@ -8,6 +8,7 @@ product: the committed checkpoint, trained by the row itself, must do measurably
 doing nothing on seeds it never trained on.
 """
 
+import itertools
 import json
 import math
 
@@ -51,7 +52,7 @@ def test_precision_reward_is_positive_bounded_and_falls_with_the_error():
         shaped.append(
             env.wide_weight * math.exp(-e / env.wide_scale) + env.fine_weight * math.exp(-((e / env.fine_scale) ** 2))
         )
-    assert all(a > b for a, b in zip(shaped, shaped[1:])) and shaped[0] == pytest.approx(10.0) and shaped[-1] > 0
+    assert all(a > b for a, b in itertools.pairwise(shaped)) and shaped[0] == pytest.approx(10.0) and shaped[-1] > 0
     env.reset(seed=3)
     base.reset(seed=3)
     a = np.full(6, 0.2, np.float32)

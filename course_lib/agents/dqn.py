@@ -33,6 +33,7 @@ import torch
 import torch.nn.functional as F
 
 from course_lib.agents.base import OffPolicyAgent, OffPolicyConfig
+from course_lib.agents.checkpoint import flat_dim
 from course_lib.agents.networks import (
     BranchingQNetwork,
     DiscreteQNetwork,
@@ -76,6 +77,7 @@ class DQNConfig(OffPolicyConfig):
 
 class DQN(OffPolicyAgent):
     Config = DQNConfig
+    config: DQNConfig
     algo = "DQN"
     action_spaces = (gym.spaces.Discrete, gym.spaces.MultiDiscrete)
     wrong_action_space = (
@@ -87,10 +89,10 @@ class DQN(OffPolicyAgent):
     def make_actor(cls, c: DQNConfig, observation_space: gym.Space, action_space: gym.Space) -> Any:
         if isinstance(action_space, gym.spaces.MultiDiscrete):
             return BranchingQNetwork(
-                observation_space.shape[0], action_space.nvec, c.hidden, c.activation, c.epsilon_end
+                flat_dim(observation_space), action_space.nvec, c.hidden, c.activation, c.epsilon_end
             )
         return DiscreteQNetwork(
-            observation_space.shape[0], int(action_space.n), c.hidden, c.activation, epsilon=c.epsilon_end
+            flat_dim(observation_space), int(action_space.n), c.hidden, c.activation, epsilon=c.epsilon_end
         )
 
     def build(self) -> None:
@@ -108,7 +110,7 @@ class DQN(OffPolicyAgent):
 
     def explore(self, raw_obs: np.ndarray) -> Any:
         # One choice per env, or per env and branch (each branch explores on its own).
-        shape = (self.num_envs, self.act_dim) if self.branched else (self.num_envs,)
+        shape = (self.num_envs, flat_dim(self.action_space)) if self.branched else (self.num_envs,)
         choices = self.action_space.nvec[0] if self.branched else self.n_actions
         explore = self.rng.random(shape) < self.epsilon()
         if explore.all():  # no need to evaluate the network

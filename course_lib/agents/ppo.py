@@ -122,6 +122,7 @@ def clipped_surrogate_loss(ratio: torch.Tensor, advantages: torch.Tensor, clip_c
 
 class PPO(Agent):
     Config = PPOConfig
+    config: PPOConfig
     algo = "PPO"
 
     @classmethod
@@ -154,14 +155,16 @@ class PPO(Agent):
 
     def set_std(self) -> None:
         """The scheduled std: start * (end / start) ** progress, progress = step / total_steps."""
-        start, end = self.config.std_schedule
+        schedule = self.config.std_schedule
+        assert schedule is not None  # build() calls set_std only when a schedule is set
+        start, end = schedule
         progress = min(1.0, self.step / max(1, self.total_steps))
         self.actor.log_std.fill_(float(np.log(start) + progress * (np.log(end) - np.log(start))))
 
     def set_learning_rate(self) -> None:
         if self.config.lr_schedule == "linear":
             self.lr_scale = max(0.0, 1.0 - self.step / max(1, self.total_steps))
-        for group, base in zip(self.optimizers["main"].param_groups, self.base_lrs):
+        for group, base in zip(self.optimizers["main"].param_groups, self.base_lrs, strict=True):
             group["lr"] = base * self.lr_scale
 
     def adapt_learning_rate(self, approx_kl: float) -> None:
@@ -221,11 +224,12 @@ class PPO(Agent):
 
         # 4. Self-imitation (if configured): extra updates on the best past episodes.
         if self.sil is not None:
+            assert raw is not None  # collect_rollout kept the raw observations for SIL (keep_raw)
             self.sil.add_rollout(raw, self.buffer.actions, self.buffer.rewards, self.buffer.ends, successes)
             self.sil.update()
 
     def extra_state(self, include_buffer: bool) -> dict:
-        state = {"lr_scale": self.lr_scale}
+        state: dict[str, Any] = {"lr_scale": self.lr_scale}
         if self.sil is not None and include_buffer:
             state["sil"] = self.sil.buffer.state_dict()
         return state
