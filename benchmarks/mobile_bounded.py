@@ -60,7 +60,7 @@ kept 0.92 / 0.86 / 0.84 / 0.89 / 0.87, mean 0.88); PPO 0.74 / 0.75 / 0.04 / 0.79
 and neither final mean reaches 0.82.
 
 Then (seed 0 first, in ``mobile_sil_variants.json``): a categorical 5 x 5 grid falls the same way (PPO+SIL 0.00 final),
-and what every fall shared was a robot driving backwards (``mobile_driving_direction.py``). With the reverse cost
+and what every fall shared was a robot driving backwards (``mobile_agents.py direction``). With the reverse cost
 (``reverse_penalty=1``, the registered rows now): PPO 0.89 / 0.91 / 0.90 / 0.90 / 0.87 (mean 0.89, 80% in 5/5 seeds by
 200k); PPO+SIL 0.59 / 0.50 / 0.73; with tanh PPO+SIL 0.70 / 0.71 / 0.69 and PPO 0.94 / 0.87 / 0.89; SIL's weight
 1 -> 0 0.81 / 0.64 / 0.81 / 0.64 / 0.35 (80% first at a median 100k); mean-only SIL 0.25 (seed 0); Oh et al.'s

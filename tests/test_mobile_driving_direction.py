@@ -1,4 +1,4 @@
-"""benchmarks/mobile_driving_direction.py: the share of steps driven backwards, read from the robot's pose."""
+"""benchmarks/mobile_agents.py direction: the share of steps driven backwards, read from the robot's pose."""
 
 import sys
 from pathlib import Path
@@ -9,7 +9,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from course_lib import experiments  # noqa: E402
-from mobile_driving_direction import drive  # noqa: E402
+from mobile_agents import drive  # noqa: E402
 
 
 class Constant:
