@@ -242,12 +242,13 @@ def test_a_rows_checkpoint_interval_sets_trains_checkpoints_and_validation_round
     assert record["best"]["kept_at_step"] in (256, 512, 768, 1024)
 
 
-def test_the_walking_row_holds_what_its_script_passed_to_train():
+def test_the_walking_row_holds_what_its_script_passed_to_train(monkeypatch):
     """`python -m course_lib train --robot humanoid --algo ppo --task walk` trains the shipped walking row: its
     recipe is benchmarks/humanoid_walk.py's assist50_fade05 at 3M steps, its policy judged every 100k steps."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "humanoid_walk.py"
+    monkeypatch.syspath_prepend(str(path.parent))  # the script imports its neighbour promote_on_validation
     spec = importlib.util.spec_from_file_location("humanoid_walk_benchmark", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)

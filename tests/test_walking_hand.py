@@ -1,4 +1,4 @@
-"""benchmarks/walking_hand.py: a walking policy measured alone and with the helping hand of training."""
+"""benchmarks/humanoid_walk.py hand: a walking policy measured alone and with the helping hand of training."""
 
 import sys
 from pathlib import Path
@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from course_lib import experiments  # noqa: E402
-from walking_hand import alone_and_with_hand, policies_of  # noqa: E402
+from humanoid_walk import alone_and_with_hand, policies_of  # noqa: E402
 
 
 def test_the_hand_pushes_a_robot_that_does_not_step_over_and_alone_it_stands():
