@@ -87,6 +87,9 @@ def bwrap_command(job: Path, hide: list[str], fd: int = 3) -> list[str]:
     """The bubblewrap command line that runs the harness on ``job`` (mounted read-only at /job)."""
     command = [bwrap_path() or "bwrap", "--unshare-all", "--unshare-user", "--uid", "65534", "--gid", "65534"]
     command += ["--die-with-parent", "--new-session", "--cap-drop", "ALL", "--clearenv"]
+    # The private /tmp first: the binds below then sit on top of it, so a course, a venv or a job folder
+    # that lives under /tmp (a CI runner's clone, pytest's tmp_path) stays visible inside.
+    command += ["--size", str(Limits.tmp_bytes), "--tmpfs", "/tmp"]
     command += ["--ro-bind", "/usr", "/usr"]
     for name in ("lib", "lib64", "bin", "sbin"):
         path = Path("/") / name
@@ -109,7 +112,7 @@ def bwrap_command(job: Path, hide: list[str], fd: int = 3) -> list[str]:
             command += ["--tmpfs", str(PACKAGE / module)]
         else:
             command += ["--ro-bind", str(job / "hidden_module.py"), str(PACKAGE / module)]
-    command += ["--proc", "/proc", "--dev", "/dev", "--size", str(Limits.tmp_bytes), "--tmpfs", "/tmp"]
+    command += ["--proc", "/proc", "--dev", "/dev"]
     command += ["--ro-bind", str(job), "/job", "--chdir", "/tmp"]
     env = {
         "HOME": "/tmp",
@@ -118,6 +121,8 @@ def bwrap_command(job: Path, hide: list[str], fd: int = 3) -> list[str]:
         "IPYTHONDIR": "/tmp/.ipython",
         "MPLCONFIGDIR": "/tmp/.mpl",
         "PYTHONDONTWRITEBYTECODE": "1",
+        # the very course_lib the grader runs (mounted above), not whichever one the venv's install points to
+        "PYTHONPATH": str(PACKAGE.parent),
         "OMP_NUM_THREADS": "1",
         "MKL_NUM_THREADS": "1",
         "COURSE_QUICK": os.environ.get("COURSE_QUICK", ""),

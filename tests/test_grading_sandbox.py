@@ -830,3 +830,25 @@ def test_more_assignments_converted(more_classes, assignment):
         if r["score"] != MORE_EXPECTED[assignment][n]
     }
     assert not wrong, f"scores (got, expected): {wrong}"
+
+
+def test_a_course_that_lives_under_tmp_is_visible_inside_the_sandbox(tmp_path, monkeypatch):
+    # A CI runner may clone the course under /tmp; the sandbox's private /tmp must not hide it.
+    import subprocess
+
+    package = tmp_path / "course" / "course_lib"
+    package.mkdir(parents=True)
+    (package / "marker.txt").write_text("here\n")
+    job = tmp_path / "job"
+    job.mkdir()
+    (job / "hidden_module.py").write_text("")
+    monkeypatch.setattr(grading_sandbox, "PACKAGE", package)
+    full = grading_sandbox.bwrap_command(job, [])
+    i = full.index("PYTHONPATH")  # the harness imports this course_lib, not the one the venv was installed from
+    assert full[i - 1] == "--setenv" and full[i + 1] == str(package.parent)
+    command = full[: full.index("--chdir") + 2]
+    done = subprocess.run(
+        [*command, "/bin/sh", "-c", f"cat {package}/marker.txt; ls /job"], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["here", "hidden_module.py"]
