@@ -218,8 +218,8 @@ def run_task(namespace: dict, task: dict) -> Any:
     if task.get("catch"):  # a call that should raise: which exception it raised, if any
         try:
             run_task(namespace, {k: v for k, v in task.items() if k != "catch"})
-        except Exception as error:
-            return {"raised": encode(type(error).__name__)}
+        except Exception as error:  # its class and every class it derives from, by name (an honest subclass counts)
+            return {"raised": encode([cls.__name__ for cls in type(error).__mro__])}
         return {"raised": encode(None)}
     refs: dict[str, Any] = {}
     for name, v in task.get("let", {}).items():  # in order: each may name those before it

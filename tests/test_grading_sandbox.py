@@ -852,3 +852,29 @@ def test_a_course_that_lives_under_tmp_is_visible_inside_the_sandbox(tmp_path, m
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["here", "hidden_module.py"]
+
+
+def test_a_call_that_must_raise_accepts_an_exception_derived_from_the_one_asked_for():
+    # An honest answer may raise its own subclass of ValueError; the check asks "a ValueError?", not "exactly?".
+    from course_lib import grading_harness
+    from course_lib.grading_specs import Check
+
+    class BadStep(ValueError):
+        pass
+
+    def strict(step):
+        if step <= 0:
+            raise BadStep("step must be positive")
+
+    def lax(step):
+        return step
+
+    namespace = {"strict": strict, "lax": lax}
+    student = {
+        name: {"value": grading_harness.run_task(namespace, {"catch": True, "call": name, "args": [0.0]})}
+        for name in namespace
+    }
+    student = {k: {"value": {o: grading_harness.decode(v) for o, v in r["value"].items()}} for k, r in student.items()}
+    check = Check(student, {}, {})
+    assert check.raised("strict", "ValueError") and not check.raised("strict", "TypeError")
+    assert not check.raised("lax", "ValueError")

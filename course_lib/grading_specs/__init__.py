@@ -99,6 +99,11 @@ class Check:
             raise Failed(f"{name}: no result came back")
         return values[out]
 
+    def raised(self, task: str, kind: str) -> bool:
+        """Did the student's call of a ``catch`` task raise ``kind`` (or an exception derived from it)?"""
+        names = self.value(task, "raised")
+        return isinstance(names, list) and kind in names
+
     def ref(self, task: str, out: str = "return") -> Any:
         result = self.reference[task]
         if "error" in result:

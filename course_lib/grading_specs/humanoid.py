@@ -63,7 +63,7 @@ def _smoothness(c: Check) -> None:
     for task in [t["id"] for t in SMOOTHNESS_TASKS if not t.get("catch")]:
         c.scalar(task)
         c.close(task)
-    c.require(c.value("as_shapes", "raised") == "ValueError", "different shapes must raise ValueError")
+    c.require(c.raised("as_shapes", "ValueError"), "different shapes must raise ValueError")
 
 
 SPEC = Spec(

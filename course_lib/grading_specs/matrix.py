@@ -152,7 +152,7 @@ def _increments(c: Check) -> None:
     command = _arr(c, "per_leg", _records(c, "per_leg")[0].get("e.command"), "the command")
     c.require(bool(np.allclose(command, [0.1, 0.2, 0.3, 0.4, 0.5, 1.0])), "initial per leg, clipped to the box")
     for task in ("bad_step0", "bad_step", "bad_space"):
-        c.require(c.value(task, "raised") == "ValueError", f"{c.describe[task]} must raise ValueError")
+        c.require(c.raised(task, "ValueError"), f"{c.describe[task]} must raise ValueError")
 
 
 SPEC = Spec("11_matrix", hide=["envs/wrappers"], tests=[Test("test_increments", TASKS, _increments)])

@@ -116,7 +116,7 @@ def _low_pass(c: Check) -> None:
     c.require(bool(np.isclose(after[-1, 0], 0.7)), "reset must forget the previous action")
     _matches(c, "lp_plain", "ret")
     for k in range(3):
-        c.require(c.value(f"lp_bad{k}", "raised") == "ValueError", f"{c.describe[f'lp_bad{k}']} must raise ValueError")
+        c.require(c.raised(f"lp_bad{k}", "ValueError"), f"{c.describe[f'lp_bad{k}']} must raise ValueError")
     received = _matches(c, "lp_box", "e.unwrapped.received")
     c.require(
         _mean_change(received) < 0.6 * _mean_change(JITTER_BOX),
