@@ -193,3 +193,10 @@ def test_the_command_writes_the_page_and_the_readme_block(tmp_path, capsys):
     assert readme.startswith("# title\n\n") and readme.endswith("\n\nthe rest\n") and "old" not in readme
     assert readme_block(readme) == readme_block((ROOT / "README.md").read_text())
     assert "wrote" in capsys.readouterr().out
+
+
+def test_a_mean_just_short_of_its_aim_is_not_rounded_onto_it():
+    from course_lib.report.matrix_tables import mean_text
+
+    assert mean_text(0.946, 0.95) == "0.946"  # "0.95" would read as met
+    assert mean_text(0.976, 0.95) == "0.98" and mean_text(0.95, 0.95) == "0.95" and mean_text(None, 0.95) == "–"

@@ -33,6 +33,15 @@ def figure_text(cell: dict, unit: str) -> str:
     return text
 
 
+def mean_text(value: float | None, aim: float) -> str:
+    """A five-seed mean at two decimals, or three where two would round it onto its aim (0.946 against
+    an aim of 0.95 reads "0.95" and looks met)."""
+    text = num(value)
+    if value is not None and value != aim and text == num(aim):
+        return num(value, 3)
+    return text
+
+
 def met_text(met: bool | None) -> str:
     return "–" if met is None else ("yes" if met else "no")
 
@@ -97,7 +106,7 @@ def five_seed_table(results: Results, matrix: dict) -> Table:
                 column_label(matrix["aims"][column]),
                 ALGO_LABELS[algo],
                 values(kept["values"]),
-                num(kept["mean"]),
+                mean_text(kept["mean"], matrix["aims"][column]["aim"]),
                 num(kept["iqm"]),
                 num(kept["worst"]),
                 interval(*kept["ci95"]),
@@ -165,7 +174,8 @@ def small_table(results: Results, matrix: dict, root: str) -> Table:
             if found:
                 kept = found[0]["kept"]
                 mark = " ✓" if kept.get("met_on_mean") else ""
-                row.append(f"{num(kept['mean'])}{unit} [{interval(*kept['ci95'])}]{mark}")
+                mean = mean_text(kept["mean"], matrix["aims"][column]["aim"])
+                row.append(f"{mean}{unit} [{interval(*kept['ci95'])}]{mark}")
                 sources.update(found[1])
             elif "missing" in cell:
                 row.append("not asked" if cell.get("not_asked") else "missing")
