@@ -7,6 +7,7 @@ the reward the env gave.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ def _task(id_, about, call, *args):
     return {"id": id_, "about": about, "call": call, "args": list(args)}
 
 
-DQN_TASKS = [
+DQN_TASKS: list[dict] = [
     _task("dqn_visible", "dqn_target on the visible example", "dqn_target", *_VISIBLE, 0.9),
     _task("dqn_random", "dqn_target on a hidden batch", "dqn_target", tensor(_r), tensor(_d), tensor(_nq), 0.99),
     _task(
@@ -60,7 +61,7 @@ _n2 = 64
 _r2 = torch.randn(_n2, generator=_g)
 _d2 = (torch.rand(_n2, generator=_g) < 0.2).float()
 _on, _tg = torch.randn(_n2, 4, generator=_g), torch.randn(_n2, 4, generator=_g)
-DOUBLE_TASKS = [
+DOUBLE_TASKS: list[dict] = [
     _task(
         "ddqn_visible",
         "double_dqn_target on the visible example",
@@ -100,7 +101,7 @@ def _double(c: Check) -> None:
 
 
 NETS = [{"$global": "q_net"}, {"$global": "target_net"}]
-LOSS_TASKS = [
+LOSS_TASKS: list[dict] = [
     {
         "id": "loss_visible",
         "about": "dqn_loss on the notebook's batch",
@@ -174,7 +175,7 @@ def _reward_task(id_: str, about: str, prev: tuple, now: tuple, gains=(10.0, 20.
     return _task(id_, about, "dense_reward", _tup(*prev), _tup(*now), *gains, energy)
 
 
-REWARD_TASKS = [
+REWARD_TASKS: list[dict] = [
     _reward_task("dr_closer", "dense_reward one metre closer", (5.0, 1.0, 0.1), (4.0, 1.0, 0.1)),
     _reward_task("dr_faster", "dense_reward faster, with energy", (5.0, 1.0, 0.0), (5.0, 1.5, 0.0), energy=0.1),
     *(
@@ -183,7 +184,7 @@ REWARD_TASKS = [
     ),
     *(
         _reward_task(f"dr_path{k}", "dense_reward along a hidden path", a, b)
-        for k, (a, b) in enumerate(zip(_STATES, _STATES[1:]))
+        for k, (a, b) in enumerate(itertools.pairwise(_STATES))
     ),
     _reward_task(
         "dr_still", "dense_reward of a step that changes nothing", (1.0, 2.0, 0.3), (1.0, 2.0, 0.3), (1.0,) * 3, 0.25

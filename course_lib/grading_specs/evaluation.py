@@ -18,7 +18,7 @@ _rng = np.random.default_rng(12)
 NP = {"$global": "np"}
 MEAN, MAX = {"$attr": [NP, "mean"]}, {"$attr": [NP, "max"]}
 
-IQM_TASKS = [
+IQM_TASKS: list[dict] = [
     {
         "id": f"iqm_{n}",
         "about": f"iqm of {n} hidden values",
@@ -36,7 +36,7 @@ def _bootstrap(id_, about, scores, statistic, **kwargs):
     return {"id": id_, "about": about, "call": "stratified_bootstrap_ci", "args": [scores, statistic], "kwargs": kwargs}
 
 
-BOOTSTRAP_TASKS = [
+BOOTSTRAP_TASKS: list[dict] = [
     _bootstrap("bs_mean", "the interval of the mean over three hidden tasks", STRATA, MEAN, resamples=20_000, seed=3),
     _bootstrap("bs_level", "a 50% interval over three hidden tasks", STRATA, MEAN, resamples=20_000, level=0.5, seed=4),
     _bootstrap(
@@ -65,7 +65,7 @@ def _poi(id_, about, x, y, **kwargs):
     return {"id": id_, "about": about, "call": "probability_of_improvement", "args": [x, y], "kwargs": kwargs}
 
 
-IMPROVEMENT_TASKS = [
+IMPROVEMENT_TASKS: list[dict] = [
     _poi("poi_ties", "hidden scores with ties", array(_a), array(_b)),
     _poi("poi_lower", "hidden scores with ties, lower is better", _a.tolist(), _b.tolist(), higher_is_better=False),
     _poi("poi_floats", "hidden scores of different lengths", array(_x), array(_y)),
@@ -73,7 +73,7 @@ IMPROVEMENT_TASKS = [
     _poi("poi_tie", "one run each, equal", [1.0], [1.0]),
 ]
 
-DECISION_TASKS = [{"id": "decision", "about": "DECISION", "value": {"$global": "DECISION"}}]
+DECISION_TASKS: list[dict] = [{"id": "decision", "about": "DECISION", "value": {"$global": "DECISION"}}]
 DECISION_KEYS = {"iqm_ppo", "iqm_sil", "ci_ppo", "ci_sil", "p_ppo_beats_sil"}
 
 

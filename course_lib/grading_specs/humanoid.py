@@ -15,7 +15,7 @@ def _clear(id_: str, about: str, heights, speeds, target: float = 0.08, sigma: f
 
 
 _rng = np.random.default_rng(0)
-CLEARANCE_TASKS = [
+CLEARANCE_TASKS: list[dict] = [
     _clear("fc_rest", "feet_clearance_reward with the feet at rest", [0.0, 0.0], [0.0, 0.0]),
     _clear("fc_target", "a swinging foot at the target height", [0.08, 0.0], [1.0, 0.0]),
     _clear("fc_drag", "a dragged foot", [0.0, 0.0], [1.0, 0.0]),
@@ -47,7 +47,7 @@ def _smooth(id_: str, about: str, action, previous) -> dict:
 
 
 _rng = np.random.default_rng(1)
-SMOOTHNESS_TASKS = [
+SMOOTHNESS_TASKS: list[dict] = [
     _smooth("as_still", "action_smoothness_reward of an unchanged action", np.zeros(18), np.zeros(18)),
     _smooth("as_half", "action_smoothness_reward of a 0.5 step", np.full(4, 0.5), np.zeros(4)),
     *[

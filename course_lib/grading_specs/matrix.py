@@ -27,7 +27,7 @@ EXPECTED_SENT = np.array(
         [0.7, -0.1, 0.2, 0.2, 0.2, 0.2],
     ]
 )
-TASKS = [
+TASKS: list[dict] = [
     {
         "id": "stewart",
         "about": "PerLegIncrements on the Stewart platform",

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from course_lib.envs.gridworld import GridWorldEnv
 from course_lib.grading_specs import Check, Failed, Spec, Test, array, is_integer
 
-CLIFF = dict(
+CLIFF: dict[str, Any] = dict(
     layout=["............", "............", "............", "STTTTTTTTTTG"],
     slip=0.0,
     step_reward=-1.0,

@@ -28,7 +28,7 @@ _term = _ends * (_rng.random((T, N)) < 0.5)
 ONE = np.ones((3, 1))
 END = np.array([[0.0], [0.0], [1.0]])
 Z = np.zeros((3, 1))
-GAE_TASKS = [
+GAE_TASKS: list[dict] = [
     _gae_task("gae_visible", "gae on the visible 3-step episode", ONE, Z, Z, END, END, 0.5, 1.0),
     _gae_task(
         "gae_td",
@@ -115,7 +115,7 @@ _n = 64
 _new, _old = torch.randn(_n, generator=_g) * 0.1 - 1, torch.randn(_n, generator=_g) * 0.1 - 1
 _adv2, _vals, _ret, _ent = (torch.randn(_n, generator=_g) for _ in range(4))
 _lp = torch.log(torch.tensor([0.5, 0.25, 0.4, 0.1]))
-PPO_TASKS = [
+PPO_TASKS: list[dict] = [
     {
         "id": "ppo_visible",
         "about": "ppo_loss on the visible example",
@@ -148,7 +148,7 @@ def _ppo(c: Check) -> None:
             )
 
 
-RTG_TASKS = [
+RTG_TASKS: list[dict] = [
     {
         "id": "rtg_visible",
         "about": "reward_to_go([1, 2, 3], 0.5)",
@@ -182,7 +182,7 @@ def _rtg(c: Check) -> None:
 _lp4 = torch.log(torch.tensor([0.5, 0.2, 0.9, 0.6]))
 _G = [3.0, -1.0, 2.0, 0.5]
 _b = [1.0, 0.0, 2.5, 0.5]
-REINFORCE_TASKS = [
+REINFORCE_TASKS: list[dict] = [
     {
         "id": "rf_visible",
         "about": "reinforce_loss on the visible example",

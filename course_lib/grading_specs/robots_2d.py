@@ -3,17 +3,19 @@ telescoping sum and the underwater landing terms, each compared with the referen
 
 from __future__ import annotations
 
+from typing import Any
+
 from course_lib.grading_specs import Check, Spec, Test, array
 
 
 def _task(id_: str, about: str, call: str, *args, **kwargs) -> dict:
-    task = {"id": id_, "about": about, "call": call, "args": list(args)}
+    task: dict[str, Any] = {"id": id_, "about": about, "call": call, "args": list(args)}
     if kwargs:
         task["kwargs"] = kwargs
     return task
 
 
-SHAPING_TASKS = [
+SHAPING_TASKS: list[dict] = [
     _task("sh_visible", "shaping(1.0, 2.0, 0.5)", "shaping", 1.0, 2.0, 0.5),
     _task("sh_visible2", "shaping(0.0, 3.0, 0.9)", "shaping", 0.0, 3.0, 0.9),
     _task("sh_arrays", "shaping on numpy arrays", "shaping", array([1.0, -2.0]), array([0.0, 4.0]), 1.0),
@@ -29,7 +31,7 @@ def _shaping(c: Check) -> None:
 
 
 REWARDS, POTENTIALS = [1.0, 0.0, -1.0, 2.0], [0.5, 1.0, -2.0, 0.0, 3.0]
-RETURN_TASKS = [
+RETURN_TASKS: list[dict] = [
     _task("dr_visible", "discounted_return on the visible episode", "discounted_return", REWARDS, 0.9),
     _task("sr_visible", "shaped_return on the visible episode", "shaped_return", REWARDS, POTENTIALS, 0.9),
     _task("tel_visible", "telescoped on the visible potentials", "telescoped", POTENTIALS, 0.9),
@@ -49,7 +51,7 @@ def _returns(c: Check) -> None:
     c.require(abs(gap - c.scalar("tel_visible")) < 1e-6, "shaped - plain return must equal the telescoped closed form")
 
 
-LANDING_TASKS = [
+LANDING_TASKS: list[dict] = [
     _task("lr_fast", "landing_reward(2.0, 0.0): too fast, on the flag", "landing_reward", 2.0, 0.0),
     _task("lr_soft", "landing_reward(0.5, 0.3)", "landing_reward", 0.5, 0.3),
     _task("lr_away", "landing_reward(0.5, 3.0)", "landing_reward", 0.5, 3.0),

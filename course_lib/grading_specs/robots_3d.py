@@ -20,7 +20,7 @@ def _task(id_: str, about: str, call: str, *args) -> dict:
     return {"id": id_, "about": about, "call": call, "args": list(args)}
 
 
-ROTATION_TASKS = [
+ROTATION_TASKS: list[dict] = [
     _task("rot_zero", "rotation([0, 0, 0])", "rotation", [0.0, 0.0, 0.0]),
     _task("rot_yaw", "rotation by a yaw of pi / 2", "rotation", [0.0, 0.0, np.pi / 2]),
     _task("rot_mixed", "rotation([0.1, -0.2, 0.3])", "rotation", [0.1, -0.2, 0.3]),
@@ -45,7 +45,7 @@ def _legs_task(id_: str, about: str, position, rpy, base=BASE, top=TOP) -> dict:
     return _task(id_, about, "leg_lengths", position, rpy, array(base), array(top))
 
 
-LEG_TASKS = [
+LEG_TASKS: list[dict] = [
     _legs_task("legs_up", "leg_lengths at 1.5 m up, level", [0.0, 0.0, 1.5], [0.0, 0.0, 0.0]),
     _legs_task("legs_pose", "leg_lengths at a hidden pose", [0.1, -0.2, 1.4], [0.1, -0.2, 0.3]),
     _legs_task("legs_coincident", "leg_lengths over joints that coincide", [0.0, 0.0, 0.7], [0.0] * 3, TOP, TOP),
@@ -63,7 +63,7 @@ def _six_values(tasks: list[dict]):
 
 
 ZERO = [0.0] * 6
-PD_TASKS = [
+PD_TASKS: list[dict] = [
     _task(
         "pd_short",
         "pd_force 1 cm short",

@@ -20,7 +20,7 @@ def _sqt(id_, about, *args):
     return {"id": id_, "about": about, "call": "soft_q_target", "args": list(args)}
 
 
-SOFT_TASKS = [
+SOFT_TASKS: list[dict] = [
     _sqt(
         "sq_visible",
         "soft_q_target on the visible example",
@@ -48,7 +48,7 @@ def _soft(c: Check) -> None:
 _g = torch.Generator().manual_seed(3)
 _mean, _log_std = torch.randn(32, 6, generator=_g), 0.5 * torch.randn(32, 6, generator=_g)
 _noise = torch.randn(32, 6, generator=_g)
-SQUASH_TASKS = [
+SQUASH_TASKS: list[dict] = [
     {
         "id": "ss_zero",
         "about": "squashed_sample at u = 0",
@@ -110,7 +110,7 @@ def _squashed(c: Check) -> None:
     )
 
 
-TEMP_TASKS = [
+TEMP_TASKS: list[dict] = [
     {
         "id": "tl_visible",
         "about": "temperature_loss on the visible example",
@@ -154,7 +154,7 @@ def _temperature(c: Check) -> None:
 
 
 NETS = ["actor", "q1", "q2", "q1_target", "q2_target"]
-CRITIC_TASKS = [
+CRITIC_TASKS: list[dict] = [
     {
         "id": "cl_default",
         "about": "sac_critic_loss on the notebook's batch",

@@ -11,7 +11,7 @@ from course_lib.grading_specs import Check, Spec, Test, array
 from course_lib.grading_specs.ppo import tensor
 
 _r = np.random.default_rng(0).normal(size=40)
-RETURN_TASKS = [
+RETURN_TASKS: list[dict] = [
     {"id": id_, "about": about, "call": "discounted_returns", "args": [array(rewards), gamma]}
     for id_, about, rewards, gamma in (
         ("dr_visible", "discounted_returns([1, 0, 2], 0.5)", [1.0, 0.0, 2.0], 0.5),
@@ -31,7 +31,7 @@ def _returns(c: Check) -> None:
 
 _g = torch.Generator().manual_seed(3)
 _R, _V = torch.randn(100, generator=_g) * 5, torch.randn(100, generator=_g) * 5
-ADVANTAGE_TASKS = [
+ADVANTAGE_TASKS: list[dict] = [
     {
         "id": "pa_visible",
         "about": "positive_advantage on the visible example",
@@ -60,7 +60,7 @@ _n = 128
 _lp = -torch.rand(_n, generator=_g) * 3
 _v = torch.randn(_n, generator=_g) * 50
 _R2 = torch.randn(_n, generator=_g) * 300
-LOSS_TASKS = [
+LOSS_TASKS: list[dict] = [
     {
         "id": "sl_visible",
         "about": "sil_losses on the visible example",
@@ -98,7 +98,7 @@ def _pair(c: Check, task: str) -> tuple[float, float]:
 def _losses(c: Check) -> None:
     for task, rtol in (("sl_visible", 1e-6), ("sl_random", 1e-5), ("sl_detached", 1e-5)):
         mine, ref = _pair(c, task), [float(np.asarray(x)) for x in c.ref(task)]
-        for name, a, b in zip(("policy loss", "value loss"), mine, ref):
+        for name, a, b in zip(("policy loss", "value loss"), mine, ref, strict=True):
             c.require(math.isclose(a, b, rel_tol=rtol, abs_tol=1e-5), f"{c.describe[task]}: wrong {name}")
     grad = c.value("sl_visible", "grad0")
     c.require(grad is not None, "no gradient reached log_prob through the policy loss")

@@ -5,6 +5,8 @@ in the grader with the reference's outputs."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 
@@ -33,7 +35,7 @@ def _jittery(seed: int, steps: int) -> np.ndarray:
 
 JITTER_BOX, JITTER_STEWART = _jittery(10, 60), _jittery(11, 25)
 RESET = ["e", "reset", [], {"seed": 0}]
-LOW_PASS_TASKS = [
+LOW_PASS_TASKS: list[dict] = [
     {
         "id": "lp_visible",
         "about": "LowPassFilter(alpha=0.5) on the pendulum: the visible step input",
@@ -131,13 +133,13 @@ NOMINAL = [array(M0), array(I0), array(F0)]
 
 
 def _sample(id_: str, about: str, seed: int, **kwargs) -> dict:
-    task = {"id": id_, "about": about, "call": "sample_physics", "args": [{"$rng": seed}, *NOMINAL]}
+    task: dict[str, Any] = {"id": id_, "about": about, "call": "sample_physics", "args": [{"$rng": seed}, *NOMINAL]}
     if kwargs:
         task["kwargs"] = kwargs
     return task
 
 
-SAMPLER_TASKS = [
+SAMPLER_TASKS: list[dict] = [
     {**_sample("dr_seed0", "sample_physics on the humanoid, seed 0", 0), "out": ["return", "arg1", "arg2", "arg3"]},
     _sample("dr_again", "sample_physics again with seed 0", 0),
     _sample("dr_seed5", "sample_physics with a hidden seed", 5),
@@ -171,7 +173,7 @@ def _sampler(c: Check) -> None:
     for k, nominal in enumerate((M0, I0, F0), start=1):
         c.require(bool(np.array_equal(c.numbers("dr_seed0", f"arg{k}"), nominal)), "do not modify the inputs")
     again = _physics(c, "dr_again")
-    c.require(all(np.allclose(a, b) for a, b in zip((m, i, f), again)), "same seed, same physics")
+    c.require(all(np.allclose(a, b) for a, b in zip((m, i, f), again, strict=True)), "same seed, same physics")
     for b in np.flatnonzero(M0 > 0):
         nz = I0[b] > 0
         c.require(bool(np.allclose(i[b][nz] / I0[b][nz], m[b] / M0[b])), "inertia scales with its body's mass")
@@ -180,7 +182,7 @@ def _sampler(c: Check) -> None:
     for task in ("dr_seed0", "dr_seed5"):
         mine, ref = _physics(c, task), c.ref(task)
         c.require(
-            all(np.allclose(a, np.asarray(b, dtype=float)) for a, b in zip(mine, ref)),
+            all(np.allclose(a, np.asarray(b, dtype=float)) for a, b in zip(mine, ref, strict=True)),
             "draw the body scales first, then the friction",
         )
     m4, _, f4 = _physics(c, "dr_fixed")

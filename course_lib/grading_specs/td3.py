@@ -8,6 +8,8 @@ its own states and actions: what the student's process says about its own traini
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import torch
 
@@ -51,7 +53,7 @@ def _sequential(layers: list, seed: int) -> dict:
 _g = torch.Generator().manual_seed(2)
 _a = torch.rand(100, ACT, generator=_g) * 2 - 1
 _eps = 0.2 * torch.randn(100, ACT, generator=_g) * 5
-SMOOTH_TASKS = [
+SMOOTH_TASKS: list[dict] = [
     {
         "id": "sm_visible",
         "about": "smooth_target_action on the visible example",
@@ -80,7 +82,7 @@ def _smooth(c: Check) -> None:
 
 
 TARGET_ARGS = [{"$global": name} for name in ("batch", "actor_target", "q1_target", "q2_target")]
-TARGET_TASKS = [
+TARGET_TASKS: list[dict] = [
     {
         "id": "tt_visible",
         "about": "td3_target on the notebook's batch",
@@ -111,7 +113,7 @@ def _target(c: Check) -> None:
 
 
 DUE = [(k, 2) for k in range(1, 7)] + [(k, 3) for k in range(1, 31)] + [(k, 1) for k in range(1, 6)]
-DUE_TASKS = [
+DUE_TASKS: list[dict] = [
     {"id": f"due_{k}_{d}", "about": f"actor_update_due({k}, {d})", "call": "actor_update_due", "args": [k, d]}
     for k, d in DUE
 ]
@@ -121,7 +123,7 @@ def _linear2(seed: int) -> dict:
     return _sequential([["Linear", 2, 2]], seed)
 
 
-SOFT_TASKS = [
+SOFT_TASKS: list[dict] = [
     {
         "id": f"su_{name}",
         "about": f"soft_update with tau = {tau}",
@@ -148,7 +150,7 @@ def _delayed(c: Check) -> None:
     for task in [t["id"] for t in SOFT_TASKS]:
         mine, ref = c.value(task, "params0"), c.ref(task, "params0")
         c.require(isinstance(mine, list) and len(mine) == len(ref), f"{c.describe[task]}: wrong parameters")
-        for p, r in zip(mine, ref):
+        for p, r in zip(mine, ref, strict=True):
             p = np.asarray(p, dtype=float)
             c.require(p.shape == np.shape(r), f"{c.describe[task]}: wrong parameters")
             c.require(
@@ -182,8 +184,8 @@ _batch = {
     "next_obs": tensor(torch.randn(16, OBS, generator=_g)),
     "terminated": tensor((torch.rand(16, generator=_g) < 0.2).float()),
 }
-LEARN = {"count": 400, "size": 128, "obs_dim": OBS, "act_dim": ACT, "best": BEST, "seed": 4}
-UPDATE_TASKS = [
+LEARN: dict[str, Any] = {"count": 400, "size": 128, "obs_dim": OBS, "act_dim": ACT, "best": BEST, "seed": 4}
+UPDATE_TASKS: list[dict] = [
     _update_task(
         "tu_visible",
         "td3_updates on six batches",
@@ -227,7 +229,10 @@ def _count(c: Check, task: str, expected: int) -> None:
 def _updates(c: Check) -> None:
     _count(c, "tu_visible", 3)
     actor, target = (network(ACTOR, c.value("tu_visible", out)) for out in ("state1", "state4"))
-    c.require(not torch.equal(actor[0].weight, target[0].weight), "the targets must trail the online networks")
+    c.require(
+        not torch.equal(actor.state_dict()["0.weight"], target.state_dict()["0.weight"]),
+        "the targets must trail the online networks",
+    )
     _count(c, "tu_learn", LEARN["count"] // 2)
     start = _score(network(ACTOR, _initial("actor")))
     end = _score(network(ACTOR, c.value("tu_learn", "state1")))
