@@ -10,6 +10,11 @@ Beyond nbgrader's defaults (see docs/teaching.md, "What the grading guarantees")
 - feedback pages show the visible tests only, and no traceback quotes a hidden line.
 """
 
+import importlib.util
+import os
+
+import nbgrader
+
 c = get_config()  # noqa: F821  (provided by nbgrader when it loads this file)
 
 c.CourseDirectory.course_id = "rl-for-robots"
@@ -76,4 +81,15 @@ c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",
     "course_lib.grading.FeedbackWithoutHiddenTests",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
+]
+
+# Feedback pages render their maths offline (docs/teaching.md, "5. Return feedback"): nbgrader's page
+# with MathJax loaded from feedback/mathjax/, which OfflineMathJax copies there from the installed
+# jupyter-server-mathjax package (course_lib/offline_mathjax.py), instead of from a CDN.
+COURSE_LIB = os.path.dirname(importlib.util.find_spec("course_lib").origin)  # the installed one, not imported
+
+c.GenerateFeedback.preprocessors.append("course_lib.offline_mathjax.OfflineMathJax")
+c.HTMLExporter.extra_template_basedirs = [
+    os.path.join(COURSE_LIB, "feedback_templates"),
+    os.path.join(os.path.dirname(nbgrader.__file__), "server_extensions", "formgrader", "templates"),
 ]

@@ -38,6 +38,7 @@ ALLOWED = {
     # parts that other branches add (h-sweep, h-grading): their rules are written here already
     "sweep": BASE | {"envs", "agents", "controllers", "evaluate", "records", "results", "experiments", "viz"},
     "grading_checks": BASE,
+    "offline_mathjax": set(),  # feedback pages load MathJax from a copy beside them (nbgrader only)
 }
 ALLOWED["grading"] = BASE | {"grading_checks", "grading_harness", "grading_sandbox", "grading_specs"}
 # the sandboxed grading (issue #34): the harness runs in the student's process and builds the calls'

@@ -352,6 +352,27 @@ def test_feedback_hides_the_hidden_tests(generated, tmp_path):
     assert "TestFailed" in text and "value_iteration" in text, "the failing test's verdict is shown"
 
 
+def test_feedback_renders_its_maths_offline(generated, tmp_path):
+    """The feedback page fetches no script, stylesheet or font from another host, and its MathJax loader
+    points at the copy beside the feedback (course_lib/offline_mathjax.py), config files included."""
+    from test_offline_html import external_resources
+
+    course, db_url = generated
+    _grade(generated, tmp_path, "01_mdp", "offline_student", _release(course, "01_mdp"), 0)
+    page = grading.feedback(course, "01_mdp", _student("offline_student"), db_url)
+    text = page.read_text()
+    # bootstrap's CSS comments cite its home page and licence: text, never fetched
+    fetched = [u for u in external_resources(re.sub(r"/\*.*?\*/", "", text, flags=re.S)) if "//" in u]
+    assert [u for u in fetched if "//127.0.0.1" not in u] == []
+    loaders = re.findall(r'<script src="([^"]*MathJax\.js)\?config=([^"]+)"', text)
+    assert len(loaders) == 1, loaders
+    loader, configs = loaders[0]
+    assert (page.parent / loader).resolve().is_file()
+    for config in configs.split(","):
+        assert (page.parent / loader).resolve().parent.joinpath("config", f"{config}.js").is_file(), config
+    assert "cdnjs" not in text and "$" in text  # the maths is still there, for MathJax to typeset
+
+
 def test_answer_rules():
     """The source check itself: what it rejects and what it lets through."""
     protected = grading.bound_names(
