@@ -519,7 +519,7 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 def _redact(traceback: list[str], execution_count, hidden: list[str]) -> list[str]:
     """Drop the traceback entries that show the test cell's own lines (or any hidden line)."""
     own = f"Cell In[{execution_count}]" if execution_count else None
-    kept = []
+    kept: list[str] = []
     for entry in traceback:
         plain = _ANSI.sub("", entry)
         if (own and plain.lstrip().startswith(own)) or any(line in plain for line in hidden):
@@ -575,7 +575,7 @@ def _trailing_locked_ids(solution: Path) -> set[str]:
 
     cells = [c for c in nbformat.read(solution, as_version=4).cells if c.cell_type == "code"]
     last = max((i for i, c in enumerate(cells) if _nbgrader(c).get("solution")), default=len(cells))
-    return {_nbgrader(c).get("grade_id") for c in cells[last + 1 :] if _nbgrader(c).get("grade_id")}
+    return {gid for c in cells[last + 1 :] if (gid := _nbgrader(c).get("grade_id"))}
 
 
 def reference_results(solution: Path, tasks: list[dict]) -> dict:
@@ -734,7 +734,7 @@ class SandboxedGrade(NbGraderPreprocessor):
             if text:
                 cell.outputs = [new_output("stream", name="stdout", text=text)]
         verdicts = judge(spec, _decode_results(outcome), reference_results(solution, spec.tasks()), self.log)
-        flags = []
+        flags: list[str] = []
         if spec.hand_in is not None:  # files beside the notebook, judged here: none of them runs code
             folder = coursedir.format_path(coursedir.submitted_directory, info["student"], info["assignment"])
             hand_in_verdicts, flags = spec.hand_in(Path(folder))
@@ -825,7 +825,7 @@ def repair_submission(folder: Path, release: Path) -> list[str]:
             nb.cells.insert(0, _note_cell(f"{why}; it was graded as the blank assignment."))
             reasons.append(f"{blank.name}: {why}: graded as the blank assignment")
         else:
-            seen: set[str] = set()
+            seen: set[str | None] = set()  # None: a cell without a grade_id
             for cell in nb.cells:
                 grade_id = _nbgrader(cell).get("grade_id")
                 if "nbgrader" in cell.metadata and (grade_id not in known or grade_id in seen):

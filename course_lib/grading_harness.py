@@ -389,9 +389,9 @@ def decode(data: Any, depth: int = 0) -> Any:
             raise BadOutput("an array with an impossible shape")
         if math.prod(shape) != len(flat) or len(flat) > MAX_ITEMS:
             raise BadOutput("an array whose data does not fill its shape")
-        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in flat):
-            if not (dtype == "bool" and all(isinstance(x, bool) for x in flat)):
-                raise BadOutput("an array with entries that are not numbers")
+        numbers = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in flat)
+        if not numbers and not (dtype == "bool" and all(isinstance(x, bool) for x in flat)):
+            raise BadOutput("an array with entries that are not numbers")
         return np.array(flat, dtype=np.float64 if dtype.startswith("float") else dtype).reshape(shape)
     if kind == "other":
         return Unsupported(str(data.get("repr", "?"))[:100])

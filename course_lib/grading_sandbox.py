@@ -78,7 +78,15 @@ def _python_roots() -> list[str]:
 
 
 def _etc_files() -> list[str]:
-    wanted = ("ld.so.cache", "ld.so.conf", "ld.so.conf.d", "passwd", "group", "nsswitch.conf", "localtime")
+    wanted: tuple[str, ...] = (
+        "ld.so.cache",
+        "ld.so.conf",
+        "ld.so.conf.d",
+        "passwd",
+        "group",
+        "nsswitch.conf",
+        "localtime",
+    )
     wanted += ("alternatives", "fonts", "mime.types")
     return [f"/etc/{name}" for name in wanted if os.path.exists(f"/etc/{name}")]
 
@@ -158,10 +166,11 @@ def _processes_of_this_user() -> int:
         for pid in os.listdir("/proc"):
             if pid.isdigit():
                 try:
-                    for line in open(f"/proc/{pid}/status"):
-                        if line.startswith("Uid:"):
-                            count += int(line.split()[1]) == uid
-                            break
+                    with open(f"/proc/{pid}/status") as status:
+                        for line in status:
+                            if line.startswith("Uid:"):
+                                count += int(line.split()[1]) == uid
+                                break
                     count += len(os.listdir(f"/proc/{pid}/task")) - 1
                 except OSError:
                     pass
@@ -257,7 +266,7 @@ def run(
         (job / "cells.json").write_text(json.dumps(cells))
         (job / "hidden_module.py").write_text(HIDDEN_MODULE)
         os.chmod(job, 0o755)
-        for attempt in range(limits.attempts):
+        for _ in range(limits.attempts):
             spec = {"tasks": tasks, "timeout": limits.timeout, "output_limit": limits.output_chars}
             spec["skip"] = sorted(skip)
             (job / "tasks.json").write_text(json.dumps(spec))

@@ -377,7 +377,10 @@ def test_harness_networks_and_in_place_updates():
     for name, moved in (("in_place", True), ("rebinds", False)):
         task = {"call": name, "let": nets, "args": [{"$ref": "target"}, {"$ref": "source"}, 1.0], "out": ["params0"]}
         held = grading_harness.decode(grading_harness.run_task(namespace, task)["params0"])
-        same = all(torch.equal(torch.as_tensor(h, dtype=torch.float32), s) for h, s in zip(held, source.parameters()))
+        same = all(
+            torch.equal(torch.as_tensor(h, dtype=torch.float32), s)
+            for h, s in zip(held, source.parameters(), strict=True)
+        )
         assert same == moved, name
     opt = grading_harness.build({"$optimizer": "Adam", "modules": [nets["target"]], "lr": 0.1}, {}, {})
     assert isinstance(opt, torch.optim.Adam) and len(opt.param_groups[0]["params"]) == 4
