@@ -42,9 +42,8 @@ CONFIG = (
     """MathJax.Hub.Config({
   "HTML-CSS": {availableFonts: [], preferredFont: null, webFont: "STIX-Web", imageFont: null}
 });
-MathJax.Ajax.loadComplete("[MathJax]/config/%s.js");
 """
-    % CONFIG_NAME
+    + f'MathJax.Ajax.loadComplete("[MathJax]/config/{CONFIG_NAME}.js");\n'
 )
 
 
